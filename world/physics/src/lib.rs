@@ -1,0 +1,17 @@
+//! The physical world of the swarm: holonomic disc robots commanded by velocity in a
+//! rectangular domain with walls, integrated by rapier2d.
+//!
+//! This crate has one job: given every robot's commanded velocity for a tick, advance the
+//! world by one tick (in a fixed number of sub-steps) and report where the robots are.
+//! It knows nothing about coverage, scenarios or inter-process communication; the
+//! in-process simulator and the `world` process both drive it.
+//!
+//! Robots are *dynamic* rapier bodies with locked rotation, zero gravity, zero friction and
+//! zero restitution, whose linear velocity is set before every sub-step: kinematic bodies
+//! would pass straight through walls and each other. The paper's kinematics `ṗ_i = u_i`
+//! (Section II, eq. (18)) hold exactly while a robot is free; contacts with walls or other
+//! robots are what make the realised motion differ from the command.
+
+mod physics_world;
+
+pub use physics_world::{Rect, Robot, World, WorldConfig, WorldError};
