@@ -100,10 +100,10 @@ impl World {
 
         let (lx, ly, t) = (config.size.x, config.size.y, BOUNDARY_THICKNESS);
         let boundary = [
-            Rect::new(-t, -t, 0.0, ly + t),      // left
-            Rect::new(lx, -t, lx + t, ly + t),   // right
-            Rect::new(0.0, -t, lx, 0.0),         // bottom
-            Rect::new(0.0, ly, lx, ly + t),      // top
+            Rect::new(-t, -t, 0.0, ly + t),    // left
+            Rect::new(lx, -t, lx + t, ly + t), // right
+            Rect::new(0.0, -t, lx, 0.0),       // bottom
+            Rect::new(0.0, ly, lx, ly + t),    // top
         ];
         for wall in boundary.iter().chain(&config.walls) {
             let half = (wall.max - wall.min) / 2.0;
@@ -257,8 +257,16 @@ mod tests {
         let p = world.robot(0).position;
         // A disc of radius 0.5 pressed into the corner: centre within rapier's contact
         // tolerance of (0.5, 99.5), never through a wall.
-        assert!((p.x - 0.5).abs() < 0.02, "stopped at the left wall: {}", p.transpose());
-        assert!((p.y - 99.5).abs() < 0.02, "and at the top: {}", p.transpose());
+        assert!(
+            (p.x - 0.5).abs() < 0.02,
+            "stopped at the left wall: {}",
+            p.transpose()
+        );
+        assert!(
+            (p.y - 99.5).abs() < 0.02,
+            "and at the top: {}",
+            p.transpose()
+        );
     }
 
     #[test]
@@ -268,7 +276,10 @@ mod tests {
             world.step(&[Vector2::new(1.0, 0.0)]);
         }
         let p = world.robot(0).position;
-        assert!(p.x <= 49.5 + 1e-3 && p.x > 49.3, "stopped at the wall's face: {p}");
+        assert!(
+            p.x <= 49.5 + 1e-3 && p.x > 49.3,
+            "stopped at the wall's face: {p}"
+        );
         assert!((p.y - 30.0).abs() < 1e-3, "{p}");
     }
 
@@ -280,7 +291,10 @@ mod tests {
             world.step(&[Vector2::new(1.0, 0.0), Vector2::new(-1.0, 0.0)]);
         }
         let (a, b) = (world.robot(0).position, world.robot(1).position);
-        assert!((a - b).norm() >= 1.0 - 0.02, "discs may not overlap: {a} {b}");
+        assert!(
+            (a - b).norm() >= 1.0 - 0.02,
+            "discs may not overlap: {a} {b}"
+        );
     }
 
     #[test]

@@ -1,0 +1,105 @@
+//! Actuator models: the covering action `α_i(r)` of a robot on a point at distance `r`.
+
+use serde::{Deserialize, Serialize};
+
+/// A robot's covering action as a function of the distance `r = ||x − p_i||`.
+///
+/// Section II restricts actuators to a positive action inside the actuator domain `Ω_i` and
+/// none outside; `range()` is the radius `R` of that (disc-shaped) domain.
+pub trait Actuator {
+    /// Radius `R` of the actuator domain `Ω_i`: `α(r) = 0` for `r > R`.
+    fn range(&self) -> f64;
+    /// The covering action `α(r)`, integrated over time in eq. (1).
+    fn action(&self, r: f64) -> f64;
+    /// Its derivative `∂α/∂r`, used by the local law (6).
+    fn action_slope(&self, r: f64) -> f64;
+}
+
+/// The actuator model of Section IV, eq. (25): full action `α_M` up to `r_m R`, then a cubic
+/// fall to zero at `R`:
+///
+/// `α(r̂) = α_M` for `r̂ < r_m`,
+/// `α_M (1 + 2s³ − 3s²)` with `s = (r̂ − r_m)/(1 − r_m)` for `r_m ≤ r̂ ≤ 1`,
+/// `0` for `r̂ > 1`, where `r̂ = r / R`.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PolynomialActuator {
+    /// `α_M`, the maximum action (paper: 5).
+    pub max_action: f64,
+    /// `r_m`, the fraction of the range where the action is maximum (paper: 0.5).
+    pub full_action_fraction: f64,
+    /// `R`, the total actuator range (paper: 10).
+    pub range: f64,
+}
+
+impl Actuator for PolynomialActuator {
+    fn range(&self) -> f64 {
+        self.range
+    }
+
+    fn action(&self, r: f64) -> f64 {
+        let r_hat = r / self.range;
+        let r_m = self.full_action_fraction;
+        if r_hat < r_m {
+            self.max_action
+        } else if r_hat <= 1.0 {
+            let s = (r_hat - r_m) / (1.0 - r_m);
+            self.max_action * (1.0 + 2.0 * s * s * s - 3.0 * s * s)
+        } else {
+            0.0
+        }
+    }
+
+    fn action_slope(&self, r: f64) -> f64 {
+        let r_hat = r / self.range;
+        let r_m = self.full_action_fraction;
+        if r_hat < r_m || r_hat > 1.0 {
+            0.0
+        } else {
+            // d/dr of α_M(1 + 2s³ − 3s²), with ds/dr = 1 / ((1 − r_m) R).
+            let s = (r_hat - r_m) / (1.0 - r_m);
+            self.max_action * (6.0 * s * s - 6.0 * s) / ((1.0 - r_m) * self.range)
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const PAPER: PolynomialActuator = PolynomialActuator {
+        max_action: 5.0,
+        full_action_fraction: 0.5,
+        range: 10.0,
+    };
+
+    #[test]
+    fn action_follows_eq_25() {
+        assert_eq!(PAPER.action(0.0), 5.0);
+        assert_eq!(PAPER.action(4.99), 5.0);
+        assert!(
+            (PAPER.action(5.0) - 5.0).abs() < 1e-12,
+            "continuous at r_m R"
+        );
+        assert!(
+            (PAPER.action(7.5) - 2.5).abs() < 1e-12,
+            "half way down the cubic"
+        );
+        assert!(PAPER.action(10.0).abs() < 1e-12, "zero at R");
+        assert_eq!(PAPER.action(10.01), 0.0);
+    }
+
+    #[test]
+    fn slope_is_the_derivative_and_never_positive() {
+        for k in 0..=120 {
+            let r = k as f64 * 0.1;
+            let h = 1e-6;
+            let numeric = (PAPER.action(r + h) - PAPER.action(r - h)) / (2.0 * h);
+            if (r - 5.0).abs() > 1e-3 && (r - 10.0).abs() > 1e-3 {
+                assert!((PAPER.action_slope(r) - numeric).abs() < 1e-5, "r = {r}");
+            }
+            assert!(PAPER.action_slope(r) <= 0.0);
+        }
+        assert!((PAPER.action_slope(7.5) - (-1.5)).abs() < 1e-12);
+    }
+}

@@ -1,0 +1,228 @@
+//! One robot's decision making: its memory of maps, its objective selector and its control
+//! law, and the meeting rule by which it shares maps with peers. The same code runs in the
+//! in-process simulator and in an agent process.
+
+use nalgebra::Vector2;
+use serde::{Deserialize, Serialize};
+
+use crate::actuator::{Actuator, PolynomialActuator};
+use crate::controller::{Action, ControlGains, control, local_terms};
+use crate::coverage_map::CoverageMap;
+use crate::domain::Domain;
+use crate::grid::CellRect;
+use crate::hierarchy::CellId;
+use crate::map_memory::{LackSource, MapMemory};
+use crate::objective::{ConflictExclusion, Objective, ObjectiveSelector, StrategyKind, yields_to};
+
+/// The actuator models a scenario can name; each implements [`Actuator`].
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "model", rename_all = "snake_case")]
+pub enum ActuatorModel {
+    /// Eq. (25).
+    Polynomial(PolynomialActuator),
+}
+
+impl Actuator for ActuatorModel {
+    fn range(&self) -> f64 {
+        match self {
+            ActuatorModel::Polynomial(a) => a.range(),
+        }
+    }
+    fn action(&self, r: f64) -> f64 {
+        match self {
+            ActuatorModel::Polynomial(a) => a.action(r),
+        }
+    }
+    fn action_slope(&self, r: f64) -> f64 {
+        match self {
+            ActuatorModel::Polynomial(a) => a.action_slope(r),
+        }
+    }
+}
+
+/// When two robots within the communication radius count as meeting.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum Meeting {
+    /// At every tick they are within `r_c` of each other: they share maps and apply the
+    /// conflict rule each tick.
+    #[default]
+    WhileInRange,
+    /// Only at the tick they come within `r_c` (after having been apart).
+    OnEntry,
+}
+
+/// Everything that fixes how one robot behaves.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct AgentParams {
+    pub actuator: ActuatorModel,
+    pub gains: ControlGains,
+    pub strategy: StrategyKind,
+    pub exclusion: ConflictExclusion,
+    /// `r_max` of (22).
+    pub r_max: f64,
+    pub lack_source: LackSource,
+    /// `r_c`, the communication radius.
+    pub comm_radius: f64,
+    pub meeting: Meeting,
+}
+
+/// What a robot learns of a peer at a tick: where it is, which cell it is heading for, and
+/// its whole collection of maps (as of that tick).
+#[derive(Clone, Copy, Debug)]
+pub struct PeerState<'a> {
+    pub id: usize,
+    pub position: Vector2<f64>,
+    pub objective_cell: Option<CellId>,
+    pub maps: &'a [CoverageMap],
+}
+
+/// What happened when a robot met its peers at one tick.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct MeetingReport {
+    /// Peers met.
+    pub met: usize,
+    /// Maps replaced by newer copies.
+    pub maps_updated: usize,
+    /// Whether the robot yielded its objective cell (conflict rule).
+    pub yielded: bool,
+}
+
+/// One robot: memory, objective selector, control law and position.
+#[derive(Clone, Debug)]
+pub struct Agent {
+    id: usize,
+    params: AgentParams,
+    memory: MapMemory,
+    selector: ObjectiveSelector,
+    position: Vector2<f64>,
+    objective: Option<Objective>,
+    in_range: Vec<bool>,
+}
+
+impl Agent {
+    /// Robot `id` of a team of `team`, at `start`, knowing nothing yet.
+    pub fn new(
+        domain: &Domain,
+        team: usize,
+        id: usize,
+        start: Vector2<f64>,
+        params: AgentParams,
+    ) -> Agent {
+        Agent {
+            id,
+            memory: MapMemory::new(domain, team, id, params.lack_source),
+            selector: ObjectiveSelector::new(params.strategy, params.exclusion, params.r_max),
+            params,
+            position: start,
+            objective: None,
+            in_range: vec![false; team],
+        }
+    }
+
+    pub fn id(&self) -> usize {
+        self.id
+    }
+    pub fn position(&self) -> Vector2<f64> {
+        self.position
+    }
+    pub fn params(&self) -> &AgentParams {
+        &self.params
+    }
+    pub fn memory(&self) -> &MapMemory {
+        &self.memory
+    }
+    pub fn memory_mut(&mut self) -> &mut MapMemory {
+        &mut self.memory
+    }
+    pub fn selector(&self) -> &ObjectiveSelector {
+        &self.selector
+    }
+    /// The objective chosen at the last [`Agent::act`].
+    pub fn objective(&self) -> Option<Objective> {
+        self.objective
+    }
+
+    /// What this robot tells the peers it meets.
+    pub fn peer_state(&self) -> PeerState<'_> {
+        PeerState {
+            id: self.id,
+            position: self.position,
+            objective_cell: self.selector.current_cell(),
+            maps: self.memory.maps(),
+        }
+    }
+
+    /// The meeting rule. `peers` are every other robot's states of this tick (the robot
+    /// itself is skipped); those within `r_c` are met, according to [`Meeting`]. Of each
+    /// robot's map the newest copy is kept (Section II), and if a met peer heads for the
+    /// same last-level cell and is nearer to it, this robot yields the cell and selects
+    /// again from level 1 (Section IV).
+    ///
+    /// Only the states passed in are read, so the outcome depends on the tick's states
+    /// alone, not on the order in which robots meet.
+    pub fn meet(&mut self, domain: &Domain, peers: &[PeerState<'_>]) -> MeetingReport {
+        let mut report = MeetingReport::default();
+        let mine = self.selector.current_cell();
+        let r_c2 = self.params.comm_radius * self.params.comm_radius;
+        let team = self.in_range.len();
+        for peer in peers.iter().filter(|p| p.id != self.id && p.id < team) {
+            let within = (peer.position - self.position).norm_squared() <= r_c2;
+            let entered = within && !self.in_range[peer.id];
+            self.in_range[peer.id] = within;
+            let meets = match self.params.meeting {
+                Meeting::WhileInRange => within,
+                Meeting::OnEntry => entered,
+            };
+            if !meets {
+                continue;
+            }
+            report.met += 1;
+            report.maps_updated += self.memory.merge(domain, peer.maps);
+            if let Some(cell) = mine {
+                if peer.objective_cell == Some(cell)
+                    && yields_to(
+                        (self.id, self.position),
+                        (peer.id, peer.position),
+                        domain.hierarchy().centre(cell),
+                    )
+                {
+                    report.yielded = true;
+                }
+            }
+        }
+        if report.yielded {
+            self.selector.yield_cell();
+        }
+        report
+    }
+
+    /// Chooses the objective and computes the action of this tick, eqs. (5)-(11), (22).
+    pub fn act(&mut self, domain: &Domain) -> Action {
+        self.objective = self.selector.objective(domain, &self.memory, self.position);
+        let terms = local_terms(domain, &self.memory, &self.params.actuator, self.position);
+        control(
+            &self.params.gains,
+            &terms,
+            self.position,
+            self.objective.map(|o| o.point),
+            self.params.actuator.range(),
+        )
+    }
+
+    /// The robot moved to `to` during the tick: integrate its own coverage (1) along the
+    /// way and label its map `label`. Returns the cells that may have changed.
+    pub fn advance(
+        &mut self,
+        domain: &Domain,
+        to: Vector2<f64>,
+        dt: f64,
+        samples: u32,
+        label: u64,
+    ) -> CellRect {
+        let from = self.position;
+        self.position = to;
+        self.memory
+            .integrate_own(domain, &self.params.actuator, from, to, dt, samples, label)
+    }
+}

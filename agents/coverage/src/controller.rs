@@ -1,0 +1,266 @@
+//! The control law of Section II: local gradient law (6), global law (7), weights (8)(9),
+//! global gain (23), combination (10) and speed law (11).
+
+use nalgebra::Vector2;
+
+use crate::actuator::Actuator;
+use crate::domain::Domain;
+use crate::map_memory::MapMemory;
+
+/// The gains of one robot's control law.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ControlGains {
+    /// `β` of (8)(9): above 1 it emphasises the global strategy, below 1 the local one.
+    pub beta: f64,
+    /// `k_i` of (11): the robot's maximum speed.
+    pub max_speed: f64,
+}
+
+/// What the robot measures over its actuator domain `Ω_i`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LocalTerms {
+    /// `e_{Ω_i}(t)` of eq. (5).
+    pub error: f64,
+    /// `u_i^L(t)` of eq. (6) (in cell-area units: only its direction is used).
+    pub gradient: Vector2<f64>,
+    /// `∫_{Ω_i} |P Φ ∂α/∂r| ||p_i − x|| dx`, the magnitude `u_i^L` would have if every
+    /// contribution pointed the same way; a gradient far below it is a symmetric
+    /// neighbourhood, whose direction is taken as `0` (Section II).
+    pub scale: f64,
+}
+
+/// The action of one robot for one tick, with its components as plotted in Fig. 4.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Action {
+    /// `u_i(t)` of eq. (11).
+    pub velocity: Vector2<f64>,
+    /// Its local component `û_i^L W_i^L (1 − e_{Ω_i}) k_i`.
+    pub local: Vector2<f64>,
+    /// Its global component `û_i^G k_i^G W_i^G (1 − e_{Ω_i}) k_i`.
+    pub global: Vector2<f64>,
+    /// `e_{Ω_i}(t)` of eq. (5).
+    pub local_error: f64,
+}
+
+/// Relative size under which the local gradient counts as null.
+const NULL_GRADIENT: f64 = 1e-9;
+
+/// Measures `e_{Ω_i}` (5) and `u_i^L` (6) for a robot at `p`:
+///
+/// `e_{Ω_i} = ∫_{Ω_i} P(Υ_i) Φ dx / ∫_{Ω_i} Φ dx`,
+/// `u_i^L = ∫_{Ω_i} P(Υ_i) Φ (∂α/∂r) (p_i − x) dx`.
+///
+/// Sign: `∂α/∂r ≤ 0` for every actuator that fades with distance, so `(∂α/∂r)(p_i − x)`
+/// points from the robot towards `x`; (6) as printed therefore already points towards the
+/// less-covered points, and it is used with the paper's sign.
+pub fn local_terms(
+    domain: &Domain,
+    memory: &MapMemory,
+    actuator: &dyn Actuator,
+    p: Vector2<f64>,
+) -> LocalTerms {
+    let (mut num, mut den, mut scale) = (0.0, 0.0, 0.0);
+    let mut gradient = Vector2::zeros();
+    for (i, x) in domain.grid().disc(p, actuator.range()) {
+        let wp = domain.weighted_penalty(i, memory.coverage(i));
+        num += wp;
+        den += domain.priority(i);
+        if wp > 0.0 {
+            let offset = p - x;
+            let r = offset.norm();
+            let slope = actuator.action_slope(r);
+            gradient += offset * (wp * slope);
+            scale += (wp * slope).abs() * r;
+        }
+    }
+    LocalTerms {
+        error: if den > 0.0 { num / den } else { 0.0 },
+        gradient,
+        scale,
+    }
+}
+
+/// The weights of eqs. (8) and (9): `W^L = e_{Ω_i}^β`, `W^G = 1 − e_{Ω_i}^β`.
+pub fn weights(local_error: f64, beta: f64) -> (f64, f64) {
+    let w = local_error.clamp(0.0, 1.0).powf(beta);
+    (w, 1.0 - w)
+}
+
+/// The global gain of eq. (23): `k_i^G(d) = tanh(2d / R)`; 0 at the objective, increasing.
+pub fn global_gain(distance: f64, range: f64) -> f64 {
+    (2.0 * distance / range).tanh()
+}
+
+/// The global law (7) with `f(v) = −v`: the direction `û_i^G` from `p` towards the
+/// objective, and the distance `d_i^obj` to it (zero vector and 0 without an objective).
+pub fn global_direction(p: Vector2<f64>, objective: Option<Vector2<f64>>) -> (Vector2<f64>, f64) {
+    match objective {
+        Some(o) => {
+            let v = o - p;
+            let d = v.norm();
+            if d > 0.0 {
+                (v / d, d)
+            } else {
+                (Vector2::zeros(), 0.0)
+            }
+        }
+        None => (Vector2::zeros(), 0.0),
+    }
+}
+
+/// The direction `û_i^L` extracted from `u_i^L` (Section II): the unit vector, or `0` when
+/// the gradient is null (a symmetric neighbourhood).
+pub fn local_direction(terms: &LocalTerms) -> Vector2<f64> {
+    let n = terms.gradient.norm();
+    if n > NULL_GRADIENT * terms.scale && n > 0.0 {
+        terms.gradient / n
+    } else {
+        Vector2::zeros()
+    }
+}
+
+/// The control law: (10) `û_i = W^L û^L + k^G(d) W^G û^G`, then (11)
+/// `u_i = k_i (1 − e_{Ω_i}) û_i`.
+pub fn control(
+    gains: &ControlGains,
+    terms: &LocalTerms,
+    p: Vector2<f64>,
+    objective: Option<Vector2<f64>>,
+    range: f64,
+) -> Action {
+    let e = terms.error.clamp(0.0, 1.0);
+    let (w_local, w_global) = weights(e, gains.beta);
+    let (u_global, distance) = global_direction(p, objective);
+    let k_global = global_gain(distance, range);
+    let speed = gains.max_speed * (1.0 - e);
+    let local = local_direction(terms) * (w_local * speed);
+    let global = u_global * (k_global * w_global * speed);
+    Action {
+        velocity: local + global,
+        local,
+        global,
+        local_error: e,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::actuator::PolynomialActuator;
+    use crate::grid::Grid;
+    use crate::map_memory::LackSource;
+
+    const ACT: PolynomialActuator = PolynomialActuator {
+        max_action: 5.0,
+        full_action_fraction: 0.5,
+        range: 10.0,
+    };
+    const GAINS: ControlGains = ControlGains {
+        beta: 0.5,
+        max_speed: 1.0,
+    };
+
+    fn domain() -> Domain {
+        Domain::new(
+            Grid::new(Vector2::new(100.0, 100.0), 1.0),
+            3,
+            |_| 100.0,
+            |_| 1.0,
+            0.0,
+        )
+    }
+
+    #[test]
+    fn weights_and_gain_follow_eqs_8_9_23() {
+        let (wl, wg) = weights(0.25, 0.5);
+        assert!((wl - 0.5).abs() < 1e-15 && (wg - 0.5).abs() < 1e-15);
+        assert_eq!(weights(1.0, 0.1), (1.0, 0.0));
+        assert_eq!(weights(0.0, 2.0), (0.0, 1.0));
+        assert_eq!(global_gain(0.0, 10.0), 0.0);
+        assert!((global_gain(5.0, 10.0) - 1f64.tanh()).abs() < 1e-15);
+        assert!(global_gain(6.0, 10.0) > global_gain(5.0, 10.0));
+    }
+
+    #[test]
+    fn an_untouched_neighbourhood_gives_error_one_and_no_motion() {
+        let d = domain();
+        let m = MapMemory::new(&d, 1, 0, LackSource::Memory);
+        let p = Vector2::new(50.0, 50.0);
+        let terms = local_terms(&d, &m, &ACT, p);
+        assert_eq!(terms.error, 1.0);
+        let a = control(&GAINS, &terms, p, Some(Vector2::new(80.0, 50.0)), 10.0);
+        assert_eq!(a.velocity, Vector2::zeros(), "(11): speed k_i (1 - e) = 0");
+    }
+
+    #[test]
+    fn the_local_law_points_towards_less_covered_points() {
+        let d = domain();
+        let mut m = MapMemory::new(&d, 1, 0, LackSource::Memory);
+        // Cover the left part of the neighbourhood: the gradient must point right (+x).
+        for k in 0..10 {
+            m.integrate_own(
+                &d,
+                &ACT,
+                Vector2::new(40.0, 50.0),
+                Vector2::new(40.0, 50.0),
+                1.0,
+                1,
+                k + 1,
+            );
+        }
+        let p = Vector2::new(47.0, 50.0);
+        let terms = local_terms(&d, &m, &ACT, p);
+        assert!(terms.error < 1.0 && terms.error > 0.0);
+        let u = local_direction(&terms);
+        assert!(u.x > 0.99, "towards the uncovered side: {u:?}");
+        let a = control(&GAINS, &terms, p, None, 10.0);
+        let (wl, _) = weights(terms.error, GAINS.beta);
+        assert!(
+            (a.velocity.norm() - wl * (1.0 - terms.error)).abs() < 1e-12,
+            "(10)(11)"
+        );
+        assert_eq!(a.global, Vector2::zeros());
+    }
+
+    #[test]
+    fn in_a_symmetric_neighbourhood_the_global_law_governs() {
+        let d = domain();
+        let mut m = MapMemory::new(&d, 1, 0, LackSource::Memory);
+        let p = Vector2::new(50.5, 50.5);
+        // Uniform 40% coverage of everything (a symmetric neighbourhood).
+        for k in 0..8 {
+            m.integrate_own(&d, &ACT, p, p, 1.0, 1, k + 1);
+        }
+        let terms = local_terms(&d, &m, &ACT, p);
+        assert_eq!(
+            local_direction(&terms),
+            Vector2::zeros(),
+            "null by symmetry"
+        );
+        let obj = Vector2::new(50.5, 80.5);
+        let a = control(&GAINS, &terms, p, Some(obj), 10.0);
+        let (_, wg) = weights(terms.error, 0.5);
+        let expected = (1.0 - terms.error) * wg * global_gain(30.0, 10.0);
+        assert!((a.velocity - Vector2::new(0.0, expected)).norm() < 1e-12);
+        assert_eq!(a.local, Vector2::zeros());
+    }
+
+    #[test]
+    fn speed_never_exceeds_k_i() {
+        let d = domain();
+        let mut m = MapMemory::new(&d, 1, 0, LackSource::Memory);
+        let mut p = Vector2::new(30.0, 30.0);
+        for k in 0..300 {
+            let terms = local_terms(&d, &m, &ACT, p);
+            let a = control(&GAINS, &terms, p, Some(Vector2::new(70.0, 70.0)), 10.0);
+            assert!(a.velocity.norm() <= GAINS.max_speed + 1e-12);
+            let q = p + a.velocity;
+            m.integrate_own(&d, &ACT, p, q, 1.0, 1, k + 1);
+            p = q;
+        }
+        assert!(
+            (p - Vector2::new(30.0, 30.0)).norm() > 5.0,
+            "the robot got going"
+        );
+    }
+}

@@ -1,0 +1,250 @@
+//! One robot's coverage map `Λ_i(t, x)`, eq. (1), stored tile by tile with versions.
+
+use std::sync::Arc;
+
+use nalgebra::Vector2;
+
+use crate::actuator::Actuator;
+use crate::grid::{CellRect, Grid, TILE, TILE_CELLS};
+
+/// The values of one tile of a map.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Tile(pub [f32; TILE_CELLS]);
+
+/// The coverage `Λ_i(t, x)` developed by one robot, eq. (1), at every cell of the grid,
+/// with the time label `t_i` of Section II (the tick at which its owner last updated it).
+///
+/// Every tile carries the label at which it last changed. Two copies of robot `i`'s map
+/// are snapshots of the same history (only the owner writes, everyone else copies), so a
+/// copy labelled `t` differs from a newer one only in the tiles whose version exceeds `t`:
+/// bringing a copy up to date moves just those tiles. Tiles are shared (`Arc`) between
+/// copies in one process and cloned only when the owner writes one that others hold.
+#[derive(Clone, Debug, PartialEq)]
+pub struct CoverageMap {
+    label: u64,
+    versions: Vec<u64>,
+    tiles: Vec<Arc<Tile>>,
+}
+
+impl CoverageMap {
+    /// `Λ_i(0, x) = 0` everywhere, label 0 (Section II: at the start nothing is serviced).
+    pub fn new(grid: &Grid) -> CoverageMap {
+        let zero = Arc::new(Tile([0.0; TILE_CELLS]));
+        CoverageMap {
+            label: 0,
+            versions: vec![0; grid.tile_count()],
+            tiles: vec![zero; grid.tile_count()],
+        }
+    }
+
+    /// The time label `t_i`: the tick of the owner's last update.
+    pub fn label(&self) -> u64 {
+        self.label
+    }
+
+    /// Coverage at storage index `index` (see [`Grid::index`]).
+    #[inline]
+    pub fn value(&self, index: usize) -> f32 {
+        self.tiles[index / TILE_CELLS].0[index % TILE_CELLS]
+    }
+
+    /// The label at which tile `t` last changed.
+    pub fn tile_version(&self, t: usize) -> u64 {
+        self.versions[t]
+    }
+
+    /// The values of tile `t`.
+    pub fn tile(&self, t: usize) -> &[f32; TILE_CELLS] {
+        &self.tiles[t].0
+    }
+
+    /// The tiles that changed after label `since`.
+    pub fn tiles_changed_since(&self, since: u64) -> impl Iterator<Item = usize> + '_ {
+        (0..self.versions.len()).filter(move |&t| self.versions[t] > since)
+    }
+
+    /// Integrates eq. (1) over one tick: the robot moved from `from` to `to` during `dt`,
+    /// and every cell receives `∫ α(||x − p(t)||) dt`, evaluated with the midpoint rule on
+    /// `samples` equal sub-intervals of the (straight) segment. The map takes the label
+    /// `label`. Returns the rectangle of cells that may have changed.
+    #[allow(clippy::too_many_arguments)]
+    pub fn integrate_step(
+        &mut self,
+        grid: &Grid,
+        actuator: &dyn Actuator,
+        from: Vector2<f64>,
+        to: Vector2<f64>,
+        dt: f64,
+        samples: u32,
+        label: u64,
+    ) -> CellRect {
+        let range = actuator.range();
+        let rect = grid.rect_around_segment(from, to, range);
+        let samples = samples.max(1);
+        let points: Vec<Vector2<f64>> = (0..samples)
+            .map(|s| from + (to - from) * ((s as f64 + 0.5) / samples as f64))
+            .collect();
+        let weight = dt / samples as f64;
+        let r2 = range * range;
+        for t in grid.tiles_of(&rect) {
+            let tr = grid.tile_rect(t);
+            let clip = CellRect {
+                x0: tr.x0.max(rect.x0),
+                x1: tr.x1.min(rect.x1),
+                y0: tr.y0.max(rect.y0),
+                y1: tr.y1.min(rect.y1),
+            };
+            let tile = &mut Arc::make_mut(&mut self.tiles[t]).0;
+            for (ix, iy) in clip.cells() {
+                let c = grid.centre(ix, iy);
+                let mut action = 0.0;
+                for p in &points {
+                    let d2 = (c - p).norm_squared();
+                    if d2 <= r2 {
+                        action += actuator.action(d2.sqrt());
+                    }
+                }
+                if action > 0.0 {
+                    let cell = &mut tile[(iy % TILE) * TILE + ix % TILE];
+                    *cell = (*cell as f64 + action * weight) as f32;
+                }
+            }
+            self.versions[t] = label;
+        }
+        self.label = label;
+        rect
+    }
+
+    /// Brings this copy up to the newer copy `newer` of the same robot's map: takes the
+    /// tiles that changed after this copy's label, and the newer label. Returns the tiles
+    /// taken (nothing if `newer` is not newer).
+    pub fn update_from(&mut self, newer: &CoverageMap) -> Vec<usize> {
+        if newer.label <= self.label {
+            return Vec::new();
+        }
+        let changed: Vec<usize> = newer.tiles_changed_since(self.label).collect();
+        for &t in &changed {
+            self.tiles[t] = Arc::clone(&newer.tiles[t]);
+            self.versions[t] = newer.versions[t];
+        }
+        self.label = newer.label;
+        changed
+    }
+
+    /// Writes tile `t` as received from a newer copy (e.g. read from shared memory).
+    pub fn write_tile(&mut self, t: usize, version: u64, values: &[f32; TILE_CELLS]) {
+        self.tiles[t] = Arc::new(Tile(*values));
+        self.versions[t] = version;
+    }
+
+    /// Sets the label after the tiles of a newer copy have been written.
+    pub fn set_label(&mut self, label: u64) {
+        self.label = label;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::actuator::PolynomialActuator;
+
+    const ACT: PolynomialActuator = PolynomialActuator {
+        max_action: 5.0,
+        full_action_fraction: 0.5,
+        range: 10.0,
+    };
+
+    fn grid() -> Grid {
+        Grid::new(Vector2::new(100.0, 100.0), 1.0)
+    }
+
+    #[test]
+    fn a_resting_robot_integrates_its_action_over_time() {
+        let g = grid();
+        let mut m = CoverageMap::new(&g);
+        let p = Vector2::new(50.0, 50.0);
+        for k in 1..=10 {
+            m.integrate_step(&g, &ACT, p, p, 0.1, 1, k);
+        }
+        // Cell (50, 50) has its centre at (50.5, 50.5): inside r_m R, full action 5 for 1 s.
+        assert!((m.value(g.index(50, 50)) - 5.0).abs() < 1e-5);
+        // A cell at distance 7.5 gets α = 2.5 per unit time.
+        let i = g.index(57, 49); // centre (57.5, 49.5): r = sqrt(7.5² + 0.5²)
+        let r = (7.5f64 * 7.5 + 0.25).sqrt();
+        assert!((m.value(i) as f64 - ACT.action(r)).abs() < 1e-4);
+        assert_eq!(
+            m.value(g.index(61, 50)),
+            0.0,
+            "outside the range nothing changes"
+        );
+        assert_eq!(m.label(), 10);
+    }
+
+    #[test]
+    fn a_moving_robot_integrates_along_its_path() {
+        let g = grid();
+        let (a, b) = (Vector2::new(20.0, 20.5), Vector2::new(21.0, 20.5));
+        let mut coarse = CoverageMap::new(&g);
+        coarse.integrate_step(&g, &ACT, a, b, 1.0, 1, 1);
+        let mut fine = CoverageMap::new(&g);
+        fine.integrate_step(&g, &ACT, a, b, 1.0, 64, 1);
+        // At the edge of the footprint the integral depends on the path, the midpoint
+        // value is close to it.
+        let i = g.index(29, 20); // centre (29.5, 20.5): r from 9.5 down to 8.5
+        let exact: f64 = (0..10_000)
+            .map(|k| ACT.action(9.5 - (k as f64 + 0.5) / 10_000.0) / 10_000.0)
+            .sum();
+        assert!((fine.value(i) as f64 - exact).abs() < 1e-4);
+        // One midpoint over a whole unit of path at the cubic edge: within 10%.
+        assert!(
+            (coarse.value(i) as f64 - exact).abs() < 0.1 * exact,
+            "{} vs {exact}",
+            coarse.value(i)
+        );
+    }
+
+    #[test]
+    fn updating_a_copy_moves_only_newer_tiles_and_gives_the_same_map() {
+        let g = grid();
+        let mut owner = CoverageMap::new(&g);
+        let mut copy = CoverageMap::new(&g);
+        let mut p = Vector2::new(5.0, 5.0);
+        for k in 1..=40 {
+            let q = p + Vector2::new(1.0, 0.7);
+            owner.integrate_step(&g, &ACT, p, q, 1.0, 2, k);
+            p = q;
+            if k == 20 {
+                assert!(!copy.update_from(&owner).is_empty());
+                assert_eq!(copy, owner);
+            }
+        }
+        let moved = copy.update_from(&owner);
+        assert_eq!(
+            copy, owner,
+            "a copy brought up to date equals the owner's map"
+        );
+        assert!(moved.len() < g.tile_count(), "only the changed tiles moved");
+        assert!(
+            copy.update_from(&owner).is_empty(),
+            "an equal label moves nothing"
+        );
+        // The moved tiles are exactly those that changed after label 20.
+        assert!(moved.iter().all(|&t| owner.tile_version(t) > 20));
+    }
+
+    #[test]
+    fn writing_shares_nothing_with_copies() {
+        let g = grid();
+        let mut owner = CoverageMap::new(&g);
+        let p = Vector2::new(50.0, 50.0);
+        owner.integrate_step(&g, &ACT, p, p, 1.0, 1, 1);
+        let mut copy = CoverageMap::new(&g);
+        copy.update_from(&owner);
+        owner.integrate_step(&g, &ACT, p, p, 1.0, 1, 2);
+        assert!(
+            (copy.value(g.index(50, 50)) - 5.0).abs() < 1e-6,
+            "copy keeps label 1"
+        );
+        assert!((owner.value(g.index(50, 50)) - 10.0).abs() < 1e-6);
+    }
+}

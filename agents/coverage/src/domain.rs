@@ -1,0 +1,93 @@
+//! The domain to cover: grid, target coverage `Λ*(x)`, priority `Φ(x)` and hierarchy.
+
+use nalgebra::Vector2;
+
+use crate::grid::Grid;
+use crate::hierarchy::HierarchicalGrid;
+use crate::penalty::{coverage_lack, penalty};
+
+/// Everything about `D_x` that every robot shares and nobody changes: the grid, the target
+/// map `Λ*(x) > 0`, the priority map `Φ(x) ∈ (0, 1]` (Section II), the hierarchical grid of
+/// Section III and the rule for when a point counts as covered.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Domain {
+    grid: Grid,
+    hierarchy: HierarchicalGrid,
+    target: Vec<f64>,
+    priority: Vec<f64>,
+    covered_lack: f64,
+}
+
+impl Domain {
+    /// Builds the domain; `target(x)` and `priority(x)` are sampled at cell centres.
+    /// A point counts as covered once its lack `Υ` is at most `covered_lack` (0: the
+    /// target is reached exactly, `Λ ≥ Λ*`).
+    pub fn new(
+        grid: Grid,
+        levels: u8,
+        target: impl Fn(Vector2<f64>) -> f64,
+        priority: impl Fn(Vector2<f64>) -> f64,
+        covered_lack: f64,
+    ) -> Domain {
+        let mut t = vec![1.0; grid.storage_len()];
+        let mut p = vec![0.0; grid.storage_len()];
+        for (ix, iy) in grid.all().cells() {
+            let c = grid.centre(ix, iy);
+            t[grid.index(ix, iy)] = target(c);
+            p[grid.index(ix, iy)] = priority(c);
+        }
+        Domain {
+            hierarchy: HierarchicalGrid::new(&grid, levels),
+            grid,
+            target: t,
+            priority: p,
+            covered_lack,
+        }
+    }
+
+    pub fn grid(&self) -> &Grid {
+        &self.grid
+    }
+    pub fn hierarchy(&self) -> &HierarchicalGrid {
+        &self.hierarchy
+    }
+
+    /// `Λ*(x)` at storage index `index`.
+    #[inline]
+    pub fn target(&self, index: usize) -> f64 {
+        self.target[index]
+    }
+
+    /// `Φ(x)` at storage index `index` (0 on padding slots).
+    #[inline]
+    pub fn priority(&self, index: usize) -> f64 {
+        self.priority[index]
+    }
+
+    /// The lack `Υ` (2)(3) of coverage `coverage` at `index`.
+    #[inline]
+    pub fn lack(&self, index: usize, coverage: f32) -> f64 {
+        coverage_lack(f64::from(coverage), self.target[index])
+    }
+
+    /// `P(Υ) Φ(x)`, the integrand of (4), (5) and (21), for coverage `coverage` at `index`.
+    #[inline]
+    pub fn weighted_penalty(&self, index: usize, coverage: f32) -> f64 {
+        penalty(self.lack(index, coverage)) * self.priority[index]
+    }
+
+    /// Whether coverage `coverage` at `index` counts as covered.
+    #[inline]
+    pub fn is_covered(&self, index: usize, coverage: f32) -> bool {
+        self.lack(index, coverage) <= self.covered_lack
+    }
+
+    /// `∫_{D_x} Φ(x) dx` in cell units, the denominator of (4).
+    pub fn total_priority(&self) -> f64 {
+        self.grid
+            .all()
+            .cells()
+            .map(|(ix, iy)| self.priority[self.grid.index(ix, iy)])
+            .sum()
+    }
+}

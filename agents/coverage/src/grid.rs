@@ -1,0 +1,262 @@
+//! The discretisation of the domain `D_x` into a grid of cells.
+
+use nalgebra::Vector2;
+
+/// Edge length of a square tile, in cells. Maps are stored tile by tile (see [`Grid::index`]),
+/// and a tile is the unit in which map versions are tracked and maps are exchanged.
+pub const TILE: usize = 16;
+/// Cells per tile.
+pub const TILE_CELLS: usize = TILE * TILE;
+
+/// The domain `D_x = [0, L_x] × [0, L_y]` cut into `nx × ny` equal cells; a cell stands for
+/// its centre point, and the integrals of the paper ((4), (5), (6), (21)) become sums over
+/// cells (the cell area cancels in every normalised error).
+///
+/// Per-cell arrays are laid out tile-major: the cells of one `TILE × TILE` tile are
+/// contiguous, so a tile is a slice. Tiles on the upper edges are padded; padding slots
+/// belong to no cell and are never visited by the iterators here.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Grid {
+    size: Vector2<f64>,
+    nx: usize,
+    ny: usize,
+    cell: Vector2<f64>,
+    tiles_x: usize,
+    tiles_y: usize,
+}
+
+/// A half-open rectangle of cell coordinates `[x0, x1) × [y0, y1)`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub struct CellRect {
+    pub x0: usize,
+    pub x1: usize,
+    pub y0: usize,
+    pub y1: usize,
+}
+
+impl CellRect {
+    pub fn is_empty(&self) -> bool {
+        self.x0 >= self.x1 || self.y0 >= self.y1
+    }
+
+    /// The smallest rectangle holding both.
+    pub fn union(&self, other: &CellRect) -> CellRect {
+        if self.is_empty() {
+            return *other;
+        }
+        if other.is_empty() {
+            return *self;
+        }
+        CellRect {
+            x0: self.x0.min(other.x0),
+            x1: self.x1.max(other.x1),
+            y0: self.y0.min(other.y0),
+            y1: self.y1.max(other.y1),
+        }
+    }
+
+    /// Every `(ix, iy)` in the rectangle, row by row.
+    pub fn cells(&self) -> impl Iterator<Item = (usize, usize)> + use<> {
+        let (x0, x1) = (self.x0, self.x1);
+        (self.y0..self.y1).flat_map(move |iy| (x0..x1).map(move |ix| (ix, iy)))
+    }
+}
+
+impl Grid {
+    /// A grid over `[0, size.x] × [0, size.y]` whose cells are at most `resolution` wide
+    /// (the cell count per axis is rounded up so that cells tile the domain exactly).
+    pub fn new(size: Vector2<f64>, resolution: f64) -> Grid {
+        let count = |l: f64| ((l / resolution) - 1e-9).ceil().max(1.0) as usize;
+        let (nx, ny) = (count(size.x), count(size.y));
+        Grid {
+            size,
+            nx,
+            ny,
+            cell: Vector2::new(size.x / nx as f64, size.y / ny as f64),
+            tiles_x: nx.div_ceil(TILE),
+            tiles_y: ny.div_ceil(TILE),
+        }
+    }
+
+    pub fn size(&self) -> Vector2<f64> {
+        self.size
+    }
+    pub fn nx(&self) -> usize {
+        self.nx
+    }
+    pub fn ny(&self) -> usize {
+        self.ny
+    }
+    /// Number of cells in the domain (padding excluded).
+    pub fn cell_count(&self) -> usize {
+        self.nx * self.ny
+    }
+    /// Length of per-cell arrays (padding included).
+    pub fn storage_len(&self) -> usize {
+        self.tile_count() * TILE_CELLS
+    }
+    pub fn tile_count(&self) -> usize {
+        self.tiles_x * self.tiles_y
+    }
+    /// Width and height of one cell.
+    pub fn cell_size(&self) -> Vector2<f64> {
+        self.cell
+    }
+
+    /// Storage index of cell `(ix, iy)` (tile-major).
+    #[inline]
+    pub fn index(&self, ix: usize, iy: usize) -> usize {
+        let tile = (iy / TILE) * self.tiles_x + ix / TILE;
+        tile * TILE_CELLS + (iy % TILE) * TILE + ix % TILE
+    }
+
+    /// The centre point of cell `(ix, iy)`.
+    #[inline]
+    pub fn centre(&self, ix: usize, iy: usize) -> Vector2<f64> {
+        Vector2::new(
+            (ix as f64 + 0.5) * self.cell.x,
+            (iy as f64 + 0.5) * self.cell.y,
+        )
+    }
+
+    /// The cells of tile `t`, as a rectangle of cell coordinates (clipped to the grid).
+    pub fn tile_rect(&self, t: usize) -> CellRect {
+        let (tx, ty) = (t % self.tiles_x, t / self.tiles_x);
+        CellRect {
+            x0: tx * TILE,
+            x1: ((tx + 1) * TILE).min(self.nx),
+            y0: ty * TILE,
+            y1: ((ty + 1) * TILE).min(self.ny),
+        }
+    }
+
+    /// The tiles that a rectangle of cells touches.
+    pub fn tiles_of(&self, rect: &CellRect) -> impl Iterator<Item = usize> + use<> {
+        let tiles_x = self.tiles_x;
+        let (tx0, tx1) = (rect.x0 / TILE, rect.x1.div_ceil(TILE));
+        let (ty0, ty1) = (rect.y0 / TILE, rect.y1.div_ceil(TILE));
+        let empty = rect.is_empty();
+        (ty0..ty1)
+            .flat_map(move |ty| (tx0..tx1).map(move |tx| ty * tiles_x + tx))
+            .filter(move |_| !empty)
+    }
+
+    /// All cells of the grid.
+    pub fn all(&self) -> CellRect {
+        CellRect {
+            x0: 0,
+            x1: self.nx,
+            y0: 0,
+            y1: self.ny,
+        }
+    }
+
+    /// The cells whose centres lie in the axis-aligned box `[lo, hi)`.
+    pub fn rect_between(&self, lo: Vector2<f64>, hi: Vector2<f64>) -> CellRect {
+        // Centre of cell i is (i + 0.5) w, so lo <= centre < hi <=> i in [ceil(lo/w - 0.5), ceil(hi/w - 0.5)).
+        let first = |v: f64, w: f64, n: usize| ((v / w - 0.5).ceil().max(0.0) as usize).min(n);
+        CellRect {
+            x0: first(lo.x, self.cell.x, self.nx),
+            x1: first(hi.x, self.cell.x, self.nx),
+            y0: first(lo.y, self.cell.y, self.ny),
+            y1: first(hi.y, self.cell.y, self.ny),
+        }
+    }
+
+    /// A rectangle that holds every cell whose centre is within `radius` of the segment
+    /// `a → b` (its bounding box grown by `radius`).
+    pub fn rect_around_segment(&self, a: Vector2<f64>, b: Vector2<f64>, radius: f64) -> CellRect {
+        let lo = a.inf(&b).add_scalar(-radius);
+        let hi = b.sup(&a).add_scalar(radius);
+        // `rect_between` is half-open; nudge the upper bound so a centre exactly on it counts.
+        self.rect_between(lo, hi.add_scalar(1e-9))
+    }
+
+    /// Cells whose centre is within `radius` of `p` (`||x - p|| <= radius`): `(index, centre)`.
+    pub fn disc(
+        &self,
+        p: Vector2<f64>,
+        radius: f64,
+    ) -> impl Iterator<Item = (usize, Vector2<f64>)> + '_ {
+        let r2 = radius * radius;
+        self.rect_around_segment(p, p, radius)
+            .cells()
+            .filter_map(move |(ix, iy)| {
+                let c = self.centre(ix, iy);
+                ((c - p).norm_squared() <= r2).then(|| (self.index(ix, iy), c))
+            })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn indices_are_a_bijection_onto_storage_without_padding() {
+        let g = Grid::new(Vector2::new(40.0, 23.0), 1.0);
+        assert_eq!((g.nx(), g.ny()), (40, 23));
+        let mut seen = vec![false; g.storage_len()];
+        for (ix, iy) in g.all().cells() {
+            let i = g.index(ix, iy);
+            assert!(!seen[i]);
+            seen[i] = true;
+        }
+        assert_eq!(seen.iter().filter(|s| **s).count(), g.cell_count());
+        let from_tiles: usize = (0..g.tile_count())
+            .map(|t| {
+                let r = g.tile_rect(t);
+                r.cells()
+                    .filter(|(ix, iy)| g.index(*ix, *iy) / TILE_CELLS == t)
+                    .count()
+            })
+            .sum();
+        assert_eq!(
+            from_tiles,
+            g.cell_count(),
+            "every tile's cells map into that tile"
+        );
+    }
+
+    #[test]
+    fn cells_tile_the_domain_exactly() {
+        let g = Grid::new(Vector2::new(10.0, 5.0), 0.3);
+        assert_eq!((g.nx(), g.ny()), (34, 17));
+        assert!((g.cell_size().x * 34.0 - 10.0).abs() < 1e-12);
+        assert!((g.centre(33, 16).y - (5.0 - g.cell_size().y / 2.0)).abs() < 1e-12);
+    }
+
+    #[test]
+    fn disc_holds_exactly_the_cells_within_the_radius() {
+        let g = Grid::new(Vector2::new(30.0, 30.0), 1.0);
+        let p = Vector2::new(3.2, 14.7);
+        let from_disc: Vec<usize> = {
+            let mut v: Vec<_> = g.disc(p, 5.0).map(|(i, _)| i).collect();
+            v.sort();
+            v
+        };
+        let mut brute: Vec<usize> = g
+            .all()
+            .cells()
+            .filter(|(ix, iy)| (g.centre(*ix, *iy) - p).norm() <= 5.0)
+            .map(|(ix, iy)| g.index(ix, iy))
+            .collect();
+        brute.sort();
+        assert_eq!(from_disc, brute);
+    }
+
+    #[test]
+    fn rect_between_takes_centres_in_the_half_open_box() {
+        let g = Grid::new(Vector2::new(8.0, 8.0), 1.0);
+        let r = g.rect_between(Vector2::new(0.0, 2.5), Vector2::new(4.0, 3.6));
+        assert_eq!(
+            r,
+            CellRect {
+                x0: 0,
+                x1: 4,
+                y0: 2,
+                y1: 4
+            }
+        );
+    }
+}

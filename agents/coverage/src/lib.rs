@@ -1,0 +1,50 @@
+//! The coverage core: the model, control law and global-objective strategies of Franco et
+//! al., "Hierarchical strategy for dynamic coverage", as a pure, deterministic library with
+//! no inter-process communication in it. The in-process simulator and the agent processes
+//! both run this code.
+//!
+//! Where each equation of the paper lives:
+//!
+//! | eq. | what | where |
+//! |---|---|---|
+//! | (1) | coverage `Λ_i(t,x) = ∫ α_i dt` | [`CoverageMap::integrate_step`] |
+//! | (2) (3) | coverage lack `Υ_i`, `Υ` | [`penalty::coverage_lack`], [`Domain::lack`] |
+//! | (4) | domain error `e_{D_x}` | [`TeamCoverage::error`] |
+//! | (5) | actuator-domain error `e_{Ω_i}` | [`controller::local_terms`] |
+//! | (6) | local law `u_i^L` | [`controller::local_terms`] |
+//! | (7) | global law `u_i^G = f(p_i − p_i^obj)` | [`controller::global_direction`] |
+//! | (8) (9) | weights `W^L`, `W^G` | [`controller::weights`] |
+//! | (10) | combination `û_i` | [`controller::control`] |
+//! | (11) | speed law `u_i = k_i (1 − e_{Ω_i}) û_i` | [`controller::control`] |
+//! | (12)-(17) | proof of Proposition 2.1 | `tests` of the simulator: `e_{D_x}` never increases |
+//! | (18) | kinematics `p_i = p_i(0) + ∫ u_i dt` | the `world-physics` crate |
+//! | (19) | the law at a blocked instant `t_b` | [`controller::control`] with `e_{Ω_i} = 0` |
+//! | (20) | number of levels `J` | [`hierarchy::levels_for`] |
+//! | (21) | cell error `e_{iψ_jl}` | [`MapMemory::cell_error`] |
+//! | (22) | objective selection | [`objective::selection_score`], [`ObjectiveSelector`] |
+//! | (23) | global gain `k_i^G` | [`controller::global_gain`] |
+//! | (24) | penalisation `P(Υ)` | [`penalty::penalty`] |
+//! | (25) | actuator model `α(r̂)` | [`PolynomialActuator`] |
+
+pub mod actuator;
+pub mod agent;
+pub mod controller;
+pub mod coverage_map;
+pub mod domain;
+pub mod grid;
+pub mod hierarchy;
+pub mod map_memory;
+pub mod objective;
+pub mod penalty;
+pub mod team_coverage;
+
+pub use actuator::{Actuator, PolynomialActuator};
+pub use agent::{ActuatorModel, Agent, AgentParams, Meeting, MeetingReport, PeerState};
+pub use controller::{Action, ControlGains};
+pub use coverage_map::CoverageMap;
+pub use domain::Domain;
+pub use grid::{CellRect, Grid};
+pub use hierarchy::{CellId, HierarchicalGrid};
+pub use map_memory::{LackSource, MapMemory};
+pub use objective::{ConflictExclusion, Objective, ObjectiveSelector, StrategyKind};
+pub use team_coverage::TeamCoverage;

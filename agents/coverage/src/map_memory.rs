@@ -1,0 +1,378 @@
+//! A robot's collection of coverage maps `{M_{c_i}(t_i) | i ∈ A}` (Section II) and what
+//! it derives from them.
+
+use nalgebra::Vector2;
+use serde::{Deserialize, Serialize};
+
+use crate::actuator::Actuator;
+use crate::coverage_map::CoverageMap;
+use crate::domain::Domain;
+use crate::grid::{CellRect, TILE_CELLS};
+use crate::hierarchy::CellId;
+
+/// What a robot's coverage lack `Υ_i` in (5), (6) and (21) is computed from.
+///
+/// The paper writes `Υ_{i_x}` with the robot's own coverage `Λ_i` in (2), but also says that
+/// "each robot computes a coverage action with the merging of information of all the maps
+/// in its memory". The default follows the second sentence.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum LackSource {
+    /// The sum of every map in the robot's memory (its belief of the team's coverage).
+    #[default]
+    Memory,
+    /// The robot's own map only.
+    Own,
+}
+
+/// Non-covered grid cells inside one cell of the hierarchy: their number and the sums of
+/// their grid coordinates (integers, so the centroid is exact and order-independent).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct NonCovered {
+    pub count: u32,
+    pub sum_ix: u64,
+    pub sum_iy: u64,
+}
+
+/// One robot's memory: a map per robot of the team, each with its time label, the merged
+/// coverage it acts on, and incremental per-cell bookkeeping for the hierarchy.
+///
+/// Coverage only grows (maps are integrals of a non-negative action and copies are only
+/// replaced by newer ones), so a point, once covered, stays covered; the per-level
+/// non-covered counts change only where the merged value changes.
+#[derive(Clone, Debug)]
+pub struct MapMemory {
+    owner: usize,
+    source: LackSource,
+    maps: Vec<CoverageMap>,
+    merged: Vec<f32>,
+    covered: Vec<bool>,
+    /// `[level - 1][linear cell index]`.
+    noncovered: Vec<Vec<NonCovered>>,
+}
+
+impl MapMemory {
+    /// A memory for robot `owner` of a team of `team`, all maps at `Λ = 0`, label 0.
+    pub fn new(domain: &Domain, team: usize, owner: usize, source: LackSource) -> MapMemory {
+        let grid = domain.grid();
+        let h = domain.hierarchy();
+        let mut memory = MapMemory {
+            owner,
+            source,
+            maps: vec![CoverageMap::new(grid); team],
+            merged: vec![0.0; grid.storage_len()],
+            covered: vec![true; grid.storage_len()],
+            noncovered: (1..=h.levels())
+                .map(|l| vec![NonCovered::default(); h.count_at(l)])
+                .collect(),
+        };
+        memory.refresh(domain, grid.all());
+        memory
+    }
+
+    /// The robot this memory belongs to.
+    pub fn owner(&self) -> usize {
+        self.owner
+    }
+
+    /// Every map in memory, indexed by robot.
+    pub fn maps(&self) -> &[CoverageMap] {
+        &self.maps
+    }
+
+    /// The robot's own map `M_{c_i}`.
+    pub fn own(&self) -> &CoverageMap {
+        &self.maps[self.owner]
+    }
+
+    /// The coverage the robot acts on at `index` (see [`LackSource`]).
+    #[inline]
+    pub fn coverage(&self, index: usize) -> f32 {
+        self.merged[index]
+    }
+
+    /// Integrates the owner's own coverage over one tick (eq. (1)) and takes label `label`.
+    #[allow(clippy::too_many_arguments)]
+    pub fn integrate_own(
+        &mut self,
+        domain: &Domain,
+        actuator: &dyn Actuator,
+        from: Vector2<f64>,
+        to: Vector2<f64>,
+        dt: f64,
+        samples: u32,
+        label: u64,
+    ) -> CellRect {
+        let rect = self.maps[self.owner].integrate_step(
+            domain.grid(),
+            actuator,
+            from,
+            to,
+            dt,
+            samples,
+            label,
+        );
+        self.refresh(domain, rect);
+        rect
+    }
+
+    /// The sharing rule of Section II: keeps, of each robot's map, the newer of the copy in
+    /// memory and the copy in `peer` (the collection of a robot met). Returns how many maps
+    /// were replaced.
+    ///
+    /// The owner's own map is taken from a peer only if the peer's copy is newer, which
+    /// happens only when this memory was restarted empty: that is how a restarted robot
+    /// recovers its map.
+    pub fn merge(&mut self, domain: &Domain, peer: &[CoverageMap]) -> usize {
+        let mut replaced = 0;
+        for (m, theirs) in peer.iter().enumerate().take(self.maps.len()) {
+            if theirs.label() <= self.maps[m].label() {
+                continue;
+            }
+            let changed = self.maps[m].update_from(theirs);
+            replaced += 1;
+            if self.source == LackSource::Memory || m == self.owner {
+                for t in changed {
+                    self.refresh(domain, domain.grid().tile_rect(t));
+                }
+            }
+        }
+        replaced
+    }
+
+    /// Writes tile `t` of robot `m`'s map as read from a newer copy elsewhere, e.g. shared
+    /// memory (the tiles of one newer copy are written, then [`MapMemory::finish_map`]).
+    pub fn write_tile(
+        &mut self,
+        domain: &Domain,
+        m: usize,
+        t: usize,
+        version: u64,
+        values: &[f32; TILE_CELLS],
+    ) {
+        self.maps[m].write_tile(t, version, values);
+        if self.source == LackSource::Memory || m == self.owner {
+            self.refresh(domain, domain.grid().tile_rect(t));
+        }
+    }
+
+    /// Sets robot `m`'s map label after its newer tiles were written.
+    pub fn finish_map(&mut self, m: usize, label: u64) {
+        self.maps[m].set_label(label);
+    }
+
+    /// Recomputes merged coverage and the hierarchy's counts over `rect`.
+    fn refresh(&mut self, domain: &Domain, rect: CellRect) {
+        let grid = domain.grid();
+        let h = domain.hierarchy();
+        for (ix, iy) in rect.cells() {
+            let i = grid.index(ix, iy);
+            let value = match self.source {
+                LackSource::Own => self.maps[self.owner].value(i),
+                LackSource::Memory => self.maps.iter().map(|m| m.value(i)).sum(),
+            };
+            self.merged[i] = value;
+            let covered = domain.is_covered(i, value);
+            if covered != self.covered[i] {
+                self.covered[i] = covered;
+                for level in 1..=h.levels() {
+                    let n = &mut self.noncovered[level as usize - 1][h.cell_of(i, level)];
+                    if covered {
+                        n.count -= 1;
+                        n.sum_ix -= ix as u64;
+                        n.sum_iy -= iy as u64;
+                    } else {
+                        n.count += 1;
+                        n.sum_ix += ix as u64;
+                        n.sum_iy += iy as u64;
+                    }
+                }
+            }
+        }
+    }
+
+    /// The non-covered points of a hierarchy cell.
+    pub fn noncovered(&self, cell: CellId) -> NonCovered {
+        self.noncovered[cell.level as usize - 1][cell.linear()]
+    }
+
+    /// Whether every point of a hierarchy cell is covered (in this robot's belief).
+    pub fn is_covered(&self, cell: CellId) -> bool {
+        self.noncovered(cell).count == 0
+    }
+
+    /// Number of non-covered grid cells in the whole domain.
+    pub fn noncovered_total(&self) -> usize {
+        self.noncovered[0].iter().map(|n| n.count as usize).sum()
+    }
+
+    /// `π_{ijl}`, the centroid of the non-covered points of a cell (Section III); `None` if
+    /// the cell is covered.
+    pub fn centroid(&self, domain: &Domain, cell: CellId) -> Option<Vector2<f64>> {
+        let n = self.noncovered(cell);
+        (n.count > 0).then(|| {
+            let w = domain.grid().cell_size();
+            let c = f64::from(n.count);
+            Vector2::new(
+                (n.sum_ix as f64 / c + 0.5) * w.x,
+                (n.sum_iy as f64 / c + 0.5) * w.y,
+            )
+        })
+    }
+
+    /// `e_{iψ_jl}`, the coverage error of a cell for this robot, eq. (21):
+    /// `∫_ψ P(Υ_i) Φ dx / ∫_ψ Φ dx`.
+    pub fn cell_error(&self, domain: &Domain, cell: CellId) -> f64 {
+        let grid = domain.grid();
+        let (mut num, mut den) = (0.0, 0.0);
+        for (ix, iy) in domain.hierarchy().grid_cells(grid, cell).cells() {
+            let i = grid.index(ix, iy);
+            num += domain.weighted_penalty(i, self.merged[i]);
+            den += domain.priority(i);
+        }
+        if den > 0.0 { num / den } else { 0.0 }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::actuator::PolynomialActuator;
+    use crate::grid::Grid;
+
+    const ACT: PolynomialActuator = PolynomialActuator {
+        max_action: 5.0,
+        full_action_fraction: 0.5,
+        range: 10.0,
+    };
+
+    fn domain() -> Domain {
+        Domain::new(
+            Grid::new(Vector2::new(100.0, 100.0), 1.0),
+            3,
+            |_| 100.0,
+            |_| 1.0,
+            0.0,
+        )
+    }
+
+    /// Robot `id` rests at `p` for `ticks` ticks of 1 s, from label `start`.
+    fn dwell(memory: &mut MapMemory, d: &Domain, p: Vector2<f64>, ticks: u64, start: u64) {
+        for k in start..start + ticks {
+            memory.integrate_own(d, &ACT, p, p, 1.0, 1, k + 1);
+        }
+    }
+
+    #[test]
+    fn newest_copy_wins_and_merged_is_the_sum() {
+        let d = domain();
+        let mut a = MapMemory::new(&d, 3, 0, LackSource::Memory);
+        let mut b = MapMemory::new(&d, 3, 1, LackSource::Memory);
+        dwell(&mut a, &d, Vector2::new(20.0, 20.0), 4, 0);
+        dwell(&mut b, &d, Vector2::new(24.0, 20.0), 6, 0);
+        assert_eq!(a.merge(&d, b.maps()), 1);
+        assert_eq!(b.merge(&d, a.maps()), 1);
+        let i = d.grid().index(22, 20);
+        assert_eq!(a.coverage(i), a.maps()[0].value(i) + a.maps()[1].value(i));
+        assert_eq!(
+            a.coverage(i),
+            b.coverage(i),
+            "after an exchange both see the same"
+        );
+        assert!(
+            (a.coverage(i) - 50.0).abs() < 1e-4,
+            "4 s + 6 s at full action 5"
+        );
+
+        // An older copy never replaces a newer one.
+        let stale = b.maps().to_vec();
+        dwell(&mut b, &d, Vector2::new(24.0, 20.0), 2, 6);
+        assert_eq!(a.merge(&d, b.maps()), 1);
+        let before = a.coverage(i);
+        assert_eq!(a.merge(&d, &stale), 0);
+        assert_eq!(a.coverage(i), before);
+        assert_eq!(a.maps()[1].label(), 8);
+    }
+
+    #[test]
+    fn maps_of_third_robots_are_relayed() {
+        let d = domain();
+        let mut a = MapMemory::new(&d, 3, 0, LackSource::Memory);
+        let mut b = MapMemory::new(&d, 3, 1, LackSource::Memory);
+        let mut c = MapMemory::new(&d, 3, 2, LackSource::Memory);
+        dwell(&mut c, &d, Vector2::new(80.0, 80.0), 5, 0);
+        b.merge(&d, c.maps()); // b meets c
+        a.merge(&d, b.maps()); // later a meets b, never c
+        assert_eq!(a.maps()[2], *c.own(), "c's map reached a through b");
+        let i = d.grid().index(80, 80);
+        assert!((a.coverage(i) - 25.0).abs() < 1e-4);
+    }
+
+    #[test]
+    fn a_restarted_robot_recovers_its_own_map_from_a_peer() {
+        let d = domain();
+        let mut a = MapMemory::new(&d, 2, 0, LackSource::Own);
+        let mut b = MapMemory::new(&d, 2, 1, LackSource::Own);
+        dwell(&mut a, &d, Vector2::new(50.0, 50.0), 3, 0);
+        b.merge(&d, a.maps());
+        let mut restarted = MapMemory::new(&d, 2, 0, LackSource::Own);
+        restarted.merge(&d, b.maps());
+        assert_eq!(restarted.own(), a.own());
+        let i = d.grid().index(50, 50);
+        assert_eq!(restarted.coverage(i), a.coverage(i));
+    }
+
+    #[test]
+    fn own_source_ignores_peers_maps_for_the_lack() {
+        let d = domain();
+        let mut a = MapMemory::new(&d, 2, 0, LackSource::Own);
+        let mut b = MapMemory::new(&d, 2, 1, LackSource::Own);
+        dwell(&mut b, &d, Vector2::new(50.0, 50.0), 30, 0);
+        a.merge(&d, b.maps());
+        let i = d.grid().index(50, 50);
+        assert_eq!(a.coverage(i), 0.0);
+        assert_eq!(a.maps()[1].value(i), b.coverage(i), "but the map is kept");
+    }
+
+    #[test]
+    fn counts_and_centroids_track_covered_points() {
+        let d = domain();
+        let mut a = MapMemory::new(&d, 1, 0, LackSource::Memory);
+        let top = CellId {
+            level: 1,
+            ix: 0,
+            iy: 0,
+        };
+        assert_eq!(a.noncovered(top).count, 2500);
+        assert_eq!(a.noncovered_total(), 10_000);
+        let c = a.centroid(&d, top).unwrap();
+        assert!((c - Vector2::new(25.0, 25.0)).norm() < 1e-12);
+        assert_eq!(a.cell_error(&d, top), 1.0);
+        // 20 s at full action covers (Λ = 100) the disc of radius 5 around (10, 10).
+        dwell(&mut a, &d, Vector2::new(10.0, 10.0), 20, 0);
+        let covered_now = 10_000 - a.noncovered_total();
+        let brute = d
+            .grid()
+            .all()
+            .cells()
+            .filter(|(ix, iy)| {
+                d.is_covered(
+                    d.grid().index(*ix, *iy),
+                    a.coverage(d.grid().index(*ix, *iy)),
+                )
+            })
+            .count();
+        assert_eq!(covered_now, brute);
+        assert!(
+            covered_now >= 78,
+            "at least the disc r_m R = 5: {covered_now}"
+        );
+        let c = a.centroid(&d, top).unwrap();
+        assert!(
+            c.x > 25.0 && c.y > 25.0,
+            "the centroid moves away from the covered corner"
+        );
+        let e = a.cell_error(&d, top);
+        assert!(e < 1.0 && e > 0.9);
+    }
+}

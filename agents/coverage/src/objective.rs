@@ -1,0 +1,432 @@
+//! Global objectives `p_i^obj(t)`: the hierarchical grid strategy of Section III, the
+//! nearest-centroid baseline of Section IV, and the conflict rule for robots that meet.
+
+use nalgebra::Vector2;
+use serde::{Deserialize, Serialize};
+
+use crate::domain::Domain;
+use crate::hierarchy::CellId;
+use crate::map_memory::MapMemory;
+
+/// Which global-objective strategy a robot follows.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize, PartialOrd, Ord)]
+#[serde(rename_all = "snake_case")]
+pub enum StrategyKind {
+    /// The hierarchical grid strategy of Section III.
+    Hierarchical,
+    /// The baseline of Section IV: the nearest non-covered cell.
+    Nearest,
+}
+
+impl StrategyKind {
+    pub fn name(&self) -> &'static str {
+        match self {
+            StrategyKind::Hierarchical => "hierarchical",
+            StrategyKind::Nearest => "nearest",
+        }
+    }
+}
+
+impl std::fmt::Display for StrategyKind {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// What a robot that yields a shared objective cell may not pick at its next selection.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum ConflictExclusion {
+    /// The shared last-level cell only: the robot may take a sibling of it.
+    #[default]
+    Cell,
+    /// The whole level-1 cell that holds the shared cell: the robot leaves that quarter.
+    Branch,
+}
+
+/// A global objective: the cell it belongs to and the point `p_i^obj = π` to head for.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Objective {
+    pub cell: CellId,
+    pub point: Vector2<f64>,
+}
+
+/// The selection criterion of eq. (22) for one candidate cell:
+/// `1 − ||p_i − π_ijl|| / r_max + e_{iψ_jl}`; the candidate with the largest value wins.
+pub fn selection_score(p: Vector2<f64>, centroid: Vector2<f64>, r_max: f64, error: f64) -> f64 {
+    1.0 - (p - centroid).norm() / r_max + error
+}
+
+/// Whether a robot at `me` yields a shared objective cell to a robot at `other`: the farther
+/// one from the cell's centre yields (Section IV); at equal distance the higher id yields.
+pub fn yields_to(
+    me: (usize, Vector2<f64>),
+    other: (usize, Vector2<f64>),
+    centre: Vector2<f64>,
+) -> bool {
+    let (d_me, d_other) = ((me.1 - centre).norm(), (other.1 - centre).norm());
+    d_me > d_other || (d_me == d_other && me.0 > other.0)
+}
+
+/// A robot's objective selector: either strategy, with its state.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ObjectiveSelector {
+    kind: StrategyKind,
+    exclusion: ConflictExclusion,
+    r_max: f64,
+    /// Hierarchical: the selected cell of each level, `path[j - 1]` at level `j`.
+    /// Nearest: at most one last-level cell.
+    path: Vec<CellId>,
+    /// The cell the robot gave up in a conflict, barred from its next selection.
+    excluded: Option<CellId>,
+}
+
+impl ObjectiveSelector {
+    /// A selector with no objective yet. `r_max` normalises distance in (22).
+    pub fn new(kind: StrategyKind, exclusion: ConflictExclusion, r_max: f64) -> ObjectiveSelector {
+        ObjectiveSelector {
+            kind,
+            exclusion,
+            r_max,
+            path: Vec::new(),
+            excluded: None,
+        }
+    }
+
+    pub fn kind(&self) -> StrategyKind {
+        self.kind
+    }
+
+    /// The last-level cell of the current objective, if any.
+    pub fn current_cell(&self) -> Option<CellId> {
+        self.path.last().copied()
+    }
+
+    /// The cells selected at every level (hierarchical), top first.
+    pub fn path(&self) -> &[CellId] {
+        &self.path
+    }
+
+    /// The conflict rule: this robot yields its objective cell. Selection starts again from
+    /// level 1 (hierarchical) or from all cells (nearest), without the cell given up.
+    pub fn yield_cell(&mut self) {
+        if let Some(cell) = self.current_cell() {
+            self.excluded = Some(match (self.kind, self.exclusion) {
+                (StrategyKind::Hierarchical, ConflictExclusion::Branch) => cell.ancestor(1),
+                _ => cell,
+            });
+            self.path.clear();
+        }
+    }
+
+    /// The objective for a robot at `p` with memory `memory`, selecting new cells where the
+    /// current one is covered. `None` when the robot believes the whole domain covered.
+    pub fn objective(
+        &mut self,
+        domain: &Domain,
+        memory: &MapMemory,
+        p: Vector2<f64>,
+    ) -> Option<Objective> {
+        match self.kind {
+            StrategyKind::Hierarchical => self.hierarchical(domain, memory, p),
+            StrategyKind::Nearest => self.nearest(domain, memory, p),
+        }?;
+        let cell = self.current_cell()?;
+        Some(Objective {
+            cell,
+            point: memory.centroid(domain, cell)?,
+        })
+    }
+
+    /// Section III: drop covered cells from the end of the path (a covered cell sends the
+    /// robot back to its parent), then descend from the deepest non-covered cell, choosing
+    /// among the non-covered children by (22), down to level `J`. A robot thus finishes all
+    /// children of a parent before it selects another parent.
+    fn hierarchical(&mut self, domain: &Domain, memory: &MapMemory, p: Vector2<f64>) -> Option<()> {
+        let levels = domain.hierarchy().levels() as usize;
+        while self.path.last().is_some_and(|c| memory.is_covered(*c)) {
+            self.path.pop();
+        }
+        while self.path.len() < levels {
+            let candidates: Vec<CellId> = match self.path.last() {
+                None => domain.hierarchy().top_cells().to_vec(),
+                Some(parent) => parent.children().to_vec(),
+            };
+            let chosen = self.best_by_score(domain, memory, p, &candidates)?;
+            self.path.push(chosen);
+        }
+        self.excluded = None;
+        Some(())
+    }
+
+    /// The candidate maximising (22) among the non-covered ones, avoiding the excluded cell
+    /// unless it is the only one left. Ties go to the first candidate.
+    fn best_by_score(
+        &self,
+        domain: &Domain,
+        memory: &MapMemory,
+        p: Vector2<f64>,
+        candidates: &[CellId],
+    ) -> Option<CellId> {
+        let open = |c: &&CellId| !memory.is_covered(**c);
+        let pick = |allow_excluded: bool| {
+            let mut best: Option<(f64, CellId)> = None;
+            for c in candidates.iter().filter(open) {
+                if !allow_excluded && Some(*c) == self.excluded {
+                    continue;
+                }
+                let centroid = memory.centroid(domain, *c)?;
+                let score = selection_score(p, centroid, self.r_max, memory.cell_error(domain, *c));
+                if best.is_none_or(|(s, _)| score > s) {
+                    best = Some((score, *c));
+                }
+            }
+            best.map(|(_, c)| c)
+        };
+        pick(false).or_else(|| pick(true))
+    }
+
+    /// Section IV's baseline: keep the current cell until it is covered, then take the
+    /// last-level cell whose non-covered centroid is nearest (ties: the first in order).
+    fn nearest(&mut self, domain: &Domain, memory: &MapMemory, p: Vector2<f64>) -> Option<()> {
+        if self.path.last().is_some_and(|c| !memory.is_covered(*c)) {
+            return Some(());
+        }
+        self.path.clear();
+        let h = domain.hierarchy();
+        let pick = |allow_excluded: bool| {
+            let mut best: Option<(f64, CellId)> = None;
+            for c in h.cells_at(h.levels()) {
+                if memory.is_covered(c) || (!allow_excluded && Some(c) == self.excluded) {
+                    continue;
+                }
+                let d = (memory.centroid(domain, c)? - p).norm_squared();
+                if best.is_none_or(|(b, _)| d < b) {
+                    best = Some((d, c));
+                }
+            }
+            best.map(|(_, c)| c)
+        };
+        let chosen = pick(false).or_else(|| pick(true))?;
+        self.path.push(chosen);
+        self.excluded = None;
+        Some(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::actuator::PolynomialActuator;
+    use crate::grid::Grid;
+    use crate::map_memory::LackSource;
+
+    const ACT: PolynomialActuator = PolynomialActuator {
+        max_action: 5.0,
+        full_action_fraction: 0.5,
+        range: 10.0,
+    };
+
+    fn domain() -> Domain {
+        Domain::new(
+            Grid::new(Vector2::new(100.0, 100.0), 1.0),
+            3,
+            |_| 100.0,
+            |_| 1.0,
+            0.0,
+        )
+    }
+
+    /// Covers a cell completely by dwelling at grid points of it for a long time.
+    fn cover(memory: &mut MapMemory, d: &Domain, cell: CellId, label: &mut u64) {
+        let (lo, hi) = d.hierarchy().bounds(cell);
+        let mut y = lo.y + 2.5;
+        while y < hi.y + 2.5 {
+            let mut x = lo.x + 2.5;
+            while x < hi.x + 2.5 {
+                let p = Vector2::new(x.min(99.0), y.min(99.0));
+                *label += 1;
+                memory.integrate_own(d, &ACT, p, p, 20.0, 1, *label);
+                x += 5.0;
+            }
+            y += 5.0;
+        }
+        assert!(memory.is_covered(cell));
+    }
+
+    #[test]
+    fn eq_22_trades_distance_against_error() {
+        let p = Vector2::new(0.0, 0.0);
+        let near_low = selection_score(p, Vector2::new(10.0, 0.0), 100.0, 0.2);
+        let far_high = selection_score(p, Vector2::new(50.0, 0.0), 100.0, 0.9);
+        assert!((near_low - 1.1).abs() < 1e-12 && (far_high - 1.4).abs() < 1e-12);
+        assert!(far_high > near_low);
+    }
+
+    #[test]
+    fn the_first_objective_is_the_cell_the_robot_stands_in() {
+        let d = domain();
+        let m = MapMemory::new(&d, 1, 0, LackSource::Memory);
+        let mut s =
+            ObjectiveSelector::new(StrategyKind::Hierarchical, ConflictExclusion::Cell, 141.4);
+        let o = s.objective(&d, &m, Vector2::new(30.0, 70.0)).unwrap();
+        // Level 1: (0, 1); level 2: (1, 2); level 3: (2, 5) holds (30, 70) (cells of 12.5).
+        assert_eq!(
+            s.path(),
+            &[
+                CellId {
+                    level: 1,
+                    ix: 0,
+                    iy: 1
+                },
+                CellId {
+                    level: 2,
+                    ix: 1,
+                    iy: 2
+                },
+                CellId {
+                    level: 3,
+                    ix: 2,
+                    iy: 5
+                },
+            ]
+        );
+        // The centroid of its grid points: centres 25.5..=36.5 and 62.5..=74.5.
+        assert!((o.point - Vector2::new(31.0, 68.5)).norm() < 1e-9, "{o:?}");
+    }
+
+    #[test]
+    fn a_robot_finishes_all_children_of_a_parent_before_another_parent() {
+        let d = domain();
+        let mut m = MapMemory::new(&d, 1, 0, LackSource::Memory);
+        let mut s =
+            ObjectiveSelector::new(StrategyKind::Hierarchical, ConflictExclusion::Cell, 141.4);
+        let mut label = 0;
+        let mut p = Vector2::new(5.0, 5.0);
+        let mut visited = Vec::new();
+        // Follow the objectives, covering each cell when it is selected, for 20 leaves.
+        for _ in 0..20 {
+            let o = s.objective(&d, &m, p).unwrap();
+            visited.push(o.cell);
+            p = o.point;
+            cover(&mut m, &d, o.cell, &mut label);
+        }
+        // Each level-2 parent's 4 children come consecutively, and so do the 16 leaves
+        // of a level-1 cell, unless coverage spilled over (then children are skipped).
+        let parents: Vec<CellId> = visited.iter().map(|c| c.ancestor(2)).collect();
+        for w in parents.windows(2) {
+            if w[0] != w[1] {
+                assert!(
+                    m.is_covered(w[0]),
+                    "left parent {:?} before finishing it",
+                    w[0]
+                );
+            }
+        }
+        let tops: Vec<CellId> = visited.iter().map(|c| c.ancestor(1)).collect();
+        let switches = tops.windows(2).filter(|w| w[0] != w[1]).count();
+        assert!(switches <= 2, "one level-1 cell at a time: {tops:?}");
+        for w in tops.windows(2) {
+            if w[0] != w[1] {
+                assert!(m.is_covered(w[0]));
+            }
+        }
+        // No leaf twice.
+        let mut sorted = visited.clone();
+        sorted.sort();
+        sorted.dedup();
+        assert_eq!(sorted.len(), visited.len());
+    }
+
+    #[test]
+    fn yielding_restarts_from_level_1_without_the_shared_cell() {
+        let d = domain();
+        let m = MapMemory::new(&d, 1, 0, LackSource::Memory);
+        let mut s =
+            ObjectiveSelector::new(StrategyKind::Hierarchical, ConflictExclusion::Cell, 141.4);
+        let p = Vector2::new(30.0, 70.0);
+        let first = s.objective(&d, &m, p).unwrap().cell;
+        s.yield_cell();
+        assert!(s.path().is_empty(), "selection starts again from level 1");
+        let second = s.objective(&d, &m, p).unwrap().cell;
+        assert_ne!(first, second);
+        assert_eq!(
+            second.ancestor(2),
+            first.ancestor(2),
+            "a sibling: the nearest other leaf"
+        );
+
+        let mut b =
+            ObjectiveSelector::new(StrategyKind::Hierarchical, ConflictExclusion::Branch, 141.4);
+        let first = b.objective(&d, &m, p).unwrap().cell;
+        b.yield_cell();
+        let second = b.objective(&d, &m, p).unwrap().cell;
+        assert_ne!(
+            first.ancestor(1),
+            second.ancestor(1),
+            "branch exclusion leaves the quarter"
+        );
+        assert_eq!(b.excluded, None, "the exclusion lasts one selection");
+    }
+
+    #[test]
+    fn the_farther_robot_yields() {
+        let centre = Vector2::new(10.0, 10.0);
+        let near = (3, Vector2::new(11.0, 10.0));
+        let far = (1, Vector2::new(20.0, 10.0));
+        assert!(yields_to(far, near, centre));
+        assert!(!yields_to(near, far, centre));
+        let twin = (0, Vector2::new(9.0, 10.0));
+        assert!(
+            yields_to(near, twin, centre),
+            "equal distance: the higher id yields"
+        );
+        assert!(!yields_to(twin, near, centre));
+    }
+
+    #[test]
+    fn nearest_takes_the_nearest_open_cell_and_keeps_it_until_covered() {
+        let d = domain();
+        let mut m = MapMemory::new(&d, 1, 0, LackSource::Memory);
+        let mut s = ObjectiveSelector::new(StrategyKind::Nearest, ConflictExclusion::Cell, 141.4);
+        let mut label = 0;
+        let o = s.objective(&d, &m, Vector2::new(51.0, 3.0)).unwrap();
+        assert_eq!(
+            o.cell,
+            CellId {
+                level: 3,
+                ix: 4,
+                iy: 0
+            }
+        );
+        // It keeps its cell even when another becomes nearer.
+        let o2 = s.objective(&d, &m, Vector2::new(90.0, 90.0)).unwrap();
+        assert_eq!(o2.cell, o.cell);
+        cover(&mut m, &d, o.cell, &mut label);
+        let o3 = s.objective(&d, &m, Vector2::new(55.0, 6.0)).unwrap();
+        assert_ne!(o3.cell, o.cell);
+        s.yield_cell();
+        let o4 = s.objective(&d, &m, Vector2::new(55.0, 6.0)).unwrap();
+        assert_ne!(o4.cell, o3.cell);
+    }
+
+    #[test]
+    fn no_objective_once_everything_is_covered() {
+        let d = Domain::new(
+            Grid::new(Vector2::new(20.0, 20.0), 1.0),
+            1,
+            |_| 100.0,
+            |_| 1.0,
+            0.0,
+        );
+        let mut m = MapMemory::new(&d, 1, 0, LackSource::Memory);
+        let mut label = 0;
+        for top in d.hierarchy().top_cells() {
+            cover(&mut m, &d, top, &mut label);
+        }
+        for kind in [StrategyKind::Hierarchical, StrategyKind::Nearest] {
+            let mut s = ObjectiveSelector::new(kind, ConflictExclusion::Cell, 28.0);
+            assert_eq!(s.objective(&d, &m, Vector2::new(3.0, 3.0)), None);
+        }
+    }
+}
