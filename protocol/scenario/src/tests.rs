@@ -1,0 +1,222 @@
+use super::*;
+use proptest::prelude::*;
+
+/// The default scenario with one line replaced (`key = value` inside `[section]`).
+fn with(section: &str, key: &str, value: &str) -> String {
+    let mut out = String::new();
+    let mut current = String::new();
+    let mut done = false;
+    for line in DEFAULT_TOML.lines() {
+        let trimmed = line.trim_start();
+        if trimmed.starts_with('[') {
+            let end = trimmed.find(']').expect("a section header");
+            current = trimmed[..end].trim_matches('[').to_string();
+        }
+        if current == section && trimmed.starts_with(&format!("{key} ")) && !done {
+            out.push_str(&format!("{key} = {value}\n"));
+            done = true;
+        } else {
+            out.push_str(line);
+            out.push('\n');
+        }
+    }
+    assert!(done, "no key {key} in [{section}]");
+    out
+}
+
+fn rejects(text: &str) -> ScenarioError {
+    Scenario::from_toml(text).expect_err("must be rejected")
+}
+
+#[test]
+fn the_default_is_the_papers_section_iv() {
+    let s = Scenario::default();
+    assert_eq!(s.domain.size, [100.0, 100.0]);
+    assert_eq!(s.team.robots, 4);
+    assert_eq!(s.coverage.target, 100.0);
+    assert_eq!(s.team.comm_radius, 20.0);
+    assert_eq!(s.strategy.hierarchical.beta, 0.5);
+    assert_eq!(s.strategy.nearest.beta, 0.1);
+    let ActuatorModel::Polynomial(a) = s.actuator;
+    assert_eq!(
+        (a.max_action, a.full_action_fraction, a.range),
+        (5.0, 0.5, 10.0)
+    );
+    assert_eq!(s.build_domain().hierarchy().levels(), 3);
+    assert_eq!(s.r_max(), s.size().norm());
+}
+
+#[test]
+fn serialising_round_trips() {
+    let s = Scenario::default();
+    assert_eq!(Scenario::from_toml(&s.to_toml()).unwrap(), s);
+}
+
+#[test]
+fn bad_values_are_rejected_naming_the_field() {
+    let cases = [
+        ("domain", "size", "[-100.0, 100.0]", "domain.size[0]"),
+        ("domain", "size", "[100.0, 0.0]", "domain.size[1]"),
+        ("domain", "resolution", "nan", "domain.resolution"),
+        ("domain", "resolution", "0.0001", "domain.resolution"),
+        ("coverage", "target", "0.0", "coverage.target"),
+        ("coverage", "priority", "1.5", "coverage.priority"),
+        ("coverage", "covered_lack", "1.0", "coverage.covered_lack"),
+        ("actuator", "range", "200.0", "actuator.range"),
+        ("actuator", "range", "inf", "actuator.range"),
+        ("actuator", "max_action", "-5.0", "actuator.max_action"),
+        (
+            "actuator",
+            "full_action_fraction",
+            "1.0",
+            "actuator.full_action_fraction",
+        ),
+        ("team", "robots", "0", "team.robots"),
+        ("team", "radius", "0.0", "team.radius"),
+        ("team", "comm_radius", "-1.0", "team.comm_radius"),
+        ("team", "max_speed", "nan", "team.max_speed"),
+        (
+            "strategy.hierarchical",
+            "beta",
+            "0.0",
+            "strategy.hierarchical.beta",
+        ),
+        ("time", "dt", "0.0", "time.dt"),
+        ("time", "substeps", "0", "time.substeps"),
+        ("time", "max_time", "0.01", "time.max_time"),
+        ("completion", "max_error", "-0.1", "completion.max_error"),
+    ];
+    for (section, key, value, field) in cases {
+        let e = rejects(&with(section, key, value));
+        assert_eq!(e.field, field, "{section}.{key} = {value}: {e}");
+        assert!(e.to_string().starts_with(field));
+    }
+}
+
+#[test]
+fn unknown_keys_and_wrong_types_are_rejected_with_their_name_and_line() {
+    let text = DEFAULT_TOML.replace("radius = 0.5", "radius = 0.5\nradiuss = 1.0");
+    let e = rejects(&text);
+    assert!(e.message.contains("radiuss"), "{e}");
+    assert!(e.field.starts_with("line "), "{e}");
+    let e = rejects(&with("team", "robots", "\"four\""));
+    assert!(e.to_string().contains("line"), "{e}");
+    let e = rejects("[domain]\nsize = [1.0, 1.0]\nresolution = 0.1\n");
+    assert!(e.message.contains("missing field"), "{e}");
+    let e = rejects(&DEFAULT_TOML.replace("model = \"polynomial\"", "model = \"laser\""));
+    assert!(e.message.contains("laser"), "{e}");
+}
+
+#[test]
+fn starts_are_checked() {
+    let e = rejects(&with(
+        "team",
+        "seed",
+        "0\nstarts = [[10.0, 10.0], [20.0, 20.0]]",
+    ));
+    assert_eq!(e.field, "team.starts");
+    let e = rejects(&with(
+        "team",
+        "seed",
+        "0\nstarts = [[10.0, 10.0], [20.0, 20.0], [30.0, 30.0], [130.0, 3.0]]",
+    ));
+    assert_eq!(e.field, "team.starts[3]");
+    let e = rejects(&with(
+        "team",
+        "seed",
+        "0\nstarts = [[10.0, 10.0], [20.0, 20.0], [30.0, 30.0], [10.2, 10.0]]",
+    ));
+    assert_eq!(e.field, "team.starts[3]");
+    let e = rejects(&with(
+        "team",
+        "seed",
+        "0\noverrides = [{ id = 4, max_speed = 2.0 }]",
+    ));
+    assert_eq!(e.field, "team.overrides[0].id");
+    let walled = format!("{DEFAULT_TOML}\n[[walls]]\nmin = [5.0, 5.0]\nmax = [15.0, 15.0]\n")
+        .replace(
+            "seed = 0 ",
+            "starts = [[10.0, 10.0], [20.0, 20.0], [30.0, 30.0], [40.0, 40.0]]\nseed = 0 ",
+        );
+    let e = rejects(&walled);
+    assert_eq!(e.field, "team.starts[0]", "{e}");
+}
+
+#[test]
+fn random_starts_are_seeded_free_and_apart() {
+    let mut s = Scenario::default();
+    s.walls.push(Box2 {
+        min: [0.0, 40.0],
+        max: [60.0, 42.0],
+    });
+    s.team.robots = 50;
+    let a = s.start_positions(7).unwrap();
+    assert_eq!(a, s.start_positions(7).unwrap());
+    assert_ne!(a, s.start_positions(8).unwrap());
+    for (i, p) in a.iter().enumerate() {
+        assert!(s.start_is_free(*p));
+        for q in &a[..i] {
+            assert!((p - q).norm() >= 1.0);
+        }
+    }
+}
+
+#[test]
+fn regions_and_overrides_shape_the_maps_and_the_team() {
+    let text = with(
+        "coverage",
+        "priority",
+        "1.0\ntarget_regions = [{ min = [0.0, 0.0], max = [50.0, 100.0], value = 150.0 }]\n\
+         priority_regions = [{ min = [0.0, 0.0], max = [100.0, 50.0], value = 0.5 }]",
+    );
+    let text = text.replace(
+        "seed = 0 ",
+        "overrides = [{ id = 2, max_speed = 0.5, range = 5.0 }]\nseed = 0 ",
+    );
+    let s = Scenario::from_toml(&text).unwrap();
+    let d = s.build_domain();
+    let g = d.grid();
+    assert_eq!(d.target(g.index(10, 70)), 150.0);
+    assert_eq!(d.target(g.index(70, 70)), 100.0);
+    assert_eq!(d.priority(g.index(70, 10)), 0.5);
+    assert_eq!(d.priority(g.index(70, 70)), 1.0);
+    assert_eq!(s.agent_params(2).gains.max_speed, 0.5);
+    assert_eq!(s.agent_params(1).gains.max_speed, 1.0);
+    assert_eq!(s.actuator_of(2).range(), 5.0);
+    assert_eq!(d.hierarchy().levels(), 4, "J from the smallest range (20)");
+}
+
+proptest! {
+    /// Arbitrary text and arbitrary numbers in the default's fields never panic.
+    #[test]
+    fn parsing_never_panics(text in ".{0,400}") {
+        let _ = Scenario::from_toml(&text);
+    }
+
+    #[test]
+    fn any_number_in_any_field_is_accepted_or_named(
+        which in 0usize..12,
+        value in prop_oneof![any::<f64>(), Just(f64::NAN), Just(f64::INFINITY), -1e6f64..1e6],
+    ) {
+        let fields = [
+            ("domain", "resolution"), ("coverage", "target"), ("coverage", "priority"),
+            ("coverage", "covered_lack"), ("actuator", "max_action"), ("actuator", "range"),
+            ("actuator", "full_action_fraction"), ("team", "radius"), ("team", "max_speed"),
+            ("team", "comm_radius"), ("time", "dt"), ("time", "max_time"),
+        ];
+        let (section, key) = fields[which];
+        let literal = if value.is_nan() { "nan".to_string() }
+            else if value.is_infinite() { if value > 0.0 { "inf".into() } else { "-inf".into() } }
+            else { format!("{value:?}") };
+        match Scenario::from_toml(&with(section, key, &literal)) {
+            Ok(s) => prop_assert!(s.validate().is_ok()),
+            // The field changed, or one checked against it (dt against max_time, the
+            // resolution against the actuator range, ...), or a parse error's line.
+            Err(e) => {
+                let named = fields.iter().any(|(s, k)| e.field == format!("{s}.{k}"));
+                prop_assert!(named || e.field.starts_with("line"), "{}", e);
+                prop_assert!(!e.message.is_empty());
+            }
+        }
+    }
+}
