@@ -162,11 +162,28 @@ impl Agent {
     /// Only the states passed in are read, so the outcome depends on the tick's states
     /// alone, not on the order in which robots meet.
     pub fn meet(&mut self, domain: &Domain, peers: &[PeerState<'_>]) -> MeetingReport {
-        let mut report = MeetingReport::default();
-        let mine = self.selector.current_cell();
+        let met = self.contacts(peers);
+        let mut report = MeetingReport {
+            met: met.len(),
+            ..MeetingReport::default()
+        };
+        for &k in &met {
+            report.maps_updated += self.memory.merge(domain, peers[k].maps);
+        }
+        report.yielded = self.resolve_conflicts(domain, peers, &met);
+        report
+    }
+
+    /// The first part of [`Agent::meet`]: which of `peers` this robot meets at this tick
+    /// (as indices into `peers`). It remembers who was in range, for [`Meeting::OnEntry`].
+    pub fn contacts(&mut self, peers: &[PeerState<'_>]) -> Vec<usize> {
         let r_c2 = self.params.comm_radius * self.params.comm_radius;
         let team = self.in_range.len();
-        for peer in peers.iter().filter(|p| p.id != self.id && p.id < team) {
+        let mut met = Vec::new();
+        for (k, peer) in peers.iter().enumerate() {
+            if peer.id == self.id || peer.id >= team {
+                continue;
+            }
             let within = (peer.position - self.position).norm_squared() <= r_c2;
             let entered = within && !self.in_range[peer.id];
             self.in_range[peer.id] = within;
@@ -174,32 +191,41 @@ impl Agent {
                 Meeting::WhileInRange => within,
                 Meeting::OnEntry => entered,
             };
-            if !meets {
-                continue;
-            }
-            report.met += 1;
-            report.maps_updated += self.memory.merge(domain, peer.maps);
-            if let Some(cell) = mine {
-                if peer.objective_cell == Some(cell)
-                    && yields_to(
-                        (self.id, self.position),
-                        (peer.id, peer.position),
-                        domain.hierarchy().centre(cell),
-                    )
-                {
-                    report.yielded = true;
-                }
+            if meets {
+                met.push(k);
             }
         }
-        if report.yielded {
+        met
+    }
+
+    /// The last part of [`Agent::meet`], the conflict rule: if a met peer (`met` indexes
+    /// `peers`) heads for this robot's last-level cell and is nearer to it, this robot
+    /// yields the cell. Returns whether it yielded.
+    pub fn resolve_conflicts(
+        &mut self,
+        domain: &Domain,
+        peers: &[PeerState<'_>],
+        met: &[usize],
+    ) -> bool {
+        let Some(cell) = self.selector.current_cell() else {
+            return false;
+        };
+        let centre = domain.hierarchy().centre(cell);
+        let yielded = met.iter().map(|&k| &peers[k]).any(|peer| {
+            peer.objective_cell == Some(cell)
+                && yields_to((self.id, self.position), (peer.id, peer.position), centre)
+        });
+        if yielded {
             self.selector.yield_cell();
         }
-        report
+        yielded
     }
 
     /// Chooses the objective and computes the action of this tick, eqs. (5)-(11), (22).
     pub fn act(&mut self, domain: &Domain) -> Action {
-        self.objective = self.selector.objective(domain, &self.memory, self.position);
+        self.objective = self
+            .selector
+            .objective(domain, &mut self.memory, self.position);
         let terms = local_terms(domain, &self.memory, &self.params.actuator, self.position);
         control(
             &self.params.gains,

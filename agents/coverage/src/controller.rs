@@ -61,16 +61,33 @@ pub fn local_terms(
 ) -> LocalTerms {
     let (mut num, mut den, mut scale) = (0.0, 0.0, 0.0);
     let mut gradient = Vector2::zeros();
-    for (i, x) in domain.grid().disc(p, actuator.range()) {
-        let wp = domain.weighted_penalty(i, memory.coverage(i));
-        num += wp;
-        den += domain.priority(i);
-        if wp > 0.0 {
-            let offset = p - x;
-            let r = offset.norm();
-            let slope = actuator.action_slope(r);
-            gradient += offset * (wp * slope);
-            scale += (wp * slope).abs() * r;
+    // The cells of `Grid::disc(p, R)`, in its order, written out: this loop is hot.
+    let grid = domain.grid();
+    let range = actuator.range();
+    let r2 = range * range;
+    let w = grid.cell_size();
+    let rect = grid.rect_around_segment(p, p, range);
+    for iy in rect.y0..rect.y1 {
+        let dy = p.y - (iy as f64 + 0.5) * w.y;
+        if dy * dy > r2 {
+            continue;
+        }
+        for ix in rect.x0..rect.x1 {
+            let dx = p.x - (ix as f64 + 0.5) * w.x;
+            let d2 = dx * dx + dy * dy;
+            if d2 > r2 {
+                continue;
+            }
+            let i = grid.index(ix, iy);
+            let wp = domain.weighted_penalty(i, memory.coverage(i));
+            num += wp;
+            den += domain.priority(i);
+            if wp > 0.0 {
+                let r = d2.sqrt();
+                let slope = actuator.action_slope(r);
+                gradient += Vector2::new(dx, dy) * (wp * slope);
+                scale += (wp * slope).abs() * r;
+            }
         }
     }
     LocalTerms {
@@ -168,6 +185,32 @@ mod tests {
             |_| 1.0,
             0.0,
         )
+    }
+
+    #[test]
+    fn the_written_out_loop_visits_exactly_the_actuator_disc() {
+        let d = domain();
+        let mut m = MapMemory::new(&d, 1, 0, LackSource::Memory);
+        m.integrate_own(
+            &d,
+            &ACT,
+            Vector2::new(20.0, 20.0),
+            Vector2::new(26.0, 21.0),
+            9.0,
+            4,
+            1,
+        );
+        let p = Vector2::new(23.3, 27.1);
+        let terms = local_terms(&d, &m, &ACT, p);
+        let (mut num, mut den, mut grad) = (0.0, 0.0, Vector2::zeros());
+        for (i, x) in d.grid().disc(p, ACT.range) {
+            let wp = d.weighted_penalty(i, m.coverage(i));
+            num += wp;
+            den += d.priority(i);
+            grad += (p - x) * (wp * ACT.action_slope((p - x).norm()));
+        }
+        assert!((terms.error - num / den).abs() < 1e-12);
+        assert!((terms.gradient - grad).norm() < 1e-9 * grad.norm());
     }
 
     #[test]

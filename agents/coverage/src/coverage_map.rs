@@ -5,7 +5,7 @@ use std::sync::Arc;
 use nalgebra::Vector2;
 
 use crate::actuator::Actuator;
-use crate::grid::{CellRect, Grid, TILE, TILE_CELLS};
+use crate::grid::{CellRect, Grid, TILE_CELLS};
 
 /// The values of one tile of a map.
 #[derive(Clone, Debug, PartialEq)]
@@ -86,14 +86,7 @@ impl CoverageMap {
             .collect();
         let weight = dt / samples as f64;
         let r2 = range * range;
-        for t in grid.tiles_of(&rect) {
-            let tr = grid.tile_rect(t);
-            let clip = CellRect {
-                x0: tr.x0.max(rect.x0),
-                x1: tr.x1.min(rect.x1),
-                y0: tr.y0.max(rect.y0),
-                y1: tr.y1.min(rect.y1),
-            };
+        for (t, clip) in grid.tile_clips(&rect) {
             let tile = &mut Arc::make_mut(&mut self.tiles[t]).0;
             for (ix, iy) in clip.cells() {
                 let c = grid.centre(ix, iy);
@@ -105,7 +98,7 @@ impl CoverageMap {
                     }
                 }
                 if action > 0.0 {
-                    let cell = &mut tile[(iy % TILE) * TILE + ix % TILE];
+                    let cell = &mut tile[Grid::local_index(ix, iy)];
                     *cell = (*cell as f64 + action * weight) as f32;
                 }
             }

@@ -4,7 +4,7 @@ use nalgebra::Vector2;
 
 use crate::grid::Grid;
 use crate::hierarchy::HierarchicalGrid;
-use crate::penalty::{coverage_lack, penalty};
+use crate::penalty::penalty;
 
 /// Everything about `D_x` that every robot shares and nobody changes: the grid, the target
 /// map `Λ*(x) > 0`, the priority map `Φ(x) ∈ (0, 1]` (Section II), the hierarchical grid of
@@ -14,8 +14,13 @@ pub struct Domain {
     grid: Grid,
     hierarchy: HierarchicalGrid,
     target: Vec<f64>,
+    /// `1 / Λ*(x)`, so that the lack is a multiplication.
+    inverse_target: Vec<f64>,
     priority: Vec<f64>,
-    covered_lack: f64,
+    /// `Λ*(x) (1 − covered_lack)`: the coverage at which a point counts as covered.
+    cover_level: Vec<f64>,
+    /// `∫ Φ dx` over each last-level cell of the hierarchy.
+    leaf_priority: Vec<f64>,
 }
 
 impl Domain {
@@ -36,12 +41,26 @@ impl Domain {
             t[grid.index(ix, iy)] = target(c);
             p[grid.index(ix, iy)] = priority(c);
         }
+        let cover_level = t.iter().map(|t| t * (1.0 - covered_lack)).collect();
+        let hierarchy = HierarchicalGrid::new(&grid, levels);
+        let leaf_priority = hierarchy
+            .cells_at(hierarchy.levels())
+            .map(|leaf| {
+                hierarchy
+                    .grid_cells(&grid, leaf)
+                    .cells()
+                    .map(|(ix, iy)| p[grid.index(ix, iy)])
+                    .sum()
+            })
+            .collect();
         Domain {
-            hierarchy: HierarchicalGrid::new(&grid, levels),
+            inverse_target: t.iter().map(|t| 1.0 / t).collect(),
+            hierarchy,
             grid,
             target: t,
             priority: p,
-            covered_lack,
+            cover_level,
+            leaf_priority,
         }
     }
 
@@ -64,10 +83,11 @@ impl Domain {
         self.priority[index]
     }
 
-    /// The lack `Υ` (2)(3) of coverage `coverage` at `index`.
+    /// The lack `Υ` (2)(3) of coverage `coverage` at `index`, as
+    /// [`crate::penalty::coverage_lack`] computes it but multiplying by `1 / Λ*`.
     #[inline]
     pub fn lack(&self, index: usize, coverage: f32) -> f64 {
-        coverage_lack(f64::from(coverage), self.target[index])
+        1.0 - f64::from(coverage) * self.inverse_target[index]
     }
 
     /// `P(Υ) Φ(x)`, the integrand of (4), (5) and (21), for coverage `coverage` at `index`.
@@ -76,10 +96,16 @@ impl Domain {
         penalty(self.lack(index, coverage)) * self.priority[index]
     }
 
-    /// Whether coverage `coverage` at `index` counts as covered.
+    /// `∫ Φ dx` over the last-level cell of linear index `leaf`.
+    pub fn leaf_priority(&self, leaf: usize) -> f64 {
+        self.leaf_priority[leaf]
+    }
+
+    /// Whether coverage `coverage` at `index` counts as covered: its lack (2)(3) is at most
+    /// `covered_lack`, i.e. `Λ ≥ Λ* (1 − covered_lack)`.
     #[inline]
     pub fn is_covered(&self, index: usize, coverage: f32) -> bool {
-        self.lack(index, coverage) <= self.covered_lack
+        f64::from(coverage) >= self.cover_level[index]
     }
 
     /// `∫_{D_x} Φ(x) dx` in cell units, the denominator of (4).

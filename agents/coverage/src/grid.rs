@@ -4,7 +4,7 @@ use nalgebra::Vector2;
 
 /// Edge length of a square tile, in cells. Maps are stored tile by tile (see [`Grid::index`]),
 /// and a tile is the unit in which map versions are tracked and maps are exchanged.
-pub const TILE: usize = 16;
+pub const TILE: usize = 8;
 /// Cells per tile.
 pub const TILE_CELLS: usize = TILE * TILE;
 
@@ -141,6 +141,27 @@ impl Grid {
             .filter(move |_| !empty)
     }
 
+    /// The tiles a rectangle touches, each with the part of the rectangle inside it.
+    pub fn tile_clips(&self, rect: &CellRect) -> impl Iterator<Item = (usize, CellRect)> + '_ {
+        let rect = *rect;
+        self.tiles_of(&rect).map(move |t| {
+            let tr = self.tile_rect(t);
+            let clip = CellRect {
+                x0: tr.x0.max(rect.x0),
+                x1: tr.x1.min(rect.x1),
+                y0: tr.y0.max(rect.y0),
+                y1: tr.y1.min(rect.y1),
+            };
+            (t, clip)
+        })
+    }
+
+    /// Index of cell `(ix, iy)` inside its tile.
+    #[inline]
+    pub fn local_index(ix: usize, iy: usize) -> usize {
+        ((iy % TILE) * TILE + ix % TILE) & (TILE_CELLS - 1)
+    }
+
     /// All cells of the grid.
     pub fn all(&self) -> CellRect {
         CellRect {
@@ -216,6 +237,45 @@ mod tests {
             g.cell_count(),
             "every tile's cells map into that tile"
         );
+    }
+
+    #[test]
+    fn cell_iteration_is_row_by_row_and_handles_empty_rects() {
+        let r = CellRect {
+            x0: 2,
+            x1: 4,
+            y0: 5,
+            y1: 7,
+        };
+        assert_eq!(
+            r.cells().collect::<Vec<_>>(),
+            vec![(2, 5), (3, 5), (2, 6), (3, 6)]
+        );
+        assert_eq!(
+            CellRect {
+                x0: 3,
+                x1: 3,
+                y0: 0,
+                y1: 9
+            }
+            .cells()
+            .count(),
+            0
+        );
+        assert_eq!(
+            CellRect {
+                x0: 0,
+                x1: 3,
+                y0: 4,
+                y1: 4
+            }
+            .cells()
+            .count(),
+            0
+        );
+        let g = Grid::new(Vector2::new(20.0, 20.0), 1.0);
+        let clipped: usize = g.tile_clips(&r).map(|(_, c)| c.cells().count()).sum();
+        assert_eq!(clipped, 4, "tile clips partition a rectangle");
     }
 
     #[test]

@@ -7,7 +7,7 @@ use serde::{Deserialize, Serialize};
 use crate::actuator::Actuator;
 use crate::coverage_map::CoverageMap;
 use crate::domain::Domain;
-use crate::grid::{CellRect, TILE_CELLS};
+use crate::grid::{CellRect, Grid, TILE_CELLS};
 use crate::hierarchy::CellId;
 
 /// What a robot's coverage lack `Υ_i` in (5), (6) and (21) is computed from.
@@ -49,6 +49,10 @@ pub struct MapMemory {
     covered: Vec<bool>,
     /// `[level - 1][linear cell index]`.
     noncovered: Vec<Vec<NonCovered>>,
+    /// Per last-level cell: `∫ P(Υ_i) Φ dx` over it, recomputed from scratch when dirty
+    /// (a grid cell in it changed since), so (21) costs a sum over last-level cells.
+    leaf_penalty: Vec<f64>,
+    leaf_dirty: Vec<bool>,
 }
 
 impl MapMemory {
@@ -60,11 +64,14 @@ impl MapMemory {
             owner,
             source,
             maps: vec![CoverageMap::new(grid); team],
-            merged: vec![0.0; grid.storage_len()],
+            // NaN differs from every value, so the first refresh below visits every cell.
+            merged: vec![f32::NAN; grid.storage_len()],
             covered: vec![true; grid.storage_len()],
             noncovered: (1..=h.levels())
                 .map(|l| vec![NonCovered::default(); h.count_at(l)])
                 .collect(),
+            leaf_penalty: vec![0.0; h.count_at(h.levels())],
+            leaf_dirty: vec![true; h.count_at(h.levels())],
         };
         memory.refresh(domain, grid.all());
         memory
@@ -124,20 +131,26 @@ impl MapMemory {
     /// happens only when this memory was restarted empty: that is how a restarted robot
     /// recovers its map.
     pub fn merge(&mut self, domain: &Domain, peer: &[CoverageMap]) -> usize {
-        let mut replaced = 0;
-        for (m, theirs) in peer.iter().enumerate().take(self.maps.len()) {
-            if theirs.label() <= self.maps[m].label() {
-                continue;
-            }
-            let changed = self.maps[m].update_from(theirs);
-            replaced += 1;
-            if self.source == LackSource::Memory || m == self.owner {
-                for t in changed {
-                    self.refresh(domain, domain.grid().tile_rect(t));
-                }
+        peer.iter()
+            .enumerate()
+            .take(self.maps.len())
+            .filter(|(m, theirs)| self.merge_map(domain, *m, theirs))
+            .count()
+    }
+
+    /// The sharing rule for one map: takes `theirs` as robot `m`'s map if it is newer than
+    /// the copy in memory. Returns whether it was.
+    pub fn merge_map(&mut self, domain: &Domain, m: usize, theirs: &CoverageMap) -> bool {
+        if theirs.label() <= self.maps[m].label() {
+            return false;
+        }
+        let changed = self.maps[m].update_from(theirs);
+        if self.source == LackSource::Memory || m == self.owner {
+            for t in changed {
+                self.refresh(domain, domain.grid().tile_rect(t));
             }
         }
-        replaced
+        true
     }
 
     /// Writes tile `t` of robot `m`'s map as read from a newer copy elsewhere, e.g. shared
@@ -165,19 +178,46 @@ impl MapMemory {
     fn refresh(&mut self, domain: &Domain, rect: CellRect) {
         let grid = domain.grid();
         let h = domain.hierarchy();
-        for (ix, iy) in rect.cells() {
-            let i = grid.index(ix, iy);
-            let value = match self.source {
-                LackSource::Own => self.maps[self.owner].value(i),
-                LackSource::Memory => self.maps.iter().map(|m| m.value(i)).sum(),
-            };
-            self.merged[i] = value;
-            let covered = domain.is_covered(i, value);
-            if covered != self.covered[i] {
-                self.covered[i] = covered;
+        let MapMemory {
+            owner,
+            source,
+            maps,
+            merged,
+            covered,
+            noncovered,
+            leaf_dirty,
+            ..
+        } = self;
+        let mut sum = [0.0f32; TILE_CELLS];
+        for (t, clip) in grid.tile_clips(&rect) {
+            match source {
+                LackSource::Own => sum.copy_from_slice(maps[*owner].tile(t)),
+                LackSource::Memory => {
+                    sum.fill(0.0);
+                    for m in maps.iter() {
+                        for (s, v) in sum.iter_mut().zip(m.tile(t)) {
+                            *s += *v;
+                        }
+                    }
+                }
+            }
+            let base = t * TILE_CELLS;
+            for (ix, iy) in clip.cells() {
+                let local = Grid::local_index(ix, iy);
+                let (i, value) = (base + local, sum[local]);
+                if merged[i] == value {
+                    continue;
+                }
+                merged[i] = value;
+                leaf_dirty[h.cell_of(i, h.levels())] = true;
+                let now = domain.is_covered(i, value);
+                if now == covered[i] {
+                    continue;
+                }
+                covered[i] = now;
                 for level in 1..=h.levels() {
-                    let n = &mut self.noncovered[level as usize - 1][h.cell_of(i, level)];
-                    if covered {
+                    let n = &mut noncovered[level as usize - 1][h.cell_of(i, level)];
+                    if now {
                         n.count -= 1;
                         n.sum_ix -= ix as u64;
                         n.sum_iy -= iy as u64;
@@ -221,14 +261,36 @@ impl MapMemory {
     }
 
     /// `e_{iψ_jl}`, the coverage error of a cell for this robot, eq. (21):
-    /// `∫_ψ P(Υ_i) Φ dx / ∫_ψ Φ dx`.
-    pub fn cell_error(&self, domain: &Domain, cell: CellId) -> f64 {
+    /// `∫_ψ P(Υ_i) Φ dx / ∫_ψ Φ dx`, summed over the last-level cells inside `ψ`.
+    pub fn cell_error(&mut self, domain: &Domain, cell: CellId) -> f64 {
+        let h = domain.hierarchy();
         let grid = domain.grid();
+        let levels = h.levels();
+        let shift = levels - cell.level;
+        let side = 1u32 << levels;
         let (mut num, mut den) = (0.0, 0.0);
-        for (ix, iy) in domain.hierarchy().grid_cells(grid, cell).cells() {
-            let i = grid.index(ix, iy);
-            num += domain.weighted_penalty(i, self.merged[i]);
-            den += domain.priority(i);
+        for iy in (cell.iy << shift)..((cell.iy + 1) << shift) {
+            for ix in (cell.ix << shift)..((cell.ix + 1) << shift) {
+                let leaf = (iy * side + ix) as usize;
+                if self.leaf_dirty[leaf] {
+                    let id = CellId {
+                        level: levels,
+                        ix,
+                        iy,
+                    };
+                    self.leaf_penalty[leaf] = h
+                        .grid_cells(grid, id)
+                        .cells()
+                        .map(|(gx, gy)| {
+                            let i = grid.index(gx, gy);
+                            domain.weighted_penalty(i, self.merged[i])
+                        })
+                        .sum();
+                    self.leaf_dirty[leaf] = false;
+                }
+                num += self.leaf_penalty[leaf];
+                den += domain.leaf_priority(leaf);
+            }
         }
         if den > 0.0 { num / den } else { 0.0 }
     }
@@ -238,7 +300,6 @@ impl MapMemory {
 mod tests {
     use super::*;
     use crate::actuator::PolynomialActuator;
-    use crate::grid::Grid;
 
     const ACT: PolynomialActuator = PolynomialActuator {
         max_action: 5.0,

@@ -79,6 +79,9 @@ pub struct ObjectiveSelector {
     path: Vec<CellId>,
     /// The cell the robot gave up in a conflict, barred from its next selection.
     excluded: Option<CellId>,
+    /// Cells selected so far (at any level) and conflicts yielded, for reports.
+    selections: u64,
+    yields: u64,
 }
 
 impl ObjectiveSelector {
@@ -90,6 +93,8 @@ impl ObjectiveSelector {
             r_max,
             path: Vec::new(),
             excluded: None,
+            selections: 0,
+            yields: 0,
         }
     }
 
@@ -116,7 +121,18 @@ impl ObjectiveSelector {
                 _ => cell,
             });
             self.path.clear();
+            self.yields += 1;
         }
+    }
+
+    /// Cells selected so far, at any level.
+    pub fn selections(&self) -> u64 {
+        self.selections
+    }
+
+    /// Times this robot yielded its objective cell in a conflict.
+    pub fn yields(&self) -> u64 {
+        self.yields
     }
 
     /// The objective for a robot at `p` with memory `memory`, selecting new cells where the
@@ -124,7 +140,7 @@ impl ObjectiveSelector {
     pub fn objective(
         &mut self,
         domain: &Domain,
-        memory: &MapMemory,
+        memory: &mut MapMemory,
         p: Vector2<f64>,
     ) -> Option<Objective> {
         match self.kind {
@@ -142,7 +158,12 @@ impl ObjectiveSelector {
     /// robot back to its parent), then descend from the deepest non-covered cell, choosing
     /// among the non-covered children by (22), down to level `J`. A robot thus finishes all
     /// children of a parent before it selects another parent.
-    fn hierarchical(&mut self, domain: &Domain, memory: &MapMemory, p: Vector2<f64>) -> Option<()> {
+    fn hierarchical(
+        &mut self,
+        domain: &Domain,
+        memory: &mut MapMemory,
+        p: Vector2<f64>,
+    ) -> Option<()> {
         let levels = domain.hierarchy().levels() as usize;
         while self.path.last().is_some_and(|c| memory.is_covered(*c)) {
             self.path.pop();
@@ -154,6 +175,7 @@ impl ObjectiveSelector {
             };
             let chosen = self.best_by_score(domain, memory, p, &candidates)?;
             self.path.push(chosen);
+            self.selections += 1;
         }
         self.excluded = None;
         Some(())
@@ -164,14 +186,16 @@ impl ObjectiveSelector {
     fn best_by_score(
         &self,
         domain: &Domain,
-        memory: &MapMemory,
+        memory: &mut MapMemory,
         p: Vector2<f64>,
         candidates: &[CellId],
     ) -> Option<CellId> {
-        let open = |c: &&CellId| !memory.is_covered(**c);
-        let pick = |allow_excluded: bool| {
+        let mut pick = |allow_excluded: bool| {
             let mut best: Option<(f64, CellId)> = None;
-            for c in candidates.iter().filter(open) {
+            for c in candidates {
+                if memory.is_covered(*c) {
+                    continue;
+                }
                 if !allow_excluded && Some(*c) == self.excluded {
                     continue;
                 }
@@ -188,7 +212,7 @@ impl ObjectiveSelector {
 
     /// Section IV's baseline: keep the current cell until it is covered, then take the
     /// last-level cell whose non-covered centroid is nearest (ties: the first in order).
-    fn nearest(&mut self, domain: &Domain, memory: &MapMemory, p: Vector2<f64>) -> Option<()> {
+    fn nearest(&mut self, domain: &Domain, memory: &mut MapMemory, p: Vector2<f64>) -> Option<()> {
         if self.path.last().is_some_and(|c| !memory.is_covered(*c)) {
             return Some(());
         }
@@ -209,6 +233,7 @@ impl ObjectiveSelector {
         };
         let chosen = pick(false).or_else(|| pick(true))?;
         self.path.push(chosen);
+        self.selections += 1;
         self.excluded = None;
         Some(())
     }
@@ -266,10 +291,10 @@ mod tests {
     #[test]
     fn the_first_objective_is_the_cell_the_robot_stands_in() {
         let d = domain();
-        let m = MapMemory::new(&d, 1, 0, LackSource::Memory);
+        let mut m = MapMemory::new(&d, 1, 0, LackSource::Memory);
         let mut s =
             ObjectiveSelector::new(StrategyKind::Hierarchical, ConflictExclusion::Cell, 141.4);
-        let o = s.objective(&d, &m, Vector2::new(30.0, 70.0)).unwrap();
+        let o = s.objective(&d, &mut m, Vector2::new(30.0, 70.0)).unwrap();
         // Level 1: (0, 1); level 2: (1, 2); level 3: (2, 5) holds (30, 70) (cells of 12.5).
         assert_eq!(
             s.path(),
@@ -306,7 +331,7 @@ mod tests {
         let mut visited = Vec::new();
         // Follow the objectives, covering each cell when it is selected, for 20 leaves.
         for _ in 0..20 {
-            let o = s.objective(&d, &m, p).unwrap();
+            let o = s.objective(&d, &mut m, p).unwrap();
             visited.push(o.cell);
             p = o.point;
             cover(&mut m, &d, o.cell, &mut label);
@@ -341,14 +366,14 @@ mod tests {
     #[test]
     fn yielding_restarts_from_level_1_without_the_shared_cell() {
         let d = domain();
-        let m = MapMemory::new(&d, 1, 0, LackSource::Memory);
+        let mut m = MapMemory::new(&d, 1, 0, LackSource::Memory);
         let mut s =
             ObjectiveSelector::new(StrategyKind::Hierarchical, ConflictExclusion::Cell, 141.4);
         let p = Vector2::new(30.0, 70.0);
-        let first = s.objective(&d, &m, p).unwrap().cell;
+        let first = s.objective(&d, &mut m, p).unwrap().cell;
         s.yield_cell();
         assert!(s.path().is_empty(), "selection starts again from level 1");
-        let second = s.objective(&d, &m, p).unwrap().cell;
+        let second = s.objective(&d, &mut m, p).unwrap().cell;
         assert_ne!(first, second);
         assert_eq!(
             second.ancestor(2),
@@ -358,9 +383,9 @@ mod tests {
 
         let mut b =
             ObjectiveSelector::new(StrategyKind::Hierarchical, ConflictExclusion::Branch, 141.4);
-        let first = b.objective(&d, &m, p).unwrap().cell;
+        let first = b.objective(&d, &mut m, p).unwrap().cell;
         b.yield_cell();
-        let second = b.objective(&d, &m, p).unwrap().cell;
+        let second = b.objective(&d, &mut m, p).unwrap().cell;
         assert_ne!(
             first.ancestor(1),
             second.ancestor(1),
@@ -390,7 +415,7 @@ mod tests {
         let mut m = MapMemory::new(&d, 1, 0, LackSource::Memory);
         let mut s = ObjectiveSelector::new(StrategyKind::Nearest, ConflictExclusion::Cell, 141.4);
         let mut label = 0;
-        let o = s.objective(&d, &m, Vector2::new(51.0, 3.0)).unwrap();
+        let o = s.objective(&d, &mut m, Vector2::new(51.0, 3.0)).unwrap();
         assert_eq!(
             o.cell,
             CellId {
@@ -400,13 +425,13 @@ mod tests {
             }
         );
         // It keeps its cell even when another becomes nearer.
-        let o2 = s.objective(&d, &m, Vector2::new(90.0, 90.0)).unwrap();
+        let o2 = s.objective(&d, &mut m, Vector2::new(90.0, 90.0)).unwrap();
         assert_eq!(o2.cell, o.cell);
         cover(&mut m, &d, o.cell, &mut label);
-        let o3 = s.objective(&d, &m, Vector2::new(55.0, 6.0)).unwrap();
+        let o3 = s.objective(&d, &mut m, Vector2::new(55.0, 6.0)).unwrap();
         assert_ne!(o3.cell, o.cell);
         s.yield_cell();
-        let o4 = s.objective(&d, &m, Vector2::new(55.0, 6.0)).unwrap();
+        let o4 = s.objective(&d, &mut m, Vector2::new(55.0, 6.0)).unwrap();
         assert_ne!(o4.cell, o3.cell);
     }
 
@@ -426,7 +451,7 @@ mod tests {
         }
         for kind in [StrategyKind::Hierarchical, StrategyKind::Nearest] {
             let mut s = ObjectiveSelector::new(kind, ConflictExclusion::Cell, 28.0);
-            assert_eq!(s.objective(&d, &m, Vector2::new(3.0, 3.0)), None);
+            assert_eq!(s.objective(&d, &mut m, Vector2::new(3.0, 3.0)), None);
         }
     }
 }

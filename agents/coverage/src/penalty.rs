@@ -16,6 +16,11 @@ pub fn coverage_lack(coverage: f64, target: f64) -> f64 {
 ///
 /// It satisfies the requirements of Section II: `0 < P ≤ 1` for `Υ > 0`, `P = 0` for
 /// `Υ ≤ 0`, and `∂P/∂Υ ≥ 0`.
+///
+/// It is the hottest function of a run (every cell of every robot's actuator domain, every
+/// tick), so it is evaluated as `sin²(πΥ/2)`, the same function, with `sin` on
+/// `[0, π/2]` by its Taylor polynomial to degree 17 (error below 5e-14; see the test
+/// against `cos`), several times cheaper than a general-purpose `cos`.
 #[inline]
 pub fn penalty(lack: f64) -> f64 {
     if lack <= 0.0 {
@@ -23,8 +28,29 @@ pub fn penalty(lack: f64) -> f64 {
     } else if lack >= 1.0 {
         1.0
     } else {
-        0.5 * (1.0 - (PI * lack).cos())
+        let s = half_turn_sin(lack);
+        s * s
     }
+}
+
+/// `sin(πΥ/2)` for `Υ ∈ [0, 1]`: Horner's form of the Taylor series to `x^17`.
+#[inline]
+fn half_turn_sin(lack: f64) -> f64 {
+    let x = 0.5 * PI * lack;
+    let x2 = x * x;
+    let mut p = 1.0 - x2 * (1.0 / 272.0);
+    for inv in [
+        1.0 / 210.0,
+        1.0 / 156.0,
+        1.0 / 110.0,
+        1.0 / 72.0,
+        1.0 / 42.0,
+        1.0 / 20.0,
+        1.0 / 6.0,
+    ] {
+        p = 1.0 - x2 * inv * p;
+    }
+    x * p
 }
 
 #[cfg(test)]
@@ -51,6 +77,17 @@ mod tests {
         assert!((penalty(0.25) - 0.5 * (1.0 - (PI / 4.0).cos())).abs() < 1e-15);
         assert_eq!(penalty(1.0), 1.0);
         assert_eq!(penalty(7.0), 1.0);
+    }
+
+    #[test]
+    fn the_fast_form_is_eq_24_to_rounding() {
+        let worst = (0..=1_000_000)
+            .map(|k| {
+                let lack = k as f64 / 1_000_000.0;
+                (penalty(lack) - 0.5 * (1.0 - (PI * lack).cos())).abs()
+            })
+            .fold(0.0, f64::max);
+        assert!(worst < 1e-13, "{worst}");
     }
 
     proptest! {

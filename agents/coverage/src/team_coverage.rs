@@ -2,7 +2,7 @@
 
 use crate::coverage_map::CoverageMap;
 use crate::domain::Domain;
-use crate::grid::{CellRect, TILE_CELLS};
+use crate::grid::{CellRect, Grid, TILE_CELLS};
 
 /// The true coverage of the whole team, summed from every robot's own map, with the domain
 /// error `e_{D_x}(t)` of eq. (4) kept up to date incrementally: a per-cell cache of
@@ -47,23 +47,35 @@ impl TeamCoverage {
         rect: CellRect,
     ) {
         let grid = domain.grid();
-        for (ix, iy) in rect.cells() {
-            let i = grid.index(ix, iy);
-            let before = domain.is_covered(i, self.total[i]);
-            let value: f32 = own.clone().map(|m| m.value(i)).sum();
-            self.total[i] = value;
-            self.weighted_penalty[i] = domain.weighted_penalty(i, value);
-            let after = domain.is_covered(i, value);
-            if before != after {
-                if after {
-                    self.noncovered -= 1;
-                } else {
-                    self.noncovered += 1;
+        let mut sum = [0.0f32; TILE_CELLS];
+        for (t, clip) in grid.tile_clips(&rect) {
+            sum.fill(0.0);
+            for m in own.clone() {
+                for (s, v) in sum.iter_mut().zip(m.tile(t)) {
+                    *s += *v;
                 }
             }
-        }
-        for t in grid.tiles_of(&rect) {
-            self.sum_tile(t);
+            let base = t * TILE_CELLS;
+            let mut changed = false;
+            for (ix, iy) in clip.cells() {
+                let local = Grid::local_index(ix, iy);
+                let (i, value) = (base + local, sum[local]);
+                if value == self.total[i] {
+                    continue;
+                }
+                changed = true;
+                let before = domain.is_covered(i, self.total[i]);
+                self.total[i] = value;
+                self.weighted_penalty[i] = domain.weighted_penalty(i, value);
+                match (before, domain.is_covered(i, value)) {
+                    (false, true) => self.noncovered -= 1,
+                    (true, false) => self.noncovered += 1,
+                    _ => {}
+                }
+            }
+            if changed {
+                self.sum_tile(t);
+            }
         }
     }
 
@@ -93,7 +105,6 @@ impl TeamCoverage {
 mod tests {
     use super::*;
     use crate::actuator::PolynomialActuator;
-    use crate::grid::Grid;
     use crate::penalty::{coverage_lack, penalty};
     use nalgebra::Vector2;
 

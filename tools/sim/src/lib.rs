@@ -1,0 +1,21 @@
+//! The in-process simulator: a whole team (every robot's coverage core and the rapier2d
+//! world) stepped in lock step in one process, with no inter-process communication; and the
+//! Monte-Carlo experiment of Section IV (many random starts per strategy, in parallel).
+//!
+//! A tick, the same in this simulator and in the multi-process swarm:
+//! 1. every robot meets the peers within `r_c`, reading their states of this tick
+//!    (position, objective cell, maps): maps are merged, the conflict rule applied;
+//! 2. every robot chooses its objective and computes its action (5)-(11), (22);
+//! 3. the world moves every robot by its command (one tick of sub-steps);
+//! 4. every robot integrates its own coverage (1) along the way, and the team's true
+//!    coverage and the domain error (4) are updated.
+
+mod experiment;
+mod report;
+mod simulation;
+
+pub use experiment::{
+    Experiment, ExperimentResult, Stats, StrategyStats, run_seed, write_runs_csv,
+};
+pub use report::{RunSummary, write_error_csv, write_json};
+pub use simulation::{SimError, Simulation, TickReport};

@@ -1,0 +1,54 @@
+//! The machine-readable results of a run: `summary.json` and `error.csv`.
+
+use std::io::Write;
+use std::path::Path;
+
+use coverage::StrategyKind;
+use serde::Serialize;
+
+/// The summary of one run, written as `summary.json`. The keys are a contract that other
+/// tools and tests read: `completed`, `t_complete`, `t_e1e-2`, `t_e1e-3`, `path_total`,
+/// `path_per_robot`, `ticks`, `seed`, `strategy` (more may be added, none removed).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct RunSummary {
+    /// Whether the completion criterion was met before the time cap.
+    pub completed: bool,
+    /// Simulated time at completion.
+    pub t_complete: Option<f64>,
+    /// First time `e_{D_x}` fell below `1e-2`.
+    #[serde(rename = "t_e1e-2")]
+    pub t_e1e2: Option<f64>,
+    /// First time `e_{D_x}` fell below `1e-3`.
+    #[serde(rename = "t_e1e-3")]
+    pub t_e1e3: Option<f64>,
+    /// Sum of the robots' path lengths.
+    pub path_total: f64,
+    pub path_per_robot: Vec<f64>,
+    pub ticks: u64,
+    pub seed: u64,
+    pub strategy: StrategyKind,
+    /// `e_{D_x}` at the end.
+    pub final_error: f64,
+    pub robots: usize,
+    /// Objective cells selected, at any level, by the whole team.
+    pub selections: u64,
+    /// Times a robot yielded its objective cell to a nearer one (conflict rule).
+    pub conflicts: u64,
+}
+
+/// Writes `value` as pretty JSON to `path`.
+pub fn write_json(path: &Path, value: &impl Serialize) -> std::io::Result<()> {
+    let mut text = serde_json::to_string_pretty(value).map_err(std::io::Error::other)?;
+    text.push('\n');
+    std::fs::write(path, text)
+}
+
+/// Writes `error.csv`: a header `t,e_Dx` and one row per tick.
+pub fn write_error_csv(path: &Path, rows: &[(f64, f64)]) -> std::io::Result<()> {
+    let mut out = std::io::BufWriter::new(std::fs::File::create(path)?);
+    writeln!(out, "t,e_Dx")?;
+    for (t, e) in rows {
+        writeln!(out, "{t},{e}")?;
+    }
+    out.flush()
+}

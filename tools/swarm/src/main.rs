@@ -1,0 +1,402 @@
+//! `swarm`: the command line of the dynamic-coverage swarm.
+//!
+//! `swarm simulate` runs one team in one process, `swarm experiment` the Monte-Carlo study
+//! of the paper's Section IV, `swarm bench` measures, and `swarm scenario` prints or checks
+//! scenario files.
+
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use anyhow::{Context, Result, bail};
+use clap::{Parser, Subcommand, ValueEnum};
+use coverage::StrategyKind;
+use indicatif::{ProgressBar, ProgressStyle};
+use scenario::Scenario;
+use serde::Serialize;
+use simulator::{Experiment, RunSummary, Simulation, write_error_csv, write_json, write_runs_csv};
+
+#[derive(Parser)]
+#[command(
+    name = "swarm",
+    version,
+    about = "Multi-robot dynamic coverage with the hierarchical grid strategy of Franco et al.",
+    long_about = "Multi-robot dynamic coverage with the hierarchical grid strategy of Franco et al., \
+                  \"Hierarchical strategy for dynamic coverage\".\n\n\
+                  Every command takes an optional SCENARIO file (TOML); without one it uses the \
+                  paper's Section IV setup (print it with `swarm scenario`)."
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Run one team in one process and write summary.json and error.csv.
+    Simulate {
+        /// Scenario file (TOML); default: the paper's Section IV setup.
+        scenario: Option<PathBuf>,
+        /// Seed of the random start positions (default: the scenario's team.seed).
+        #[arg(long)]
+        seed: Option<u64>,
+        /// Global-objective strategy (default: the scenario's strategy.kind).
+        #[arg(long, value_enum)]
+        strategy: Option<Strategy>,
+        /// Output directory (created if missing).
+        #[arg(long, default_value = "swarm-out/simulate")]
+        out: PathBuf,
+    },
+    /// Monte-Carlo study: M random starts per strategy, in parallel (the paper's Fig. 7).
+    Experiment {
+        /// Scenario file (TOML); default: the paper's Section IV setup.
+        scenario: Option<PathBuf>,
+        /// Random starts per strategy.
+        #[arg(long)]
+        runs: u64,
+        /// Base seed: run r starts from seed + r (replay it with `simulate --seed`).
+        #[arg(long)]
+        seed: Option<u64>,
+        /// Which strategies to run.
+        #[arg(long, value_enum, default_value = "both")]
+        strategy: StrategyChoice,
+        /// Output directory (created if missing).
+        #[arg(long, default_value = "swarm-out/experiment")]
+        out: PathBuf,
+        /// Worker threads (default: one per core).
+        #[arg(long)]
+        jobs: Option<usize>,
+    },
+    /// Benchmarks that print their figures.
+    Bench {
+        #[command(subcommand)]
+        bench: Bench,
+    },
+    /// Print the default scenario, or check a scenario file and print it in full.
+    Scenario {
+        /// A scenario file to check.
+        file: Option<PathBuf>,
+    },
+}
+
+#[derive(Subcommand)]
+enum Bench {
+    /// Runs per second of `experiment` on this machine, and the projected time of the
+    /// paper's full study (2000 runs of each strategy).
+    Experiment {
+        /// Scenario file (TOML); default: the paper's Section IV setup.
+        scenario: Option<PathBuf>,
+        /// Runs per strategy to time.
+        #[arg(long, default_value_t = 20)]
+        runs: u64,
+        /// Worker threads (default: one per core).
+        #[arg(long)]
+        jobs: Option<usize>,
+        /// Also write the figures as JSON to this file.
+        #[arg(long)]
+        json: Option<PathBuf>,
+    },
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum Strategy {
+    Hierarchical,
+    Nearest,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum StrategyChoice {
+    Hierarchical,
+    Nearest,
+    Both,
+}
+
+impl From<Strategy> for StrategyKind {
+    fn from(s: Strategy) -> StrategyKind {
+        match s {
+            Strategy::Hierarchical => StrategyKind::Hierarchical,
+            Strategy::Nearest => StrategyKind::Nearest,
+        }
+    }
+}
+
+impl StrategyChoice {
+    fn kinds(self) -> Vec<StrategyKind> {
+        match self {
+            StrategyChoice::Hierarchical => vec![StrategyKind::Hierarchical],
+            StrategyChoice::Nearest => vec![StrategyKind::Nearest],
+            StrategyChoice::Both => vec![StrategyKind::Hierarchical, StrategyKind::Nearest],
+        }
+    }
+}
+
+fn main() {
+    if let Err(e) = run(Cli::parse()) {
+        eprintln!("swarm: error: {e:#}");
+        std::process::exit(1);
+    }
+}
+
+fn run(cli: Cli) -> Result<()> {
+    match cli.command {
+        Command::Simulate {
+            scenario,
+            seed,
+            strategy,
+            out,
+        } => simulate(scenario.as_deref(), seed, strategy, &out),
+        Command::Experiment {
+            scenario,
+            runs,
+            seed,
+            strategy,
+            out,
+            jobs,
+        } => experiment(scenario.as_deref(), runs, seed, strategy, &out, jobs),
+        Command::Bench {
+            bench:
+                Bench::Experiment {
+                    scenario,
+                    runs,
+                    jobs,
+                    json,
+                },
+        } => bench_experiment(scenario.as_deref(), runs, jobs, json.as_deref()),
+        Command::Scenario { file: None } => {
+            print!("{}", scenario::DEFAULT_TOML);
+            Ok(())
+        }
+        Command::Scenario { file: Some(file) } => {
+            let s = load_scenario(Some(&file))?;
+            print!("{}", s.to_toml());
+            eprintln!("{}: valid", file.display());
+            Ok(())
+        }
+    }
+}
+
+/// Reads and validates a scenario file, or gives the default.
+fn load_scenario(path: Option<&Path>) -> Result<Scenario> {
+    match path {
+        None => Ok(Scenario::default()),
+        Some(path) => {
+            let text = std::fs::read_to_string(path)
+                .with_context(|| format!("cannot read scenario file {}", path.display()))?;
+            Scenario::from_toml(&text).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))
+        }
+    }
+}
+
+fn create_out(out: &Path) -> Result<()> {
+    std::fs::create_dir_all(out)
+        .with_context(|| format!("cannot create output directory {}", out.display()))
+}
+
+fn jobs_or_cores(jobs: Option<usize>) -> Result<usize> {
+    match jobs {
+        Some(0) => bail!("--jobs must be at least 1"),
+        Some(j) => Ok(j),
+        None => Ok(std::thread::available_parallelism().map_or(1, |n| n.get())),
+    }
+}
+
+#[derive(Serialize)]
+struct SimulateOutput<'a> {
+    #[serde(flatten)]
+    run: &'a RunSummary,
+    wall_seconds: f64,
+    scenario: &'a Scenario,
+}
+
+fn simulate(
+    path: Option<&Path>,
+    seed: Option<u64>,
+    strategy: Option<Strategy>,
+    out: &Path,
+) -> Result<()> {
+    let mut scenario = load_scenario(path)?;
+    if let Some(s) = strategy {
+        scenario.strategy.kind = s.into();
+    }
+    let seed = seed.unwrap_or(scenario.team.seed);
+    create_out(out)?;
+    let mut sim = Simulation::new(&scenario, seed)?;
+    let bar = ProgressBar::new(scenario.max_ticks()).with_style(
+        ProgressStyle::with_template("{elapsed_precise} tick {pos}/{len} {msg}")
+            .expect("a valid template"),
+    );
+    let started = Instant::now();
+    let mut rows = Vec::new();
+    let summary = sim.run(|tick| {
+        rows.push((tick.time, tick.error));
+        if tick.tick % 100 == 0 {
+            bar.set_position(tick.tick);
+            bar.set_message(format!("e_Dx {:.5}", tick.error));
+        }
+    });
+    bar.finish_and_clear();
+    let wall = started.elapsed().as_secs_f64();
+    write_json(
+        &out.join("summary.json"),
+        &SimulateOutput {
+            run: &summary,
+            wall_seconds: wall,
+            scenario: &scenario,
+        },
+    )?;
+    write_error_csv(&out.join("error.csv"), &rows)?;
+    match summary.t_complete {
+        Some(t) => println!(
+            "{} robots, {}: covered at t = {t:.1} ({} ticks), total path {:.1}, {wall:.2} s",
+            summary.robots, summary.strategy, summary.ticks, summary.path_total
+        ),
+        None => println!(
+            "{} robots, {}: NOT covered by the time cap t = {:.1}, e_Dx = {:.2e}, total path {:.1}",
+            summary.robots,
+            summary.strategy,
+            summary.ticks as f64 * scenario.time.dt,
+            summary.final_error,
+            summary.path_total
+        ),
+    }
+    println!("wrote {}/summary.json and error.csv", out.display());
+    Ok(())
+}
+
+fn progress_bar(len: u64) -> ProgressBar {
+    ProgressBar::new(len).with_style(
+        ProgressStyle::with_template("{elapsed_precise} [{bar:30}] {pos}/{len} runs, eta {eta}")
+            .expect("a valid template")
+            .progress_chars("=> "),
+    )
+}
+
+#[derive(Serialize)]
+struct ExperimentOutput<'a> {
+    strategies: &'a std::collections::BTreeMap<StrategyKind, simulator::StrategyStats>,
+    runs_per_strategy: u64,
+    seed: u64,
+    wall_seconds: f64,
+    jobs: usize,
+    scenario: &'a Scenario,
+}
+
+fn experiment(
+    path: Option<&Path>,
+    runs: u64,
+    seed: Option<u64>,
+    strategy: StrategyChoice,
+    out: &Path,
+    jobs: Option<usize>,
+) -> Result<()> {
+    if runs == 0 {
+        bail!("--runs must be at least 1");
+    }
+    let scenario = load_scenario(path)?;
+    let seed = seed.unwrap_or(scenario.team.seed);
+    let jobs = jobs_or_cores(jobs)?;
+    create_out(out)?;
+    let experiment = Experiment {
+        scenario: scenario.clone(),
+        runs,
+        seed,
+        strategies: strategy.kinds(),
+        jobs,
+    };
+    let bar = progress_bar(runs * experiment.strategies.len() as u64);
+    let started = Instant::now();
+    let result = experiment.run(&|_| bar.inc(1))?;
+    bar.finish_and_clear();
+    let wall = started.elapsed().as_secs_f64();
+    write_runs_csv(&out.join("runs.csv"), &result.runs)?;
+    write_json(
+        &out.join("summary.json"),
+        &ExperimentOutput {
+            strategies: &result.strategies,
+            runs_per_strategy: runs,
+            seed,
+            wall_seconds: wall,
+            jobs,
+            scenario: &scenario,
+        },
+    )?;
+    println!(
+        "{:<13} {:>5} {:>10} {:>9} {:>9} {:>9} {:>9}",
+        "strategy", "runs", "incomplete", "path mean", "path med", "time mean", "time med"
+    );
+    for (kind, s) in &result.strategies {
+        let f = |v: Option<f64>| v.map_or("-".to_string(), |x| format!("{x:.0}"));
+        println!(
+            "{:<13} {:>5} {:>10} {:>9} {:>9} {:>9} {:>9}",
+            kind.name(),
+            s.runs,
+            s.incomplete,
+            f(s.path.map(|p| p.mean)),
+            f(s.path.map(|p| p.median)),
+            f(s.time.map(|p| p.mean)),
+            f(s.time.map(|p| p.median)),
+        );
+    }
+    println!(
+        "{} runs in {wall:.1} s on {jobs} threads; wrote {}/summary.json and runs.csv",
+        result.runs.len(),
+        out.display()
+    );
+    Ok(())
+}
+
+#[derive(Serialize)]
+struct BenchOutput {
+    runs: usize,
+    jobs: usize,
+    wall_seconds: f64,
+    runs_per_second: f64,
+    ticks_per_second: f64,
+    projected_full_study_seconds: f64,
+}
+
+fn bench_experiment(
+    path: Option<&Path>,
+    runs: u64,
+    jobs: Option<usize>,
+    json: Option<&Path>,
+) -> Result<()> {
+    if runs == 0 {
+        bail!("--runs must be at least 1");
+    }
+    let scenario = load_scenario(path)?;
+    let jobs = jobs_or_cores(jobs)?;
+    let experiment = Experiment {
+        scenario: scenario.clone(),
+        runs,
+        seed: scenario.team.seed,
+        strategies: vec![StrategyKind::Hierarchical, StrategyKind::Nearest],
+        jobs,
+    };
+    let bar = progress_bar(2 * runs);
+    let started = Instant::now();
+    let result = experiment.run(&|_| bar.inc(1))?;
+    bar.finish_and_clear();
+    let wall = started.elapsed().as_secs_f64();
+    let ticks: u64 = result.runs.iter().map(|r| r.ticks).sum();
+    let figures = BenchOutput {
+        runs: result.runs.len(),
+        jobs,
+        wall_seconds: wall,
+        runs_per_second: result.runs.len() as f64 / wall,
+        ticks_per_second: ticks as f64 / wall,
+        projected_full_study_seconds: 4000.0 * wall / result.runs.len() as f64,
+    };
+    println!(
+        "experiment: {} runs (both strategies) in {wall:.2} s on {jobs} threads: {:.2} runs/s, {:.0} ticks/s",
+        figures.runs, figures.runs_per_second, figures.ticks_per_second
+    );
+    println!(
+        "projected paper study (2000 runs of each strategy): {:.0} s ({:.1} min; goal: under 10 min)",
+        figures.projected_full_study_seconds,
+        figures.projected_full_study_seconds / 60.0
+    );
+    if let Some(json) = json {
+        write_json(json, &figures)?;
+    }
+    Ok(())
+}
