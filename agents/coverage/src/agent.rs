@@ -252,3 +252,127 @@ impl Agent {
             .integrate_own(domain, &self.params.actuator, from, to, dt, samples, label)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::grid::Grid;
+
+    fn domain() -> Domain {
+        Domain::new(
+            Grid::new(Vector2::new(100.0, 100.0), 1.0),
+            3,
+            |_| 100.0,
+            |_| 1.0,
+            0.0,
+        )
+    }
+
+    fn params(meeting: Meeting) -> AgentParams {
+        AgentParams {
+            actuator: ActuatorModel::Polynomial(PolynomialActuator {
+                max_action: 5.0,
+                full_action_fraction: 0.5,
+                range: 10.0,
+            }),
+            gains: ControlGains {
+                beta: 0.5,
+                max_speed: 1.0,
+            },
+            strategy: StrategyKind::Hierarchical,
+            exclusion: ConflictExclusion::Cell,
+            r_max: 141.4,
+            lack_source: LackSource::Memory,
+            comm_radius: 20.0,
+            meeting,
+        }
+    }
+
+    /// Both robots act once (so each has an objective), then they meet.
+    fn pair(d: &Domain, a: Vector2<f64>, b: Vector2<f64>, meeting: Meeting) -> (Agent, Agent) {
+        let mut x = Agent::new(d, 2, 0, a, params(meeting));
+        let mut y = Agent::new(d, 2, 1, b, params(meeting));
+        x.act(d);
+        y.act(d);
+        (x, y)
+    }
+
+    fn meet_both(d: &Domain, x: &mut Agent, y: &mut Agent) -> (MeetingReport, MeetingReport) {
+        let (sx, sy) = (x.clone(), y.clone());
+        let rx = x.meet(d, &[sx.peer_state(), sy.peer_state()]);
+        let ry = y.meet(d, &[sx.peer_state(), sy.peer_state()]);
+        (rx, ry)
+    }
+
+    #[test]
+    fn of_two_robots_sharing_a_cell_the_farther_yields_and_picks_another() {
+        let d = domain();
+        // Both in last-level cell (0, 0) (12.5 wide); robot 1 is nearer to its centre.
+        let (mut x, mut y) = pair(
+            &d,
+            Vector2::new(2.0, 2.0),
+            Vector2::new(6.0, 6.0),
+            Meeting::WhileInRange,
+        );
+        let shared = x.selector().current_cell().unwrap();
+        assert_eq!(Some(shared), y.selector().current_cell());
+        let (rx, ry) = meet_both(&d, &mut x, &mut y);
+        assert!(rx.yielded && !ry.yielded);
+        x.act(&d);
+        y.act(&d);
+        assert_ne!(x.selector().current_cell(), Some(shared));
+        assert_eq!(y.selector().current_cell(), Some(shared));
+        assert_eq!(x.selector().yields(), 1);
+    }
+
+    #[test]
+    fn robots_out_of_range_neither_share_nor_conflict() {
+        let d = domain();
+        let (mut x, mut y) = pair(
+            &d,
+            Vector2::new(2.0, 2.0),
+            Vector2::new(2.0, 30.0),
+            Meeting::WhileInRange,
+        );
+        // Not the same cell here, but also not in range: nothing is read.
+        x.advance(&d, Vector2::new(2.5, 2.0), 1.0, 1, 1);
+        let (rx, ry) = meet_both(&d, &mut x, &mut y);
+        assert_eq!((rx.met, ry.met), (0, 0));
+        assert_eq!(y.memory().maps()[0].label(), 0);
+    }
+
+    #[test]
+    fn on_entry_robots_share_only_when_they_come_into_range() {
+        let d = domain();
+        let (mut x, mut y) = pair(
+            &d,
+            Vector2::new(10.0, 10.0),
+            Vector2::new(20.0, 10.0),
+            Meeting::OnEntry,
+        );
+        x.advance(&d, Vector2::new(10.0, 10.0), 1.0, 1, 1);
+        let (rx, _) = meet_both(&d, &mut x, &mut y);
+        assert_eq!(rx.met, 1);
+        assert_eq!(y.memory().maps()[0].label(), 1);
+        x.advance(&d, Vector2::new(10.0, 10.0), 1.0, 1, 2);
+        let (rx, _) = meet_both(&d, &mut x, &mut y);
+        assert_eq!(rx.met, 0, "still in range: no new meeting");
+        assert_eq!(y.memory().maps()[0].label(), 1);
+
+        let (mut x, mut y) = pair(
+            &d,
+            Vector2::new(10.0, 10.0),
+            Vector2::new(20.0, 10.0),
+            Meeting::WhileInRange,
+        );
+        for k in 1..=2 {
+            x.advance(&d, Vector2::new(10.0, 10.0), 1.0, 1, k);
+            meet_both(&d, &mut x, &mut y);
+            assert_eq!(
+                y.memory().maps()[0].label(),
+                k,
+                "shared at every tick in range"
+            );
+        }
+    }
+}

@@ -1,20 +1,31 @@
 //! The team's true coverage `Λ(t, x) = Σ_i Λ_i(t, x)` and the domain error `e_{D_x}` (4).
 
+use std::f64::consts::FRAC_PI_2;
+
 use crate::coverage_map::CoverageMap;
 use crate::domain::Domain;
 use crate::grid::{CellRect, Grid, TILE_CELLS};
 
-/// The true coverage of the whole team, summed from every robot's own map, with the domain
-/// error `e_{D_x}(t)` of eq. (4) kept up to date incrementally: a per-cell cache of
-/// `P(Υ_x) Φ(x)` and per-tile sums recomputed only where coverage changed, so the error is
-/// exact (no drift from adding and subtracting) and cheap.
+/// The true coverage of the whole team, summed from every robot's own map, and the domain
+/// error `e_{D_x}(t)` of eq. (4).
+///
+/// Updating coverage is cheap (sums of maps, and the count of non-covered cells, exact at
+/// every tick); the error is evaluated on demand, from per-tile sums of `P(Υ_x) Φ(x)`
+/// recomputed from scratch for the tiles that changed since the last evaluation, so it is
+/// exact (no drift) whenever it is read. Between evaluations [`TeamCoverage::error_lower_bound`]
+/// bounds it from below (`|∂P/∂Υ| ≤ π/2` for (24)), which lets a caller that only needs
+/// to know when the error crosses a level skip most evaluations.
 #[derive(Clone, Debug)]
 pub struct TeamCoverage {
     total: Vec<f32>,
-    weighted_penalty: Vec<f64>,
     tile_sums: Vec<f64>,
+    tile_dirty: Vec<bool>,
     noncovered: usize,
     total_priority: f64,
+    /// The error at the last evaluation.
+    evaluated: f64,
+    /// `Σ ΔΛ Φ / Λ*` over every change since the last evaluation.
+    lack_drop: f64,
 }
 
 impl TeamCoverage {
@@ -23,19 +34,17 @@ impl TeamCoverage {
         let grid = domain.grid();
         let mut team = TeamCoverage {
             total: vec![0.0; grid.storage_len()],
-            weighted_penalty: vec![0.0; grid.storage_len()],
             tile_sums: vec![0.0; grid.tile_count()],
+            tile_dirty: vec![true; grid.tile_count()],
             noncovered: 0,
             total_priority: domain.total_priority(),
+            evaluated: 1.0,
+            lack_drop: 0.0,
         };
         for (ix, iy) in grid.all().cells() {
-            let i = grid.index(ix, iy);
-            team.weighted_penalty[i] = domain.weighted_penalty(i, 0.0);
-            team.noncovered += usize::from(!domain.is_covered(i, 0.0));
+            team.noncovered += usize::from(!domain.is_covered(grid.index(ix, iy), 0.0));
         }
-        for t in 0..grid.tile_count() {
-            team.sum_tile(t);
-        }
+        team.error(domain);
         team
     }
 
@@ -56,38 +65,53 @@ impl TeamCoverage {
                 }
             }
             let base = t * TILE_CELLS;
-            let mut changed = false;
             for (ix, iy) in clip.cells() {
                 let local = Grid::local_index(ix, iy);
                 let (i, value) = (base + local, sum[local]);
-                if value == self.total[i] {
+                let before = self.total[i];
+                if value == before {
                     continue;
                 }
-                changed = true;
-                let before = domain.is_covered(i, self.total[i]);
+                self.tile_dirty[t] = true;
                 self.total[i] = value;
-                self.weighted_penalty[i] = domain.weighted_penalty(i, value);
-                match (before, domain.is_covered(i, value)) {
+                self.lack_drop +=
+                    f64::from(value - before).abs() * domain.priority(i) / domain.target(i);
+                match (domain.is_covered(i, before), domain.is_covered(i, value)) {
                     (false, true) => self.noncovered -= 1,
                     (true, false) => self.noncovered += 1,
                     _ => {}
                 }
             }
-            if changed {
-                self.sum_tile(t);
-            }
         }
     }
 
-    fn sum_tile(&mut self, t: usize) {
-        self.tile_sums[t] = self.weighted_penalty[t * TILE_CELLS..(t + 1) * TILE_CELLS]
-            .iter()
-            .sum();
+    /// `e_{D_x}(t) = ∫_{D_x} P(Υ_x) Φ dx / ∫_{D_x} Φ dx`, eq. (4), exact.
+    pub fn error(&mut self, domain: &Domain) -> f64 {
+        let grid = domain.grid();
+        for t in 0..self.tile_sums.len() {
+            if self.tile_dirty[t] {
+                self.tile_sums[t] = grid
+                    .tile_rect(t)
+                    .cells()
+                    .map(|(ix, iy)| {
+                        let i = grid.index(ix, iy);
+                        domain.weighted_penalty(i, self.total[i])
+                    })
+                    .sum();
+                self.tile_dirty[t] = false;
+            }
+        }
+        self.evaluated = self.tile_sums.iter().sum::<f64>() / self.total_priority;
+        self.lack_drop = 0.0;
+        self.evaluated
     }
 
-    /// `e_{D_x}(t) = ∫_{D_x} P(Υ_x) Φ dx / ∫_{D_x} Φ dx`, eq. (4).
-    pub fn error(&self) -> f64 {
-        self.tile_sums.iter().sum::<f64>() / self.total_priority
+    /// A number the current error is certainly not below: the last evaluated error less
+    /// the most that the coverage added since can have removed (`P` falls at most by
+    /// `π/2` times the fall of `Υ`).
+    pub fn error_lower_bound(&self) -> f64 {
+        let slack = 1e-12 + 1e-12 * self.lack_drop;
+        self.evaluated - FRAC_PI_2 * self.lack_drop / self.total_priority - slack
     }
 
     /// Number of grid cells not yet covered.
@@ -124,14 +148,21 @@ mod tests {
         };
         let mut maps = vec![CoverageMap::new(d.grid()); 2];
         let mut team = TeamCoverage::new(&d);
-        assert_eq!(team.error(), 1.0);
+        assert_eq!(team.error(&d), 1.0);
         let mut p = [Vector2::new(5.0, 5.0), Vector2::new(50.0, 30.0)];
         for k in 1..=60 {
             for r in 0..2 {
                 let q = p[r] + Vector2::new(0.4, 0.3 - 0.6 * r as f64);
                 let rect = maps[r].integrate_step(d.grid(), &act, p[r], q, 1.0, 2, k);
                 p[r] = q;
+                let before = team.error(&d);
                 team.update(&d, maps.iter(), rect);
+                let bound = team.error_lower_bound();
+                let after = team.error(&d);
+                assert!(
+                    bound <= after && after <= before,
+                    "{bound} <= {after} <= {before}"
+                );
             }
         }
         let g = d.grid();
@@ -144,8 +175,9 @@ mod tests {
             den += d.priority(i);
             open += usize::from(lack > 0.0);
         }
-        assert!((team.error() - num / den).abs() < 1e-12);
-        assert!(team.error() < 0.95 && team.error() > 0.5);
+        let e = team.error(&d);
+        assert!((e - num / den).abs() < 1e-12);
+        assert!(e < 0.95 && e > 0.5);
         assert_eq!(team.noncovered(), open);
     }
 }

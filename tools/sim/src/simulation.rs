@@ -30,8 +30,9 @@ pub struct TickReport {
     pub tick: u64,
     /// Simulated time after this tick.
     pub time: f64,
-    /// `e_{D_x}` (4) after this tick.
-    pub error: f64,
+    /// `e_{D_x}` (4) after this tick: always with [`Simulation::report_error_every_tick`],
+    /// otherwise only at ticks where it was needed.
+    pub error: Option<f64>,
     /// Every robot's action of this tick.
     pub actions: Vec<Action>,
 }
@@ -49,6 +50,7 @@ pub struct Simulation {
     path: Vec<f64>,
     t_below: [Option<f64>; 2],
     completed_at: Option<f64>,
+    error_every_tick: bool,
 }
 
 /// Error levels whose first crossing is reported (`t_e1e-2`, `t_e1e-3`).
@@ -92,7 +94,15 @@ impl Simulation {
             path: vec![0.0; team],
             t_below: [None; 2],
             completed_at: None,
+            error_every_tick: false,
         })
+    }
+
+    /// Evaluate `e_{D_x}` at every tick (for a per-tick record), not only where a level
+    /// may be crossed.
+    pub fn report_error_every_tick(mut self) -> Simulation {
+        self.error_every_tick = true;
+        self
     }
 
     pub fn domain(&self) -> &Domain {
@@ -120,8 +130,12 @@ impl Simulation {
 
     /// One tick (see the crate documentation for its four phases).
     pub fn step(&mut self) -> TickReport {
+        self.step_with(Simulation::meet)
+    }
+
+    fn step_with(&mut self, meet: fn(&mut Simulation)) -> TickReport {
         let dt = self.scenario.time.dt;
-        self.meet();
+        meet(self);
         let actions: Vec<Action> = self
             .agents
             .iter_mut()
@@ -143,17 +157,28 @@ impl Simulation {
             self.team.update(&self.domain, own, rect);
         }
         let time = self.tick as f64 * dt;
-        let error = self.team.error();
-        for (slot, level) in self.t_below.iter_mut().zip(ERROR_LEVELS) {
-            if slot.is_none() && error < level {
-                *slot = Some(time);
+        // The exact error is needed when it is reported, or when it may have crossed a
+        // level of interest; otherwise its lower bound shows that it has not.
+        let max_error = self.scenario.completion.max_error;
+        let bound = self.team.error_lower_bound();
+        let pending = self
+            .t_below
+            .iter()
+            .zip(ERROR_LEVELS)
+            .any(|(slot, level)| slot.is_none() && bound < level);
+        let error = (self.error_every_tick || pending || (max_error > 0.0 && bound <= max_error))
+            .then(|| self.team.error(&self.domain));
+        if let Some(error) = error {
+            for (slot, level) in self.t_below.iter_mut().zip(ERROR_LEVELS) {
+                if slot.is_none() && error < level {
+                    *slot = Some(time);
+                }
             }
         }
-        let max_error = self.scenario.completion.max_error;
         let done = if max_error == 0.0 {
             self.team.noncovered() == 0
         } else {
-            error <= max_error
+            error.is_some_and(|e| e <= max_error)
         };
         if done && self.completed_at.is_none() {
             self.completed_at = Some(time);
@@ -226,7 +251,7 @@ impl Simulation {
     }
 
     /// The run's summary so far.
-    pub fn summary(&self) -> RunSummary {
+    pub fn summary(&mut self) -> RunSummary {
         RunSummary {
             completed: self.is_complete(),
             t_complete: self.completed_at,
@@ -237,7 +262,7 @@ impl Simulation {
             ticks: self.tick,
             seed: self.seed,
             strategy: self.scenario.strategy.kind,
-            final_error: self.team.error(),
+            final_error: self.team.error(&self.domain),
             robots: self.agents.len(),
             selections: self.agents.iter().map(|a| a.selector().selections()).sum(),
             conflicts: self.agents.iter().map(|a| a.selector().yields()).sum(),
@@ -254,5 +279,173 @@ fn pair_mut<T>(v: &mut [T], i: usize, j: usize) -> (&mut T, &T) {
     } else {
         let (a, b) = v.split_at_mut(i);
         (&mut b[0], &a[j])
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use coverage::{CoverageMap, StrategyKind};
+
+    fn scenario() -> Scenario {
+        Scenario::default()
+    }
+
+    type Snapshot = (
+        usize,
+        Vector2<f64>,
+        Option<coverage::CellId>,
+        Vec<CoverageMap>,
+    );
+
+    /// The reference meeting: every robot runs `Agent::meet` on a full copy of every
+    /// robot's state, as an agent process does with the states it reads.
+    fn meet_with_snapshots(sim: &mut Simulation) {
+        let snapshot: Vec<Snapshot> = sim
+            .agents
+            .iter()
+            .map(|a| {
+                (
+                    a.id(),
+                    a.position(),
+                    a.selector().current_cell(),
+                    a.memory().maps().to_vec(),
+                )
+            })
+            .collect();
+        let peers: Vec<PeerState<'_>> = snapshot
+            .iter()
+            .map(|(id, position, cell, maps)| PeerState {
+                id: *id,
+                position: *position,
+                objective_cell: *cell,
+                maps,
+            })
+            .collect();
+        for agent in sim.agents.iter_mut() {
+            agent.meet(&sim.domain, &peers);
+        }
+    }
+
+    #[test]
+    fn meeting_without_snapshots_equals_meeting_with_them() {
+        for (seed, robots) in [(3, 4), (11, 8)] {
+            let mut s = scenario();
+            s.team.robots = robots;
+            s.team.comm_radius = 35.0;
+            let mut fast = Simulation::new(&s, seed).unwrap();
+            let mut reference = Simulation::new(&s, seed).unwrap();
+            for _ in 0..1500 {
+                fast.step();
+                reference.step_with(meet_with_snapshots);
+                for (a, b) in fast.agents.iter().zip(&reference.agents) {
+                    assert_eq!(a.position(), b.position());
+                    assert_eq!(a.memory().maps(), b.memory().maps());
+                    assert_eq!(a.selector(), b.selector());
+                }
+            }
+            assert!(
+                fast.summary().conflicts > 0,
+                "the run exercised the conflict rule"
+            );
+        }
+    }
+
+    #[test]
+    fn the_same_seed_gives_the_same_run_and_another_seed_another() {
+        let s = scenario();
+        let a = Simulation::new(&s, 5).unwrap().run(|_| {});
+        let b = Simulation::new(&s, 5).unwrap().run(|_| {});
+        let c = Simulation::new(&s, 6).unwrap().run(|_| {});
+        assert_eq!(a, b);
+        assert_ne!(a.path_total, c.path_total);
+    }
+
+    /// Proposition 2.1 and its proof, eqs. (12)-(17): `0 <= e_Dx <= 1`, it never increases,
+    /// and the team completes coverage.
+    #[test]
+    fn the_domain_error_never_increases_and_reaches_zero() {
+        for strategy in [StrategyKind::Hierarchical, StrategyKind::Nearest] {
+            let mut s = scenario();
+            s.strategy.kind = strategy;
+            let mut sim = Simulation::new(&s, 2).unwrap().report_error_every_tick();
+            let mut last = 1.0;
+            let summary = sim.run(|tick| {
+                let e = tick.error.unwrap();
+                assert!((0.0..=1.0).contains(&e));
+                assert!(
+                    e <= last,
+                    "e_Dx rose from {last} to {e} at tick {}",
+                    tick.tick
+                );
+                last = e;
+            });
+            assert!(summary.completed, "{strategy}: {summary:?}");
+            assert_eq!(summary.final_error, 0.0);
+            assert_eq!(sim.team_coverage().noncovered(), 0);
+            let (t1, t2, t3) = (
+                summary.t_e1e2.unwrap(),
+                summary.t_e1e3.unwrap(),
+                summary.t_complete.unwrap(),
+            );
+            assert!(t1 <= t2 && t2 <= t3);
+        }
+    }
+
+    #[test]
+    fn skipping_error_evaluations_finds_the_same_crossing_times() {
+        let s = scenario();
+        let lazy = Simulation::new(&s, 9).unwrap().run(|_| {});
+        let eager = Simulation::new(&s, 9)
+            .unwrap()
+            .report_error_every_tick()
+            .run(|_| {});
+        assert_eq!(lazy, eager);
+    }
+
+    #[test]
+    fn a_single_robot_covers_alone() {
+        let mut s = scenario();
+        s.team.robots = 1;
+        s.domain.size = [40.0, 40.0];
+        let summary = Simulation::new(&s, 1).unwrap().run(|_| {});
+        assert!(summary.completed);
+        assert_eq!(summary.conflicts, 0);
+    }
+
+    #[test]
+    fn robots_never_enter_walls() {
+        let mut s = scenario();
+        s.walls.push(scenario::Box2 {
+            min: [30.0, 0.0],
+            max: [32.0, 70.0],
+        });
+        s.walls.push(scenario::Box2 {
+            min: [60.0, 30.0],
+            max: [62.0, 100.0],
+        });
+        s.time.max_time = 600.0;
+        let mut sim = Simulation::new(&s, 4).unwrap();
+        let walls = s.wall_boxes();
+        let mut touched = 0;
+        while !sim.is_over() {
+            sim.step();
+            for a in sim.agents() {
+                let p = a.position();
+                for (lo, hi) in &walls {
+                    let dx = (lo.x - p.x).max(p.x - hi.x).max(0.0);
+                    let dy = (lo.y - p.y).max(p.y - hi.y).max(0.0);
+                    let d = (dx * dx + dy * dy).sqrt();
+                    assert!(
+                        d > s.team.radius - 0.05,
+                        "robot {} at {p:?} is in a wall",
+                        a.id()
+                    );
+                    touched += usize::from(d < s.team.radius + 0.05);
+                }
+                assert!(p.x > 0.4 && p.y > 0.4 && p.x < 99.6 && p.y < 99.6);
+            }
+        }
+        assert!(touched > 0, "robots did press against the walls");
     }
 }

@@ -4,6 +4,7 @@
 //! of the paper's Section IV, `swarm bench` measures, and `swarm scenario` prints or checks
 //! scenario files.
 
+use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -129,8 +130,22 @@ impl StrategyChoice {
     }
 }
 
+/// `println!` that reports a closed stdout as an error instead of panicking.
+macro_rules! say {
+    ($($arg:tt)*) => {
+        writeln!(std::io::stdout(), $($arg)*)?
+    };
+}
+
 fn main() {
     if let Err(e) = run(Cli::parse()) {
+        // A reader that went away (`swarm ... | head`) is no failure of ours.
+        let broken_pipe = e
+            .downcast_ref::<std::io::Error>()
+            .is_some_and(|io| io.kind() == std::io::ErrorKind::BrokenPipe);
+        if broken_pipe {
+            std::process::exit(0);
+        }
         eprintln!("swarm: error: {e:#}");
         std::process::exit(1);
     }
@@ -162,12 +177,12 @@ fn run(cli: Cli) -> Result<()> {
                 },
         } => bench_experiment(scenario.as_deref(), runs, jobs, json.as_deref()),
         Command::Scenario { file: None } => {
-            print!("{}", scenario::DEFAULT_TOML);
+            write!(std::io::stdout(), "{}", scenario::DEFAULT_TOML)?;
             Ok(())
         }
         Command::Scenario { file: Some(file) } => {
             let s = load_scenario(Some(&file))?;
-            print!("{}", s.to_toml());
+            write!(std::io::stdout(), "{}", s.to_toml())?;
             eprintln!("{}: valid", file.display());
             Ok(())
         }
@@ -219,7 +234,7 @@ fn simulate(
     }
     let seed = seed.unwrap_or(scenario.team.seed);
     create_out(out)?;
-    let mut sim = Simulation::new(&scenario, seed)?;
+    let mut sim = Simulation::new(&scenario, seed)?.report_error_every_tick();
     let bar = ProgressBar::new(scenario.max_ticks()).with_style(
         ProgressStyle::with_template("{elapsed_precise} tick {pos}/{len} {msg}")
             .expect("a valid template"),
@@ -227,10 +242,11 @@ fn simulate(
     let started = Instant::now();
     let mut rows = Vec::new();
     let summary = sim.run(|tick| {
-        rows.push((tick.time, tick.error));
+        let error = tick.error.unwrap_or(f64::NAN);
+        rows.push((tick.time, error));
         if tick.tick % 100 == 0 {
             bar.set_position(tick.tick);
-            bar.set_message(format!("e_Dx {:.5}", tick.error));
+            bar.set_message(format!("e_Dx {error:.5}"));
         }
     });
     bar.finish_and_clear();
@@ -245,11 +261,14 @@ fn simulate(
     )?;
     write_error_csv(&out.join("error.csv"), &rows)?;
     match summary.t_complete {
-        Some(t) => println!(
+        Some(t) => say!(
             "{} robots, {}: covered at t = {t:.1} ({} ticks), total path {:.1}, {wall:.2} s",
-            summary.robots, summary.strategy, summary.ticks, summary.path_total
+            summary.robots,
+            summary.strategy,
+            summary.ticks,
+            summary.path_total
         ),
-        None => println!(
+        None => say!(
             "{} robots, {}: NOT covered by the time cap t = {:.1}, e_Dx = {:.2e}, total path {:.1}",
             summary.robots,
             summary.strategy,
@@ -258,7 +277,7 @@ fn simulate(
             summary.path_total
         ),
     }
-    println!("wrote {}/summary.json and error.csv", out.display());
+    say!("wrote {}/summary.json and error.csv", out.display());
     Ok(())
 }
 
@@ -319,13 +338,19 @@ fn experiment(
             scenario: &scenario,
         },
     )?;
-    println!(
+    say!(
         "{:<13} {:>5} {:>10} {:>9} {:>9} {:>9} {:>9}",
-        "strategy", "runs", "incomplete", "path mean", "path med", "time mean", "time med"
+        "strategy",
+        "runs",
+        "incomplete",
+        "path mean",
+        "path med",
+        "time mean",
+        "time med"
     );
     for (kind, s) in &result.strategies {
         let f = |v: Option<f64>| v.map_or("-".to_string(), |x| format!("{x:.0}"));
-        println!(
+        say!(
             "{:<13} {:>5} {:>10} {:>9} {:>9} {:>9} {:>9}",
             kind.name(),
             s.runs,
@@ -336,7 +361,7 @@ fn experiment(
             f(s.time.map(|p| p.median)),
         );
     }
-    println!(
+    say!(
         "{} runs in {wall:.1} s on {jobs} threads; wrote {}/summary.json and runs.csv",
         result.runs.len(),
         out.display()
@@ -386,11 +411,13 @@ fn bench_experiment(
         ticks_per_second: ticks as f64 / wall,
         projected_full_study_seconds: 4000.0 * wall / result.runs.len() as f64,
     };
-    println!(
+    say!(
         "experiment: {} runs (both strategies) in {wall:.2} s on {jobs} threads: {:.2} runs/s, {:.0} ticks/s",
-        figures.runs, figures.runs_per_second, figures.ticks_per_second
+        figures.runs,
+        figures.runs_per_second,
+        figures.ticks_per_second
     );
-    println!(
+    say!(
         "projected paper study (2000 runs of each strategy): {:.0} s ({:.1} min; goal: under 10 min)",
         figures.projected_full_study_seconds,
         figures.projected_full_study_seconds / 60.0
