@@ -1,0 +1,246 @@
+//! `swarm simulate`, `swarm experiment` and `swarm scenario` as a user runs them: real
+//! processes, real files.
+
+use integration_tests::{TempDir, read_json, swarm};
+use serde_json::Value;
+
+fn ok(out: &std::process::Output) {
+    assert!(
+        out.status.success(),
+        "exit {:?}\nstdout: {}\nstderr: {}",
+        out.status.code(),
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr)
+    );
+}
+
+fn simulate(dir: &TempDir, extra: &[&str]) -> Value {
+    let out_dir = dir.path().to_str().unwrap().to_string();
+    let mut args = vec!["simulate", "--out", &out_dir];
+    args.extend_from_slice(extra);
+    ok(&swarm(&args));
+    read_json(&dir.join("summary.json"))
+}
+
+#[test]
+fn simulate_writes_the_summary_contract_and_the_error_curve() {
+    let dir = TempDir::new("simulate");
+    let summary = simulate(&dir, &["--seed", "3"]);
+    for key in [
+        "completed",
+        "t_complete",
+        "t_e1e-2",
+        "t_e1e-3",
+        "path_total",
+        "path_per_robot",
+        "ticks",
+        "seed",
+        "strategy",
+        "scenario",
+    ] {
+        assert!(
+            summary.get(key).is_some(),
+            "summary.json lacks {key}: {summary}"
+        );
+    }
+    assert_eq!(summary["completed"], true);
+    assert_eq!(summary["seed"], 3);
+    assert_eq!(summary["strategy"], "hierarchical");
+    let per_robot: f64 = summary["path_per_robot"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_f64().unwrap())
+        .sum();
+    assert!((per_robot - summary["path_total"].as_f64().unwrap()).abs() < 1e-6);
+    assert_eq!(summary["path_per_robot"].as_array().unwrap().len(), 4);
+
+    let csv = std::fs::read_to_string(dir.join("error.csv")).unwrap();
+    let mut lines = csv.lines();
+    assert_eq!(lines.next(), Some("t,e_Dx"));
+    let rows: Vec<(f64, f64)> = lines
+        .map(|l| {
+            let (t, e) = l.split_once(',').unwrap();
+            (t.parse().unwrap(), e.parse().unwrap())
+        })
+        .collect();
+    assert_eq!(rows.len() as u64, summary["ticks"].as_u64().unwrap());
+    assert!(
+        rows.windows(2).all(|w| w[1].1 <= w[0].1),
+        "e_Dx never increases"
+    );
+    let (t_last, e_last) = *rows.last().unwrap();
+    assert_eq!(e_last, 0.0);
+    assert!((t_last - summary["t_complete"].as_f64().unwrap()).abs() < 1e-9);
+    let t2 = summary["t_e1e-2"].as_f64().unwrap();
+    let first_below = rows.iter().find(|(_, e)| *e < 1e-2).unwrap().0;
+    assert!(
+        (first_below - t2).abs() < 1e-9,
+        "t_e1e-2 is the first time below 1e-2"
+    );
+}
+
+#[test]
+fn the_same_seed_reproduces_a_run_across_processes() {
+    let (a, b, c) = (
+        TempDir::new("seed-a"),
+        TempDir::new("seed-b"),
+        TempDir::new("seed-c"),
+    );
+    let mut x = simulate(&a, &["--seed", "8", "--strategy", "nearest"]);
+    let mut y = simulate(&b, &["--seed", "8", "--strategy", "nearest"]);
+    let z = simulate(&c, &["--seed", "9", "--strategy", "nearest"]);
+    x.as_object_mut().unwrap().remove("wall_seconds");
+    y.as_object_mut().unwrap().remove("wall_seconds");
+    assert_eq!(x, y);
+    assert_eq!(x["strategy"], "nearest");
+    assert_ne!(x["path_total"], z["path_total"]);
+    assert_eq!(
+        std::fs::read(a.join("error.csv")).unwrap(),
+        std::fs::read(b.join("error.csv")).unwrap()
+    );
+}
+
+fn experiment(dir: &TempDir, jobs: &str) -> (Value, String) {
+    let out = dir.path().to_str().unwrap();
+    ok(&swarm(&[
+        "experiment",
+        "--runs",
+        "3",
+        "--seed",
+        "40",
+        "--jobs",
+        jobs,
+        "--out",
+        out,
+    ]));
+    (
+        read_json(&dir.join("summary.json")),
+        std::fs::read_to_string(dir.join("runs.csv")).unwrap(),
+    )
+}
+
+#[test]
+fn experiments_do_not_depend_on_the_number_of_jobs_and_replay_with_simulate() {
+    let (one, two) = (TempDir::new("exp-1"), TempDir::new("exp-2"));
+    let (s1, runs1) = experiment(&one, "1");
+    let (s2, runs2) = experiment(&two, "2");
+    assert_eq!(runs1, runs2);
+    assert_eq!(s1["strategies"], s2["strategies"]);
+    for strategy in ["hierarchical", "nearest"] {
+        let s = &s1["strategies"][strategy];
+        assert_eq!(s["runs"], 3);
+        assert_eq!(s["incomplete"], 0);
+        for stat in ["time", "path"] {
+            for key in ["mean", "median", "p25", "p75"] {
+                assert!(s[stat][key].is_number(), "{strategy}.{stat}.{key}: {s}");
+            }
+            assert!(s[stat]["p25"].as_f64() <= s[stat]["median"].as_f64());
+            assert!(s[stat]["median"].as_f64() <= s[stat]["p75"].as_f64());
+        }
+    }
+    let rows: Vec<&str> = runs1.lines().collect();
+    assert_eq!(rows.len(), 7, "a header and one row per run: {runs1}");
+    assert!(rows[0].starts_with("strategy,run,seed,completed,t_complete"));
+
+    // Run 2 of the nearest strategy has seed 40 + 2: `simulate` replays it.
+    let row: Vec<&str> = rows
+        .iter()
+        .find(|r| r.starts_with("nearest,2,"))
+        .unwrap()
+        .split(',')
+        .collect();
+    assert_eq!(row[2], "42");
+    let dir = TempDir::new("replay");
+    let replay = simulate(&dir, &["--seed", "42", "--strategy", "nearest"]);
+    assert_eq!(row[7], replay["path_total"].as_f64().unwrap().to_string());
+}
+
+#[test]
+fn bad_scenarios_are_rejected_naming_the_file_and_field() {
+    let dir = TempDir::new("bad");
+    let default = String::from_utf8(swarm(&["scenario"]).stdout).unwrap();
+    let cases = [
+        (
+            default.replace("range = 10.0", "range = nan"),
+            "actuator.range",
+        ),
+        (default.replace("robots = 4", "robots = 0"), "team.robots"),
+        (
+            default.replace("comm_radius = 20.0", "comm_radius = 20.0\nspeed = 3"),
+            "unknown field `speed`",
+        ),
+        (
+            default.replace("size = [100.0, 100.0]", "size = [100.0, -1.0]"),
+            "domain.size[1]",
+        ),
+        ("not toml at all [".to_string(), "line 1"),
+    ];
+    for (i, (text, expected)) in cases.iter().enumerate() {
+        let file = dir.join(&format!("bad{i}.toml"));
+        std::fs::write(&file, text).unwrap();
+        let out_dir = dir.join("out");
+        for args in [
+            vec![
+                "simulate",
+                file.to_str().unwrap(),
+                "--out",
+                out_dir.to_str().unwrap(),
+            ],
+            vec!["scenario", file.to_str().unwrap()],
+        ] {
+            let out = swarm(&args);
+            assert_eq!(out.status.code(), Some(1), "{args:?}");
+            let err = String::from_utf8(out.stderr).unwrap();
+            assert!(err.contains(expected), "expected {expected:?} in: {err}");
+            assert!(
+                err.contains(&format!("bad{i}.toml")),
+                "the file is named: {err}"
+            );
+            assert!(!err.contains("panicked"), "{err}");
+        }
+        assert!(
+            !out_dir.join("summary.json").exists(),
+            "nothing written for a bad scenario"
+        );
+    }
+    let out = swarm(&["simulate", "/nonexistent/scenario.toml"]);
+    assert_eq!(out.status.code(), Some(1));
+    assert!(
+        String::from_utf8(out.stderr)
+            .unwrap()
+            .contains("cannot read scenario file")
+    );
+}
+
+#[test]
+fn the_printed_default_scenario_is_a_valid_scenario_file() {
+    let dir = TempDir::new("default");
+    let out = swarm(&["scenario"]);
+    ok(&out);
+    let file = dir.join("default.toml");
+    std::fs::write(&file, &out.stdout).unwrap();
+    let checked = swarm(&["scenario", file.to_str().unwrap()]);
+    ok(&checked);
+    assert!(String::from_utf8(checked.stderr).unwrap().contains("valid"));
+    // And a file run gives the same result as the embedded default.
+    let (a, b) = (TempDir::new("file-run"), TempDir::new("embedded-run"));
+    let from_file = simulate(&a, &[file.to_str().unwrap(), "--seed", "1"]);
+    let embedded = simulate(&b, &["--seed", "1"]);
+    assert_eq!(from_file["path_total"], embedded["path_total"]);
+}
+
+#[test]
+fn a_closed_stdout_is_no_crash() {
+    use std::process::{Command, Stdio};
+    let mut child = Command::new(integration_tests::binary("swarm"))
+        .arg("scenario")
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    drop(child.stdout.take());
+    let out = child.wait_with_output().unwrap();
+    assert!(out.status.success() || out.status.code() == Some(0));
+    assert!(!String::from_utf8_lossy(&out.stderr).contains("panicked"));
+}
