@@ -395,6 +395,53 @@ mod tests {
         assert_eq!(a.maps()[1].value(i), b.coverage(i), "but the map is kept");
     }
 
+    /// Eq. (21) from scratch, over the grid cells of `cell`.
+    fn brute_cell_error(d: &Domain, m: &MapMemory, cell: CellId) -> f64 {
+        let (mut num, mut den) = (0.0, 0.0);
+        for (ix, iy) in d.hierarchy().grid_cells(d.grid(), cell).cells() {
+            let i = d.grid().index(ix, iy);
+            num += crate::penalty::penalty(d.lack(i, m.coverage(i))) * d.priority(i);
+            den += d.priority(i);
+        }
+        num / den
+    }
+
+    #[test]
+    fn cell_errors_follow_eq_21_through_own_updates_and_merges() {
+        let d = Domain::new(
+            Grid::new(Vector2::new(100.0, 100.0), 1.0),
+            3,
+            |_| 100.0,
+            |x| if x.x < 50.0 { 1.0 } else { 0.3 },
+            0.0,
+        );
+        let mut a = MapMemory::new(&d, 2, 0, LackSource::Memory);
+        let mut b = MapMemory::new(&d, 2, 1, LackSource::Memory);
+        let mut label = 0;
+        for round in 0..6 {
+            for k in 0..5 {
+                label += 1;
+                let p = Vector2::new(10.0 + 12.0 * round as f64, 20.0 + 3.0 * k as f64);
+                a.integrate_own(&d, &ACT, p, p + Vector2::new(1.0, 0.0), 2.0, 1, label);
+                let q = Vector2::new(80.0 - 10.0 * round as f64, 70.0);
+                b.integrate_own(&d, &ACT, q, q, 2.0, 1, label);
+            }
+            if round % 2 == 1 {
+                a.merge(&d, b.maps());
+            }
+            for level in 1..=3 {
+                for cell in d.hierarchy().cells_at(level) {
+                    let brute = brute_cell_error(&d, &a, cell);
+                    let cached = a.cell_error(&d, cell);
+                    assert!(
+                        (cached - brute).abs() < 1e-12,
+                        "{cell:?}: {cached} vs {brute}"
+                    );
+                }
+            }
+        }
+    }
+
     #[test]
     fn counts_and_centroids_track_covered_points() {
         let d = domain();
