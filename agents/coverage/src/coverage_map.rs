@@ -48,6 +48,11 @@ impl CoverageMap {
         self.tiles[index / TILE_CELLS].0[index % TILE_CELLS]
     }
 
+    /// Number of tiles.
+    pub fn tile_count(&self) -> usize {
+        self.tiles.len()
+    }
+
     /// The label at which tile `t` last changed.
     pub fn tile_version(&self, t: usize) -> u64 {
         self.versions[t]

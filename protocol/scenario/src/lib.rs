@@ -193,6 +193,17 @@ impl Scenario {
         Ok(scenario)
     }
 
+    /// Reads and validates a scenario file, or gives the default (`None`). The error names
+    /// the file and the field.
+    pub fn load(path: Option<&std::path::Path>) -> Result<Scenario, String> {
+        let Some(path) = path else {
+            return Ok(Scenario::default());
+        };
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| format!("cannot read scenario file {}: {e}", path.display()))?;
+        Scenario::from_toml(&text).map_err(|e| format!("{}: {e}", path.display()))
+    }
+
     /// The scenario as TOML text (parses back to an equal scenario).
     pub fn to_toml(&self) -> String {
         toml::to_string(self).expect("a scenario always serialises")

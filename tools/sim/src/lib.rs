@@ -18,4 +18,4 @@ pub use experiment::{
     Experiment, ExperimentResult, Stats, StrategyStats, run_seed, write_runs_csv,
 };
 pub use report::{RunSummary, write_error_csv, write_json};
-pub use simulation::{SimError, Simulation, TickReport};
+pub use simulation::{ERROR_LEVELS, SimError, Simulation, TickReport};

@@ -77,10 +77,18 @@ impl Simulation {
         })
         .map_err(SimError::World)?;
         let team = starts.len();
-        let agents = starts
-            .iter()
-            .enumerate()
-            .map(|(i, p)| Agent::new(&domain, team, i, *p, scenario.agent_params(i)))
+        // Positions always come from the world (rapier stores them in f32), as they do for
+        // agent processes.
+        let agents = (0..team)
+            .map(|i| {
+                Agent::new(
+                    &domain,
+                    team,
+                    i,
+                    world.robot(i).position,
+                    scenario.agent_params(i),
+                )
+            })
             .collect();
         Ok(Simulation {
             team: TeamCoverage::new(&domain),

@@ -14,6 +14,9 @@ use coverage::StrategyKind;
 use indicatif::{ProgressBar, ProgressStyle};
 use scenario::Scenario;
 use serde::Serialize;
+mod launch;
+mod monitor;
+
 use simulator::{Experiment, RunSummary, Simulation, write_error_csv, write_json, write_runs_csv};
 
 #[derive(Parser)]
@@ -46,6 +49,47 @@ enum Command {
         /// Output directory (created if missing).
         #[arg(long, default_value = "swarm-out/simulate")]
         out: PathBuf,
+    },
+    /// Run the swarm as processes: one world, N agents and a monitor, over iceoryx2; writes
+    /// the same summary.json and error.csv as `simulate`. Exit status 0 when coverage
+    /// completed.
+    Run {
+        /// Scenario file (TOML); default: the paper's Section IV setup.
+        scenario: Option<PathBuf>,
+        /// Number of agent processes (default: the scenario's team.robots).
+        #[arg(long)]
+        agents: Option<usize>,
+        /// Seed of the random start positions (default: the scenario's team.seed).
+        #[arg(long)]
+        seed: Option<u64>,
+        /// Global-objective strategy (default: the scenario's strategy.kind).
+        #[arg(long, value_enum)]
+        strategy: Option<Strategy>,
+        /// Output directory (created if missing).
+        #[arg(long, default_value = "swarm-out/run")]
+        out: PathBuf,
+        /// Pace simulated time at this many times wall-clock.
+        #[arg(long)]
+        realtime: Option<f64>,
+    },
+    /// Attach to a running swarm and aggregate the global coverage error e_Dx live from the
+    /// agents' own maps.
+    Monitor {
+        /// The swarm's scenario file (the one its processes run).
+        scenario: Option<PathBuf>,
+        /// Swarm id.
+        #[arg(long)]
+        swarm: String,
+        /// Take part in the lock step: the world waits for this monitor's verdict every tick
+        /// and stops at completion (one per swarm; `swarm run` starts it).
+        #[arg(long)]
+        referee: bool,
+        /// Seed the swarm's world was started with (recorded in the summary).
+        #[arg(long)]
+        seed: Option<u64>,
+        /// Write summary.json and error.csv here at the end of the run.
+        #[arg(long)]
+        out: Option<PathBuf>,
     },
     /// Monte-Carlo study: M random starts per strategy, in parallel (the paper's Fig. 7).
     Experiment {
@@ -167,6 +211,21 @@ fn run(cli: Cli) -> Result<()> {
             out,
             jobs,
         } => experiment(scenario.as_deref(), runs, seed, strategy, &out, jobs),
+        Command::Run {
+            scenario,
+            agents,
+            seed,
+            strategy,
+            out,
+            realtime,
+        } => run_swarm(scenario.as_deref(), agents, seed, strategy, &out, realtime),
+        Command::Monitor {
+            scenario,
+            swarm,
+            referee,
+            seed,
+            out,
+        } => monitor_swarm(scenario.as_deref(), &swarm, referee, seed, out.as_deref()),
         Command::Bench {
             bench:
                 Bench::Experiment {
@@ -191,14 +250,7 @@ fn run(cli: Cli) -> Result<()> {
 
 /// Reads and validates a scenario file, or gives the default.
 fn load_scenario(path: Option<&Path>) -> Result<Scenario> {
-    match path {
-        None => Ok(Scenario::default()),
-        Some(path) => {
-            let text = std::fs::read_to_string(path)
-                .with_context(|| format!("cannot read scenario file {}", path.display()))?;
-            Scenario::from_toml(&text).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))
-        }
-    }
+    Scenario::load(path).map_err(anyhow::Error::msg)
 }
 
 fn create_out(out: &Path) -> Result<()> {
@@ -278,6 +330,119 @@ fn simulate(
         ),
     }
     say!("wrote {}/summary.json and error.csv", out.display());
+    Ok(())
+}
+
+fn run_swarm(
+    path: Option<&Path>,
+    agents: Option<usize>,
+    seed: Option<u64>,
+    strategy: Option<Strategy>,
+    out: &Path,
+    realtime: Option<f64>,
+) -> Result<()> {
+    let mut scenario = load_scenario(path)?;
+    if let Some(s) = strategy {
+        scenario.strategy.kind = s.into();
+    }
+    if let Some(n) = agents {
+        if scenario.team.starts.is_some() && n != scenario.team.robots {
+            bail!(
+                "--agents {n}: the scenario fixes {} start positions",
+                scenario.team.robots
+            );
+        }
+        scenario.team.robots = n;
+        scenario
+            .validate()
+            .map_err(|e| anyhow::anyhow!("--agents {n}: {e}"))?;
+    }
+    if let Some(x) = realtime
+        && !(x.is_finite() && x > 0.0)
+    {
+        bail!("--realtime must be a positive number, got {x}");
+    }
+    let seed = seed.unwrap_or(scenario.team.seed);
+    scenario
+        .start_positions(seed)
+        .map_err(|e| anyhow::anyhow!("{e}"))?;
+    create_out(out)?;
+    let _ = std::fs::remove_file(out.join("summary.json"));
+    let id = protocol::SwarmId::fresh();
+    let started = Instant::now();
+    let outcome = launch::launch(&scenario, &id, seed, realtime, out)?;
+    let wall = started.elapsed().as_secs_f64();
+    for (role, status) in &outcome.failures {
+        eprintln!("swarm: {role} ended with {status}");
+    }
+    let summary = out.join("summary.json");
+    if !summary.exists() {
+        bail!("the swarm ended without a summary (see the messages above)");
+    }
+    let text = std::fs::read_to_string(&summary)?;
+    let value: serde_json::Value = serde_json::from_str(&text)?;
+    let completed = value["completed"].as_bool().unwrap_or(false);
+    say!(
+        "{} agent processes, {}: {} at t = {}, total path {:.1}, {wall:.2} s (swarm {})",
+        scenario.team.robots,
+        scenario.strategy.kind,
+        if completed { "covered" } else { "NOT covered" },
+        value["t_complete"]
+            .as_f64()
+            .map_or("-".into(), |t| format!("{t:.1}")),
+        value["path_total"].as_f64().unwrap_or(f64::NAN),
+        id.as_str()
+    );
+    say!("wrote {}/summary.json and error.csv", out.display());
+    if outcome.interrupted {
+        bail!("interrupted");
+    }
+    if !outcome.failures.is_empty() {
+        bail!("{} process(es) of the swarm failed", outcome.failures.len());
+    }
+    if !completed {
+        bail!("coverage did not complete");
+    }
+    Ok(())
+}
+
+fn monitor_swarm(
+    path: Option<&Path>,
+    swarm: &str,
+    referee: bool,
+    seed: Option<u64>,
+    out: Option<&Path>,
+) -> Result<()> {
+    let scenario = load_scenario(path)?;
+    let id = protocol::SwarmId::new(swarm).map_err(anyhow::Error::msg)?;
+    if let Some(out) = out {
+        create_out(out)?;
+    }
+    let started = Instant::now();
+    let observed = monitor::monitor(
+        &id,
+        &scenario,
+        seed.unwrap_or(scenario.team.seed),
+        referee,
+        true,
+    )?;
+    let wall = started.elapsed().as_secs_f64();
+    if let Some(out) = out {
+        monitor::write_outputs(out, &observed, &scenario, wall, &id)?;
+    }
+    let s = &observed.summary;
+    say!(
+        "swarm {}: {} after {} ticks, e_Dx = {:.3e}, total path {:.1}",
+        id.as_str(),
+        if s.completed {
+            "covered"
+        } else {
+            "not covered"
+        },
+        s.ticks,
+        s.final_error,
+        s.path_total
+    );
     Ok(())
 }
 

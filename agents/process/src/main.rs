@@ -1,0 +1,317 @@
+//! `agent`: one robot of a coverage swarm as a process. It owns the robot's collection of
+//! maps and its controller (the `coverage` core) and, in lock step with the `world`
+//! process over iceoryx2: integrates its own coverage up to each tick's pose, publishes its
+//! state (position, objective cell, every map it holds), reads the states of the peers
+//! within `r_c` zero-copy from shared memory and merges them, applies the control law and
+//! sends its velocity command.
+//!
+//! Which copy of a peer's map is merged at tick `k` is the one the peer published for tick
+//! `k`, whatever the scheduling: every sample is labelled with its tick.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+use std::time::{Duration, Instant};
+
+use clap::{Parser, ValueEnum};
+use coverage::{Agent, CellId, Domain, PeerState, StrategyKind};
+use nalgebra::Vector2;
+use protocol::collection::{merge_collection, write_collection};
+use protocol::messages::{check_clock, check_state};
+use protocol::services::{
+    ClockSubscriber, IpcListener, IpcNotifier, ReportPublisher, StatePublisher, StateSubscriber,
+};
+use protocol::{IpcError, Report, RobotPose, Swarm, SwarmId, phase, report};
+use scenario::Scenario;
+
+#[derive(Parser)]
+#[command(
+    name = "agent",
+    version,
+    about = "One robot of a coverage swarm (iceoryx2, lock step with `world`)"
+)]
+struct Args {
+    /// Scenario file (TOML); default: the paper's Section IV setup. Every process of a
+    /// swarm must use the same.
+    scenario: Option<PathBuf>,
+    /// Swarm id (1-12 letters or digits), the same as the world's.
+    #[arg(long)]
+    swarm: String,
+    /// Which robot this agent drives (0-based).
+    #[arg(long)]
+    id: usize,
+    /// Global-objective strategy (default: the scenario's strategy.kind).
+    #[arg(long, value_enum)]
+    strategy: Option<Strategy>,
+    /// Seconds without a word from the world before checking whether it is gone.
+    #[arg(long, default_value_t = 2.0)]
+    world_timeout_s: f64,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum Strategy {
+    Hierarchical,
+    Nearest,
+}
+
+fn main() -> ExitCode {
+    let args = Args::parse();
+    match run(&args) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("agent {}: error: {e}", args.id);
+            ExitCode::FAILURE
+        }
+    }
+}
+
+/// How often a process repeats its hello until the world's first clock sample.
+const HELLO_EVERY: Duration = Duration::from_millis(200);
+
+struct Ports {
+    clock: ClockSubscriber,
+    state_out: StatePublisher,
+    states_in: StateSubscriber,
+    reports: ReportPublisher,
+    wake_world: IpcNotifier,
+    listener: IpcListener,
+    /// Last: the node outlives its ports.
+    swarm: Swarm,
+}
+
+fn open(id: &SwarmId, me: usize, team: usize, tiles: usize) -> Result<Ports, IpcError> {
+    let swarm = Swarm::join(id, &format!("agent-{me}"), team, tiles)?;
+    Ok(Ports {
+        clock: swarm.clock_subscriber()?,
+        state_out: swarm.state_publisher()?,
+        states_in: swarm.state_subscriber()?,
+        reports: swarm.report_publisher()?,
+        wake_world: swarm.to_world_notifier()?,
+        listener: swarm.from_world_listener()?,
+        swarm,
+    })
+}
+
+fn run(args: &Args) -> Result<(), String> {
+    let mut scenario = Scenario::load(args.scenario.as_deref())?;
+    if let Some(s) = args.strategy {
+        scenario.strategy.kind = match s {
+            Strategy::Hierarchical => StrategyKind::Hierarchical,
+            Strategy::Nearest => StrategyKind::Nearest,
+        };
+    }
+    let team = scenario.team.robots;
+    if args.id >= team {
+        return Err(format!(
+            "--id {} does not exist in a team of {team}",
+            args.id
+        ));
+    }
+    if !(args.world_timeout_s.is_finite() && args.world_timeout_s > 0.0) {
+        return Err("--world-timeout-s must be a positive number".into());
+    }
+    let id = SwarmId::new(&args.swarm)?;
+    let domain = scenario.build_domain();
+    let tiles = domain.grid().tile_count();
+    let _cleanup = protocol::LastOneOut(id.clone());
+    let ports = open(&id, args.id, team, tiles).map_err(|e| e.to_string())?;
+    let mut robot = Robot {
+        me: args.id,
+        team,
+        tiles,
+        scenario,
+        domain,
+        agent: None,
+        last_tick: None,
+        dropped: 0,
+    };
+    let timeout = Duration::from_secs_f64(args.world_timeout_s);
+    let mut heard = Instant::now();
+    let mut hello_sent: Option<Instant> = None;
+    loop {
+        // A report sent before the world subscribed is lost: say hello until it answers.
+        if robot.agent.is_none() && hello_sent.is_none_or(|t| t.elapsed() > HELLO_EVERY) {
+            ports.report(args.id, report::HELLO, 0, Vector2::zeros())?;
+            hello_sent = Some(Instant::now());
+        }
+        ports
+            .listener
+            .timed_wait(|_| {}, Duration::from_millis(100))
+            .map_err(|e| format!("waiting for the world: {e:?}"))?;
+        let mut any = false;
+        while let Some(sample) = ports
+            .clock
+            .receive()
+            .map_err(|e| format!("reading the clock: {e:?}"))?
+        {
+            any = true;
+            let header = *sample.user_header();
+            if check_clock(&header, sample.payload(), team).is_err() {
+                robot.dropped += 1;
+                continue;
+            }
+            match header.phase {
+                phase::OVER => return Ok(()),
+                phase::POSES => robot.on_poses(&ports, header.tick, sample.payload())?,
+                _ => robot.on_states(&ports, header.tick, sample.payload())?,
+            }
+        }
+        if any {
+            heard = Instant::now();
+        } else if heard.elapsed() > timeout {
+            if !ports.swarm.node_alive("world") {
+                return Err("the world process is gone; stopping".into());
+            }
+            heard = Instant::now();
+        }
+        if ports.swarm.termination_requested() {
+            return Err("terminated by signal".into());
+        }
+    }
+}
+
+impl Ports {
+    fn report(&self, me: usize, kind: u32, tick: u64, v: Vector2<f64>) -> Result<(), String> {
+        self.reports
+            .send_copy(Report {
+                tick,
+                robot: me as u32,
+                kind,
+                vx: v.x,
+                vy: v.y,
+            })
+            .map_err(|e| format!("reporting to the world: {e:?}"))?;
+        self.wake_world
+            .notify()
+            .map_err(|e| format!("waking the world: {e:?}"))?;
+        Ok(())
+    }
+}
+
+struct Robot {
+    me: usize,
+    team: usize,
+    tiles: usize,
+    scenario: Scenario,
+    domain: Domain,
+    agent: Option<Agent>,
+    last_tick: Option<u64>,
+    dropped: u64,
+}
+
+fn position(p: &RobotPose) -> Vector2<f64> {
+    Vector2::new(p.x, p.y)
+}
+
+impl Robot {
+    /// Phase 1 of tick `k`: integrate coverage up to the pose of `k`, publish the state.
+    fn on_poses(&mut self, ports: &Ports, tick: u64, poses: &[RobotPose]) -> Result<(), String> {
+        let here = position(&poses[self.me]);
+        match (&mut self.agent, self.last_tick) {
+            (None, _) => {
+                self.agent = Some(Agent::new(
+                    &self.domain,
+                    self.team,
+                    self.me,
+                    here,
+                    self.scenario.agent_params(self.me),
+                ));
+            }
+            (Some(agent), Some(last)) if tick == last + 1 => {
+                let t = &self.scenario.time;
+                agent.advance(&self.domain, here, t.dt, t.coverage_samples, tick);
+            }
+            (Some(_), last) => {
+                return Err(format!("the world jumped from tick {last:?} to {tick}"));
+            }
+        }
+        self.last_tick = Some(tick);
+        let agent = self.agent.as_ref().expect("created above");
+        let mut sample = ports
+            .state_out
+            .loan_slice_uninit(self.team * protocol::messages::map_words(self.tiles))
+            .map_err(|e| format!("loaning a state sample: {e:?}"))?;
+        let cell = agent.selector().current_cell();
+        *sample.user_header_mut() = protocol::StateHeader {
+            tick,
+            robot: self.me as u32,
+            team: self.team as u32,
+            x: here.x,
+            y: here.y,
+            cell_level: cell.map_or(0, |c| u32::from(c.level)),
+            cell_ix: cell.map_or(0, |c| c.ix),
+            cell_iy: cell.map_or(0, |c| c.iy),
+            tiles_per_map: self.tiles as u32,
+            selections: agent.selector().selections(),
+            yields: agent.selector().yields(),
+        };
+        write_collection(agent.memory().maps(), sample.payload_mut());
+        // SAFETY: `write_collection` wrote every word of the payload.
+        let sample = unsafe { sample.assume_init() };
+        sample
+            .send()
+            .map_err(|e| format!("publishing the state: {e:?}"))?;
+        ports.report(self.me, report::STATE, tick, Vector2::zeros())
+    }
+
+    /// Phase 2 of tick `k`: meet the peers in range from their states of `k`, act, command.
+    fn on_states(&mut self, ports: &Ports, tick: u64, poses: &[RobotPose]) -> Result<(), String> {
+        let Some(agent) = self.agent.as_mut() else {
+            return Ok(()); // joined between the phases: wait for the next tick
+        };
+        if self.last_tick != Some(tick) {
+            return Err(format!("states of tick {tick} before its poses"));
+        }
+        let mut cells: Vec<Option<CellId>> = vec![None; self.team];
+        let peers: Vec<PeerState<'_>> = poses
+            .iter()
+            .enumerate()
+            .map(|(j, p)| PeerState {
+                id: j,
+                position: position(p),
+                objective_cell: None,
+                maps: &[],
+            })
+            .collect();
+        let met = agent.contacts(&peers);
+        let mut wanted: Vec<bool> = vec![false; self.team];
+        for &k in &met {
+            wanted[peers[k].id] = true;
+        }
+        while let Some(sample) = ports
+            .states_in
+            .receive()
+            .map_err(|e| format!("reading states: {e:?}"))?
+        {
+            let h = *sample.user_header();
+            if check_state(&h, sample.payload().len(), self.team, self.tiles).is_err() {
+                self.dropped += 1;
+                continue;
+            }
+            let j = h.robot as usize;
+            if h.tick != tick || j == self.me || !wanted[j] {
+                continue;
+            }
+            wanted[j] = false;
+            let (_, refused) =
+                merge_collection(agent.memory_mut(), &self.domain, sample.payload(), tick);
+            self.dropped += refused as u64;
+            if h.cell_level > 0 && h.cell_level <= u32::from(self.domain.hierarchy().levels()) {
+                cells[j] = Some(CellId {
+                    level: h.cell_level as u8,
+                    ix: h.cell_ix,
+                    iy: h.cell_iy,
+                });
+            }
+        }
+        let peers: Vec<PeerState<'_>> = peers
+            .into_iter()
+            .map(|p| PeerState {
+                objective_cell: cells[p.id],
+                ..p
+            })
+            .collect();
+        agent.resolve_conflicts(&self.domain, &peers, &met);
+        let action = agent.act(&self.domain);
+        ports.report(self.me, report::COMMAND, tick, action.velocity)
+    }
+}

@@ -1,0 +1,154 @@
+//! A robot's collection of maps in a state sample: writing it, and merging a peer's
+//! collection straight from shared memory (only the tiles newer than the reader's copy are
+//! read).
+
+use std::mem::MaybeUninit;
+
+use coverage::grid::TILE_CELLS;
+use coverage::{CoverageMap, Domain, MapMemory};
+
+use crate::messages::{Invalid, map_words};
+
+/// Writes `maps` into a state payload of `maps.len() * map_words(tiles)` words.
+pub fn write_collection(maps: &[CoverageMap], out: &mut [MaybeUninit<u32>]) {
+    let mut w = 0;
+    let mut put = |v: u32| {
+        out[w].write(v);
+        w += 1;
+    };
+    for map in maps {
+        let tiles = map.tile_count();
+        put(label_word(map.label()));
+        for t in 0..tiles {
+            put(label_word(map.tile_version(t)));
+        }
+        for t in 0..tiles {
+            for v in map.tile(t) {
+                put(v.to_bits());
+            }
+        }
+    }
+}
+
+fn label_word(label: u64) -> u32 {
+    u32::try_from(label).expect("scenario::MAX_TICKS keeps labels within u32")
+}
+
+/// One map of a state payload, checked.
+struct MapView<'a> {
+    label: u64,
+    versions: &'a [u32],
+    values: &'a [u32],
+}
+
+fn map_view(words: &[u32], m: usize, tiles: usize, tick: u64) -> Result<MapView<'_>, Invalid> {
+    let base = m * map_words(tiles);
+    let label = u64::from(words[base]);
+    if label > tick {
+        return Err(Invalid::Stale {
+            tick: label,
+            expected: tick,
+        });
+    }
+    let versions = &words[base + 1..base + 1 + tiles];
+    if versions.iter().any(|v| u64::from(*v) > label) {
+        return Err(Invalid::Shape("tile version newer than its map"));
+    }
+    Ok(MapView {
+        label,
+        versions,
+        values: &words[base + 1 + tiles..base + map_words(tiles)],
+    })
+}
+
+/// The sharing rule (Section II) against a peer's collection in shared memory: for every
+/// map whose copy in `words` is newer than the one in `memory`, the tiles that changed
+/// after the reader's label are read and written in. `tick` is the tick of the sample: a
+/// label beyond it is a corrupt or hostile sample. Returns the maps taken and the maps
+/// refused as invalid.
+pub fn merge_collection(
+    memory: &mut MapMemory,
+    domain: &Domain,
+    words: &[u32],
+    tick: u64,
+) -> (usize, usize) {
+    let tiles = domain.grid().tile_count();
+    let team = memory.maps().len();
+    let (mut taken, mut refused) = (0, 0);
+    for m in 0..team {
+        let view = match map_view(words, m, tiles, tick) {
+            Ok(v) => v,
+            Err(_) => {
+                refused += 1;
+                continue;
+            }
+        };
+        let mine = memory.maps()[m].label();
+        if view.label <= mine {
+            continue;
+        }
+        let newer: Vec<usize> = (0..tiles)
+            .filter(|&t| u64::from(view.versions[t]) > mine)
+            .collect();
+        let mut values = Vec::with_capacity(newer.len());
+        let mut ok = true;
+        for &t in &newer {
+            let mut tile = [0f32; TILE_CELLS];
+            for (dst, src) in tile
+                .iter_mut()
+                .zip(&view.values[t * TILE_CELLS..(t + 1) * TILE_CELLS])
+            {
+                *dst = f32::from_bits(*src);
+            }
+            if tile.iter().any(|v| !(v.is_finite() && *v >= 0.0)) {
+                ok = false;
+                break;
+            }
+            values.push(tile);
+        }
+        if !ok {
+            refused += 1;
+            continue;
+        }
+        for (t, tile) in newer.iter().zip(&values) {
+            memory.write_tile(domain, m, *t, u64::from(view.versions[*t]), tile);
+        }
+        memory.finish_map(m, view.label);
+        taken += 1;
+    }
+    (taken, refused)
+}
+
+/// The own map (`robot`'s) of a state payload: label, versions and values, for the monitor.
+pub fn own_map_into(
+    map: &mut CoverageMap,
+    words: &[u32],
+    robot: usize,
+    tiles: usize,
+    tick: u64,
+) -> Result<Vec<usize>, Invalid> {
+    let view = map_view(words, robot, tiles, tick)?;
+    if view.label <= map.label() {
+        return Ok(Vec::new());
+    }
+    let mine = map.label();
+    let mut changed = Vec::new();
+    for t in 0..tiles {
+        if u64::from(view.versions[t]) > mine {
+            let mut tile = [0f32; TILE_CELLS];
+            for (dst, src) in tile
+                .iter_mut()
+                .zip(&view.values[t * TILE_CELLS..(t + 1) * TILE_CELLS])
+            {
+                *dst = f32::from_bits(*src);
+            }
+            if tile.iter().any(|v| !(v.is_finite() && *v >= 0.0)) {
+                return Err(Invalid::NonFinite("coverage value"));
+            }
+            map.write_tile(t, u64::from(view.versions[t]), &tile);
+            changed.push(t);
+        }
+    }
+    map.set_label(view.label);
+    Ok(changed)
+}

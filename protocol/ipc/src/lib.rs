@@ -1,0 +1,22 @@
+//! The swarm's shared contract over iceoryx2: the zero-copy message types, the validation
+//! of everything read from shared memory, every service definition with its QoS sized from
+//! the team, and the per-swarm namespace. Every process (world, agents, monitors) uses this
+//! crate and builds no service of its own.
+//!
+//! A tick in lock step (`k` = tick):
+//! 1. world → clock `POSES(k)`: every robot's pose; agents integrate their coverage up to
+//!    it and publish their state of tick `k` (position, objective cell, all their maps),
+//!    then report `STATE`;
+//! 2. world → clock `STATES(k)` once every live agent has: agents meet the peers in range
+//!    (reading their states from shared memory), act, and report `COMMAND`; the referee
+//!    monitor aggregates the agents' own maps into `e_Dx` and reports its verdict;
+//! 3. the world steps the physics with the commands, or announces `OVER`.
+
+pub mod collection;
+pub mod messages;
+pub mod namespace;
+pub mod services;
+
+pub use messages::{ClockHeader, Invalid, Report, RobotPose, StateHeader, phase, report};
+pub use namespace::{LastOneOut, SwarmId};
+pub use services::{IpcError, Swarm};

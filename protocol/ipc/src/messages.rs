@@ -1,0 +1,161 @@
+//! The messages the swarm's processes exchange, as `#[repr(C)]` zero-copy types, and their
+//! validation. Nothing read from shared memory is trusted before [`validate`]-style checks.
+
+use iceoryx2::prelude::ZeroCopySend;
+
+/// Phases of a lock-step tick, announced by the world in [`ClockHeader::phase`].
+pub mod phase {
+    /// Poses of tick `k` are out: every agent integrates its coverage up to them and
+    /// publishes its state of tick `k`.
+    pub const POSES: u32 = 1;
+    /// Every live agent's state of tick `k` is out: agents meet, act and send commands; the
+    /// referee monitor aggregates and sends its verdict.
+    pub const STATES: u32 = 2;
+    /// The run is over; every process ends.
+    pub const OVER: u32 = 3;
+}
+
+/// Header of a world clock sample; its payload is one [`RobotPose`] per robot.
+#[derive(Debug, Clone, Copy, Default, ZeroCopySend)]
+#[type_name("SwarmClockHeader")]
+#[repr(C)]
+pub struct ClockHeader {
+    pub tick: u64,
+    pub phase: u32,
+    pub robots: u32,
+}
+
+/// Where a robot is at a tick, and whether its agent is alive.
+#[derive(Debug, Clone, Copy, Default, ZeroCopySend, PartialEq)]
+#[type_name("SwarmRobotPose")]
+#[repr(C)]
+pub struct RobotPose {
+    pub x: f64,
+    pub y: f64,
+    pub alive: u32,
+    pub _reserved: u32,
+}
+
+/// What an agent (or the referee monitor, `robot == MONITOR`) reports to the world.
+pub mod report {
+    /// The process is connected and ready for tick 0.
+    pub const HELLO: u32 = 0;
+    /// Its state of `tick` is published.
+    pub const STATE: u32 = 1;
+    /// Its velocity command for `tick` (agents) or its verdict (monitor, `vx` = error,
+    /// `vy` = 1 when coverage is complete).
+    pub const COMMAND: u32 = 2;
+}
+
+/// The robot id the referee monitor reports under.
+pub const MONITOR: u32 = u32::MAX;
+
+/// A report to the world: hello, state published, or velocity command.
+#[derive(Debug, Clone, Copy, Default, ZeroCopySend, PartialEq)]
+#[type_name("SwarmReport")]
+#[repr(C)]
+pub struct Report {
+    pub tick: u64,
+    pub robot: u32,
+    pub kind: u32,
+    pub vx: f64,
+    pub vy: f64,
+}
+
+/// Header of an agent's state sample. Its payload (`[u32]`) is the agent's whole collection
+/// of maps, map by map: the label, one version per tile, then every tile's 64 values as
+/// `f32` bits; see [`map_words`].
+#[derive(Debug, Clone, Copy, Default, ZeroCopySend, PartialEq)]
+#[type_name("SwarmStateHeader")]
+#[repr(C)]
+pub struct StateHeader {
+    pub tick: u64,
+    pub robot: u32,
+    pub team: u32,
+    pub x: f64,
+    pub y: f64,
+    /// The objective cell: level 0 means none.
+    pub cell_level: u32,
+    pub cell_ix: u32,
+    pub cell_iy: u32,
+    pub tiles_per_map: u32,
+    pub selections: u64,
+    pub yields: u64,
+}
+
+/// `u32` words one map takes in a state payload: label, versions, tile values.
+pub fn map_words(tiles: usize) -> usize {
+    1 + tiles + tiles * coverage::grid::TILE_CELLS
+}
+
+/// Why a message was dropped.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum Invalid {
+    RobotOutOfRange(u32),
+    NonFinite(&'static str),
+    Shape(&'static str),
+    Stale { tick: u64, expected: u64 },
+    UnknownKind(u32),
+}
+
+impl std::fmt::Display for Invalid {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Invalid::RobotOutOfRange(r) => write!(f, "robot id {r} out of range"),
+            Invalid::NonFinite(what) => write!(f, "{what} is not a finite number"),
+            Invalid::Shape(what) => write!(f, "{what} does not match the scenario"),
+            Invalid::Stale { tick, expected } => write!(f, "tick {tick}, expected {expected}"),
+            Invalid::UnknownKind(k) => write!(f, "unknown kind {k}"),
+        }
+    }
+}
+
+/// Checks a clock sample against the team size.
+pub fn check_clock(header: &ClockHeader, poses: &[RobotPose], team: usize) -> Result<(), Invalid> {
+    if header.robots as usize != team || poses.len() != team {
+        return Err(Invalid::Shape("number of poses"));
+    }
+    if !matches!(header.phase, phase::POSES | phase::STATES | phase::OVER) {
+        return Err(Invalid::UnknownKind(header.phase));
+    }
+    if poses.iter().any(|p| !(p.x.is_finite() && p.y.is_finite())) {
+        return Err(Invalid::NonFinite("pose"));
+    }
+    Ok(())
+}
+
+/// Checks a report against the team size.
+pub fn check_report(r: &Report, team: usize) -> Result<(), Invalid> {
+    if r.robot != MONITOR && r.robot as usize >= team {
+        return Err(Invalid::RobotOutOfRange(r.robot));
+    }
+    if !matches!(r.kind, report::HELLO | report::STATE | report::COMMAND) {
+        return Err(Invalid::UnknownKind(r.kind));
+    }
+    if !(r.vx.is_finite() && r.vy.is_finite()) {
+        return Err(Invalid::NonFinite("command velocity"));
+    }
+    Ok(())
+}
+
+/// Checks a state sample's header and payload length against the scenario's shape.
+pub fn check_state(
+    h: &StateHeader,
+    words: usize,
+    team: usize,
+    tiles: usize,
+) -> Result<(), Invalid> {
+    if h.robot as usize >= team {
+        return Err(Invalid::RobotOutOfRange(h.robot));
+    }
+    if h.team as usize != team || h.tiles_per_map as usize != tiles {
+        return Err(Invalid::Shape("team or map shape"));
+    }
+    if words != team * map_words(tiles) {
+        return Err(Invalid::Shape("state payload length"));
+    }
+    if !(h.x.is_finite() && h.y.is_finite()) {
+        return Err(Invalid::NonFinite("state position"));
+    }
+    Ok(())
+}

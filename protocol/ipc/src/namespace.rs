@@ -1,0 +1,152 @@
+//! A swarm's own iceoryx2 namespace: a file prefix and a root folder derived from a short
+//! swarm id, so that swarms on one machine (parallel tests, several users) never see each
+//! other, and so that everything a swarm leaves can be found and removed.
+
+use std::path::PathBuf;
+
+use iceoryx2::prelude::*;
+
+use crate::services::IpcError;
+
+/// Longest swarm id: iceoryx2's event sockets live at `<root>/<prefix><u128>.event`, and a
+/// Unix socket path has at most 108 bytes.
+pub const MAX_ID_LEN: usize = 12;
+
+/// A validated swarm id: 1 to 12 ASCII letters or digits.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct SwarmId(String);
+
+impl SwarmId {
+    pub fn new(id: &str) -> Result<SwarmId, String> {
+        if id.is_empty() || id.len() > MAX_ID_LEN || !id.bytes().all(|b| b.is_ascii_alphanumeric())
+        {
+            return Err(format!(
+                "swarm id {id:?}: must be 1 to {MAX_ID_LEN} ASCII letters or digits"
+            ));
+        }
+        Ok(SwarmId(id.to_string()))
+    }
+
+    /// A fresh id for a new swarm: from the process id and the clock.
+    pub fn fresh() -> SwarmId {
+        let nanos = std::time::SystemTime::now()
+            .duration_since(std::time::UNIX_EPOCH)
+            .map_or(0, |d| d.as_nanos() as u64);
+        let mut v = nanos ^ (u64::from(std::process::id()) << 40);
+        let mut s = String::new();
+        for _ in 0..8 {
+            s.push(char::from(
+                b"abcdefghijklmnopqrstuvwxyz0123456789"[(v % 36) as usize],
+            ));
+            v /= 36;
+        }
+        SwarmId(s)
+    }
+
+    pub fn as_str(&self) -> &str {
+        &self.0
+    }
+
+    /// The file prefix of every iceoryx2 resource of this swarm (in `/dev/shm` and the root
+    /// folder).
+    pub fn prefix(&self) -> String {
+        format!("sw{}_", self.0)
+    }
+
+    /// The swarm's root folder.
+    pub fn root(&self) -> PathBuf {
+        PathBuf::from(format!("/tmp/swarm/{}/", self.0))
+    }
+
+    /// The iceoryx2 configuration of this swarm.
+    pub fn config(&self) -> Result<Config, IpcError> {
+        let mut config = Config::default();
+        config.global.prefix = FileName::new(self.prefix().as_bytes())
+            .map_err(|e| IpcError(format!("swarm prefix: {e:?}")))?;
+        let root = self.root();
+        config.global.set_root_path(
+            &Path::new(root.to_string_lossy().as_bytes())
+                .map_err(|e| IpcError(format!("swarm root: {e:?}")))?,
+        );
+        Ok(config)
+    }
+
+    /// Every file this swarm has in `/dev/shm` and under its root folder.
+    pub fn leftovers(&self) -> Vec<PathBuf> {
+        let mut files = Vec::new();
+        let prefix = self.prefix();
+        if let Ok(entries) = std::fs::read_dir("/dev/shm") {
+            for e in entries.flatten() {
+                if e.file_name().to_string_lossy().starts_with(&prefix) {
+                    files.push(e.path());
+                }
+            }
+        }
+        fn walk(dir: &std::path::Path, out: &mut Vec<PathBuf>) {
+            if let Ok(entries) = std::fs::read_dir(dir) {
+                for e in entries.flatten() {
+                    let p = e.path();
+                    if p.is_dir() {
+                        walk(&p, out);
+                    } else {
+                        out.push(p);
+                    }
+                }
+            }
+        }
+        walk(&self.root(), &mut files);
+        files
+    }
+
+    /// Whether any process of the swarm still has a live node.
+    pub fn in_use(&self) -> bool {
+        let Ok(config) = self.config() else {
+            return false;
+        };
+        let mut alive = false;
+        let _ = Node::<iceoryx2::service::ipc::Service>::list(&config, |state| {
+            if let NodeState::Alive(_) = state {
+                alive = true;
+                return CallbackProgression::Stop;
+            }
+            CallbackProgression::Continue
+        });
+        alive
+    }
+
+    /// Removes everything the swarm left (call once all its processes have exited).
+    pub fn remove_leftovers(&self) {
+        for f in self.leftovers() {
+            let _ = std::fs::remove_file(f);
+        }
+        let _ = std::fs::remove_dir_all(self.root());
+    }
+}
+
+/// Removes a swarm's leftovers when dropped, if no live process of the swarm remains: the
+/// last process to leave cleans up. Declare it before the ports so that it drops after them.
+pub struct LastOneOut(pub SwarmId);
+
+impl Drop for LastOneOut {
+    fn drop(&mut self) {
+        if !self.0.in_use() {
+            self.0.remove_leftovers();
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn ids_are_short_and_plain() {
+        assert!(SwarmId::new("abc123").is_ok());
+        assert!(SwarmId::new("").is_err());
+        assert!(SwarmId::new("a/b").is_err());
+        assert!(SwarmId::new("waytoolongforasocket").is_err());
+        let a = SwarmId::fresh();
+        assert!(SwarmId::new(a.as_str()).is_ok());
+        assert!(a.config().is_ok());
+    }
+}

@@ -1,0 +1,292 @@
+//! Every iceoryx2 service of a swarm, defined once, with QoS sized from the team: every
+//! process opens its ports through [`Swarm`], so every opener asks for the same QoS.
+
+use iceoryx2::port::listener::Listener;
+use iceoryx2::port::notifier::Notifier;
+use iceoryx2::port::publisher::Publisher;
+use iceoryx2::port::subscriber::Subscriber;
+use iceoryx2::prelude::*;
+use iceoryx2::service::ipc;
+
+use crate::messages::{ClockHeader, Report, RobotPose, StateHeader, map_words};
+use crate::namespace::SwarmId;
+
+pub type ClockPublisher = Publisher<ipc::Service, [RobotPose], ClockHeader>;
+pub type ClockSubscriber = Subscriber<ipc::Service, [RobotPose], ClockHeader>;
+pub type ReportPublisher = Publisher<ipc::Service, Report, ()>;
+pub type ReportSubscriber = Subscriber<ipc::Service, Report, ()>;
+pub type StatePublisher = Publisher<ipc::Service, [u32], StateHeader>;
+pub type StateSubscriber = Subscriber<ipc::Service, [u32], StateHeader>;
+pub type IpcNotifier = Notifier<ipc::Service>;
+pub type IpcListener = Listener<ipc::Service>;
+
+/// Processes other than the agents that may attach at once: world, referee monitor, extra
+/// monitors, launchers.
+const EXTRA_PROCESSES: usize = 8;
+
+/// An error of the IPC layer, with what was being done.
+#[derive(Debug)]
+pub struct IpcError(pub String);
+
+impl std::fmt::Display for IpcError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+
+impl std::error::Error for IpcError {}
+
+fn ipc_err(what: &str) -> impl FnOnce(&dyn std::fmt::Debug) -> IpcError + '_ {
+    move |e| IpcError(format!("{what}: {e:?}"))
+}
+
+macro_rules! try_ipc {
+    ($e:expr, $what:expr) => {
+        $e.map_err(|e| ipc_err($what)(&e))?
+    };
+}
+
+/// One process's connection to a swarm: its node, and builders for every port.
+pub struct Swarm {
+    node: Node<ipc::Service>,
+    team: usize,
+    tiles: usize,
+}
+
+impl Swarm {
+    /// Joins swarm `id` as node `name`, for a team of `team` robots whose maps have
+    /// `tiles` tiles.
+    pub fn join(id: &SwarmId, name: &str, team: usize, tiles: usize) -> Result<Swarm, IpcError> {
+        // iceoryx2 warns about routine events of a swarm (nodes that look dead to each
+        // other while starting); IOX2_LOG_LEVEL turns them back on.
+        set_log_level_from_env_or(LogLevel::Error);
+        let node_name = try_ipc!(NodeName::new(name), "node name");
+        let node = try_ipc!(
+            NodeBuilder::new()
+                .name(&node_name)
+                .config(&id.config()?)
+                .signal_handling_mode(SignalHandlingMode::HandleTerminationRequests)
+                .create::<ipc::Service>(),
+            "creating the node"
+        );
+        Ok(Swarm { node, team, tiles })
+    }
+
+    pub fn node(&self) -> &Node<ipc::Service> {
+        &self.node
+    }
+
+    /// Whether SIGINT or SIGTERM was received.
+    pub fn termination_requested(&self) -> bool {
+        self.node.wait(std::time::Duration::ZERO).is_err()
+    }
+
+    fn processes(&self) -> usize {
+        self.team + EXTRA_PROCESSES
+    }
+
+    fn name(&self, service: &str) -> Result<ServiceName, IpcError> {
+        Ok(try_ipc!(ServiceName::new(service), "service name"))
+    }
+
+    fn clock(
+        &self,
+    ) -> Result<
+        iceoryx2::service::port_factory::publish_subscribe::PortFactory<
+            ipc::Service,
+            [RobotPose],
+            ClockHeader,
+        >,
+        IpcError,
+    > {
+        Ok(try_ipc!(
+            self.node
+                .service_builder(&self.name("swarm/clock")?)
+                .publish_subscribe::<[RobotPose]>()
+                .user_header::<ClockHeader>()
+                .max_publishers(2)
+                .max_subscribers(self.processes())
+                .max_nodes(self.processes() + 1)
+                .history_size(1)
+                .subscriber_max_buffer_size(4)
+                .subscriber_max_borrowed_samples(2)
+                .enable_safe_overflow(true)
+                .open_or_create(),
+            "opening the clock service"
+        ))
+    }
+
+    /// The world's clock: poses and phase of every tick.
+    pub fn clock_publisher(&self) -> Result<ClockPublisher, IpcError> {
+        Ok(try_ipc!(
+            self.clock()?
+                .publisher_builder()
+                .initial_max_slice_len(self.team)
+                .override_sample_preallocation(|_| 16)
+                .create(),
+            "creating the clock publisher"
+        ))
+    }
+
+    pub fn clock_subscriber(&self) -> Result<ClockSubscriber, IpcError> {
+        Ok(try_ipc!(
+            self.clock()?.subscriber_builder().create(),
+            "creating the clock subscriber"
+        ))
+    }
+
+    fn reports(
+        &self,
+    ) -> Result<
+        iceoryx2::service::port_factory::publish_subscribe::PortFactory<ipc::Service, Report, ()>,
+        IpcError,
+    > {
+        Ok(try_ipc!(
+            self.node
+                .service_builder(&self.name("swarm/report")?)
+                .publish_subscribe::<Report>()
+                .max_publishers(self.processes())
+                .max_subscribers(2)
+                .max_nodes(self.processes() + 1)
+                .history_size(0)
+                .subscriber_max_buffer_size(8)
+                .subscriber_max_borrowed_samples(2)
+                .enable_safe_overflow(true)
+                .open_or_create(),
+            "opening the report service"
+        ))
+    }
+
+    /// Agents' and the monitor's reports to the world.
+    pub fn report_publisher(&self) -> Result<ReportPublisher, IpcError> {
+        Ok(try_ipc!(
+            self.reports()?.publisher_builder().create(),
+            "creating the report publisher"
+        ))
+    }
+
+    pub fn report_subscriber(&self) -> Result<ReportSubscriber, IpcError> {
+        Ok(try_ipc!(
+            self.reports()?.subscriber_builder().create(),
+            "creating the report subscriber"
+        ))
+    }
+
+    fn states(
+        &self,
+    ) -> Result<
+        iceoryx2::service::port_factory::publish_subscribe::PortFactory<
+            ipc::Service,
+            [u32],
+            StateHeader,
+        >,
+        IpcError,
+    > {
+        Ok(try_ipc!(
+            self.node
+                .service_builder(&self.name("swarm/state")?)
+                .publish_subscribe::<[u32]>()
+                .user_header::<StateHeader>()
+                .max_publishers(self.processes())
+                .max_subscribers(self.processes())
+                .max_nodes(self.processes() + 1)
+                .history_size(0)
+                .subscriber_max_buffer_size(1)
+                .subscriber_max_borrowed_samples(1)
+                .enable_safe_overflow(true)
+                .open_or_create(),
+            "opening the state service"
+        ))
+    }
+
+    /// Payload length of a state sample, in words.
+    pub fn state_words(&self) -> usize {
+        self.team * map_words(self.tiles)
+    }
+
+    /// An agent's state: position, objective cell and whole collection of maps. In lock
+    /// step at most the sample of this tick and of the last are alive, so the pool is a few
+    /// samples, not the worst case iceoryx2 would preallocate for every subscriber.
+    pub fn state_publisher(&self) -> Result<StatePublisher, IpcError> {
+        Ok(try_ipc!(
+            self.states()?
+                .publisher_builder()
+                .initial_max_slice_len(self.state_words())
+                .override_sample_preallocation(|_| 6)
+                .create(),
+            "creating the state publisher"
+        ))
+    }
+
+    pub fn state_subscriber(&self) -> Result<StateSubscriber, IpcError> {
+        Ok(try_ipc!(
+            self.states()?.subscriber_builder().create(),
+            "creating the state subscriber"
+        ))
+    }
+
+    fn event(
+        &self,
+        name: &str,
+    ) -> Result<iceoryx2::service::port_factory::event::PortFactory<ipc::Service>, IpcError> {
+        Ok(try_ipc!(
+            self.node
+                .service_builder(&self.name(name)?)
+                .event()
+                .max_notifiers(self.processes())
+                .max_listeners(self.processes())
+                .max_nodes(self.processes() + 1)
+                .open_or_create(),
+            "opening an event service"
+        ))
+    }
+
+    /// Wakes the world (agents and monitor notify after a report).
+    pub fn to_world_notifier(&self) -> Result<IpcNotifier, IpcError> {
+        Ok(try_ipc!(
+            self.event("swarm/to-world")?.notifier_builder().create(),
+            "creating a notifier"
+        ))
+    }
+
+    pub fn to_world_listener(&self) -> Result<IpcListener, IpcError> {
+        Ok(try_ipc!(
+            self.event("swarm/to-world")?.listener_builder().create(),
+            "creating a listener"
+        ))
+    }
+
+    /// Wakes agents and monitors (the world notifies after each clock sample).
+    pub fn from_world_notifier(&self) -> Result<IpcNotifier, IpcError> {
+        Ok(try_ipc!(
+            self.event("swarm/from-world")?.notifier_builder().create(),
+            "creating a notifier"
+        ))
+    }
+
+    pub fn from_world_listener(&self) -> Result<IpcListener, IpcError> {
+        Ok(try_ipc!(
+            self.event("swarm/from-world")?.listener_builder().create(),
+            "creating a listener"
+        ))
+    }
+
+    /// Whether a live node named `name` is in the swarm.
+    pub fn node_alive(&self, name: &str) -> bool {
+        use iceoryx2::node::NodeView;
+        let mut alive = false;
+        let _ = Node::<ipc::Service>::list(self.node.config(), |state| {
+            if let NodeState::Alive(view) = state
+                && view
+                    .details()
+                    .as_ref()
+                    .is_some_and(|d| d.name().as_str() == name)
+            {
+                alive = true;
+                return CallbackProgression::Stop;
+            }
+            CallbackProgression::Continue
+        });
+        alive
+    }
+}

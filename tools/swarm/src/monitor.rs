@@ -1,0 +1,326 @@
+//! `swarm monitor`: attaches to a running swarm and aggregates the true team coverage from
+//! the agents' own maps, as they publish them, into the domain error `e_Dx` (4), live. The
+//! referee monitor (the one `swarm run` starts) also takes part in the lock step: the world
+//! waits for its verdict every tick and stops the run at completion.
+
+use std::path::Path;
+use std::time::{Duration, Instant};
+
+use anyhow::{Result, anyhow, bail};
+use coverage::{CoverageMap, Domain, TeamCoverage};
+use indicatif::{ProgressBar, ProgressStyle};
+use nalgebra::Vector2;
+use protocol::collection::own_map_into;
+use protocol::messages::{MONITOR, check_clock, check_state};
+use protocol::{Report, Swarm, SwarmId, phase, report};
+use scenario::Scenario;
+use simulator::{ERROR_LEVELS, RunSummary};
+
+/// What a monitor saw of a run.
+pub struct Observed {
+    pub summary: RunSummary,
+    pub errors: Vec<(f64, f64)>,
+    pub alive: Vec<bool>,
+    pub dropped: u64,
+}
+
+/// Follows swarm `id` until the world announces the end; `referee` takes part in the lock
+/// step. `seed` only labels the summary.
+pub fn monitor(
+    id: &SwarmId,
+    scenario: &Scenario,
+    seed: u64,
+    referee: bool,
+    progress: bool,
+) -> Result<Observed> {
+    let domain = scenario.build_domain();
+    let team = scenario.team.robots;
+    let tiles = domain.grid().tile_count();
+    let name = if referee {
+        "monitor".to_string()
+    } else {
+        format!("monitor-{}", std::process::id())
+    };
+    let _cleanup = protocol::LastOneOut(id.clone());
+    let swarm = Swarm::join(id, &name, team, tiles)?;
+    let clock = swarm.clock_subscriber()?;
+    let states = swarm.state_subscriber()?;
+    let listener = swarm.from_world_listener()?;
+    let reporter = if referee {
+        let publisher = swarm.report_publisher()?;
+        let notifier = swarm.to_world_notifier()?;
+        let send = move |kind: u32, tick: u64, error: f64, complete: bool| -> Result<()> {
+            publisher
+                .send_copy(Report {
+                    tick,
+                    robot: MONITOR,
+                    kind,
+                    vx: error,
+                    vy: if complete { 1.0 } else { 0.0 },
+                })
+                .map_err(|e| anyhow!("reporting to the world: {e:?}"))?;
+            notifier
+                .notify()
+                .map_err(|e| anyhow!("waking the world: {e:?}"))?;
+            Ok(())
+        };
+        Some(send)
+    } else {
+        None
+    };
+
+    let bar = if progress {
+        ProgressBar::new(scenario.max_ticks())
+    } else {
+        ProgressBar::hidden()
+    };
+    bar.set_style(
+        ProgressStyle::with_template("{elapsed_precise} tick {pos}/{len} {msg}")
+            .expect("a valid template"),
+    );
+    let mut agg = Aggregate::new(&domain, team);
+    let mut heard = Instant::now();
+    let mut hello_sent: Option<Instant> = None;
+    let mut clock_seen = false;
+    loop {
+        // A report sent before the world subscribed is lost: say hello until it answers.
+        if let Some(send) = &reporter
+            && !clock_seen
+            && hello_sent.is_none_or(|t| t.elapsed() > Duration::from_millis(200))
+        {
+            send(report::HELLO, 0, 1.0, false)?;
+            hello_sent = Some(Instant::now());
+        }
+        listener
+            .timed_wait(|_| {}, Duration::from_millis(100))
+            .map_err(|e| anyhow!("waiting for the world: {e:?}"))?;
+        let mut any = false;
+        while let Some(sample) = clock
+            .receive()
+            .map_err(|e| anyhow!("reading the clock: {e:?}"))?
+        {
+            any = true;
+            clock_seen = true;
+            let h = *sample.user_header();
+            if check_clock(&h, sample.payload(), team).is_err() {
+                agg.dropped += 1;
+                continue;
+            }
+            match h.phase {
+                phase::OVER => {
+                    bar.finish_and_clear();
+                    return Ok(agg.finish(&domain, scenario, seed));
+                }
+                phase::STATES => {
+                    let poses: Vec<Vector2<f64>> = sample
+                        .payload()
+                        .iter()
+                        .map(|p| Vector2::new(p.x, p.y))
+                        .collect();
+                    agg.alive = sample.payload().iter().map(|p| p.alive != 0).collect();
+                    while let Some(s) = states
+                        .receive()
+                        .map_err(|e| anyhow!("reading states: {e:?}"))?
+                    {
+                        let sh = *s.user_header();
+                        if check_state(&sh, s.payload().len(), team, tiles).is_err()
+                            || sh.tick != h.tick
+                        {
+                            agg.dropped +=
+                                u64::from(sh.tick != h.tick || sh.robot as usize >= team);
+                            continue;
+                        }
+                        agg.take_state(
+                            &domain,
+                            sh.robot as usize,
+                            s.payload(),
+                            h.tick,
+                            sh.selections,
+                            sh.yields,
+                        );
+                    }
+                    let (error, complete) = agg.tick(&domain, scenario, h.tick, &poses);
+                    if let Some(send) = &reporter {
+                        send(report::COMMAND, h.tick, error, complete)?;
+                    }
+                    if h.tick % 50 == 0 {
+                        bar.set_position(h.tick);
+                        let live = agg.alive.iter().filter(|a| **a).count();
+                        bar.set_message(format!("e_Dx {error:.5}, {live}/{team} agents alive"));
+                    }
+                }
+                _ => {}
+            }
+        }
+        if any {
+            heard = Instant::now();
+        } else if heard.elapsed() > Duration::from_secs(2) {
+            if !swarm.node_alive("world") {
+                bar.finish_and_clear();
+                bail!("the world process is gone before the end of the run");
+            }
+            heard = Instant::now();
+        }
+        if swarm.termination_requested() {
+            bail!("terminated by signal");
+        }
+    }
+}
+
+/// The team's coverage and the run's figures, tick by tick, as the simulator computes them.
+struct Aggregate {
+    own: Vec<CoverageMap>,
+    team: TeamCoverage,
+    path: Vec<f64>,
+    last: Option<Vec<Vector2<f64>>>,
+    selections: Vec<u64>,
+    yields: Vec<u64>,
+    t_below: [Option<f64>; 2],
+    completed_at: Option<f64>,
+    ticks: u64,
+    errors: Vec<(f64, f64)>,
+    alive: Vec<bool>,
+    dropped: u64,
+}
+
+impl Aggregate {
+    fn new(domain: &Domain, team: usize) -> Aggregate {
+        Aggregate {
+            own: vec![CoverageMap::new(domain.grid()); team],
+            team: TeamCoverage::new(domain),
+            path: vec![0.0; team],
+            last: None,
+            selections: vec![0; team],
+            yields: vec![0; team],
+            t_below: [None; 2],
+            completed_at: None,
+            ticks: 0,
+            errors: Vec::new(),
+            alive: vec![true; team],
+            dropped: 0,
+        }
+    }
+
+    fn take_state(
+        &mut self,
+        domain: &Domain,
+        robot: usize,
+        words: &[u32],
+        tick: u64,
+        sel: u64,
+        yields: u64,
+    ) {
+        match own_map_into(
+            &mut self.own[robot],
+            words,
+            robot,
+            domain.grid().tile_count(),
+            tick,
+        ) {
+            Ok(changed) => {
+                for t in changed {
+                    self.team
+                        .update(domain, self.own.iter(), domain.grid().tile_rect(t));
+                }
+                self.selections[robot] = sel;
+                self.yields[robot] = yields;
+            }
+            Err(_) => self.dropped += 1,
+        }
+    }
+
+    /// The end of tick `tick`: path lengths, error, crossings, completion.
+    fn tick(
+        &mut self,
+        domain: &Domain,
+        scenario: &Scenario,
+        tick: u64,
+        poses: &[Vector2<f64>],
+    ) -> (f64, bool) {
+        if let Some(last) = &self.last {
+            for (i, (p, q)) in poses.iter().zip(last).enumerate() {
+                self.path[i] += (p - q).norm();
+            }
+        }
+        self.last = Some(poses.to_vec());
+        self.ticks = tick;
+        let error = self.team.error(domain);
+        if tick == 0 {
+            return (error, false);
+        }
+        let time = tick as f64 * scenario.time.dt;
+        self.errors.push((time, error));
+        for (slot, level) in self.t_below.iter_mut().zip(ERROR_LEVELS) {
+            if slot.is_none() && error < level {
+                *slot = Some(time);
+            }
+        }
+        let max_error = scenario.completion.max_error;
+        let done = if max_error == 0.0 {
+            self.team.noncovered() == 0
+        } else {
+            error <= max_error
+        };
+        if done && self.completed_at.is_none() {
+            self.completed_at = Some(time);
+        }
+        (error, done)
+    }
+
+    fn finish(mut self, domain: &Domain, scenario: &Scenario, seed: u64) -> Observed {
+        let summary = RunSummary {
+            completed: self.completed_at.is_some(),
+            t_complete: self.completed_at,
+            t_e1e2: self.t_below[0],
+            t_e1e3: self.t_below[1],
+            path_total: self.path.iter().sum(),
+            path_per_robot: self.path.clone(),
+            ticks: self.ticks,
+            seed,
+            strategy: scenario.strategy.kind,
+            final_error: self.team.error(domain),
+            robots: self.path.len(),
+            selections: self.selections.iter().sum(),
+            conflicts: self.yields.iter().sum(),
+        };
+        Observed {
+            summary,
+            errors: self.errors,
+            alive: self.alive,
+            dropped: self.dropped,
+        }
+    }
+}
+
+/// Writes `summary.json` (the `simulate` contract plus the swarm's own keys) and `error.csv`.
+pub fn write_outputs(
+    out: &Path,
+    observed: &Observed,
+    scenario: &Scenario,
+    wall: f64,
+    swarm: &SwarmId,
+) -> Result<()> {
+    #[derive(serde::Serialize)]
+    struct Output<'a> {
+        #[serde(flatten)]
+        run: &'a RunSummary,
+        wall_seconds: f64,
+        swarm: &'a str,
+        agents_alive_at_end: &'a [bool],
+        invalid_messages_dropped: u64,
+        scenario: &'a Scenario,
+    }
+    simulator::write_json(
+        &out.join("summary.json"),
+        &Output {
+            run: &observed.summary,
+            wall_seconds: wall,
+            swarm: swarm.as_str(),
+            agents_alive_at_end: &observed.alive,
+            invalid_messages_dropped: observed.dropped,
+            scenario,
+        },
+    )?;
+    simulator::write_error_csv(&out.join("error.csv"), &observed.errors)?;
+    Ok(())
+}

@@ -1,0 +1,301 @@
+//! `world`: the swarm's physics process. It builds the rapier2d world of a scenario and runs
+//! it in lock step with one agent process per robot over iceoryx2: publish the poses of
+//! tick `k`, wait (woken by events) until every live agent has published its state, say so,
+//! wait for every live agent's command (and the referee monitor's verdict), step, repeat.
+//! An agent that misses a deadline is marked dead and its robot stops; the rest go on.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+use std::time::{Duration, Instant};
+
+use clap::Parser;
+use nalgebra::Vector2;
+use protocol::messages::{MONITOR, check_report};
+use protocol::services::{ClockPublisher, IpcListener, IpcNotifier, ReportSubscriber};
+use protocol::{IpcError, Report, RobotPose, Swarm, SwarmId, phase, report};
+use scenario::Scenario;
+use world_physics::{Rect, World, WorldConfig};
+
+#[derive(Parser)]
+#[command(
+    name = "world",
+    version,
+    about = "The physics process of a coverage swarm (rapier2d, lock step over iceoryx2)"
+)]
+struct Args {
+    /// Scenario file (TOML); default: the paper's Section IV setup.
+    scenario: Option<PathBuf>,
+    /// Swarm id (1-12 letters or digits); every process of the swarm uses the same.
+    #[arg(long)]
+    swarm: String,
+    /// Seed of the random start positions (default: the scenario's team.seed).
+    #[arg(long)]
+    seed: Option<u64>,
+    /// Wait for a referee monitor's verdict every tick and stop at completion.
+    #[arg(long)]
+    referee: bool,
+    /// Pace simulated time at this many times wall-clock (default: as fast as agents allow).
+    #[arg(long)]
+    realtime: Option<f64>,
+    /// Milliseconds an agent may take for one phase before it is declared dead.
+    #[arg(long, default_value_t = 2000)]
+    deadline_ms: u64,
+    /// Seconds to wait for every process to connect before tick 0.
+    #[arg(long, default_value_t = 30)]
+    startup_s: u64,
+}
+
+fn main() -> ExitCode {
+    let args = Args::parse();
+    match run(&args) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("world: error: {e}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+/// What the world knows of each robot's agent.
+struct Agents {
+    alive: Vec<bool>,
+    hello: Vec<bool>,
+    state_tick: Vec<Option<u64>>,
+    command: Vec<Option<(u64, Vector2<f64>)>>,
+    monitor_hello: bool,
+    verdict: Option<(u64, bool)>,
+    dropped: u64,
+}
+
+struct Ports {
+    clock: ClockPublisher,
+    reports: ReportSubscriber,
+    wake: IpcNotifier,
+    listener: IpcListener,
+    /// Last: the node outlives its ports.
+    swarm: Swarm,
+}
+
+fn run(args: &Args) -> Result<(), String> {
+    if let Some(x) = args.realtime
+        && !(x.is_finite() && x > 0.0)
+    {
+        return Err(format!("--realtime must be a positive number, got {x}"));
+    }
+    let scenario = Scenario::load(args.scenario.as_deref())?;
+    let id = SwarmId::new(&args.swarm)?;
+    let seed = args.seed.unwrap_or(scenario.team.seed);
+    let starts = scenario.start_positions(seed).map_err(|e| e.to_string())?;
+    let mut world = World::new(&WorldConfig {
+        size: scenario.size(),
+        walls: scenario
+            .wall_boxes()
+            .into_iter()
+            .map(|(min, max)| Rect { min, max })
+            .collect(),
+        robot_radius: scenario.team.radius,
+        starts,
+        dt: scenario.time.dt,
+        substeps: scenario.time.substeps,
+    })
+    .map_err(|e| e.to_string())?;
+    let team = world.len();
+    let tiles = scenario.build_domain().grid().tile_count();
+    let _cleanup = protocol::LastOneOut(id.clone());
+    let ports = open(&id, team, tiles).map_err(|e| e.to_string())?;
+    let mut agents = Agents {
+        alive: vec![false; team],
+        hello: vec![false; team],
+        state_tick: vec![None; team],
+        command: vec![None; team],
+        monitor_hello: false,
+        verdict: None,
+        dropped: 0,
+    };
+
+    // Start-up: every agent (and the referee) says hello; those that do not are dead.
+    let startup = Instant::now() + Duration::from_secs(args.startup_s);
+    wait_until(&ports, &mut agents, team, startup, |a| {
+        a.hello.iter().all(|h| *h) && (!args.referee || a.monitor_hello)
+    })?;
+    agents.alive = agents.hello.clone();
+    if args.referee && !agents.monitor_hello {
+        return Err("the referee monitor did not connect".into());
+    }
+    let missing: Vec<usize> = (0..team).filter(|i| !agents.alive[*i]).collect();
+    if !missing.is_empty() {
+        eprintln!("world: agents {missing:?} did not connect; their robots stay still");
+    }
+
+    let deadline = Duration::from_millis(args.deadline_ms);
+    let max_ticks = scenario.max_ticks();
+    let started = Instant::now();
+    let mut tick = 0u64;
+    let outcome = loop {
+        publish(&ports, &world, &agents.alive, tick, phase::POSES)?;
+        let t = Instant::now() + deadline;
+        wait_until(&ports, &mut agents, team, t, |a| {
+            (0..team).all(|i| !a.alive[i] || a.state_tick[i] == Some(tick))
+        })?;
+        mark_dead(
+            &mut agents,
+            tick,
+            |a, i| a.state_tick[i] != Some(tick),
+            "state",
+        );
+
+        publish(&ports, &world, &agents.alive, tick, phase::STATES)?;
+        let t = Instant::now() + deadline;
+        let referee = args.referee;
+        wait_until(&ports, &mut agents, team, t, |a| {
+            (0..team).all(|i| !a.alive[i] || a.command[i].is_some_and(|c| c.0 == tick))
+                && (!referee || a.verdict.is_some_and(|v| v.0 == tick))
+        })?;
+        mark_dead(
+            &mut agents,
+            tick,
+            |a, i| a.command[i].is_none_or(|c| c.0 != tick),
+            "command",
+        );
+        if args.referee && agents.verdict.is_none_or(|v| v.0 != tick) {
+            break Err("the referee monitor missed its deadline".to_string());
+        }
+        if agents.verdict.is_some_and(|v| v.0 == tick && v.1) {
+            break Ok("coverage complete");
+        }
+        if tick >= max_ticks {
+            break Ok("time cap reached");
+        }
+        if ports.swarm.termination_requested() {
+            break Ok("terminated by signal");
+        }
+        if !agents.alive.iter().any(|a| *a) {
+            break Err("every agent is dead".to_string());
+        }
+        let commands: Vec<Vector2<f64>> = (0..team)
+            .map(|i| match agents.command[i] {
+                Some((k, v)) if k == tick && agents.alive[i] => v,
+                _ => Vector2::zeros(),
+            })
+            .collect();
+        world.step(&commands);
+        tick += 1;
+        if let Some(x) = args.realtime {
+            let due = started + Duration::from_secs_f64(tick as f64 * scenario.time.dt / x);
+            if let Some(wait) = due.checked_duration_since(Instant::now()) {
+                std::thread::sleep(wait);
+            }
+        }
+    };
+    // Whatever ended the run, tell everybody.
+    let _ = publish(&ports, &world, &agents.alive, tick, phase::OVER);
+    if agents.dropped > 0 {
+        eprintln!("world: dropped {} invalid reports", agents.dropped);
+    }
+    match outcome {
+        Ok(why) => {
+            eprintln!("world: run over at tick {tick}: {why}");
+            Ok(())
+        }
+        Err(e) => Err(e),
+    }
+}
+
+fn open(id: &SwarmId, team: usize, tiles: usize) -> Result<Ports, IpcError> {
+    let swarm = Swarm::join(id, "world", team, tiles)?;
+    Ok(Ports {
+        clock: swarm.clock_publisher()?,
+        reports: swarm.report_subscriber()?,
+        wake: swarm.from_world_notifier()?,
+        listener: swarm.to_world_listener()?,
+        swarm,
+    })
+}
+
+fn publish(
+    ports: &Ports,
+    world: &World,
+    alive: &[bool],
+    tick: u64,
+    phase: u32,
+) -> Result<(), String> {
+    let mut sample = ports
+        .clock
+        .loan_slice_uninit(world.len())
+        .map_err(|e| format!("loaning a clock sample: {e:?}"))?;
+    let h = sample.user_header_mut();
+    h.tick = tick;
+    h.phase = phase;
+    h.robots = world.len() as u32;
+    let sample = sample.write_from_fn(|i| {
+        let p = world.robot(i).position;
+        RobotPose {
+            x: p.x,
+            y: p.y,
+            alive: u32::from(alive[i]),
+            _reserved: 0,
+        }
+    });
+    sample
+        .send()
+        .map_err(|e| format!("sending the clock: {e:?}"))?;
+    ports
+        .wake
+        .notify()
+        .map_err(|e| format!("waking the swarm: {e:?}"))?;
+    Ok(())
+}
+
+/// Processes reports until `done` holds or `until` passes (or a termination request).
+fn wait_until(
+    ports: &Ports,
+    agents: &mut Agents,
+    team: usize,
+    until: Instant,
+    done: impl Fn(&Agents) -> bool,
+) -> Result<(), String> {
+    loop {
+        drain(&ports.reports, agents, team);
+        if done(agents) {
+            return Ok(());
+        }
+        let now = Instant::now();
+        if now >= until || ports.swarm.termination_requested() {
+            return Ok(());
+        }
+        let wait = (until - now).min(Duration::from_millis(100));
+        ports
+            .listener
+            .timed_wait(|_| {}, wait)
+            .map_err(|e| format!("waiting for reports: {e:?}"))?;
+    }
+}
+
+fn drain(reports: &ReportSubscriber, agents: &mut Agents, team: usize) {
+    while let Ok(Some(sample)) = reports.receive() {
+        let r: Report = *sample.payload();
+        if check_report(&r, team).is_err() {
+            agents.dropped += 1;
+            continue;
+        }
+        match (r.robot, r.kind) {
+            (MONITOR, report::HELLO) => agents.monitor_hello = true,
+            (MONITOR, report::COMMAND) => agents.verdict = Some((r.tick, r.vy != 0.0)),
+            (MONITOR, _) => agents.dropped += 1,
+            (i, report::HELLO) => agents.hello[i as usize] = true,
+            (i, report::STATE) => agents.state_tick[i as usize] = Some(r.tick),
+            (i, _) => agents.command[i as usize] = Some((r.tick, Vector2::new(r.vx, r.vy))),
+        }
+    }
+}
+
+fn mark_dead(agents: &mut Agents, tick: u64, missed: impl Fn(&Agents, usize) -> bool, what: &str) {
+    for i in 0..agents.alive.len() {
+        if agents.alive[i] && missed(agents, i) {
+            agents.alive[i] = false;
+            eprintln!(
+                "world: agent {i} missed its {what} deadline at tick {tick}: its robot stops"
+            );
+        }
+    }
+}
