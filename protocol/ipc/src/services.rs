@@ -51,6 +51,8 @@ pub struct Swarm {
     node: Node<ipc::Service>,
     team: usize,
     tiles: usize,
+    /// iceoryx2 reports a signal once; it is remembered here.
+    terminated: std::cell::Cell<bool>,
 }
 
 impl Swarm {
@@ -69,16 +71,24 @@ impl Swarm {
                 .create::<ipc::Service>(),
             "creating the node"
         );
-        Ok(Swarm { node, team, tiles })
+        Ok(Swarm {
+            node,
+            team,
+            tiles,
+            terminated: std::cell::Cell::new(false),
+        })
     }
 
     pub fn node(&self) -> &Node<ipc::Service> {
         &self.node
     }
 
-    /// Whether SIGINT or SIGTERM was received.
+    /// Whether SIGINT or SIGTERM was received (at any time so far).
     pub fn termination_requested(&self) -> bool {
-        self.node.wait(std::time::Duration::ZERO).is_err()
+        if !self.terminated.get() && self.node.wait(std::time::Duration::ZERO).is_err() {
+            self.terminated.set(true);
+        }
+        self.terminated.get()
     }
 
     fn processes(&self) -> usize {

@@ -1,6 +1,7 @@
 //! `swarm run`: launches a whole swarm as processes (one `world`, N `agent`s and the
 //! referee `swarm monitor`), waits for all of them, and removes the swarm's namespace.
 
+use std::os::unix::process::CommandExt;
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, ExitStatus};
 use std::sync::Arc;
@@ -66,7 +67,12 @@ pub fn launch(
 
     let mut members: Vec<Member> = Vec::new();
     let mut spawn = |role: String, cmd: &mut Command| -> Result<()> {
-        let child = cmd.spawn().with_context(|| format!("starting {role}"))?;
+        // Its own process group: a terminal's Ctrl-C reaches the launcher only, which asks
+        // the world to end the run, so every process ends in order.
+        let child = cmd
+            .process_group(0)
+            .spawn()
+            .with_context(|| format!("starting {role}"))?;
         members.push(Member {
             role,
             child,
@@ -140,8 +146,17 @@ pub fn launch(
             break;
         }
         if interrupted.load(Ordering::SeqCst) {
-            let at = *interrupted_at.get_or_insert_with(Instant::now);
-            if at.elapsed() > Duration::from_secs(3) {
+            let at = *interrupted_at.get_or_insert_with(|| {
+                if let Some(world) = members
+                    .iter()
+                    .find(|m| m.role == "world" && m.status.is_none())
+                {
+                    // SAFETY: kill(2) on the pid of a child we have not reaped yet.
+                    unsafe { libc::kill(world.child.id() as libc::pid_t, libc::SIGINT) };
+                }
+                Instant::now()
+            });
+            if at.elapsed() > Duration::from_secs(5) {
                 for m in members.iter_mut().filter(|m| m.status.is_none()) {
                     let _ = m.child.kill();
                 }

@@ -137,6 +137,9 @@ fn run(args: &Args) -> Result<(), String> {
         wait_until(&ports, &mut agents, team, t, |a| {
             (0..team).all(|i| !a.alive[i] || a.state_tick[i] == Some(tick))
         })?;
+        if ports.swarm.termination_requested() {
+            break Ok("terminated by signal");
+        }
         mark_dead(
             &mut agents,
             tick,
@@ -151,6 +154,9 @@ fn run(args: &Args) -> Result<(), String> {
             (0..team).all(|i| !a.alive[i] || a.command[i].is_some_and(|c| c.0 == tick))
                 && (!referee || a.verdict.is_some_and(|v| v.0 == tick))
         })?;
+        if ports.swarm.termination_requested() {
+            break Ok("terminated by signal");
+        }
         mark_dead(
             &mut agents,
             tick,
@@ -165,9 +171,6 @@ fn run(args: &Args) -> Result<(), String> {
         }
         if tick >= max_ticks {
             break Ok("time cap reached");
-        }
-        if ports.swarm.termination_requested() {
-            break Ok("terminated by signal");
         }
         if !agents.alive.iter().any(|a| *a) {
             break Err("every agent is dead".to_string());

@@ -1,0 +1,278 @@
+//! The swarm as processes: `swarm run` (one world, N agents, a monitor, over iceoryx2)
+//! against `swarm simulate`, swarms side by side, hand-launched swarms, Ctrl-C, and what is
+//! left in shared memory afterwards.
+
+use std::path::Path;
+use std::process::{Child, Command, Stdio};
+use std::time::{Duration, Instant};
+
+use integration_tests::{TempDir, binary, read_json, swarm};
+use serde_json::Value;
+
+/// The keys of the run contract that must agree between a process run and `simulate`.
+const SAME: [&str; 12] = [
+    "completed",
+    "t_complete",
+    "t_e1e-2",
+    "t_e1e-3",
+    "path_total",
+    "path_per_robot",
+    "ticks",
+    "seed",
+    "strategy",
+    "final_error",
+    "selections",
+    "conflicts",
+];
+
+fn run_args(dir: &Path, agents: usize, seed: u64, strategy: &str) -> Vec<String> {
+    vec![
+        "run".into(),
+        "--agents".into(),
+        agents.to_string(),
+        "--seed".into(),
+        seed.to_string(),
+        "--strategy".into(),
+        strategy.into(),
+        "--out".into(),
+        dir.to_string_lossy().into(),
+    ]
+}
+
+/// `swarm simulate` of the scenario a run used, with the same seed and strategy.
+fn simulate_like(run_dir: &Path, seed: u64, strategy: &str) -> Value {
+    let dir = TempDir::new("sim-ref");
+    let out = swarm(&[
+        "simulate",
+        run_dir.join("scenario.toml").to_str().unwrap(),
+        "--seed",
+        &seed.to_string(),
+        "--strategy",
+        strategy,
+        "--out",
+        dir.path().to_str().unwrap(),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    read_json(&dir.join("summary.json"))
+}
+
+/// Files of swarm `id` in /dev/shm and its root folder.
+fn leftovers(id: &str) -> Vec<String> {
+    let prefix = format!("sw{id}_");
+    let mut files: Vec<String> = std::fs::read_dir("/dev/shm")
+        .unwrap()
+        .flatten()
+        .map(|e| e.file_name().to_string_lossy().to_string())
+        .filter(|n| n.starts_with(&prefix))
+        .collect();
+    if Path::new(&format!("/tmp/swarm/{id}")).exists() {
+        files.push(format!("/tmp/swarm/{id}"));
+    }
+    files
+}
+
+fn assert_same_run(run: &Value, sim: &Value, what: &str) {
+    for key in SAME {
+        assert_eq!(
+            run[key], sim[key],
+            "{what}: {key} differs between run and simulate"
+        );
+    }
+}
+
+fn check_run(dir: &TempDir, agents: usize, seed: u64, strategy: &str) {
+    let args = run_args(dir.path(), agents, seed, strategy);
+    let args: Vec<&str> = args.iter().map(String::as_str).collect();
+    let out = swarm(&args);
+    let what = format!("{agents} agents, seed {seed}, {strategy}");
+    assert!(
+        out.status.success(),
+        "{what}: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let run = read_json(&dir.join("summary.json"));
+    assert_eq!(run["completed"], true, "{what}");
+    assert_same_run(&run, &simulate_like(dir.path(), seed, strategy), &what);
+    assert_eq!(
+        std::fs::read_to_string(dir.join("error.csv"))
+            .unwrap()
+            .lines()
+            .count() as u64,
+        run["ticks"].as_u64().unwrap() + 1
+    );
+    let id = run["swarm"].as_str().unwrap();
+    assert_eq!(
+        leftovers(id),
+        Vec::<String>::new(),
+        "{what}: files left behind"
+    );
+}
+
+#[test]
+fn process_runs_equal_simulate_for_1_4_and_8_agents() {
+    for (agents, seeds) in [(1, [5, 6]), (4, [1, 2]), (8, [3, 4])] {
+        for seed in seeds {
+            check_run(&TempDir::new("run"), agents, seed, "hierarchical");
+        }
+    }
+    check_run(&TempDir::new("run-nearest"), 4, 7, "nearest");
+}
+
+#[test]
+fn four_swarms_at_once_each_get_their_own_result() {
+    let dirs: Vec<TempDir> = (0..4).map(|_| TempDir::new("parallel")).collect();
+    let strategies = ["hierarchical", "nearest", "hierarchical", "nearest"];
+    let children: Vec<Child> = dirs
+        .iter()
+        .enumerate()
+        .map(|(i, d)| {
+            Command::new(binary("swarm"))
+                .args(run_args(d.path(), 4, 20 + i as u64, strategies[i]))
+                .stdout(Stdio::null())
+                .stderr(Stdio::piped())
+                .spawn()
+                .unwrap()
+        })
+        .collect();
+    for (i, child) in children.into_iter().enumerate() {
+        let out = child.wait_with_output().unwrap();
+        assert!(
+            out.status.success(),
+            "swarm {i}: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+    }
+    let mut ids = Vec::new();
+    for (i, d) in dirs.iter().enumerate() {
+        let run = read_json(&d.join("summary.json"));
+        assert_same_run(
+            &run,
+            &simulate_like(d.path(), 20 + i as u64, strategies[i]),
+            &format!("swarm {i}"),
+        );
+        let id = run["swarm"].as_str().unwrap().to_string();
+        assert_eq!(leftovers(&id), Vec::<String>::new());
+        ids.push(id);
+    }
+    ids.sort();
+    ids.dedup();
+    assert_eq!(ids.len(), 4, "every swarm had its own namespace");
+}
+
+#[test]
+fn a_hand_launched_swarm_runs_to_its_time_cap_with_its_monitor() {
+    let dir = TempDir::new("by-hand");
+    let default = String::from_utf8(swarm(&["scenario"]).stdout).unwrap();
+    let scenario = dir.join("short.toml");
+    std::fs::write(
+        &scenario,
+        default.replace("max_time = 5000.0", "max_time = 30.0"),
+    )
+    .unwrap();
+    let scenario = scenario.to_str().unwrap();
+    let id = format!("hand{}", std::process::id());
+    let out = dir.join("out");
+    let spawn = |program: &str, args: &[&str]| {
+        Command::new(binary(program))
+            .args(args)
+            .stdout(Stdio::null())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap()
+    };
+    // As a user would, in separate terminals: the world, the agents, a monitor.
+    let world = spawn(
+        "world",
+        &[scenario, "--swarm", &id, "--seed", "2", "--referee"],
+    );
+    let agents: Vec<Child> = (0..4)
+        .map(|i| spawn("agent", &[scenario, "--swarm", &id, "--id", &i.to_string()]))
+        .collect();
+    let monitor = spawn(
+        "swarm",
+        &[
+            "monitor",
+            scenario,
+            "--swarm",
+            &id,
+            "--referee",
+            "--seed",
+            "2",
+            "--out",
+            out.to_str().unwrap(),
+        ],
+    );
+    for (role, child) in std::iter::once(("world", world))
+        .chain(agents.into_iter().map(|c| ("agent", c)))
+        .chain(std::iter::once(("monitor", monitor)))
+    {
+        let o = child.wait_with_output().unwrap();
+        assert!(
+            o.status.success(),
+            "{role}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+    }
+    let observed = read_json(&out.join("summary.json"));
+    let sim_dir = TempDir::new("by-hand-sim");
+    let o = swarm(&[
+        "simulate",
+        scenario,
+        "--seed",
+        "2",
+        "--out",
+        sim_dir.path().to_str().unwrap(),
+    ]);
+    assert!(o.status.success());
+    let sim = read_json(&sim_dir.join("summary.json"));
+    assert_eq!(observed["ticks"], 150);
+    assert_eq!(observed["completed"], false);
+    assert_same_run(&observed, &sim, "hand-launched");
+    assert_eq!(
+        leftovers(&id),
+        Vec::<String>::new(),
+        "the last process out cleaned up"
+    );
+}
+
+#[test]
+fn ctrl_c_ends_every_process_and_leaves_nothing() {
+    let dir = TempDir::new("interrupt");
+    let mut args = run_args(dir.path(), 4, 1, "hierarchical");
+    args.extend(["--realtime".to_string(), "40".to_string()]);
+    let child = Command::new(binary("swarm"))
+        .args(&args)
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(Duration::from_millis(1500));
+    let pid = child.id().to_string();
+    assert!(
+        Command::new("kill")
+            .args(["-INT", &pid])
+            .status()
+            .unwrap()
+            .success()
+    );
+    let started = Instant::now();
+    let out = child.wait_with_output().unwrap();
+    assert!(
+        started.elapsed() < Duration::from_secs(10),
+        "the swarm stopped promptly"
+    );
+    assert_eq!(out.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("interrupted"), "{err}");
+    let run = read_json(&dir.join("summary.json"));
+    assert_eq!(run["completed"], false);
+    assert!(run["ticks"].as_u64().unwrap() > 0);
+    assert_eq!(
+        leftovers(run["swarm"].as_str().unwrap()),
+        Vec::<String>::new()
+    );
+}
