@@ -281,6 +281,21 @@ impl Swarm {
         ))
     }
 
+    /// The names of the swarm's live nodes.
+    pub fn alive_node_names(&self) -> std::collections::HashSet<String> {
+        use iceoryx2::node::NodeView;
+        let mut names = std::collections::HashSet::new();
+        let _ = Node::<ipc::Service>::list(self.node.config(), |state| {
+            if let NodeState::Alive(view) = state
+                && let Some(d) = view.details()
+            {
+                names.insert(d.name().as_str().to_string());
+            }
+            CallbackProgression::Continue
+        });
+        names
+    }
+
     /// Whether a live node named `name` is in the swarm.
     pub fn node_alive(&self, name: &str) -> bool {
         use iceoryx2::node::NodeView;

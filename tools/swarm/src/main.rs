@@ -125,6 +125,21 @@ enum Command {
 
 #[derive(Subcommand)]
 enum Bench {
+    /// Lock-step ticks per second of a swarm of agent processes (`swarm run` for a fixed
+    /// number of ticks), for each team size given.
+    Run {
+        /// Scenario file (TOML); default: the paper's Section IV setup.
+        scenario: Option<PathBuf>,
+        /// Team sizes to measure, e.g. `--agents 4,16,64`.
+        #[arg(long, value_delimiter = ',', default_value = "4")]
+        agents: Vec<usize>,
+        /// Ticks to run each swarm for.
+        #[arg(long, default_value_t = 2000)]
+        ticks: u64,
+        /// Also write the figures as JSON to this file.
+        #[arg(long)]
+        json: Option<PathBuf>,
+    },
     /// Runs per second of `experiment` on this machine, and the projected time of the
     /// paper's full study (2000 runs of each strategy).
     Experiment {
@@ -226,6 +241,15 @@ fn run(cli: Cli) -> Result<()> {
             seed,
             out,
         } => monitor_swarm(scenario.as_deref(), &swarm, referee, seed, out.as_deref()),
+        Command::Bench {
+            bench:
+                Bench::Run {
+                    scenario,
+                    agents,
+                    ticks,
+                    json,
+                },
+        } => bench_run(scenario.as_deref(), &agents, ticks, json.as_deref()),
         Command::Bench {
             bench:
                 Bench::Experiment {
@@ -402,6 +426,62 @@ fn run_swarm(
     }
     if !completed {
         bail!("coverage did not complete");
+    }
+    Ok(())
+}
+
+#[derive(Serialize)]
+struct RunBench {
+    agents: usize,
+    ticks: u64,
+    lockstep_ticks_per_second: f64,
+    wall_seconds_with_startup: f64,
+}
+
+fn bench_run(path: Option<&Path>, agents: &[usize], ticks: u64, json: Option<&Path>) -> Result<()> {
+    if ticks == 0 || agents.contains(&0) {
+        bail!("--ticks and every --agents value must be at least 1");
+    }
+    let base = load_scenario(path)?;
+    let mut rows = Vec::new();
+    for &n in agents {
+        let mut scenario = base.clone();
+        scenario.team.robots = n;
+        scenario.team.starts = None;
+        scenario.time.max_time = ticks as f64 * scenario.time.dt;
+        scenario
+            .validate()
+            .map_err(|e| anyhow::anyhow!("--agents {n}: {e}"))?;
+        let dir = std::env::temp_dir().join(format!("swarm-bench-{}-{n}", std::process::id()));
+        create_out(&dir)?;
+        let id = protocol::SwarmId::fresh();
+        let started = Instant::now();
+        let outcome = launch::launch(&scenario, &id, scenario.team.seed, None, &dir)?;
+        let wall = started.elapsed().as_secs_f64();
+        let summary: serde_json::Value = serde_json::from_str(
+            &std::fs::read_to_string(dir.join("summary.json"))
+                .context("the run wrote no summary")?,
+        )?;
+        let _ = std::fs::remove_dir_all(&dir);
+        if !outcome.failures.is_empty() {
+            bail!("{n} agents: {:?}", outcome.failures);
+        }
+        let rate = summary["lockstep_ticks_per_second"]
+            .as_f64()
+            .unwrap_or(f64::NAN);
+        say!(
+            "{n:>4} agent processes: {rate:>8.0} lock-step ticks/s ({} ticks; {wall:.1} s with start-up)",
+            summary["ticks"]
+        );
+        rows.push(RunBench {
+            agents: n,
+            ticks: summary["ticks"].as_u64().unwrap_or(0),
+            lockstep_ticks_per_second: rate,
+            wall_seconds_with_startup: wall,
+        });
+    }
+    if let Some(json) = json {
+        write_json(json, &rows)?;
     }
     Ok(())
 }

@@ -19,6 +19,8 @@ use simulator::{ERROR_LEVELS, RunSummary};
 /// What a monitor saw of a run.
 pub struct Observed {
     pub summary: RunSummary,
+    /// Lock-step ticks per second, from the first tick seen to the end (no start-up).
+    pub ticks_per_second: f64,
     pub errors: Vec<(f64, f64)>,
     pub alive: Vec<bool>,
     pub dropped: u64,
@@ -106,6 +108,8 @@ pub fn monitor(
                 agg.dropped += 1;
                 continue;
             }
+            agg.first_tick
+                .get_or_insert_with(|| (h.tick, Instant::now()));
             match h.phase {
                 phase::OVER => {
                     bar.finish_and_clear();
@@ -181,6 +185,7 @@ struct Aggregate {
     errors: Vec<(f64, f64)>,
     alive: Vec<bool>,
     dropped: u64,
+    first_tick: Option<(u64, Instant)>,
 }
 
 impl Aggregate {
@@ -198,6 +203,7 @@ impl Aggregate {
             errors: Vec::new(),
             alive: vec![true; team],
             dropped: 0,
+            first_tick: None,
         }
     }
 
@@ -283,8 +289,15 @@ impl Aggregate {
             selections: self.selections.iter().sum(),
             conflicts: self.yields.iter().sum(),
         };
+        let ticks_per_second = match self.first_tick {
+            Some((first, at)) if self.ticks > first => {
+                (self.ticks - first) as f64 / at.elapsed().as_secs_f64()
+            }
+            _ => 0.0,
+        };
         Observed {
             summary,
+            ticks_per_second,
             errors: self.errors,
             alive: self.alive,
             dropped: self.dropped,
@@ -305,6 +318,7 @@ pub fn write_outputs(
         #[serde(flatten)]
         run: &'a RunSummary,
         wall_seconds: f64,
+        lockstep_ticks_per_second: f64,
         swarm: &'a str,
         agents_alive_at_end: &'a [bool],
         invalid_messages_dropped: u64,
@@ -315,6 +329,7 @@ pub fn write_outputs(
         &Output {
             run: &observed.summary,
             wall_seconds: wall,
+            lockstep_ticks_per_second: observed.ticks_per_second,
             swarm: swarm.as_str(),
             agents_alive_at_end: &observed.alive,
             invalid_messages_dropped: observed.dropped,

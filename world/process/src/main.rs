@@ -56,6 +56,9 @@ fn main() -> ExitCode {
     }
 }
 
+/// How long a wait goes before the world asks iceoryx2 which agents' processes are alive.
+const NODE_CHECK_EVERY: Duration = Duration::from_millis(200);
+
 /// What the world knows of each robot's agent.
 struct Agents {
     alive: Vec<bool>,
@@ -257,6 +260,7 @@ fn wait_until(
     until: Instant,
     done: impl Fn(&Agents) -> bool,
 ) -> Result<(), String> {
+    let mut checked = Instant::now();
     loop {
         drain(&ports.reports, agents, team);
         if done(agents) {
@@ -265,6 +269,20 @@ fn wait_until(
         let now = Instant::now();
         if now >= until || ports.swarm.termination_requested() {
             return Ok(());
+        }
+        // A wait this long may be a dead agent: iceoryx2 knows before the deadline does.
+        if now - checked > NODE_CHECK_EVERY {
+            checked = now;
+            let alive = ports.swarm.alive_node_names();
+            for i in 0..team {
+                if agents.alive[i] && !alive.contains(&format!("agent-{i}")) {
+                    agents.alive[i] = false;
+                    eprintln!("world: agent {i}'s process is gone: its robot stops");
+                }
+            }
+            if done(agents) {
+                return Ok(());
+            }
         }
         let wait = (until - now).min(Duration::from_millis(100));
         ports
