@@ -13,9 +13,11 @@
 mod experiment;
 mod report;
 mod simulation;
+pub mod trace;
 
 pub use experiment::{
     Experiment, ExperimentResult, Stats, StrategyStats, run_seed, write_runs_csv,
 };
 pub use report::{RunSummary, write_error_csv, write_json};
 pub use simulation::{ERROR_LEVELS, SimError, Simulation, TickReport};
+pub use trace::{RecordOptions, Recorder, Trace};

@@ -4,6 +4,7 @@ use scenario::{Scenario, ScenarioError};
 use world_physics::{Rect, World, WorldConfig, WorldError};
 
 use crate::report::RunSummary;
+use crate::trace::{RecordOptions, Recorder, Trace, robot_record};
 
 /// Why a simulation could not start.
 #[derive(Debug)]
@@ -51,6 +52,7 @@ pub struct Simulation {
     t_below: [Option<f64>; 2],
     completed_at: Option<f64>,
     error_every_tick: bool,
+    recorder: Option<Recorder>,
 }
 
 /// Error levels whose first crossing is reported (`t_e1e-2`, `t_e1e-3`).
@@ -103,6 +105,7 @@ impl Simulation {
             t_below: [None; 2],
             completed_at: None,
             error_every_tick: false,
+            recorder: None,
         })
     }
 
@@ -143,12 +146,14 @@ impl Simulation {
 
     fn step_with(&mut self, meet: fn(&mut Simulation)) -> TickReport {
         let dt = self.scenario.time.dt;
+        self.record_maps();
         meet(self);
         let actions: Vec<Action> = self
             .agents
             .iter_mut()
             .map(|a| a.act(&self.domain))
             .collect();
+        self.record_robots(&actions);
         let commands: Vec<Vector2<f64>> = actions.iter().map(|a| a.velocity).collect();
         self.world.step(&commands);
         self.tick += 1;
@@ -197,6 +202,72 @@ impl Simulation {
             error,
             actions,
         }
+    }
+
+    /// Records the maps of the start of this tick, if a recorder wants them.
+    fn record_maps(&mut self) {
+        let Some(recorder) = self.recorder.as_mut() else {
+            return;
+        };
+        if !recorder.wants_maps(self.tick) {
+            return;
+        }
+        let grid = self.domain.grid();
+        let positions: Vec<[f64; 2]> = self
+            .agents
+            .iter()
+            .map(|a| [a.position().x, a.position().y])
+            .collect();
+        let objectives: Vec<Option<[f64; 2]>> = self
+            .agents
+            .iter()
+            .map(|a| a.objective().map(|o| [o.point.x, o.point.y]))
+            .collect();
+        let agents = &self.agents;
+        let merged = |r: usize| -> Vec<f32> {
+            grid.all()
+                .cells()
+                .map(|(ix, iy)| agents[r].memory().coverage(grid.index(ix, iy)))
+                .collect()
+        };
+        let team = &self.team;
+        recorder.maps(
+            &self.domain,
+            self.tick,
+            &|i| team.coverage(i),
+            &merged,
+            &positions,
+            &objectives,
+        );
+    }
+
+    /// Records the robots and the actions of this tick.
+    fn record_robots(&mut self, actions: &[Action]) {
+        if self.recorder.is_none() {
+            return;
+        }
+        let error = self.team.error(&self.domain);
+        let records = self
+            .agents
+            .iter()
+            .zip(actions)
+            .map(|(a, action)| robot_record(a, [a.position().x, a.position().y], action))
+            .collect();
+        if let Some(recorder) = self.recorder.as_mut() {
+            recorder.robots(self.tick, error, records);
+        }
+    }
+
+    /// Record a trace of the run (see [`Simulation::take_trace`]).
+    pub fn record(mut self, options: RecordOptions) -> Simulation {
+        self.recorder = Some(Recorder::new(&self.scenario, self.seed, options));
+        self
+    }
+
+    /// The trace recorded so far, if recording (ends the recording).
+    pub fn take_trace(&mut self) -> Option<Trace> {
+        let done = self.completed_at;
+        self.recorder.take().map(|r| r.finish(done))
     }
 
     /// Phase 1: every robot meets the peers in range, as [`Agent::meet`] does with a

@@ -49,6 +49,8 @@ enum Command {
         /// Output directory (created if missing).
         #[arg(long, default_value = "swarm-out/simulate")]
         out: PathBuf,
+        #[command(flatten)]
+        record: RecordArgs,
     },
     /// Run the swarm as processes: one world, N agents and a monitor, over iceoryx2; writes
     /// the same summary.json and error.csv as `simulate`. Exit status 0 when coverage
@@ -116,11 +118,74 @@ enum Command {
         #[command(subcommand)]
         bench: Bench,
     },
+    /// Draw the paper's figures: Figs. 3-6 and an animated GIF from a trace (`--record`),
+    /// or Fig. 7 from an experiment directory.
+    Plot {
+        /// A trace file (trace.postcard), a directory holding one, or an experiment
+        /// directory (runs.csv).
+        input: PathBuf,
+        /// Output directory (default: the input's directory).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Frames per second of the animation.
+        #[arg(long, default_value_t = 10)]
+        fps: u32,
+        /// At most this many frames in the animation.
+        #[arg(long, default_value_t = 120)]
+        frames: usize,
+        /// Do not draw the animation.
+        #[arg(long)]
+        no_gif: bool,
+    },
     /// Print the default scenario, or check a scenario file and print it in full.
     Scenario {
         /// A scenario file to check.
         file: Option<PathBuf>,
     },
+}
+
+/// Recording a trace of a run, for `swarm plot`.
+#[derive(clap::Args, Clone)]
+struct RecordArgs {
+    /// Record a trace of the run into OUT/trace.postcard (for `swarm plot`).
+    #[arg(long)]
+    record: bool,
+    /// Record the robots every K ticks.
+    #[arg(long, default_value_t = 1, value_name = "K")]
+    record_every: u64,
+    /// Times at which full maps are recorded (Figs. 5 and 6).
+    #[arg(
+        long,
+        value_delimiter = ',',
+        default_value = "1,200,600",
+        value_name = "T,..."
+    )]
+    snapshots: Vec<f64>,
+    /// Time between frames of the animation.
+    #[arg(long, default_value_t = 10.0, value_name = "T")]
+    frame_every: f64,
+}
+
+impl RecordArgs {
+    fn options(&self) -> Result<Option<simulator::RecordOptions>> {
+        if !self.record {
+            return Ok(None);
+        }
+        if self.record_every == 0 {
+            bail!("--record-every must be at least 1");
+        }
+        if !(self.frame_every.is_finite() && self.frame_every > 0.0) {
+            bail!("--frame-every must be a positive number");
+        }
+        if self.snapshots.iter().any(|t| !(t.is_finite() && *t >= 0.0)) {
+            bail!("--snapshots must be times >= 0");
+        }
+        Ok(Some(simulator::RecordOptions {
+            every: self.record_every,
+            snapshot_times: self.snapshots.clone(),
+            frame_every: self.frame_every,
+        }))
+    }
 }
 
 #[derive(Subcommand)]
@@ -217,7 +282,15 @@ fn run(cli: Cli) -> Result<()> {
             seed,
             strategy,
             out,
-        } => simulate(scenario.as_deref(), seed, strategy, &out),
+            record,
+        } => simulate(scenario.as_deref(), seed, strategy, &out, &record),
+        Command::Plot {
+            input,
+            out,
+            fps,
+            frames,
+            no_gif,
+        } => plot(&input, out.as_deref(), fps, frames, no_gif),
         Command::Experiment {
             scenario,
             runs,
@@ -303,14 +376,19 @@ fn simulate(
     seed: Option<u64>,
     strategy: Option<Strategy>,
     out: &Path,
+    record: &RecordArgs,
 ) -> Result<()> {
     let mut scenario = load_scenario(path)?;
     if let Some(s) = strategy {
         scenario.strategy.kind = s.into();
     }
     let seed = seed.unwrap_or(scenario.team.seed);
+    let options = record.options()?;
     create_out(out)?;
     let mut sim = Simulation::new(&scenario, seed)?.report_error_every_tick();
+    if let Some(options) = options {
+        sim = sim.record(options);
+    }
     let bar = ProgressBar::new(scenario.max_ticks()).with_style(
         ProgressStyle::with_template("{elapsed_precise} tick {pos}/{len} {msg}")
             .expect("a valid template"),
@@ -336,6 +414,14 @@ fn simulate(
         },
     )?;
     write_error_csv(&out.join("error.csv"), &rows)?;
+    if let Some(trace) = sim.take_trace() {
+        trace.save(&out.join("trace.postcard"))?;
+        say!(
+            "recorded {}/trace.postcard: draw it with `swarm plot {}`",
+            out.display(),
+            out.display()
+        );
+    }
     match summary.t_complete {
         Some(t) => say!(
             "{} robots, {}: covered at t = {t:.1} ({} ticks), total path {:.1}, {wall:.2} s",
@@ -523,6 +609,62 @@ fn monitor_swarm(
         s.final_error,
         s.path_total
     );
+    Ok(())
+}
+
+fn plot(input: &Path, out: Option<&Path>, fps: u32, frames: usize, no_gif: bool) -> Result<()> {
+    figures::init_fonts()?;
+    let dir = if input.is_dir() {
+        input.to_path_buf()
+    } else {
+        input.parent().map_or(PathBuf::from("."), Path::to_path_buf)
+    };
+    let out = out.map_or(dir.clone(), Path::to_path_buf);
+    create_out(&out)?;
+    let runs = dir.join("runs.csv");
+    let trace_path = if input.is_dir() {
+        dir.join("trace.postcard")
+    } else {
+        input.to_path_buf()
+    };
+    let mut written = Vec::new();
+    if input.is_dir() && runs.exists() {
+        written.extend(figures::experiment::path_and_time(&runs, &out)?);
+    } else {
+        if !trace_path.exists() {
+            bail!(
+                "{}: no trace.postcard or runs.csv here (record a run with `swarm simulate --record`, or run `swarm experiment`)",
+                input.display()
+            );
+        }
+        let trace = simulator::Trace::load(&trace_path)?;
+        let target = |name: &str| out.join(name);
+        figures::timeseries::error_curve(&trace, &target("fig3_error.png"))?;
+        figures::timeseries::actions(&trace, &target("fig4_actions.png"))?;
+        written.extend([target("fig3_error.png"), target("fig4_actions.png")]);
+        if !trace.snapshots.is_empty() {
+            figures::maps::penalty_maps(&trace, &target("fig5_penalty.png"))?;
+            figures::maps::global_maps(&trace, &target("fig6_global.png"))?;
+            written.extend([target("fig5_penalty.png"), target("fig6_global.png")]);
+        } else {
+            eprintln!(
+                "swarm: the trace has no snapshots (its times lie beyond the run): no Figs. 5 and 6"
+            );
+        }
+        if !no_gif {
+            let options = figures::maps::AnimationOptions {
+                fps,
+                max_frames: frames,
+                ..Default::default()
+            };
+            let n = figures::maps::animation(&trace, &target("animation.gif"), options)?;
+            say!("animation: {n} frames at {fps} fps");
+            written.push(target("animation.gif"));
+        }
+    }
+    for w in written {
+        say!("wrote {}", w.display());
+    }
     Ok(())
 }
 

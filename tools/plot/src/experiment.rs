@@ -1,0 +1,229 @@
+//! Fig. 7: histograms and box plots of an experiment (`runs.csv`), strategies side by side.
+
+use std::collections::BTreeMap;
+use std::path::Path;
+
+use plotters::prelude::*;
+use simulator::Stats;
+
+use crate::{PlotError, strategy_colour};
+
+/// Per strategy, the total path lengths and times to completion of its completed runs.
+pub type Samples = BTreeMap<String, (Vec<f64>, Vec<f64>)>;
+
+/// Reads `runs.csv` as `swarm experiment` writes it.
+pub fn read_runs(path: &Path) -> Result<Samples, PlotError> {
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| PlotError(format!("cannot read {}: {e}", path.display())))?;
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap_or("").split(',').collect();
+    let col = |name: &str| {
+        header
+            .iter()
+            .position(|h| *h == name)
+            .ok_or_else(|| PlotError(format!("{}: no column {name}", path.display())))
+    };
+    let (strategy, completed, time, length) = (
+        col("strategy")?,
+        col("completed")?,
+        col("t_complete")?,
+        col("path_total")?,
+    );
+    let mut samples = Samples::new();
+    for (n, line) in lines.enumerate() {
+        let f: Vec<&str> = line.split(',').collect();
+        let bad = || PlotError(format!("{}: line {}: malformed", path.display(), n + 2));
+        if f.len() < header.len() {
+            return Err(bad());
+        }
+        if f[completed] != "true" {
+            continue;
+        }
+        let entry = samples.entry(f[strategy].to_string()).or_default();
+        entry.0.push(f[length].parse().map_err(|_| bad())?);
+        entry.1.push(f[time].parse().map_err(|_| bad())?);
+    }
+    if samples.is_empty() {
+        return Err(PlotError(format!("{}: no completed runs", path.display())));
+    }
+    Ok(samples)
+}
+
+/// Fig. 7 for one quantity: a histogram per strategy (overlaid, means marked) and a box
+/// plot per strategy (box: 25th to 75th percentile, whiskers: 3 interquartile lengths,
+/// crosses: outliers, circled dot: mean).
+fn histogram_and_boxes(
+    samples: &[(String, Vec<f64>)],
+    what: &str,
+    unit: &str,
+    out: &Path,
+) -> Result<(), PlotError> {
+    let all: Vec<f64> = samples
+        .iter()
+        .flat_map(|(_, v)| v.iter().copied())
+        .collect();
+    let (lo, hi) = all
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
+            (a.min(*v), b.max(*v))
+        });
+    let span = (hi - lo).max(1.0);
+    let (lo, hi) = (lo - 0.05 * span, hi + 0.05 * span);
+    let bins = 30usize;
+    let width = (hi - lo) / bins as f64;
+    let counts: Vec<Vec<u32>> = samples
+        .iter()
+        .map(|(_, v)| {
+            let mut c = vec![0u32; bins];
+            for x in v {
+                c[(((x - lo) / width) as usize).min(bins - 1)] += 1;
+            }
+            c
+        })
+        .collect();
+    let top = counts.iter().flatten().copied().max().unwrap_or(1) as f64 * 1.15;
+
+    let root = BitMapBackend::new(out, (1000, 720)).into_drawing_area();
+    root.fill(&WHITE)?;
+    let (upper, lower) = root.split_vertically(480);
+    let mut chart = ChartBuilder::on(&upper)
+        .caption(
+            format!(
+                "{what}: histogram of {} runs per strategy",
+                samples[0].1.len()
+            ),
+            ("sans-serif", 22),
+        )
+        .margin(15)
+        .x_label_area_size(45)
+        .y_label_area_size(60)
+        .build_cartesian_2d(lo..hi, 0.0..top)?;
+    chart
+        .configure_mesh()
+        .x_desc(format!("{what} ({unit})"))
+        .y_desc("number of runs")
+        .x_label_formatter(&|v| format!("{v:.0}"))
+        .y_label_formatter(&|v| format!("{v:.0}"))
+        .label_style(("sans-serif", 14))
+        .draw()?;
+    for ((name, values), c) in samples.iter().zip(&counts) {
+        let colour = strategy_colour(name);
+        chart
+            .draw_series(c.iter().enumerate().map(|(b, n)| {
+                let x = lo + b as f64 * width;
+                Rectangle::new(
+                    [(x, 0.0), (x + width, f64::from(*n))],
+                    colour.mix(0.45).filled(),
+                )
+            }))?
+            .label(name.clone())
+            .legend(move |(x, y)| {
+                Rectangle::new([(x, y - 5), (x + 15, y + 5)], colour.mix(0.6).filled())
+            });
+        let mean = values.iter().sum::<f64>() / values.len() as f64;
+        chart
+            .draw_series(DashedLineSeries::new(
+                vec![(mean, 0.0), (mean, top)],
+                8,
+                4,
+                colour.stroke_width(2),
+            ))?
+            .label(format!("{name} mean {mean:.0}"))
+            .legend(move |(x, y)| {
+                PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(2))
+            });
+    }
+    chart
+        .configure_series_labels()
+        .border_style(BLACK)
+        .background_style(WHITE.mix(0.9))
+        .label_font(("sans-serif", 14))
+        .draw()?;
+
+    let mut boxes = ChartBuilder::on(&lower)
+        .caption("box plot", ("sans-serif", 17))
+        .margin(15)
+        .x_label_area_size(40)
+        .y_label_area_size(110)
+        .build_cartesian_2d(lo..hi, 0.0..samples.len() as f64)?;
+    boxes
+        .configure_mesh()
+        .disable_y_mesh()
+        .y_labels(0)
+        .x_desc(format!("{what} ({unit})"))
+        .x_label_formatter(&|v| format!("{v:.0}"))
+        .label_style(("sans-serif", 14))
+        .draw()?;
+    for (k, (name, values)) in samples.iter().enumerate() {
+        let s = Stats::of(values).expect("non-empty");
+        let colour = strategy_colour(name);
+        let y = k as f64 + 0.5;
+        let iqr = s.p75 - s.p25;
+        let lo_w = values
+            .iter()
+            .copied()
+            .filter(|v| *v >= s.p25 - 3.0 * iqr)
+            .fold(f64::INFINITY, f64::min);
+        let hi_w = values
+            .iter()
+            .copied()
+            .filter(|v| *v <= s.p75 + 3.0 * iqr)
+            .fold(f64::NEG_INFINITY, f64::max);
+        boxes.draw_series(std::iter::once(Rectangle::new(
+            [(s.p25, y - 0.25), (s.p75, y + 0.25)],
+            colour.mix(0.5).filled(),
+        )))?;
+        boxes.draw_series(std::iter::once(Rectangle::new(
+            [(s.p25, y - 0.25), (s.p75, y + 0.25)],
+            BLACK.stroke_width(1),
+        )))?;
+        boxes.draw_series(LineSeries::new(
+            vec![(s.median, y - 0.25), (s.median, y + 0.25)],
+            BLACK.stroke_width(2),
+        ))?;
+        boxes.draw_series(LineSeries::new(
+            vec![(lo_w, y), (s.p25, y)],
+            BLACK.stroke_width(1),
+        ))?;
+        boxes.draw_series(LineSeries::new(
+            vec![(s.p75, y), (hi_w, y)],
+            BLACK.stroke_width(1),
+        ))?;
+        boxes.draw_series(
+            values
+                .iter()
+                .filter(|v| **v < lo_w || **v > hi_w)
+                .map(|v| Cross::new((*v, y), 5, RED.stroke_width(1))),
+        )?;
+        boxes.draw_series(std::iter::once(Circle::new(
+            (s.mean, y),
+            7,
+            BLACK.stroke_width(1),
+        )))?;
+        boxes.draw_series(std::iter::once(Circle::new((s.mean, y), 2, BLACK.filled())))?;
+        boxes.draw_series(std::iter::once(Text::new(
+            name.clone(),
+            (lo + 0.01 * (hi - lo), y + 0.3),
+            ("sans-serif", 15),
+        )))?;
+    }
+    root.present()?;
+    Ok(())
+}
+
+/// Fig. 7 from an experiment directory: `fig7_path.png` and `fig7_time.png` in `out`.
+pub fn path_and_time(runs_csv: &Path, out: &Path) -> Result<Vec<std::path::PathBuf>, PlotError> {
+    let samples = read_runs(runs_csv)?;
+    let paths: Vec<(String, Vec<f64>)> = samples
+        .iter()
+        .map(|(k, v)| (k.clone(), v.0.clone()))
+        .collect();
+    let times: Vec<(String, Vec<f64>)> = samples
+        .iter()
+        .map(|(k, v)| (k.clone(), v.1.clone()))
+        .collect();
+    let (a, b) = (out.join("fig7_path.png"), out.join("fig7_time.png"));
+    histogram_and_boxes(&paths, "total path length", "units", &a)?;
+    histogram_and_boxes(&times, "time to completion", "time units", &b)?;
+    Ok(vec![a, b])
+}

@@ -1,0 +1,152 @@
+//! Every figure is drawn, decodes as an image of the expected size and is not blank; the
+//! animation has the requested number of frames; traces round-trip.
+
+use std::path::{Path, PathBuf};
+
+use image::AnimationDecoder;
+use simulator::{RecordOptions, Simulation, Trace};
+
+fn out_dir(tag: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("figures-test-{tag}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+/// A short recorded run of the default scenario.
+fn trace() -> Trace {
+    let mut scenario = scenario::Scenario::default();
+    scenario.time.max_time = 260.0;
+    let options = RecordOptions {
+        every: 1,
+        snapshot_times: vec![1.0, 100.0, 250.0],
+        frame_every: 10.0,
+    };
+    let mut sim = Simulation::new(&scenario, 1).unwrap().record(options);
+    sim.run(|_| {});
+    sim.take_trace().unwrap()
+}
+
+/// Decodes a PNG and checks its size and that it is not blank: many distinct colours and
+/// a spread of brightness.
+fn check_png(path: &Path, width: u32, height: u32) {
+    let img = image::open(path)
+        .unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+        .to_rgb8();
+    assert_eq!(img.dimensions(), (width, height), "{}", path.display());
+    let mut colours = std::collections::HashSet::new();
+    let (mut sum, mut sum2, n) = (0f64, 0f64, (width * height) as f64);
+    for p in img.pixels() {
+        colours.insert(p.0);
+        let v = f64::from(p.0[0]) + f64::from(p.0[1]) + f64::from(p.0[2]);
+        sum += v;
+        sum2 += v * v;
+    }
+    let sd = (sum2 / n - (sum / n).powi(2)).sqrt();
+    assert!(
+        colours.len() > 20,
+        "{}: only {} colours",
+        path.display(),
+        colours.len()
+    );
+    assert!(sd > 20.0, "{}: nearly uniform (sd {sd})", path.display());
+}
+
+#[test]
+fn traces_round_trip_and_bad_files_are_refused() {
+    let t = trace();
+    assert_eq!(t.snapshots.len(), 3);
+    assert_eq!(t.ticks.len(), 1300, "every tick up to the cap");
+    assert_eq!(t.frames.len(), 26, "a frame every 10 time units from t = 0");
+    let dir = out_dir("roundtrip");
+    let path = dir.join("trace.postcard");
+    t.save(&path).unwrap();
+    assert_eq!(Trace::load(&path).unwrap(), t);
+    std::fs::write(&path, b"not a trace").unwrap();
+    assert!(
+        Trace::load(&path)
+            .unwrap_err()
+            .to_string()
+            .contains("not a trace")
+    );
+    let _ = std::fs::remove_dir_all(dir);
+}
+
+#[test]
+fn every_figure_is_drawn_at_its_size_and_is_not_blank() {
+    figures::init_fonts().unwrap();
+    let t = trace();
+    let dir = out_dir("figs");
+    figures::timeseries::error_curve(&t, &dir.join("f3.png")).unwrap();
+    check_png(&dir.join("f3.png"), 900, 560);
+    figures::timeseries::actions(&t, &dir.join("f4.png")).unwrap();
+    check_png(&dir.join("f4.png"), 900, 80 + 230 * 4);
+    figures::maps::penalty_maps(&t, &dir.join("f5.png")).unwrap();
+    check_png(&dir.join("f5.png"), 300 * 4 + 110, 60 + 300 * 3);
+    figures::maps::global_maps(&t, &dir.join("f6.png")).unwrap();
+    check_png(&dir.join("f6.png"), 420 * 3 + 110, 420 + 60);
+    let _ = std::fs::remove_dir_all(dir);
+}
+
+#[test]
+fn the_animation_has_the_requested_frames() {
+    figures::init_fonts().unwrap();
+    let t = trace();
+    let dir = out_dir("gif");
+    let gif = dir.join("a.gif");
+    let options = figures::maps::AnimationOptions {
+        fps: 5,
+        max_frames: 12,
+        size: 200,
+    };
+    assert_eq!(figures::maps::animation(&t, &gif, options).unwrap(), 12);
+    let decoder = image::codecs::gif::GifDecoder::new(std::io::BufReader::new(
+        std::fs::File::open(&gif).unwrap(),
+    ))
+    .unwrap();
+    let frames = decoder.into_frames().collect_frames().unwrap();
+    assert_eq!(frames.len(), 12);
+    let (first, last) = (frames[0].buffer(), frames[11].buffer());
+    assert_eq!(first.dimensions(), (200, 230));
+    assert_ne!(
+        first.as_raw(),
+        last.as_raw(),
+        "the coverage changes over the run"
+    );
+    let _ = std::fs::remove_dir_all(dir);
+}
+
+#[test]
+fn frame_selection_spans_the_run() {
+    use figures::maps::frame_selection;
+    assert_eq!(frame_selection(5, 10), vec![0, 1, 2, 3, 4]);
+    let s = frame_selection(100, 10);
+    assert_eq!(s.len(), 10);
+    assert_eq!((s[0], s[9]), (0, 99));
+    assert!(s.windows(2).all(|w| w[0] < w[1]));
+}
+
+#[test]
+fn fig7_from_an_experiment() {
+    figures::init_fonts().unwrap();
+    let dir = out_dir("fig7");
+    let exp = simulator::Experiment {
+        scenario: scenario::Scenario::default(),
+        runs: 6,
+        seed: 0,
+        strategies: vec![
+            coverage::StrategyKind::Hierarchical,
+            coverage::StrategyKind::Nearest,
+        ],
+        jobs: 2,
+    };
+    let result = exp.run(&|_| {}).unwrap();
+    simulator::write_runs_csv(&dir.join("runs.csv"), &result.runs).unwrap();
+    let files = figures::experiment::path_and_time(&dir.join("runs.csv"), &dir).unwrap();
+    for f in files {
+        check_png(&f, 1000, 720);
+    }
+    std::fs::write(dir.join("bad.csv"), "strategy,completed\nx").unwrap();
+    assert!(figures::experiment::read_runs(&dir.join("bad.csv")).is_err());
+    let _ = std::fs::remove_dir_all(dir);
+}

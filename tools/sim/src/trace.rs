@@ -1,0 +1,288 @@
+//! A recorded run, for figures and animations: per tick every robot's pose, velocity, the
+//! local and global components of its action (10)(11), its objective; frames of the team's
+//! coverage; and, at chosen times, the global map and every robot's merged map. Written
+//! with postcard; the same trace comes from one process or many.
+
+use std::path::Path;
+
+use coverage::{Action, Agent, Domain, StrategyKind};
+use serde::{Deserialize, Serialize};
+
+/// Format version written into every trace.
+pub const TRACE_VERSION: u32 = 1;
+
+/// What to record.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RecordOptions {
+    /// Record robots every this many ticks.
+    pub every: u64,
+    /// Times (in time units) at which full maps are kept: the global map and every robot's
+    /// merged map (Figs. 5 and 6).
+    pub snapshot_times: Vec<f64>,
+    /// A frame of the global coverage (8-bit) every this many time units (the animation).
+    pub frame_every: f64,
+}
+
+impl Default for RecordOptions {
+    fn default() -> RecordOptions {
+        RecordOptions {
+            every: 1,
+            snapshot_times: vec![1.0, 200.0, 600.0],
+            frame_every: 10.0,
+        }
+    }
+}
+
+/// One robot at one tick.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct RobotRecord {
+    pub position: [f64; 2],
+    /// `u_i` (11).
+    pub velocity: [f64; 2],
+    /// Its local component `û^L W^L (1 − e_Ω) k_i`.
+    pub local: [f64; 2],
+    /// Its global component `û^G k^G W^G (1 − e_Ω) k_i`.
+    pub global: [f64; 2],
+    /// `p_i^obj`, if any.
+    pub objective: Option<[f64; 2]>,
+    /// The objective's last-level cell `[level, ix, iy]`, if any.
+    pub cell: Option<[u32; 3]>,
+}
+
+/// The team at tick `tick` (positions at the start of the tick, the action of the tick).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct TickRecord {
+    pub tick: u64,
+    pub time: f64,
+    /// `e_Dx` (4) at the start of the tick.
+    pub error: f64,
+    pub robots: Vec<RobotRecord>,
+}
+
+/// Full maps at one time, row-major `nx × ny` (cell `(ix, iy)` at `iy * nx + ix`).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Snapshot {
+    pub tick: u64,
+    pub time: f64,
+    /// The team's coverage `Λ`.
+    pub global: Vec<f32>,
+    /// Every robot's merged coverage (what it acts on).
+    pub merged: Vec<Vec<f32>>,
+    pub positions: Vec<[f64; 2]>,
+}
+
+/// A frame of the animation: the team's coverage as a fraction of `Λ*`, 0..=255.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Frame {
+    pub tick: u64,
+    pub time: f64,
+    pub coverage: Vec<u8>,
+    pub positions: Vec<[f64; 2]>,
+    pub objectives: Vec<Option<[f64; 2]>>,
+}
+
+/// A recorded run.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Trace {
+    pub version: u32,
+    /// The scenario, as TOML.
+    pub scenario: String,
+    pub seed: u64,
+    pub strategy: StrategyKind,
+    pub dt: f64,
+    pub nx: usize,
+    pub ny: usize,
+    pub size: [f64; 2],
+    /// Every robot's actuator range `R`.
+    pub ranges: Vec<f64>,
+    pub comm_radius: f64,
+    pub t_complete: Option<f64>,
+    pub ticks: Vec<TickRecord>,
+    pub snapshots: Vec<Snapshot>,
+    pub frames: Vec<Frame>,
+}
+
+/// Why a trace could not be read.
+#[derive(Debug)]
+pub struct TraceError(pub String);
+
+impl std::fmt::Display for TraceError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+
+impl std::error::Error for TraceError {}
+
+impl Trace {
+    pub fn save(&self, path: &Path) -> std::io::Result<()> {
+        let bytes = postcard::to_allocvec(self).map_err(std::io::Error::other)?;
+        std::fs::write(path, bytes)
+    }
+
+    pub fn load(path: &Path) -> Result<Trace, TraceError> {
+        let bytes = std::fs::read(path)
+            .map_err(|e| TraceError(format!("cannot read {}: {e}", path.display())))?;
+        let trace: Trace = postcard::from_bytes(&bytes)
+            .map_err(|e| TraceError(format!("{}: not a trace ({e})", path.display())))?;
+        if trace.version != TRACE_VERSION {
+            return Err(TraceError(format!(
+                "{}: trace version {} (this build reads {TRACE_VERSION})",
+                path.display(),
+                trace.version
+            )));
+        }
+        let cells = trace.nx * trace.ny;
+        let robots = trace.ranges.len();
+        let consistent = trace.ticks.iter().all(|t| t.robots.len() == robots)
+            && trace
+                .snapshots
+                .iter()
+                .all(|s| s.global.len() == cells && s.merged.iter().all(|m| m.len() == cells))
+            && trace
+                .frames
+                .iter()
+                .all(|f| f.coverage.len() == cells && f.positions.len() == robots);
+        if !consistent {
+            return Err(TraceError(format!(
+                "{}: inconsistent trace",
+                path.display()
+            )));
+        }
+        Ok(trace)
+    }
+}
+
+/// Builds a trace tick by tick; fed by the simulator or by a monitor of a process swarm.
+pub struct Recorder {
+    options: RecordOptions,
+    trace: Trace,
+    next_frame: f64,
+    pending_snapshots: Vec<u64>,
+}
+
+impl Recorder {
+    pub fn new(scenario: &scenario::Scenario, seed: u64, options: RecordOptions) -> Recorder {
+        let grid = coverage::Grid::new(scenario.size(), scenario.domain.resolution);
+        let dt = scenario.time.dt;
+        let mut pending: Vec<u64> = options
+            .snapshot_times
+            .iter()
+            .map(|t| (t / dt).round().max(0.0) as u64)
+            .collect();
+        pending.sort_unstable();
+        pending.dedup();
+        Recorder {
+            trace: Trace {
+                version: TRACE_VERSION,
+                scenario: scenario.to_toml(),
+                seed,
+                strategy: scenario.strategy.kind,
+                dt,
+                nx: grid.nx(),
+                ny: grid.ny(),
+                size: scenario.domain.size,
+                ranges: (0..scenario.team.robots)
+                    .map(|i| coverage::Actuator::range(&scenario.actuator_of(i)))
+                    .collect(),
+                comm_radius: scenario.team.comm_radius,
+                t_complete: None,
+                ticks: Vec::new(),
+                snapshots: Vec::new(),
+                frames: Vec::new(),
+            },
+            options,
+            next_frame: 0.0,
+            pending_snapshots: pending,
+        }
+    }
+
+    /// Whether tick `tick`'s maps are wanted (a snapshot or a frame).
+    pub fn wants_maps(&self, tick: u64) -> bool {
+        self.pending_snapshots.contains(&tick) || tick as f64 * self.trace.dt >= self.next_frame
+    }
+
+    /// Records the maps of tick `tick`: `global(ix, iy)` is the team's coverage, `merged(i)`
+    /// robot `i`'s merged map (row-major), asked for only at snapshot ticks.
+    pub fn maps(
+        &mut self,
+        domain: &Domain,
+        tick: u64,
+        global: &dyn Fn(usize) -> f32,
+        merged: &dyn Fn(usize) -> Vec<f32>,
+        positions: &[[f64; 2]],
+        objectives: &[Option<[f64; 2]>],
+    ) {
+        let grid = domain.grid();
+        let time = tick as f64 * self.trace.dt;
+        let row_major = |f: &dyn Fn(usize) -> f32| -> Vec<f32> {
+            grid.all()
+                .cells()
+                .map(|(ix, iy)| f(grid.index(ix, iy)))
+                .collect()
+        };
+        if self.pending_snapshots.contains(&tick) {
+            self.trace.snapshots.push(Snapshot {
+                tick,
+                time,
+                global: row_major(global),
+                merged: (0..positions.len()).map(merged).collect(),
+                positions: positions.to_vec(),
+            });
+        }
+        if time >= self.next_frame {
+            let coverage = grid
+                .all()
+                .cells()
+                .map(|(ix, iy)| {
+                    let i = grid.index(ix, iy);
+                    (f64::from(global(i)) / domain.target(i) * 255.0)
+                        .round()
+                        .clamp(0.0, 255.0) as u8
+                })
+                .collect();
+            self.trace.frames.push(Frame {
+                tick,
+                time,
+                coverage,
+                positions: positions.to_vec(),
+                objectives: objectives.to_vec(),
+            });
+            while self.next_frame <= time {
+                self.next_frame += self.options.frame_every;
+            }
+        }
+    }
+
+    /// Records the robots of tick `tick` (kept every `every` ticks).
+    pub fn robots(&mut self, tick: u64, error: f64, robots: Vec<RobotRecord>) {
+        if tick.is_multiple_of(self.options.every) {
+            self.trace.ticks.push(TickRecord {
+                tick,
+                time: tick as f64 * self.trace.dt,
+                error,
+                robots,
+            });
+        }
+    }
+
+    pub fn finish(mut self, t_complete: Option<f64>) -> Trace {
+        self.trace.t_complete = t_complete;
+        self.trace
+    }
+}
+
+/// A robot's record from its agent and the action it just computed.
+pub fn robot_record(agent: &Agent, position: [f64; 2], action: &Action) -> RobotRecord {
+    let v = |x: nalgebra::Vector2<f64>| [x.x, x.y];
+    RobotRecord {
+        position,
+        velocity: v(action.velocity),
+        local: v(action.local),
+        global: v(action.global),
+        objective: agent.objective().map(|o| v(o.point)),
+        cell: agent
+            .objective()
+            .map(|o| [u32::from(o.cell.level), o.cell.ix, o.cell.iy]),
+    }
+}
