@@ -244,3 +244,39 @@ fn a_closed_stdout_is_no_crash() {
     assert!(out.status.success() || out.status.code() == Some(0));
     assert!(!String::from_utf8_lossy(&out.stderr).contains("panicked"));
 }
+
+#[test]
+fn plot_draws_every_figure_from_a_trace_and_fig7_from_an_experiment() {
+    let dir = TempDir::new("plot");
+    let d = dir.path().to_str().unwrap();
+    ok(&swarm(&["simulate", "--seed", "1", "--record", "--out", d]));
+    ok(&swarm(&["plot", d, "--frames", "20"]));
+    for f in [
+        "fig3_error.png",
+        "fig4_actions.png",
+        "fig5_penalty.png",
+        "fig6_global.png",
+    ] {
+        let bytes = std::fs::read(dir.join(f)).unwrap_or_else(|e| panic!("{f}: {e}"));
+        assert_eq!(&bytes[1..4], b"PNG", "{f}");
+    }
+    assert_eq!(
+        &std::fs::read(dir.join("animation.gif")).unwrap()[..3],
+        b"GIF"
+    );
+
+    let exp = TempDir::new("plot-exp");
+    let e = exp.path().to_str().unwrap();
+    ok(&swarm(&["experiment", "--runs", "3", "--out", e]));
+    ok(&swarm(&["plot", e]));
+    for f in ["fig7_path.png", "fig7_time.png"] {
+        assert!(exp.join(f).exists(), "{f}");
+    }
+
+    let empty = TempDir::new("plot-empty");
+    let out = swarm(&["plot", empty.path().to_str().unwrap()]);
+    assert_eq!(out.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("no trace.postcard or runs.csv"));
+    let out = swarm(&["simulate", "--record", "--record-every", "0", "--out", d]);
+    assert_eq!(out.status.code(), Some(1));
+}

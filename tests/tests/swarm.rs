@@ -276,3 +276,39 @@ fn ctrl_c_ends_every_process_and_leaves_nothing() {
         Vec::<String>::new()
     );
 }
+
+#[test]
+fn a_recorded_process_run_gives_the_same_trace_as_in_one_process() {
+    let (run, sim) = (TempDir::new("rec-run"), TempDir::new("rec-sim"));
+    let mut args = run_args(run.path(), 4, 3, "hierarchical");
+    args.extend(["--record", "--snapshots", "1,100,400"].map(String::from));
+    let args: Vec<&str> = args.iter().map(String::as_str).collect();
+    let out = swarm(&args);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let out = swarm(&[
+        "simulate",
+        "--seed",
+        "3",
+        "--record",
+        "--snapshots",
+        "1,100,400",
+        "--out",
+        sim.path().to_str().unwrap(),
+    ]);
+    assert!(out.status.success());
+    let (a, b) = (
+        std::fs::read(run.join("trace.postcard")).unwrap(),
+        std::fs::read(sim.join("trace.postcard")).unwrap(),
+    );
+    assert!(a.len() > 100_000);
+    assert!(
+        a == b,
+        "the traces differ ({} vs {} bytes)",
+        a.len(),
+        b.len()
+    );
+}

@@ -122,6 +122,7 @@ fn run(args: &Args) -> Result<(), String> {
         domain,
         agent: None,
         last_tick: None,
+        last_action: None,
         dropped: 0,
     };
     let timeout = Duration::from_secs_f64(args.world_timeout_s);
@@ -134,9 +135,9 @@ fn run(args: &Args) -> Result<(), String> {
             hello_sent = Some(Instant::now());
         }
         ports
-            .listener
-            .timed_wait(|_| {}, Duration::from_millis(100))
-            .map_err(|e| format!("waiting for the world: {e:?}"))?;
+            .swarm
+            .wait(&ports.listener, Duration::from_millis(100))
+            .map_err(|e| e.to_string())?;
         let mut any = false;
         while let Some(sample) = ports
             .clock
@@ -195,7 +196,12 @@ struct Robot {
     domain: Domain,
     agent: Option<Agent>,
     last_tick: Option<u64>,
+    last_action: Option<coverage::Action>,
     dropped: u64,
+}
+
+fn v2(v: Option<Vector2<f64>>) -> [f64; 2] {
+    v.map_or([0.0; 2], |v| [v.x, v.y])
 }
 
 fn position(p: &RobotPose) -> Vector2<f64> {
@@ -243,6 +249,14 @@ impl Robot {
             tiles_per_map: self.tiles as u32,
             selections: agent.selector().selections(),
             yields: agent.selector().yields(),
+            action: v2(self.last_action.map(|a| a.velocity)),
+            action_local: v2(self.last_action.map(|a| a.local)),
+            action_global: v2(self.last_action.map(|a| a.global)),
+            objective: v2(agent.objective().map(|o| o.point)),
+            has_objective: u32::from(agent.objective().is_some()),
+            objective_cell: agent
+                .objective()
+                .map_or([0; 3], |o| [u32::from(o.cell.level), o.cell.ix, o.cell.iy]),
         };
         write_collection(agent.memory().maps(), sample.payload_mut());
         // SAFETY: `write_collection` wrote every word of the payload.
@@ -312,6 +326,7 @@ impl Robot {
             .collect();
         agent.resolve_conflicts(&self.domain, &peers, &met);
         let action = agent.act(&self.domain);
+        self.last_action = Some(action);
         ports.report(self.me, report::COMMAND, tick, action.velocity)
     }
 }

@@ -152,3 +152,32 @@ pub fn own_map_into(
     map.set_label(view.label);
     Ok(changed)
 }
+
+/// The merged coverage a robot acts on, from its collection in a state payload, row-major
+/// over the grid: the sum of all its maps in robot order (as `MapMemory` sums them), or
+/// only map `own` when the scenario's lack is computed from the own map.
+pub fn merged_row_major(
+    words: &[u32],
+    team: usize,
+    grid: &coverage::Grid,
+    own: Option<usize>,
+) -> Vec<f32> {
+    let tiles = grid.tile_count();
+    let value = |m: usize, i: usize| f32::from_bits(words[m * map_words(tiles) + 1 + tiles + i]);
+    grid.all()
+        .cells()
+        .map(|(ix, iy)| {
+            let i = grid.index(ix, iy);
+            match own {
+                Some(m) => value(m, i),
+                None => {
+                    let mut sum = 0.0f32;
+                    for m in 0..team {
+                        sum += value(m, i);
+                    }
+                    sum
+                }
+            }
+        })
+        .collect()
+}

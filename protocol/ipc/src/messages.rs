@@ -81,6 +81,15 @@ pub struct StateHeader {
     pub tiles_per_map: u32,
     pub selections: u64,
     pub yields: u64,
+    /// The action of the previous tick, (11), and its local and global components (for
+    /// recording; zero at tick 0).
+    pub action: [f64; 2],
+    pub action_local: [f64; 2],
+    pub action_global: [f64; 2],
+    /// The objective of the previous tick: `has_objective` 1 if any, its point and cell.
+    pub objective: [f64; 2],
+    pub has_objective: u32,
+    pub objective_cell: [u32; 3],
 }
 
 /// `u32` words one map takes in a state payload: label, versions, tile values.
@@ -154,8 +163,14 @@ pub fn check_state(
     if words != team * map_words(tiles) {
         return Err(Invalid::Shape("state payload length"));
     }
-    if !(h.x.is_finite() && h.y.is_finite()) {
-        return Err(Invalid::NonFinite("state position"));
+    let numbers = [h.x, h.y]
+        .into_iter()
+        .chain(h.action)
+        .chain(h.action_local)
+        .chain(h.action_global)
+        .chain(h.objective);
+    if numbers.into_iter().any(|v| !v.is_finite()) {
+        return Err(Invalid::NonFinite("state position, action or objective"));
     }
     Ok(())
 }

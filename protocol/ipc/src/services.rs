@@ -281,6 +281,20 @@ impl Swarm {
         ))
     }
 
+    /// Waits up to `timeout` for an event on `listener` (draining it). A signal that
+    /// interrupts the wait is no error: it is latched for [`Swarm::termination_requested`].
+    pub fn wait(
+        &self,
+        listener: &IpcListener,
+        timeout: std::time::Duration,
+    ) -> Result<(), IpcError> {
+        match listener.timed_wait(|_| {}, timeout) {
+            Ok(_) => Ok(()),
+            Err(_) if self.termination_requested() => Ok(()),
+            Err(e) => Err(IpcError(format!("waiting for an event: {e:?}"))),
+        }
+    }
+
     /// The names of the swarm's live nodes.
     pub fn alive_node_names(&self) -> std::collections::HashSet<String> {
         use iceoryx2::node::NodeView;

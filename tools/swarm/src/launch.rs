@@ -48,6 +48,7 @@ pub fn launch(
     seed: u64,
     realtime: Option<f64>,
     out: &Path,
+    monitor_args: &[String],
 ) -> Result<Outcome> {
     let file = out.join("scenario.toml");
     std::fs::write(&file, scenario.to_toml())
@@ -98,17 +99,19 @@ pub fn launch(
     if result.is_ok() {
         result = spawn(
             "monitor".into(),
-            Command::new(&swarm_exe).args([
-                "monitor",
-                &file,
-                "--swarm",
-                id.as_str(),
-                "--referee",
-                "--seed",
-                &seed_s,
-                "--out",
-                &out.to_string_lossy(),
-            ]),
+            Command::new(&swarm_exe)
+                .args([
+                    "monitor",
+                    &file,
+                    "--swarm",
+                    id.as_str(),
+                    "--referee",
+                    "--seed",
+                    &seed_s,
+                    "--out",
+                    &out.to_string_lossy(),
+                ])
+                .args(monitor_args),
         );
     }
     for i in 0..scenario.team.robots {

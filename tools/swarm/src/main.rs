@@ -73,6 +73,8 @@ enum Command {
         /// Pace simulated time at this many times wall-clock.
         #[arg(long)]
         realtime: Option<f64>,
+        #[command(flatten)]
+        record: RecordArgs,
     },
     /// Attach to a running swarm and aggregate the global coverage error e_Dx live from the
     /// agents' own maps.
@@ -92,6 +94,8 @@ enum Command {
         /// Write summary.json and error.csv here at the end of the run.
         #[arg(long)]
         out: Option<PathBuf>,
+        #[command(flatten)]
+        record: RecordArgs,
     },
     /// Monte-Carlo study: M random starts per strategy, in parallel (the paper's Fig. 7).
     Experiment {
@@ -133,6 +137,9 @@ enum Command {
         /// At most this many frames in the animation.
         #[arg(long, default_value_t = 120)]
         frames: usize,
+        /// Width of the animation in pixels.
+        #[arg(long, default_value_t = 480)]
+        gif_size: u32,
         /// Do not draw the animation.
         #[arg(long)]
         no_gif: bool,
@@ -167,6 +174,23 @@ struct RecordArgs {
 }
 
 impl RecordArgs {
+    /// The same options as `swarm monitor` flags.
+    fn monitor_args(&self) -> Vec<String> {
+        if !self.record {
+            return Vec::new();
+        }
+        let times: Vec<String> = self.snapshots.iter().map(|t| t.to_string()).collect();
+        vec![
+            "--record".into(),
+            "--record-every".into(),
+            self.record_every.to_string(),
+            "--snapshots".into(),
+            times.join(","),
+            "--frame-every".into(),
+            self.frame_every.to_string(),
+        ]
+    }
+
     fn options(&self) -> Result<Option<simulator::RecordOptions>> {
         if !self.record {
             return Ok(None);
@@ -289,8 +313,9 @@ fn run(cli: Cli) -> Result<()> {
             out,
             fps,
             frames,
+            gif_size,
             no_gif,
-        } => plot(&input, out.as_deref(), fps, frames, no_gif),
+        } => plot(&input, out.as_deref(), fps, frames, gif_size, no_gif),
         Command::Experiment {
             scenario,
             runs,
@@ -306,14 +331,31 @@ fn run(cli: Cli) -> Result<()> {
             strategy,
             out,
             realtime,
-        } => run_swarm(scenario.as_deref(), agents, seed, strategy, &out, realtime),
+            record,
+        } => run_swarm(
+            scenario.as_deref(),
+            agents,
+            seed,
+            strategy,
+            &out,
+            realtime,
+            &record,
+        ),
         Command::Monitor {
             scenario,
             swarm,
             referee,
             seed,
             out,
-        } => monitor_swarm(scenario.as_deref(), &swarm, referee, seed, out.as_deref()),
+            record,
+        } => monitor_swarm(
+            scenario.as_deref(),
+            &swarm,
+            referee,
+            seed,
+            out.as_deref(),
+            &record,
+        ),
         Command::Bench {
             bench:
                 Bench::Run {
@@ -450,7 +492,9 @@ fn run_swarm(
     strategy: Option<Strategy>,
     out: &Path,
     realtime: Option<f64>,
+    record: &RecordArgs,
 ) -> Result<()> {
+    record.options()?;
     let mut scenario = load_scenario(path)?;
     if let Some(s) = strategy {
         scenario.strategy.kind = s.into();
@@ -480,7 +524,7 @@ fn run_swarm(
     let _ = std::fs::remove_file(out.join("summary.json"));
     let id = protocol::SwarmId::fresh();
     let started = Instant::now();
-    let outcome = launch::launch(&scenario, &id, seed, realtime, out)?;
+    let outcome = launch::launch(&scenario, &id, seed, realtime, out, &record.monitor_args())?;
     let wall = started.elapsed().as_secs_f64();
     for (role, status) in &outcome.failures {
         eprintln!("swarm: {role} ended with {status}");
@@ -542,7 +586,7 @@ fn bench_run(path: Option<&Path>, agents: &[usize], ticks: u64, json: Option<&Pa
         create_out(&dir)?;
         let id = protocol::SwarmId::fresh();
         let started = Instant::now();
-        let outcome = launch::launch(&scenario, &id, scenario.team.seed, None, &dir)?;
+        let outcome = launch::launch(&scenario, &id, scenario.team.seed, None, &dir, &[])?;
         let wall = started.elapsed().as_secs_f64();
         let summary: serde_json::Value = serde_json::from_str(
             &std::fs::read_to_string(dir.join("summary.json"))
@@ -578,8 +622,13 @@ fn monitor_swarm(
     referee: bool,
     seed: Option<u64>,
     out: Option<&Path>,
+    record: &RecordArgs,
 ) -> Result<()> {
     let scenario = load_scenario(path)?;
+    let options = record.options()?;
+    if options.is_some() && out.is_none() {
+        bail!("--record needs --out (the trace is written there)");
+    }
     let id = protocol::SwarmId::new(swarm).map_err(anyhow::Error::msg)?;
     if let Some(out) = out {
         create_out(out)?;
@@ -591,6 +640,7 @@ fn monitor_swarm(
         seed.unwrap_or(scenario.team.seed),
         referee,
         true,
+        options,
     )?;
     let wall = started.elapsed().as_secs_f64();
     if let Some(out) = out {
@@ -612,7 +662,14 @@ fn monitor_swarm(
     Ok(())
 }
 
-fn plot(input: &Path, out: Option<&Path>, fps: u32, frames: usize, no_gif: bool) -> Result<()> {
+fn plot(
+    input: &Path,
+    out: Option<&Path>,
+    fps: u32,
+    frames: usize,
+    gif_size: u32,
+    no_gif: bool,
+) -> Result<()> {
     figures::init_fonts()?;
     let dir = if input.is_dir() {
         input.to_path_buf()
@@ -655,7 +712,7 @@ fn plot(input: &Path, out: Option<&Path>, fps: u32, frames: usize, no_gif: bool)
             let options = figures::maps::AnimationOptions {
                 fps,
                 max_frames: frames,
-                ..Default::default()
+                size: gif_size,
             };
             let n = figures::maps::animation(&trace, &target("animation.gif"), options)?;
             say!("animation: {n} frames at {fps} fps");

@@ -10,15 +10,41 @@ use anyhow::{Result, anyhow, bail};
 use coverage::{CoverageMap, Domain, TeamCoverage};
 use indicatif::{ProgressBar, ProgressStyle};
 use nalgebra::Vector2;
-use protocol::collection::own_map_into;
+use protocol::collection::{merged_row_major, own_map_into};
 use protocol::messages::{MONITOR, check_clock, check_state};
-use protocol::{Report, Swarm, SwarmId, phase, report};
+use protocol::{Report, StateHeader, Swarm, SwarmId, phase, report};
 use scenario::Scenario;
-use simulator::{ERROR_LEVELS, RunSummary};
+use simulator::trace::RobotRecord;
+use simulator::{ERROR_LEVELS, RecordOptions, Recorder, RunSummary, Trace};
+
+/// A robot's record of the previous tick from the state it published at this one.
+fn robot_record_from(h: Option<&StateHeader>, position: [f64; 2]) -> RobotRecord {
+    match h {
+        Some(h) => RobotRecord {
+            position,
+            velocity: h.action,
+            local: h.action_local,
+            global: h.action_global,
+            objective: (h.has_objective != 0).then_some(h.objective),
+            cell: (h.has_objective != 0).then_some(h.objective_cell),
+        },
+        // A dead agent's robot stands still and acts no more.
+        None => RobotRecord {
+            position,
+            velocity: [0.0; 2],
+            local: [0.0; 2],
+            global: [0.0; 2],
+            objective: None,
+            cell: None,
+        },
+    }
+}
 
 /// What a monitor saw of a run.
 pub struct Observed {
     pub summary: RunSummary,
+    /// The recorded trace, when recording.
+    pub trace: Option<Trace>,
     /// Lock-step ticks per second, from the first tick seen to the end (no start-up).
     pub ticks_per_second: f64,
     pub errors: Vec<(f64, f64)>,
@@ -34,6 +60,7 @@ pub fn monitor(
     seed: u64,
     referee: bool,
     progress: bool,
+    record: Option<RecordOptions>,
 ) -> Result<Observed> {
     let domain = scenario.build_domain();
     let team = scenario.team.robots;
@@ -81,6 +108,9 @@ pub fn monitor(
             .expect("a valid template"),
     );
     let mut agg = Aggregate::new(&domain, team);
+    let mut recorder = record.map(|o| Recorder::new(scenario, seed, o));
+    let own_only = scenario.coverage.lack_source == coverage::LackSource::Own;
+    let mut previous: Option<(Vec<[f64; 2]>, f64)> = None;
     let mut heard = Instant::now();
     let mut hello_sent: Option<Instant> = None;
     let mut clock_seen = false;
@@ -93,9 +123,7 @@ pub fn monitor(
             send(report::HELLO, 0, 1.0, false)?;
             hello_sent = Some(Instant::now());
         }
-        listener
-            .timed_wait(|_| {}, Duration::from_millis(100))
-            .map_err(|e| anyhow!("waiting for the world: {e:?}"))?;
+        swarm.wait(&listener, Duration::from_millis(100))?;
         let mut any = false;
         while let Some(sample) = clock
             .receive()
@@ -113,7 +141,9 @@ pub fn monitor(
             match h.phase {
                 phase::OVER => {
                     bar.finish_and_clear();
-                    return Ok(agg.finish(&domain, scenario, seed));
+                    let mut observed = agg.finish(&domain, scenario, seed);
+                    observed.trace = recorder.map(|r| r.finish(observed.summary.t_complete));
+                    return Ok(observed);
                 }
                 phase::STATES => {
                     let poses: Vec<Vector2<f64>> = sample
@@ -122,6 +152,9 @@ pub fn monitor(
                         .map(|p| Vector2::new(p.x, p.y))
                         .collect();
                     agg.alive = sample.payload().iter().map(|p| p.alive != 0).collect();
+                    let wants_maps = recorder.as_ref().is_some_and(|r| r.wants_maps(h.tick));
+                    let mut headers: Vec<Option<StateHeader>> = vec![None; team];
+                    let mut merged: Vec<Vec<f32>> = vec![Vec::new(); team];
                     while let Some(s) = states
                         .receive()
                         .map_err(|e| anyhow!("reading states: {e:?}"))?
@@ -134,16 +167,47 @@ pub fn monitor(
                                 u64::from(sh.tick != h.tick || sh.robot as usize >= team);
                             continue;
                         }
-                        agg.take_state(
-                            &domain,
-                            sh.robot as usize,
-                            s.payload(),
-                            h.tick,
-                            sh.selections,
-                            sh.yields,
-                        );
+                        let r = sh.robot as usize;
+                        agg.take_state(&domain, r, s.payload(), h.tick, sh.selections, sh.yields);
+                        if wants_maps {
+                            merged[r] = merged_row_major(
+                                s.payload(),
+                                team,
+                                domain.grid(),
+                                own_only.then_some(r),
+                            );
+                        }
+                        headers[r] = Some(sh);
                     }
                     let (error, complete) = agg.tick(&domain, scenario, h.tick, &poses);
+                    if let Some(rec) = recorder.as_mut() {
+                        let here: Vec<[f64; 2]> = poses.iter().map(|p| [p.x, p.y]).collect();
+                        // The robots of the previous tick: this tick's states carry their actions.
+                        if let Some((positions, e)) = &previous {
+                            let records = (0..team)
+                                .map(|r| robot_record_from(headers[r].as_ref(), positions[r]))
+                                .collect();
+                            rec.robots(h.tick - 1, *e, records);
+                        }
+                        // The simulator records no maps at the tick the run ends.
+                        let over = complete || h.tick >= scenario.max_ticks();
+                        if wants_maps && !over {
+                            let objectives: Vec<Option<[f64; 2]>> = headers
+                                .iter()
+                                .map(|h| h.filter(|h| h.has_objective != 0).map(|h| h.objective))
+                                .collect();
+                            let team_coverage = &agg.team;
+                            rec.maps(
+                                &domain,
+                                h.tick,
+                                &|i| team_coverage.coverage(i),
+                                &|r| merged[r].clone(),
+                                &here,
+                                &objectives,
+                            );
+                        }
+                        previous = Some((here, error));
+                    }
                     if let Some(send) = &reporter {
                         send(report::COMMAND, h.tick, error, complete)?;
                     }
@@ -297,6 +361,7 @@ impl Aggregate {
         };
         Observed {
             summary,
+            trace: None,
             ticks_per_second,
             errors: self.errors,
             alive: self.alive,
@@ -337,5 +402,8 @@ pub fn write_outputs(
         },
     )?;
     simulator::write_error_csv(&out.join("error.csv"), &observed.errors)?;
+    if let Some(trace) = &observed.trace {
+        trace.save(&out.join("trace.postcard"))?;
+    }
     Ok(())
 }

@@ -286,9 +286,9 @@ fn wait_until(
         }
         let wait = (until - now).min(Duration::from_millis(100));
         ports
-            .listener
-            .timed_wait(|_| {}, wait)
-            .map_err(|e| format!("waiting for reports: {e:?}"))?;
+            .swarm
+            .wait(&ports.listener, wait)
+            .map_err(|e| e.to_string())?;
     }
 }
 
