@@ -236,6 +236,13 @@ impl Agent {
         )
     }
 
+    /// The robot moved to `to` without its coverage being recorded: a restarted robot that
+    /// has not recovered its own map yet must not publish a fresh one, or its peers would
+    /// replace the old map with it and coverage done before the restart would be lost.
+    pub fn move_without_covering(&mut self, to: Vector2<f64>) {
+        self.position = to;
+    }
+
     /// The robot moved to `to` during the tick: integrate its own coverage (1) along the
     /// way and label its map `label`. Returns the cells that may have changed.
     pub fn advance(

@@ -42,8 +42,12 @@ struct Args {
     /// Global-objective strategy (default: the scenario's strategy.kind).
     #[arg(long, value_enum)]
     strategy: Option<Strategy>,
+    /// This robot's agent died and this process takes over: it records no coverage until
+    /// it has recovered its own map from a peer (the paper's sharing rule).
+    #[arg(long)]
+    rejoin: bool,
     /// Seconds without a word from the world before checking whether it is gone.
-    #[arg(long, default_value_t = 2.0)]
+    #[arg(long, default_value_t = 1.0)]
     world_timeout_s: f64,
 }
 
@@ -123,6 +127,7 @@ fn run(args: &Args) -> Result<(), String> {
         agent: None,
         last_tick: None,
         last_action: None,
+        rejoin: args.rejoin,
         dropped: 0,
     };
     let timeout = Duration::from_secs_f64(args.world_timeout_s);
@@ -153,7 +158,8 @@ fn run(args: &Args) -> Result<(), String> {
             match header.phase {
                 phase::OVER => return Ok(()),
                 phase::POSES => robot.on_poses(&ports, header.tick, sample.payload())?,
-                _ => robot.on_states(&ports, header.tick, sample.payload())?,
+                phase::STATES => robot.on_states(&ports, header.tick, sample.payload())?,
+                _ => {} // a fault being injected elsewhere
             }
         }
         if any {
@@ -197,6 +203,7 @@ struct Robot {
     agent: Option<Agent>,
     last_tick: Option<u64>,
     last_action: Option<coverage::Action>,
+    rejoin: bool,
     dropped: u64,
 }
 
@@ -212,6 +219,7 @@ impl Robot {
     /// Phase 1 of tick `k`: integrate coverage up to the pose of `k`, publish the state.
     fn on_poses(&mut self, ports: &Ports, tick: u64, poses: &[RobotPose]) -> Result<(), String> {
         let here = position(&poses[self.me]);
+        let alive = poses[self.me].alive != 0;
         match (&mut self.agent, self.last_tick) {
             (None, _) => {
                 self.agent = Some(Agent::new(
@@ -223,14 +231,23 @@ impl Robot {
                 ));
             }
             (Some(agent), Some(last)) if tick == last + 1 => {
-                let t = &self.scenario.time;
-                agent.advance(&self.domain, here, t.dt, t.coverage_samples, tick);
+                let recovering = self.rejoin && agent.memory().own().label() == 0;
+                if alive && !recovering {
+                    let t = &self.scenario.time;
+                    agent.advance(&self.domain, here, t.dt, t.coverage_samples, tick);
+                } else {
+                    agent.move_without_covering(here);
+                }
             }
+            (Some(agent), _) if self.rejoin || !alive => agent.move_without_covering(here),
             (Some(_), last) => {
                 return Err(format!("the world jumped from tick {last:?} to {tick}"));
             }
         }
         self.last_tick = Some(tick);
+        if !alive {
+            return Ok(()); // not (or no longer) part of the run: the world ignores this robot
+        }
         let agent = self.agent.as_ref().expect("created above");
         let mut sample = ports
             .state_out
@@ -275,10 +292,15 @@ impl Robot {
         if self.last_tick != Some(tick) {
             return Err(format!("states of tick {tick} before its poses"));
         }
+        if poses[self.me].alive == 0 {
+            return Ok(());
+        }
         let mut cells: Vec<Option<CellId>> = vec![None; self.team];
+        // Dead agents neither read nor are read.
         let peers: Vec<PeerState<'_>> = poses
             .iter()
             .enumerate()
+            .filter(|(_, p)| p.alive != 0)
             .map(|(j, p)| PeerState {
                 id: j,
                 position: position(p),
@@ -324,6 +346,14 @@ impl Robot {
                 ..p
             })
             .collect();
+        if self.rejoin && agent.memory().own().label() > 0 {
+            eprintln!(
+                "agent {}: recovered its map (label {}) from a peer at tick {tick}",
+                self.me,
+                agent.memory().own().label()
+            );
+            self.rejoin = false;
+        }
         agent.resolve_conflicts(&self.domain, &peers, &met);
         let action = agent.act(&self.domain);
         self.last_action = Some(action);

@@ -13,6 +13,9 @@ pub mod phase {
     pub const STATES: u32 = 2;
     /// The run is over; every process ends.
     pub const OVER: u32 = 3;
+    /// Fault injection, before the poses of tick `k`: the launcher kills agent
+    /// [`ClockHeader::subject`](super::ClockHeader::subject) and reports it.
+    pub const KILL: u32 = 4;
 }
 
 /// Header of a world clock sample; its payload is one [`RobotPose`] per robot.
@@ -23,6 +26,9 @@ pub struct ClockHeader {
     pub tick: u64,
     pub phase: u32,
     pub robots: u32,
+    /// The robot a `KILL` phase is about.
+    pub subject: u32,
+    pub _reserved: u32,
 }
 
 /// Where a robot is at a tick, and whether its agent is alive.
@@ -45,10 +51,16 @@ pub mod report {
     /// Its velocity command for `tick` (agents) or its verdict (monitor, `vx` = error,
     /// `vy` = 1 when coverage is complete).
     pub const COMMAND: u32 = 2;
+    /// The launcher killed agent `vx` as asked by the `KILL` phase of `tick`.
+    pub const KILLED: u32 = 3;
+    /// The launcher saw agent `vx`'s process end (at any time, even before it connected).
+    pub const GONE: u32 = 4;
 }
 
 /// The robot id the referee monitor reports under.
 pub const MONITOR: u32 = u32::MAX;
+/// The robot id the launcher reports under.
+pub const LAUNCHER: u32 = u32::MAX - 1;
 
 /// A report to the world: hello, state published, or velocity command.
 #[derive(Debug, Clone, Copy, Default, ZeroCopySend, PartialEq)]
@@ -124,7 +136,10 @@ pub fn check_clock(header: &ClockHeader, poses: &[RobotPose], team: usize) -> Re
     if header.robots as usize != team || poses.len() != team {
         return Err(Invalid::Shape("number of poses"));
     }
-    if !matches!(header.phase, phase::POSES | phase::STATES | phase::OVER) {
+    if !matches!(
+        header.phase,
+        phase::POSES | phase::STATES | phase::OVER | phase::KILL
+    ) {
         return Err(Invalid::UnknownKind(header.phase));
     }
     if poses.iter().any(|p| !(p.x.is_finite() && p.y.is_finite())) {
@@ -135,10 +150,13 @@ pub fn check_clock(header: &ClockHeader, poses: &[RobotPose], team: usize) -> Re
 
 /// Checks a report against the team size.
 pub fn check_report(r: &Report, team: usize) -> Result<(), Invalid> {
-    if r.robot != MONITOR && r.robot as usize >= team {
+    if r.robot != MONITOR && r.robot != LAUNCHER && r.robot as usize >= team {
         return Err(Invalid::RobotOutOfRange(r.robot));
     }
-    if !matches!(r.kind, report::HELLO | report::STATE | report::COMMAND) {
+    if !matches!(
+        r.kind,
+        report::HELLO | report::STATE | report::COMMAND | report::KILLED | report::GONE
+    ) {
         return Err(Invalid::UnknownKind(r.kind));
     }
     if !(r.vx.is_finite() && r.vy.is_finite()) {

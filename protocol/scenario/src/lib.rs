@@ -498,6 +498,35 @@ impl Scenario {
     }
 }
 
+/// Fault injection: agent `agent` dies (is killed) at tick `tick`, before it integrates
+/// its coverage up to that tick. Written `AGENT@TICK` on command lines.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Death {
+    pub agent: usize,
+    pub tick: u64,
+}
+
+impl std::str::FromStr for Death {
+    type Err = String;
+
+    /// `AGENT@TICK`, e.g. `2@500`.
+    fn from_str(s: &str) -> Result<Death, String> {
+        let (a, t) = s
+            .split_once('@')
+            .ok_or_else(|| format!("{s:?}: expected AGENT@TICK, e.g. 2@500"))?;
+        Ok(Death {
+            agent: a
+                .trim()
+                .parse()
+                .map_err(|_| format!("{s:?}: AGENT must be a robot id"))?,
+            tick: t
+                .trim()
+                .parse()
+                .map_err(|_| format!("{s:?}: TICK must be a tick number"))?,
+        })
+    }
+}
+
 fn positive(field: &str, v: f64) -> Result<(), ScenarioError> {
     if v.is_finite() && v > 0.0 {
         Ok(())

@@ -18,6 +18,7 @@ pub mod trace;
 pub use experiment::{
     Experiment, ExperimentResult, Stats, StrategyStats, run_seed, write_runs_csv,
 };
-pub use report::{RunSummary, write_error_csv, write_json};
+pub use report::{AgentStats, RunSummary, random_kills, write_error_csv, write_json};
+pub use scenario::Death;
 pub use simulation::{ERROR_LEVELS, SimError, Simulation, TickReport};
 pub use trace::{RecordOptions, Recorder, Trace};

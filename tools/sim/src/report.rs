@@ -4,6 +4,7 @@ use std::io::Write;
 use std::path::Path;
 
 use coverage::StrategyKind;
+use scenario::Death;
 use serde::Serialize;
 
 /// The summary of one run, written as `summary.json`. The keys are a contract that other
@@ -34,6 +35,19 @@ pub struct RunSummary {
     pub selections: u64,
     /// Times a robot yielded its objective cell to a nearer one (conflict rule).
     pub conflicts: u64,
+    /// Per agent: alive at the end, ticks it acted, path length, restarts.
+    pub agents: Vec<AgentStats>,
+    /// Which agents died when (fault injection), in order.
+    pub deaths: Vec<Death>,
+}
+
+/// One agent's part of a run.
+#[derive(Clone, Debug, PartialEq, Serialize, serde::Deserialize)]
+pub struct AgentStats {
+    pub alive: bool,
+    pub ticks_alive: u64,
+    pub path: f64,
+    pub restarts: u32,
 }
 
 /// Writes `value` as pretty JSON to `path`.
@@ -51,4 +65,36 @@ pub fn write_error_csv(path: &Path, rows: &[(f64, f64)]) -> std::io::Result<()> 
         writeln!(out, "{t},{e}")?;
     }
     out.flush()
+}
+
+/// `count` distinct agents of a team of `team`, each killed at a tick drawn uniformly from
+/// `1..=before`, from `seed`: the same plan for `swarm simulate` and `swarm run`.
+pub fn random_kills(
+    team: usize,
+    count: usize,
+    before: u64,
+    seed: u64,
+) -> Result<Vec<Death>, String> {
+    use rand::seq::SliceRandom;
+    use rand::{RngExt, SeedableRng};
+    if count > team {
+        return Err(format!(
+            "--kill-random {count}: the team has only {team} agents"
+        ));
+    }
+    if before == 0 {
+        return Err("--kill-before must be at least 1".into());
+    }
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed ^ 0x6b69_6c6c_7365_6564);
+    let mut agents: Vec<usize> = (0..team).collect();
+    agents.shuffle(&mut rng);
+    let mut kills: Vec<Death> = agents[..count]
+        .iter()
+        .map(|&agent| Death {
+            agent,
+            tick: rng.random_range(1..=before),
+        })
+        .collect();
+    kills.sort_by_key(|k| (k.tick, k.agent));
+    Ok(kills)
 }

@@ -3,8 +3,9 @@ use nalgebra::Vector2;
 use scenario::{Scenario, ScenarioError};
 use world_physics::{Rect, World, WorldConfig, WorldError};
 
-use crate::report::RunSummary;
+use crate::report::{AgentStats, RunSummary};
 use crate::trace::{RecordOptions, Recorder, Trace, robot_record};
+use scenario::Death;
 
 /// Why a simulation could not start.
 #[derive(Debug)]
@@ -53,6 +54,13 @@ pub struct Simulation {
     completed_at: Option<f64>,
     error_every_tick: bool,
     recorder: Option<Recorder>,
+    /// Fault injection: which agents are alive, who is to die at which tick, who died.
+    alive: Vec<bool>,
+    kills: Vec<Death>,
+    deaths: Vec<Death>,
+    ticks_alive: Vec<u64>,
+    /// Where the world had each robot at the end of the last tick (for path lengths).
+    last_positions: Vec<Vector2<f64>>,
 }
 
 /// Error levels whose first crossing is reported (`t_e1e-2`, `t_e1e-3`).
@@ -79,6 +87,8 @@ impl Simulation {
         })
         .map_err(SimError::World)?;
         let team = starts.len();
+        let last_positions: Vec<Vector2<f64>> =
+            (0..team).map(|i| world.robot(i).position).collect();
         // Positions always come from the world (rapier stores them in f32), as they do for
         // agent processes.
         let agents = (0..team)
@@ -106,7 +116,45 @@ impl Simulation {
             completed_at: None,
             error_every_tick: false,
             recorder: None,
+            alive: vec![true; team],
+            kills: Vec::new(),
+            deaths: Vec::new(),
+            ticks_alive: vec![0; team],
+            last_positions,
         })
+    }
+
+    /// Fault injection: agent `kill.agent` dies at tick `kill.tick`, as `swarm run --kill`
+    /// does it to a process: from that tick on its robot stands still, it neither acts nor
+    /// shares maps, and the coverage it integrated until then still counts.
+    pub fn with_kills(mut self, kills: &[Death]) -> Result<Simulation, SimError> {
+        for k in kills {
+            if k.agent >= self.agents.len() {
+                return Err(SimError::Scenario(scenario::ScenarioError {
+                    field: "kill".into(),
+                    message: format!(
+                        "agent {} does not exist in a team of {}",
+                        k.agent,
+                        self.agents.len()
+                    ),
+                }));
+            }
+        }
+        self.kills = kills.to_vec();
+        self.kills.sort_by_key(|k| (k.tick, k.agent));
+        self.kills.dedup_by_key(|k| k.agent);
+        self.apply_kills(0);
+        Ok(self)
+    }
+
+    /// Agents due to die at `tick` die now.
+    fn apply_kills(&mut self, tick: u64) {
+        for k in self.kills.iter().filter(|k| k.tick == tick) {
+            if self.alive[k.agent] {
+                self.alive[k.agent] = false;
+                self.deaths.push(*k);
+            }
+        }
     }
 
     /// Evaluate `e_{D_x}` at every tick (for a per-tick record), not only where a level
@@ -148,22 +196,37 @@ impl Simulation {
         let dt = self.scenario.time.dt;
         self.record_maps();
         meet(self);
+        let still = Action {
+            velocity: Vector2::zeros(),
+            local: Vector2::zeros(),
+            global: Vector2::zeros(),
+            local_error: 0.0,
+        };
         let actions: Vec<Action> = self
             .agents
             .iter_mut()
-            .map(|a| a.act(&self.domain))
+            .zip(&self.alive)
+            .map(|(a, alive)| if *alive { a.act(&self.domain) } else { still })
             .collect();
+        for (n, alive) in self.ticks_alive.iter_mut().zip(&self.alive) {
+            *n += u64::from(*alive);
+        }
         self.record_robots(&actions);
         let commands: Vec<Vector2<f64>> = actions.iter().map(|a| a.velocity).collect();
         self.world.step(&commands);
         self.tick += 1;
+        // An agent killed at this tick dies before it integrates the way to it.
+        self.apply_kills(self.tick);
         let label = self.tick;
         let samples = self.scenario.time.coverage_samples;
         let mut changed = Vec::with_capacity(self.agents.len());
         for (i, agent) in self.agents.iter_mut().enumerate() {
             let to = self.world.robot(i).position;
-            self.path[i] += (to - agent.position()).norm();
-            changed.push(agent.advance(&self.domain, to, dt, samples, label));
+            self.path[i] += (to - self.last_positions[i]).norm();
+            self.last_positions[i] = to;
+            if self.alive[i] {
+                changed.push(agent.advance(&self.domain, to, dt, samples, label));
+            }
         }
         for rect in changed {
             let own = self.agents.iter().map(|a| a.memory().own());
@@ -251,7 +314,15 @@ impl Simulation {
             .agents
             .iter()
             .zip(actions)
-            .map(|(a, action)| robot_record(a, [a.position().x, a.position().y], action))
+            .zip(&self.alive)
+            .map(|((a, action), alive)| {
+                let p = [a.position().x, a.position().y];
+                let mut r = robot_record(a, p, action);
+                if !alive {
+                    (r.objective, r.cell) = (None, None);
+                }
+                r
+            })
             .collect();
         if let Some(recorder) = self.recorder.as_mut() {
             recorder.robots(self.tick, error, records);
@@ -282,9 +353,11 @@ impl Simulation {
             .iter()
             .map(|a| a.selector().current_cell())
             .collect();
+        // Dead agents neither read nor are read.
         let peers: Vec<PeerState<'_>> = self
             .agents
             .iter()
+            .filter(|a| self.alive[a.id()])
             .map(|a| PeerState {
                 id: a.id(),
                 position: a.position(),
@@ -292,14 +365,30 @@ impl Simulation {
                 maps: &[],
             })
             .collect();
-        let met: Vec<Vec<usize>> = self.agents.iter_mut().map(|a| a.contacts(&peers)).collect();
+        let met: Vec<Vec<usize>> = self
+            .agents
+            .iter_mut()
+            .zip(&self.alive)
+            .map(|(a, alive)| {
+                if *alive {
+                    a.contacts(&peers)
+                } else {
+                    Vec::new()
+                }
+            })
+            .collect();
+        // `met` holds indices into `peers`; the merge plan wants agent ids.
+        let met_ids: Vec<Vec<usize>> = met
+            .iter()
+            .map(|m| m.iter().map(|&k| peers[k].id).collect())
+            .collect();
         if met.iter().any(|m| !m.is_empty()) {
             for m in 0..n {
                 let label = |j: usize| self.agents[j].memory().maps()[m].label();
                 // (label taken, receiver, source)
                 let mut plan: Vec<(u64, usize, usize)> = (0..n)
                     .filter_map(|i| {
-                        let best = met[i]
+                        let best = met_ids[i]
                             .iter()
                             .copied()
                             .max_by_key(|&j| (label(j), std::cmp::Reverse(j)))?;
@@ -315,8 +404,10 @@ impl Simulation {
                 }
             }
         }
-        for (agent, met) in self.agents.iter_mut().zip(&met) {
-            agent.resolve_conflicts(&self.domain, &peers, met);
+        for ((agent, met), alive) in self.agents.iter_mut().zip(&met).zip(&self.alive) {
+            if *alive {
+                agent.resolve_conflicts(&self.domain, &peers, met);
+            }
         }
     }
 
@@ -345,6 +436,15 @@ impl Simulation {
             robots: self.agents.len(),
             selections: self.agents.iter().map(|a| a.selector().selections()).sum(),
             conflicts: self.agents.iter().map(|a| a.selector().yields()).sum(),
+            agents: (0..self.agents.len())
+                .map(|i| AgentStats {
+                    alive: self.alive[i],
+                    ticks_alive: self.ticks_alive[i],
+                    path: self.path[i],
+                    restarts: 0,
+                })
+                .collect(),
+            deaths: self.deaths.clone(),
         }
     }
 }

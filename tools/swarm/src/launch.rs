@@ -1,5 +1,6 @@
 //! `swarm run`: launches a whole swarm as processes (one `world`, N `agent`s and the
-//! referee `swarm monitor`), waits for all of them, and removes the swarm's namespace.
+//! referee `swarm monitor`), injects the faults asked for (SIGKILL of agents at given
+//! ticks, restarts), waits for every process, and removes the swarm's namespace.
 
 use std::os::unix::process::CommandExt;
 use std::path::{Path, PathBuf};
@@ -9,8 +10,9 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
 use anyhow::{Context, Result, bail};
-use protocol::SwarmId;
-use scenario::Scenario;
+use protocol::messages::{LAUNCHER, check_clock};
+use protocol::{Report, Swarm, SwarmId, phase, report};
+use scenario::{Death, Scenario};
 
 /// A binary of this workspace, next to the running `swarm`.
 pub fn sibling_binary(name: &str) -> Result<PathBuf> {
@@ -26,30 +28,64 @@ pub fn sibling_binary(name: &str) -> Result<PathBuf> {
     Ok(path)
 }
 
+/// How to run the swarm.
+pub struct Plan {
+    pub seed: u64,
+    pub realtime: Option<f64>,
+    /// Extra flags for the monitor (recording).
+    pub monitor_args: Vec<String>,
+    /// Agents to SIGKILL, and when (the world pauses at that tick until it is done).
+    pub kills: Vec<Death>,
+    /// Start a replacement for every killed agent.
+    pub restart: bool,
+}
+
 /// One child process of the swarm.
 struct Member {
     role: String,
+    agent: Option<usize>,
     child: Child,
     status: Option<ExitStatus>,
+    /// Killed on purpose (fault injection): its exit is no failure.
+    killed: bool,
 }
 
 /// What the swarm's processes did.
 pub struct Outcome {
-    /// `(role, exit status)` of every process that did not exit with 0.
+    /// `(role, exit status)` of every process that failed (not counting those killed on
+    /// purpose).
     pub failures: Vec<(String, String)>,
     pub interrupted: bool,
+    /// Kills delivered, and restarts per agent.
+    pub deaths: Vec<Death>,
+    pub restarts: Vec<u32>,
 }
 
-/// Launches the swarm for `scenario` (written to `dir/scenario.toml` for the children) and
+fn spawn(
+    members: &mut Vec<Member>,
+    role: String,
+    agent: Option<usize>,
+    cmd: &mut Command,
+) -> Result<()> {
+    // Its own process group: a terminal's Ctrl-C reaches the launcher only, which asks the
+    // world to end the run, so every process ends in order.
+    let child = cmd
+        .process_group(0)
+        .spawn()
+        .with_context(|| format!("starting {role}"))?;
+    members.push(Member {
+        role,
+        agent,
+        child,
+        status: None,
+        killed: false,
+    });
+    Ok(())
+}
+
+/// Launches the swarm for `scenario` (written to `out/scenario.toml` for the children) and
 /// waits for every process. The namespace is removed once all have exited.
-pub fn launch(
-    scenario: &Scenario,
-    id: &SwarmId,
-    seed: u64,
-    realtime: Option<f64>,
-    out: &Path,
-    monitor_args: &[String],
-) -> Result<Outcome> {
+pub fn launch(scenario: &Scenario, id: &SwarmId, out: &Path, plan: &Plan) -> Result<Outcome> {
     let file = out.join("scenario.toml");
     std::fs::write(&file, scenario.to_toml())
         .with_context(|| format!("writing {}", file.display()))?;
@@ -58,6 +94,7 @@ pub fn launch(
     let world = sibling_binary("world")?;
     let agent = sibling_binary("agent")?;
     let strategy = scenario.strategy.kind.name();
+    let team = scenario.team.robots;
 
     let interrupted = Arc::new(AtomicBool::new(false));
     {
@@ -65,23 +102,28 @@ pub fn launch(
         // A second handler cannot be installed in one process; ignore that case.
         let _ = ctrlc::set_handler(move || flag.store(true, Ordering::SeqCst));
     }
+    // The launcher follows the run to inject faults and to tell the world at once when an
+    // agent process ends unexpectedly (even before it could connect).
+    let faults = FaultPorts::open(id, team, scenario.build_domain().grid().tile_count())?;
 
     let mut members: Vec<Member> = Vec::new();
-    let mut spawn = |role: String, cmd: &mut Command| -> Result<()> {
-        // Its own process group: a terminal's Ctrl-C reaches the launcher only, which asks
-        // the world to end the run, so every process ends in order.
-        let child = cmd
-            .process_group(0)
-            .spawn()
-            .with_context(|| format!("starting {role}"))?;
-        members.push(Member {
-            role,
-            child,
-            status: None,
-        });
-        Ok(())
+    let seed_s = plan.seed.to_string();
+    let agent_cmd = |i: usize, rejoin: bool| {
+        let mut c = Command::new(&agent);
+        c.args([
+            &file,
+            "--swarm",
+            id.as_str(),
+            "--id",
+            &i.to_string(),
+            "--strategy",
+            strategy,
+        ]);
+        if rejoin {
+            c.arg("--rejoin");
+        }
+        c
     };
-    let seed_s = seed.to_string();
     let mut world_cmd = Command::new(&world);
     world_cmd.args([
         &file,
@@ -90,15 +132,20 @@ pub fn launch(
         "--seed",
         &seed_s,
         "--referee",
+        "--launcher",
     ]);
-    if let Some(x) = realtime {
+    if let Some(x) = plan.realtime {
         world_cmd.args(["--realtime", &x.to_string()]);
     }
-    let started = spawn("world".into(), &mut world_cmd);
-    let mut result = started;
+    for k in &plan.kills {
+        world_cmd.args(["--kill", &format!("{}@{}", k.agent, k.tick)]);
+    }
+    let mut result = spawn(&mut members, "world".into(), None, &mut world_cmd);
     if result.is_ok() {
         result = spawn(
+            &mut members,
             "monitor".into(),
+            None,
             Command::new(&swarm_exe)
                 .args([
                     "monitor",
@@ -111,24 +158,18 @@ pub fn launch(
                     "--out",
                     &out.to_string_lossy(),
                 ])
-                .args(monitor_args),
+                .args(&plan.monitor_args),
         );
     }
-    for i in 0..scenario.team.robots {
+    for i in 0..team {
         if result.is_err() {
             break;
         }
         result = spawn(
+            &mut members,
             format!("agent {i}"),
-            Command::new(&agent).args([
-                &file,
-                "--swarm",
-                id.as_str(),
-                "--id",
-                &i.to_string(),
-                "--strategy",
-                strategy,
-            ]),
+            Some(i),
+            &mut agent_cmd(i, false),
         );
     }
     if result.is_err() {
@@ -137,12 +178,18 @@ pub fn launch(
         }
     }
 
-    // Reap every child; after an interrupt, give them a moment, then kill the rest.
+    let mut deaths = Vec::new();
+    let mut restarts = vec![0u32; team];
     let mut interrupted_at: Option<Instant> = None;
+    let mut hello: Option<Instant> = None;
+    let mut clock_seen = false;
     loop {
         for m in members.iter_mut().filter(|m| m.status.is_none()) {
             if let Ok(Some(status)) = m.child.try_wait() {
                 m.status = Some(status);
+                if let Some(agent) = m.agent {
+                    faults.report(report::GONE, 0, agent);
+                }
             }
         }
         if members.iter().all(|m| m.status.is_some()) {
@@ -165,12 +212,54 @@ pub fn launch(
                 }
             }
         }
-        std::thread::sleep(Duration::from_millis(20));
+        let ports = &faults;
+        if !clock_seen && hello.is_none_or(|t| t.elapsed() > Duration::from_millis(200)) {
+            ports.report(report::HELLO, 0, 0);
+            hello = Some(Instant::now());
+        }
+        let _ = ports.swarm.wait(&ports.listener, Duration::from_millis(20));
+        while let Ok(Some(sample)) = ports.clock.receive() {
+            clock_seen = true;
+            let h = *sample.user_header();
+            if check_clock(&h, sample.payload(), team).is_err() || h.phase != phase::KILL {
+                continue;
+            }
+            let victim = h.subject as usize;
+            if let Some(m) = members
+                .iter_mut()
+                .find(|m| m.agent == Some(victim) && m.status.is_none())
+            {
+                let _ = m.child.kill();
+                m.status = m.child.wait().ok();
+                m.killed = true;
+                deaths.push(Death {
+                    agent: victim,
+                    tick: h.tick,
+                });
+            }
+            // iceoryx2 reclaims the dead process's ports, so a replacement can open them.
+            ports.swarm.node().try_cleanup_dead_nodes();
+            if plan.restart && result.is_ok() {
+                restarts[victim] += 1;
+                let role = format!("agent {victim} (restart {})", restarts[victim]);
+                if let Err(e) = spawn(
+                    &mut members,
+                    role,
+                    Some(victim),
+                    &mut agent_cmd(victim, true),
+                ) {
+                    eprintln!("swarm: {e:#}");
+                }
+            }
+            ports.report(report::KILLED, h.tick, victim);
+        }
     }
+    drop(faults);
     id.remove_leftovers();
     result?;
     let failures = members
         .iter()
+        .filter(|m| !m.killed)
         .filter_map(|m| {
             let s = m.status.expect("reaped");
             (!s.success()).then(|| (m.role.clone(), s.to_string()))
@@ -179,5 +268,40 @@ pub fn launch(
     Ok(Outcome {
         failures,
         interrupted: interrupted.load(Ordering::SeqCst),
+        deaths,
+        restarts,
     })
+}
+
+/// The launcher's ports, when it injects faults: it follows the clock and reports kills.
+struct FaultPorts {
+    clock: protocol::services::ClockSubscriber,
+    listener: protocol::services::IpcListener,
+    reports: protocol::services::ReportPublisher,
+    wake_world: protocol::services::IpcNotifier,
+    swarm: Swarm,
+}
+
+impl FaultPorts {
+    fn open(id: &SwarmId, team: usize, tiles: usize) -> Result<FaultPorts> {
+        let swarm = Swarm::join(id, "launcher", team, tiles)?;
+        Ok(FaultPorts {
+            clock: swarm.clock_subscriber()?,
+            listener: swarm.from_world_listener()?,
+            reports: swarm.report_publisher()?,
+            wake_world: swarm.to_world_notifier()?,
+            swarm,
+        })
+    }
+
+    fn report(&self, kind: u32, tick: u64, agent: usize) {
+        let _ = self.reports.send_copy(Report {
+            tick,
+            robot: LAUNCHER,
+            kind,
+            vx: agent as f64,
+            vy: 0.0,
+        });
+        let _ = self.wake_world.notify();
+    }
 }

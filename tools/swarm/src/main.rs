@@ -50,32 +50,14 @@ enum Command {
         #[arg(long, default_value = "swarm-out/simulate")]
         out: PathBuf,
         #[command(flatten)]
+        faults: FaultArgs,
+        #[command(flatten)]
         record: RecordArgs,
     },
     /// Run the swarm as processes: one world, N agents and a monitor, over iceoryx2; writes
     /// the same summary.json and error.csv as `simulate`. Exit status 0 when coverage
     /// completed.
-    Run {
-        /// Scenario file (TOML); default: the paper's Section IV setup.
-        scenario: Option<PathBuf>,
-        /// Number of agent processes (default: the scenario's team.robots).
-        #[arg(long)]
-        agents: Option<usize>,
-        /// Seed of the random start positions (default: the scenario's team.seed).
-        #[arg(long)]
-        seed: Option<u64>,
-        /// Global-objective strategy (default: the scenario's strategy.kind).
-        #[arg(long, value_enum)]
-        strategy: Option<Strategy>,
-        /// Output directory (created if missing).
-        #[arg(long, default_value = "swarm-out/run")]
-        out: PathBuf,
-        /// Pace simulated time at this many times wall-clock.
-        #[arg(long)]
-        realtime: Option<f64>,
-        #[command(flatten)]
-        record: RecordArgs,
-    },
+    Run(RunArgs),
     /// Attach to a running swarm and aggregate the global coverage error e_Dx live from the
     /// agents' own maps.
     Monitor {
@@ -149,6 +131,82 @@ enum Command {
         /// A scenario file to check.
         file: Option<PathBuf>,
     },
+}
+
+/// The options of `swarm run`.
+#[derive(clap::Args, Clone)]
+struct RunArgs {
+    /// Scenario file (TOML); default: the paper's Section IV setup.
+    scenario: Option<PathBuf>,
+    /// Number of agent processes (default: the scenario's team.robots).
+    #[arg(long)]
+    agents: Option<usize>,
+    /// Seed of the random start positions (default: the scenario's team.seed).
+    #[arg(long)]
+    seed: Option<u64>,
+    /// Global-objective strategy (default: the scenario's strategy.kind).
+    #[arg(long, value_enum)]
+    strategy: Option<Strategy>,
+    /// Output directory (created if missing).
+    #[arg(long, default_value = "swarm-out/run")]
+    out: PathBuf,
+    /// Pace simulated time at this many times wall-clock.
+    #[arg(long)]
+    realtime: Option<f64>,
+    #[command(flatten)]
+    faults: FaultArgs,
+    /// Restart every killed agent at once (a new process takes over the robot and
+    /// recovers its maps from the peers it meets).
+    #[arg(long)]
+    restart: bool,
+    #[command(flatten)]
+    record: RecordArgs,
+}
+
+/// Fault injection: agents killed at given ticks.
+#[derive(clap::Args, Clone)]
+struct FaultArgs {
+    /// Kill agent AGENT at tick TICK (SIGKILL of its process in `swarm run`; repeatable).
+    #[arg(long = "kill", value_name = "AGENT@TICK", value_parser = parse_death)]
+    kills: Vec<simulator::Death>,
+    /// Kill K distinct agents at random ticks in 1..=--kill-before, drawn from the seed.
+    #[arg(long, value_name = "K", default_value_t = 0)]
+    kill_random: usize,
+    /// Latest tick of a random kill.
+    #[arg(long, value_name = "TICK", default_value_t = 2000)]
+    kill_before: u64,
+}
+
+fn parse_death(s: &str) -> std::result::Result<simulator::Death, String> {
+    s.parse()
+}
+
+impl FaultArgs {
+    /// The kills of a run of `team` agents with seed `seed`, in tick order.
+    fn plan(&self, team: usize, seed: u64) -> Result<Vec<simulator::Death>> {
+        let mut kills = self.kills.clone();
+        for k in &kills {
+            if k.agent >= team {
+                bail!(
+                    "--kill {}@{}: the team has agents 0..{}",
+                    k.agent,
+                    k.tick,
+                    team - 1
+                );
+            }
+        }
+        if self.kill_random > 0 {
+            let random = simulator::random_kills(team, self.kill_random, self.kill_before, seed)
+                .map_err(anyhow::Error::msg)?;
+            kills.extend(
+                random
+                    .into_iter()
+                    .filter(|r| !self.kills.iter().any(|k| k.agent == r.agent)),
+            );
+        }
+        kills.sort_by_key(|k| (k.tick, k.agent));
+        Ok(kills)
+    }
 }
 
 /// Recording a trace of a run, for `swarm plot`.
@@ -307,7 +365,8 @@ fn run(cli: Cli) -> Result<()> {
             strategy,
             out,
             record,
-        } => simulate(scenario.as_deref(), seed, strategy, &out, &record),
+            faults,
+        } => simulate(scenario.as_deref(), seed, strategy, &out, &record, &faults),
         Command::Plot {
             input,
             out,
@@ -324,23 +383,7 @@ fn run(cli: Cli) -> Result<()> {
             out,
             jobs,
         } => experiment(scenario.as_deref(), runs, seed, strategy, &out, jobs),
-        Command::Run {
-            scenario,
-            agents,
-            seed,
-            strategy,
-            out,
-            realtime,
-            record,
-        } => run_swarm(
-            scenario.as_deref(),
-            agents,
-            seed,
-            strategy,
-            &out,
-            realtime,
-            &record,
-        ),
+        Command::Run(args) => run_swarm(&args),
         Command::Monitor {
             scenario,
             swarm,
@@ -419,6 +462,7 @@ fn simulate(
     strategy: Option<Strategy>,
     out: &Path,
     record: &RecordArgs,
+    faults: &FaultArgs,
 ) -> Result<()> {
     let mut scenario = load_scenario(path)?;
     if let Some(s) = strategy {
@@ -426,8 +470,11 @@ fn simulate(
     }
     let seed = seed.unwrap_or(scenario.team.seed);
     let options = record.options()?;
+    let kills = faults.plan(scenario.team.robots, seed)?;
     create_out(out)?;
-    let mut sim = Simulation::new(&scenario, seed)?.report_error_every_tick();
+    let mut sim = Simulation::new(&scenario, seed)?
+        .report_error_every_tick()
+        .with_kills(&kills)?;
     if let Some(options) = options {
         sim = sim.record(options);
     }
@@ -485,15 +532,27 @@ fn simulate(
     Ok(())
 }
 
-fn run_swarm(
-    path: Option<&Path>,
-    agents: Option<usize>,
-    seed: Option<u64>,
-    strategy: Option<Strategy>,
-    out: &Path,
-    realtime: Option<f64>,
-    record: &RecordArgs,
-) -> Result<()> {
+fn run_swarm(args: &RunArgs) -> Result<()> {
+    let RunArgs {
+        scenario: path,
+        agents,
+        seed,
+        strategy,
+        out,
+        realtime,
+        faults,
+        restart,
+        record,
+    } = args;
+    let (path, agents, seed, strategy, out, realtime, restart) = (
+        path.as_deref(),
+        *agents,
+        *seed,
+        *strategy,
+        out.as_path(),
+        *realtime,
+        *restart,
+    );
     record.options()?;
     let mut scenario = load_scenario(path)?;
     if let Some(s) = strategy {
@@ -520,11 +579,19 @@ fn run_swarm(
     scenario
         .start_positions(seed)
         .map_err(|e| anyhow::anyhow!("{e}"))?;
+    let kills = faults.plan(scenario.team.robots, seed)?;
     create_out(out)?;
     let _ = std::fs::remove_file(out.join("summary.json"));
     let id = protocol::SwarmId::fresh();
     let started = Instant::now();
-    let outcome = launch::launch(&scenario, &id, seed, realtime, out, &record.monitor_args())?;
+    let plan = launch::Plan {
+        seed,
+        realtime,
+        monitor_args: record.monitor_args(),
+        kills,
+        restart,
+    };
+    let outcome = launch::launch(&scenario, &id, out, &plan)?;
     let wall = started.elapsed().as_secs_f64();
     for (role, status) in &outcome.failures {
         eprintln!("swarm: {role} ended with {status}");
@@ -534,7 +601,17 @@ fn run_swarm(
         bail!("the swarm ended without a summary (see the messages above)");
     }
     let text = std::fs::read_to_string(&summary)?;
-    let value: serde_json::Value = serde_json::from_str(&text)?;
+    let mut value: serde_json::Value = serde_json::from_str(&text)?;
+    // Restarts are the launcher's doing: the monitor cannot know them.
+    if outcome.restarts.iter().any(|r| *r > 0) {
+        for (i, r) in outcome.restarts.iter().enumerate() {
+            value["agents"][i]["restarts"] = (*r).into();
+        }
+        simulator::write_json(&summary, &value)?;
+    }
+    for d in &outcome.deaths {
+        eprintln!("swarm: killed agent {} at tick {}", d.agent, d.tick);
+    }
     let completed = value["completed"].as_bool().unwrap_or(false);
     say!(
         "{} agent processes, {}: {} at t = {}, total path {:.1}, {wall:.2} s (swarm {})",
@@ -586,7 +663,14 @@ fn bench_run(path: Option<&Path>, agents: &[usize], ticks: u64, json: Option<&Pa
         create_out(&dir)?;
         let id = protocol::SwarmId::fresh();
         let started = Instant::now();
-        let outcome = launch::launch(&scenario, &id, scenario.team.seed, None, &dir, &[])?;
+        let plan = launch::Plan {
+            seed: scenario.team.seed,
+            realtime: None,
+            monitor_args: Vec::new(),
+            kills: Vec::new(),
+            restart: false,
+        };
+        let outcome = launch::launch(&scenario, &id, &dir, &plan)?;
         let wall = started.elapsed().as_secs_f64();
         let summary: serde_json::Value = serde_json::from_str(
             &std::fs::read_to_string(dir.join("summary.json"))

@@ -15,7 +15,7 @@ use protocol::messages::{MONITOR, check_clock, check_state};
 use protocol::{Report, StateHeader, Swarm, SwarmId, phase, report};
 use scenario::Scenario;
 use simulator::trace::RobotRecord;
-use simulator::{ERROR_LEVELS, RecordOptions, Recorder, RunSummary, Trace};
+use simulator::{AgentStats, Death, ERROR_LEVELS, RecordOptions, Recorder, RunSummary, Trace};
 
 /// A robot's record of the previous tick from the state it published at this one.
 fn robot_record_from(h: Option<&StateHeader>, position: [f64; 2]) -> RobotRecord {
@@ -151,7 +151,8 @@ pub fn monitor(
                         .iter()
                         .map(|p| Vector2::new(p.x, p.y))
                         .collect();
-                    agg.alive = sample.payload().iter().map(|p| p.alive != 0).collect();
+                    let alive: Vec<bool> = sample.payload().iter().map(|p| p.alive != 0).collect();
+                    agg.observe_alive(h.tick, alive);
                     let wants_maps = recorder.as_ref().is_some_and(|r| r.wants_maps(h.tick));
                     let mut headers: Vec<Option<StateHeader>> = vec![None; team];
                     let mut merged: Vec<Vec<f32>> = vec![Vec::new(); team];
@@ -222,7 +223,7 @@ pub fn monitor(
         }
         if any {
             heard = Instant::now();
-        } else if heard.elapsed() > Duration::from_secs(2) {
+        } else if heard.elapsed() > Duration::from_secs(1) {
             if !swarm.node_alive("world") {
                 bar.finish_and_clear();
                 bail!("the world process is gone before the end of the run");
@@ -250,6 +251,8 @@ struct Aggregate {
     alive: Vec<bool>,
     dropped: u64,
     first_tick: Option<(u64, Instant)>,
+    ticks_alive: Vec<u64>,
+    deaths: Vec<Death>,
 }
 
 impl Aggregate {
@@ -268,7 +271,22 @@ impl Aggregate {
             alive: vec![true; team],
             dropped: 0,
             first_tick: None,
+            ticks_alive: vec![0; team],
+            deaths: Vec::new(),
         }
+    }
+
+    /// The world's alive flags at `tick`: deaths, and ticks each agent was alive.
+    fn observe_alive(&mut self, tick: u64, alive: Vec<bool>) {
+        for (i, (now, before)) in alive.iter().zip(&self.alive).enumerate() {
+            if *before && !now {
+                self.deaths.push(Death { agent: i, tick });
+            }
+        }
+        for (n, a) in self.ticks_alive.iter_mut().zip(&alive) {
+            *n += u64::from(*a);
+        }
+        self.alive = alive;
     }
 
     fn take_state(
@@ -352,6 +370,16 @@ impl Aggregate {
             robots: self.path.len(),
             selections: self.selections.iter().sum(),
             conflicts: self.yields.iter().sum(),
+            // Agents act at every tick but the last, where the run ends.
+            agents: (0..self.path.len())
+                .map(|i| AgentStats {
+                    alive: self.alive[i],
+                    ticks_alive: self.ticks_alive[i] - u64::from(self.alive[i]),
+                    path: self.path[i],
+                    restarts: 0,
+                })
+                .collect(),
+            deaths: self.deaths.clone(),
         };
         let ticks_per_second = match self.first_tick {
             Some((first, at)) if self.ticks > first => {

@@ -10,7 +10,7 @@ use std::time::{Duration, Instant};
 
 use clap::Parser;
 use nalgebra::Vector2;
-use protocol::messages::{MONITOR, check_report};
+use protocol::messages::{LAUNCHER, MONITOR, check_report};
 use protocol::services::{ClockPublisher, IpcListener, IpcNotifier, ReportSubscriber};
 use protocol::{IpcError, Report, RobotPose, Swarm, SwarmId, phase, report};
 use scenario::Scenario;
@@ -43,6 +43,14 @@ struct Args {
     /// Seconds to wait for every process to connect before tick 0.
     #[arg(long, default_value_t = 30)]
     startup_s: u64,
+    /// A launcher (`swarm run`) takes part: wait for it at start-up, and believe it when it
+    /// reports an agent's process gone.
+    #[arg(long)]
+    launcher: bool,
+    /// Fault injection (used by `swarm run --kill`): before the poses of TICK, pause
+    /// until the launcher has killed agent AGENT. Repeatable.
+    #[arg(long = "kill", value_name = "AGENT@TICK")]
+    kills: Vec<scenario::Death>,
 }
 
 fn main() -> ExitCode {
@@ -67,6 +75,14 @@ struct Agents {
     command: Vec<Option<(u64, Vector2<f64>)>>,
     monitor_hello: bool,
     verdict: Option<(u64, bool)>,
+    launcher_hello: bool,
+    /// The launcher killed these agents at these ticks.
+    killed: Vec<(u64, usize)>,
+    /// Started (again) after the start of the run: alive from the next tick.
+    rejoining: Vec<bool>,
+    /// The launcher saw these agents' processes end.
+    gone: Vec<bool>,
+    started: bool,
     dropped: u64,
 }
 
@@ -113,15 +129,37 @@ fn run(args: &Args) -> Result<(), String> {
         command: vec![None; team],
         monitor_hello: false,
         verdict: None,
+        launcher_hello: false,
+        killed: Vec::new(),
+        rejoining: vec![false; team],
+        gone: vec![false; team],
+        started: false,
         dropped: 0,
     };
+    for k in &args.kills {
+        if k.agent >= team {
+            return Err(format!(
+                "--kill {}@{}: no agent {} in a team of {team}",
+                k.agent, k.tick, k.agent
+            ));
+        }
+    }
 
     // Start-up: every agent (and the referee) says hello; those that do not are dead.
     let startup = Instant::now() + Duration::from_secs(args.startup_s);
+    let launcher = args.launcher || !args.kills.is_empty();
     wait_until(&ports, &mut agents, team, startup, |a| {
-        a.hello.iter().all(|h| *h) && (!args.referee || a.monitor_hello)
+        a.hello.iter().all(|h| *h)
+            && (!args.referee || a.monitor_hello)
+            && (!launcher || a.launcher_hello)
     })?;
-    agents.alive = agents.hello.clone();
+    agents.alive = (0..team)
+        .map(|i| agents.hello[i] && !agents.gone[i])
+        .collect();
+    agents.started = true;
+    if launcher && !agents.launcher_hello {
+        return Err("--kill needs the launcher (swarm run), which did not connect".into());
+    }
     if args.referee && !agents.monitor_hello {
         return Err("the referee monitor did not connect".into());
     }
@@ -135,6 +173,44 @@ fn run(args: &Args) -> Result<(), String> {
     let started = Instant::now();
     let mut tick = 0u64;
     let outcome = loop {
+        // Agents started again since the last tick take part from this one.
+        for i in 0..team {
+            if std::mem::take(&mut agents.rejoining[i]) && !agents.alive[i] {
+                agents.alive[i] = true;
+                eprintln!("world: agent {i} rejoined at tick {tick}");
+            }
+        }
+        // Fault injection: the launcher kills, the world waits, then goes on without.
+        for k in args.kills.iter().filter(|k| k.tick == tick) {
+            if !agents.alive[k.agent] {
+                continue;
+            }
+            publish_subject(
+                &ports,
+                &world,
+                &agents.alive,
+                tick,
+                phase::KILL,
+                k.agent as u32,
+            )?;
+            let until = Instant::now() + Duration::from_secs(10);
+            let victim = k.agent;
+            wait_until(&ports, &mut agents, team, until, |a| {
+                a.killed.contains(&(tick, victim))
+            })?;
+            if agents.killed.contains(&(tick, victim)) {
+                agents.alive[victim] = false;
+                agents.rejoining[victim] = false;
+                eprintln!("world: agent {victim} killed at tick {tick} (fault injection)");
+            }
+        }
+        if args.kills.iter().any(|k| {
+            k.tick == tick && !agents.killed.contains(&(tick, k.agent)) && agents.alive[k.agent]
+        }) {
+            break Err(format!(
+                "the launcher did not carry out the kills of tick {tick}"
+            ));
+        }
         publish(&ports, &world, &agents.alive, tick, phase::POSES)?;
         let t = Instant::now() + deadline;
         wait_until(&ports, &mut agents, team, t, |a| {
@@ -225,6 +301,17 @@ fn publish(
     tick: u64,
     phase: u32,
 ) -> Result<(), String> {
+    publish_subject(ports, world, alive, tick, phase, 0)
+}
+
+fn publish_subject(
+    ports: &Ports,
+    world: &World,
+    alive: &[bool],
+    tick: u64,
+    phase: u32,
+    subject: u32,
+) -> Result<(), String> {
     let mut sample = ports
         .clock
         .loan_slice_uninit(world.len())
@@ -233,6 +320,7 @@ fn publish(
     h.tick = tick;
     h.phase = phase;
     h.robots = world.len() as u32;
+    h.subject = subject;
     let sample = sample.write_from_fn(|i| {
         let p = world.robot(i).position;
         RobotPose {
@@ -303,7 +391,29 @@ fn drain(reports: &ReportSubscriber, agents: &mut Agents, team: usize) {
             (MONITOR, report::HELLO) => agents.monitor_hello = true,
             (MONITOR, report::COMMAND) => agents.verdict = Some((r.tick, r.vy != 0.0)),
             (MONITOR, _) => agents.dropped += 1,
-            (i, report::HELLO) => agents.hello[i as usize] = true,
+            (LAUNCHER, report::HELLO) => agents.launcher_hello = true,
+            (LAUNCHER, report::KILLED) if r.vx >= 0.0 && (r.vx as usize) < team => {
+                agents.killed.push((r.tick, r.vx as usize))
+            }
+            (LAUNCHER, report::GONE) if r.vx >= 0.0 && (r.vx as usize) < team => {
+                let i = r.vx as usize;
+                // A process that ended before connecting: nobody waits for it.
+                agents.hello[i] = true;
+                agents.gone[i] = true;
+                if agents.alive[i] {
+                    agents.alive[i] = false;
+                    eprintln!("world: agent {i}'s process ended: its robot stops");
+                }
+                agents.rejoining[i] = false;
+            }
+            (LAUNCHER, _) => agents.dropped += 1,
+            (i, report::HELLO) => {
+                let i = i as usize;
+                agents.hello[i] = true;
+                if agents.started && !agents.alive[i] {
+                    agents.rejoining[i] = true;
+                }
+            }
             (i, report::STATE) => agents.state_tick[i as usize] = Some(r.tick),
             (i, _) => agents.command[i as usize] = Some((r.tick, Vector2::new(r.vx, r.vy))),
         }

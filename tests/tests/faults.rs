@@ -1,0 +1,283 @@
+//! Fault injection with real processes and real SIGKILL: agents killed at given ticks, at
+//! random ticks, at random moments and while starting; the world and the launcher killed;
+//! restarts. Every run must leave nothing of its swarm behind.
+
+use std::path::Path;
+use std::process::{Child, Command, Stdio};
+use std::time::{Duration, Instant};
+
+use integration_tests::{TempDir, binary, read_json, swarm};
+use serde_json::Value;
+
+fn leftovers(id: &str) -> usize {
+    let prefix = format!("sw{id}_");
+    let shm = std::fs::read_dir("/dev/shm")
+        .unwrap()
+        .flatten()
+        .filter(|e| e.file_name().to_string_lossy().starts_with(&prefix))
+        .count();
+    shm + usize::from(Path::new(&format!("/tmp/swarm/{id}")).exists())
+}
+
+fn run(dir: &TempDir, args: &[&str]) -> (std::process::Output, Value) {
+    let mut all = vec!["run", "--out", dir.path().to_str().unwrap()];
+    all.extend_from_slice(args);
+    let out = swarm(&all);
+    let summary = if dir.join("summary.json").exists() {
+        read_json(&dir.join("summary.json"))
+    } else {
+        Value::Null
+    };
+    (out, summary)
+}
+
+fn stderr(out: &std::process::Output) -> String {
+    String::from_utf8_lossy(&out.stderr).to_string()
+}
+
+#[test]
+fn kills_at_given_ticks_give_exactly_the_in_process_result() {
+    let dir = TempDir::new("kill-at");
+    let kills = ["--kill", "2@500", "--kill", "0@1200", "--seed", "4"];
+    let (out, run) = run(&dir, &kills);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let sim_dir = TempDir::new("kill-at-sim");
+    let mut args = vec!["simulate", "--out", sim_dir.path().to_str().unwrap()];
+    args.extend_from_slice(&kills);
+    assert!(swarm(&args).status.success());
+    let sim = read_json(&sim_dir.join("summary.json"));
+    for key in [
+        "completed",
+        "t_complete",
+        "path_total",
+        "ticks",
+        "agents",
+        "deaths",
+        "conflicts",
+    ] {
+        assert_eq!(run[key], sim[key], "{key}");
+    }
+    assert_eq!(run["deaths"][0]["agent"], 2);
+    assert_eq!(run["deaths"][1]["tick"], 1200);
+    assert_eq!(run["agents"][2]["alive"], false);
+    assert_eq!(run["agents"][2]["ticks_alive"], 500);
+    assert_eq!(leftovers(run["swarm"].as_str().unwrap()), 0);
+}
+
+#[test]
+fn one_two_or_three_of_six_agents_killed_at_random_ticks_twenty_trials() {
+    let mut completed = 0;
+    for trial in 0..20u64 {
+        let k = (1 + trial % 3).to_string();
+        let seed = (100 + trial).to_string();
+        let dir = TempDir::new("random-kills");
+        let (out, summary) = run(
+            &dir,
+            &[
+                "--agents",
+                "6",
+                "--seed",
+                &seed,
+                "--kill-random",
+                &k,
+                "--kill-before",
+                "1500",
+            ],
+        );
+        assert!(out.status.success(), "trial {trial}: {}", stderr(&out));
+        assert_eq!(summary["completed"], true, "trial {trial}");
+        assert_eq!(
+            summary["deaths"].as_array().unwrap().len().to_string(),
+            k,
+            "trial {trial}"
+        );
+        assert_eq!(
+            leftovers(summary["swarm"].as_str().unwrap()),
+            0,
+            "trial {trial}: files left"
+        );
+        completed += 1;
+    }
+    assert_eq!(completed, 20);
+}
+
+/// The pids of the agent processes of the `swarm run` started in `out_dir`.
+fn agent_pids(out_dir: &Path) -> Vec<(usize, u32)> {
+    let scenario = out_dir.join("scenario.toml");
+    let mut pids = Vec::new();
+    for entry in std::fs::read_dir("/proc").unwrap().flatten() {
+        let Ok(pid) = entry.file_name().to_string_lossy().parse::<u32>() else {
+            continue;
+        };
+        let Ok(cmdline) = std::fs::read(entry.path().join("cmdline")) else {
+            continue;
+        };
+        let args: Vec<String> = cmdline
+            .split(|b| *b == 0)
+            .map(|a| String::from_utf8_lossy(a).to_string())
+            .collect();
+        let is_agent = args.first().is_some_and(|a| a.ends_with("/agent"));
+        if is_agent
+            && args.iter().any(|a| Path::new(a) == scenario)
+            && let Some(i) = args.iter().position(|a| a == "--id")
+        {
+            pids.push((args[i + 1].parse().unwrap(), pid));
+        }
+    }
+    pids
+}
+
+fn start_run(dir: &TempDir, args: &[&str]) -> Child {
+    Command::new(binary("swarm"))
+        .args(["run", "--out", dir.path().to_str().unwrap()])
+        .args(args)
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap()
+}
+
+fn sigkill(pid: u32) {
+    let _ = Command::new("kill")
+        .args(["-KILL", &pid.to_string()])
+        .status();
+}
+
+#[test]
+fn agents_killed_at_arbitrary_moments_and_while_starting() {
+    // At random moments of the run (mid-exchange, holding samples, ...).
+    for (trial, delay_ms) in [150u64, 420, 700, 930, 1200].into_iter().enumerate() {
+        let dir = TempDir::new("raw-kill");
+        let child = start_run(
+            &dir,
+            &[
+                "--agents",
+                "6",
+                "--seed",
+                &trial.to_string(),
+                "--realtime",
+                "1500",
+            ],
+        );
+        std::thread::sleep(Duration::from_millis(delay_ms));
+        let pids = agent_pids(dir.path());
+        if let Some((_, pid)) = pids.get(trial % pids.len().max(1)) {
+            sigkill(*pid);
+        }
+        let out = child.wait_with_output().unwrap();
+        let summary = read_json(&dir.join("summary.json"));
+        assert_eq!(
+            summary["completed"],
+            true,
+            "trial {trial}: {}",
+            stderr(&out)
+        );
+        assert_eq!(
+            leftovers(summary["swarm"].as_str().unwrap()),
+            0,
+            "trial {trial}"
+        );
+    }
+    // Within the first milliseconds of an agent's life.
+    let dir = TempDir::new("startup-kill");
+    let child = start_run(&dir, &["--agents", "4", "--seed", "9"]);
+    let started = Instant::now();
+    let victim = loop {
+        if let Some(p) = agent_pids(dir.path()).into_iter().find(|(i, _)| *i == 1) {
+            break p.1;
+        }
+        assert!(
+            started.elapsed() < Duration::from_secs(10),
+            "agent 1 never started"
+        );
+    };
+    sigkill(victim);
+    let out = child.wait_with_output().unwrap();
+    let summary = read_json(&dir.join("summary.json"));
+    assert_eq!(summary["completed"], true, "{}", stderr(&out));
+    assert_eq!(summary["agents"][1]["alive"], false);
+    assert!(
+        started.elapsed() < Duration::from_secs(20),
+        "no start-up timeout was waited out"
+    );
+    assert_eq!(leftovers(summary["swarm"].as_str().unwrap()), 0);
+}
+
+#[test]
+fn a_killed_world_stops_every_agent_and_the_run_reports_it() {
+    let dir = TempDir::new("kill-world");
+    let child = start_run(&dir, &["--agents", "4", "--realtime", "300"]);
+    std::thread::sleep(Duration::from_millis(1200));
+    let world = std::fs::read_dir("/proc")
+        .unwrap()
+        .flatten()
+        .find_map(|e| {
+            let cmd = std::fs::read(e.path().join("cmdline")).ok()?;
+            let text = String::from_utf8_lossy(&cmd).to_string();
+            (text.starts_with(binary("world").to_str().unwrap())
+                && text.contains(dir.path().to_str().unwrap()))
+            .then(|| e.file_name().to_string_lossy().parse::<u32>().ok())
+            .flatten()
+        })
+        .expect("the world process");
+    let killed_at = Instant::now();
+    sigkill(world);
+    let out = child.wait_with_output().unwrap();
+    assert!(
+        killed_at.elapsed() < Duration::from_secs(5),
+        "agents noticed within seconds"
+    );
+    assert_ne!(out.status.code(), Some(0));
+    let err = stderr(&out);
+    assert!(err.contains("world ended with signal: 9"), "{err}");
+    assert!(
+        err.contains("world process is gone"),
+        "agents say why they stop: {err}"
+    );
+    let scenario = dir.join("scenario.toml");
+    assert!(
+        agent_pids(dir.path()).is_empty(),
+        "no agent of {} left",
+        scenario.display()
+    );
+}
+
+#[test]
+fn a_killed_launcher_leaves_no_process_running_forever() {
+    let dir = TempDir::new("kill-launcher");
+    let child = start_run(&dir, &["--agents", "4", "--realtime", "1000"]);
+    std::thread::sleep(Duration::from_millis(800));
+    sigkill(child.id());
+    let _ = child.wait_with_output();
+    // The swarm finishes its run on its own (about 1 s more) and every process exits.
+    let started = Instant::now();
+    while !agent_pids(dir.path()).is_empty() {
+        assert!(
+            started.elapsed() < Duration::from_secs(15),
+            "agents still running"
+        );
+        std::thread::sleep(Duration::from_millis(100));
+    }
+    let summary = read_json(&dir.join("summary.json"));
+    assert_eq!(summary["completed"], true);
+    std::thread::sleep(Duration::from_millis(300));
+    assert_eq!(
+        leftovers(summary["swarm"].as_str().unwrap()),
+        0,
+        "the last process out cleaned up"
+    );
+}
+
+#[test]
+fn a_restarted_agent_rejoins_and_the_run_completes() {
+    let dir = TempDir::new("restart");
+    let (out, summary) = run(&dir, &["--kill", "1@400", "--restart", "--seed", "2"]);
+    let err = stderr(&out);
+    assert!(out.status.success(), "{err}");
+    assert_eq!(summary["completed"], true);
+    assert_eq!(summary["agents"][1]["restarts"], 1);
+    assert_eq!(summary["agents"][1]["alive"], true, "it is back");
+    assert!(err.contains("agent 1 rejoined"), "{err}");
+    assert!(err.contains("agent 1: recovered its map"), "{err}");
+    assert_eq!(leftovers(summary["swarm"].as_str().unwrap()), 0);
+}
