@@ -281,3 +281,164 @@ fn a_restarted_agent_rejoins_and_the_run_completes() {
     assert!(err.contains("agent 1: recovered its map"), "{err}");
     assert_eq!(leftovers(summary["swarm"].as_str().unwrap()), 0);
 }
+
+/// A rogue process floods a running swarm with malformed messages on every service: NaN
+/// poses and positions, unknown robot ids and kinds, wrong payload lengths, map labels
+/// from the future. The swarm drops and counts them, and its result does not change.
+#[test]
+fn hostile_messages_are_dropped_and_counted_and_change_nothing() {
+    use protocol::{ClockHeader, Report, RobotPose, StateHeader, Swarm, SwarmId};
+    let dir = TempDir::new("hostile");
+    let default = String::from_utf8(swarm(&["scenario"]).stdout).unwrap();
+    let file = dir.join("short.toml");
+    std::fs::write(
+        &file,
+        default.replace("max_time = 5000.0", "max_time = 60.0"),
+    )
+    .unwrap();
+    let file = file.to_str().unwrap().to_string();
+    let id = format!("rogue{}", std::process::id());
+    let out = dir.join("out");
+    let spawn = |program: &str, args: &[&str]| {
+        Command::new(binary(program))
+            .args(args)
+            .stdout(Stdio::null())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap()
+    };
+    let world = spawn(
+        "world",
+        &[
+            &file,
+            "--swarm",
+            &id,
+            "--seed",
+            "3",
+            "--referee",
+            "--realtime",
+            "150",
+        ],
+    );
+    let agents: Vec<Child> = (0..4)
+        .map(|i| spawn("agent", &[&file, "--swarm", &id, "--id", &i.to_string()]))
+        .collect();
+    let monitor = spawn(
+        "swarm",
+        &[
+            "monitor",
+            &file,
+            "--swarm",
+            &id,
+            "--referee",
+            "--seed",
+            "3",
+            "--out",
+            out.to_str().unwrap(),
+        ],
+    );
+
+    let scenario = scenario::Scenario::from_toml(&std::fs::read_to_string(&file).unwrap()).unwrap();
+    let tiles = scenario.build_domain().grid().tile_count();
+    // Like every process of a swarm, the rogue cleans up if it is the last one out.
+    let last_one_out = protocol::LastOneOut(SwarmId::new(&id).unwrap());
+    let rogue = Swarm::join(&SwarmId::new(&id).unwrap(), "rogue", 4, tiles).unwrap();
+    let reports = rogue.report_publisher().unwrap();
+    let states = rogue.state_publisher().unwrap();
+    let clock = rogue.clock_publisher().unwrap();
+    let words = rogue.state_words();
+    let started = Instant::now();
+    let mut sent = 0;
+    while started.elapsed() < Duration::from_millis(1500) {
+        let _ = reports.send_copy(Report {
+            tick: 3,
+            robot: 999,
+            kind: 2,
+            vx: 0.0,
+            vy: 0.0,
+        });
+        let _ = reports.send_copy(Report {
+            tick: 3,
+            robot: 1,
+            kind: 77,
+            vx: 0.0,
+            vy: 0.0,
+        });
+        let _ = reports.send_copy(Report {
+            tick: 3,
+            robot: 1,
+            kind: 2,
+            vx: f64::NAN,
+            vy: 0.0,
+        });
+        for (len, x, team) in [(words, f64::NAN, 4), (10, 1.0, 4), (words, 1.0, 9)] {
+            if let Ok(mut s) = states.loan_slice_uninit(len) {
+                *s.user_header_mut() = StateHeader {
+                    tick: 1,
+                    robot: 1,
+                    team,
+                    x,
+                    y: 1.0,
+                    tiles_per_map: tiles as u32,
+                    ..StateHeader::default()
+                };
+                let _ = s.write_from_fn(|_| u32::MAX).send();
+            }
+        }
+        if let Ok(mut c) = clock.loan_slice_uninit(4) {
+            *c.user_header_mut() = ClockHeader {
+                tick: 5,
+                phase: 2,
+                robots: 4,
+                subject: 0,
+                _reserved: 0,
+            };
+            let _ = c
+                .write_from_fn(|_| RobotPose {
+                    x: f64::NAN,
+                    y: 0.0,
+                    alive: 1,
+                    _reserved: 0,
+                })
+                .send();
+        }
+        sent += 1;
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    drop((reports, states, clock, rogue));
+    let mut stderr_all = String::new();
+    for (role, child) in std::iter::once(("world", world))
+        .chain(agents.into_iter().map(|c| ("agent", c)))
+        .chain(std::iter::once(("monitor", monitor)))
+    {
+        let o = child.wait_with_output().unwrap();
+        let err = String::from_utf8_lossy(&o.stderr).to_string();
+        assert!(o.status.success(), "{role}: {err}");
+        stderr_all.push_str(&err);
+    }
+    drop(last_one_out);
+    assert!(sent > 10);
+    assert!(stderr_all.contains("world: dropped"), "{stderr_all}");
+    assert!(stderr_all.contains("invalid messages"), "{stderr_all}");
+    let observed = read_json(&out.join("summary.json"));
+    assert!(observed["invalid_messages_dropped"].as_u64().unwrap() > 0);
+    let sim_dir = TempDir::new("hostile-sim");
+    assert!(
+        swarm(&[
+            "simulate",
+            &file,
+            "--seed",
+            "3",
+            "--out",
+            sim_dir.path().to_str().unwrap()
+        ])
+        .status
+        .success()
+    );
+    let sim = read_json(&sim_dir.join("summary.json"));
+    for key in ["ticks", "path_total", "final_error", "conflicts", "agents"] {
+        assert_eq!(observed[key], sim[key], "{key} changed under attack");
+    }
+    std::thread::sleep(Duration::from_millis(200));
+    assert_eq!(leftovers(&id), 0);
+}

@@ -156,7 +156,15 @@ fn run(args: &Args) -> Result<(), String> {
                 continue;
             }
             match header.phase {
-                phase::OVER => return Ok(()),
+                phase::OVER => {
+                    if robot.dropped > 0 {
+                        eprintln!(
+                            "agent {}: dropped {} invalid messages",
+                            robot.me, robot.dropped
+                        );
+                    }
+                    return Ok(());
+                }
                 phase::POSES => robot.on_poses(&ports, header.tick, sample.payload())?,
                 phase::STATES => robot.on_states(&ports, header.tick, sample.payload())?,
                 _ => {} // a fault being injected elsewhere
@@ -327,10 +335,11 @@ impl Robot {
             if h.tick != tick || j == self.me || !wanted[j] {
                 continue;
             }
+            if merge_collection(agent.memory_mut(), &self.domain, sample.payload(), tick).is_err() {
+                self.dropped += 1; // corrupt or hostile: nothing of it is taken
+                continue;
+            }
             wanted[j] = false;
-            let (_, refused) =
-                merge_collection(agent.memory_mut(), &self.domain, sample.payload(), tick);
-            self.dropped += refused as u64;
             if h.cell_level > 0 && h.cell_level <= u32::from(self.domain.hierarchy().levels()) {
                 cells[j] = Some(CellId {
                     level: h.cell_level as u8,

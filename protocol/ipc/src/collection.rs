@@ -61,65 +61,64 @@ fn map_view(words: &[u32], m: usize, tiles: usize, tick: u64) -> Result<MapView<
     })
 }
 
+/// The tiles of `view` that changed after label `mine`, decoded and checked (finite,
+/// non-negative): `(tile, version, values)`.
+fn newer_tiles(
+    view: &MapView<'_>,
+    mine: u64,
+) -> Result<Vec<(usize, u64, [f32; TILE_CELLS])>, Invalid> {
+    let mut out = Vec::new();
+    for (t, version) in view.versions.iter().enumerate() {
+        if u64::from(*version) <= mine {
+            continue;
+        }
+        let mut tile = [0f32; TILE_CELLS];
+        for (dst, src) in tile
+            .iter_mut()
+            .zip(&view.values[t * TILE_CELLS..(t + 1) * TILE_CELLS])
+        {
+            *dst = f32::from_bits(*src);
+        }
+        if tile.iter().any(|v| !(v.is_finite() && *v >= 0.0)) {
+            return Err(Invalid::NonFinite("coverage value"));
+        }
+        out.push((t, u64::from(*version), tile));
+    }
+    Ok(out)
+}
+
 /// The sharing rule (Section II) against a peer's collection in shared memory: for every
 /// map whose copy in `words` is newer than the one in `memory`, the tiles that changed
 /// after the reader's label are read and written in. `tick` is the tick of the sample: a
-/// label beyond it is a corrupt or hostile sample. Returns the maps taken and the maps
-/// refused as invalid.
+/// label beyond it is a corrupt or hostile sample. The whole collection is checked before
+/// anything is taken: an invalid one changes nothing. Returns the maps taken.
 pub fn merge_collection(
     memory: &mut MapMemory,
     domain: &Domain,
     words: &[u32],
     tick: u64,
-) -> (usize, usize) {
+) -> Result<usize, Invalid> {
     let tiles = domain.grid().tile_count();
     let team = memory.maps().len();
-    let (mut taken, mut refused) = (0, 0);
+    let mut updates = Vec::new();
     for m in 0..team {
-        let view = match map_view(words, m, tiles, tick) {
-            Ok(v) => v,
-            Err(_) => {
-                refused += 1;
-                continue;
-            }
-        };
+        let view = map_view(words, m, tiles, tick)?;
         let mine = memory.maps()[m].label();
-        if view.label <= mine {
-            continue;
+        if view.label > mine {
+            updates.push((m, view.label, newer_tiles(&view, mine)?));
         }
-        let newer: Vec<usize> = (0..tiles)
-            .filter(|&t| u64::from(view.versions[t]) > mine)
-            .collect();
-        let mut values = Vec::with_capacity(newer.len());
-        let mut ok = true;
-        for &t in &newer {
-            let mut tile = [0f32; TILE_CELLS];
-            for (dst, src) in tile
-                .iter_mut()
-                .zip(&view.values[t * TILE_CELLS..(t + 1) * TILE_CELLS])
-            {
-                *dst = f32::from_bits(*src);
-            }
-            if tile.iter().any(|v| !(v.is_finite() && *v >= 0.0)) {
-                ok = false;
-                break;
-            }
-            values.push(tile);
-        }
-        if !ok {
-            refused += 1;
-            continue;
-        }
-        for (t, tile) in newer.iter().zip(&values) {
-            memory.write_tile(domain, m, *t, u64::from(view.versions[*t]), tile);
-        }
-        memory.finish_map(m, view.label);
-        taken += 1;
     }
-    (taken, refused)
+    for (m, label, newer) in &updates {
+        for (t, version, tile) in newer {
+            memory.write_tile(domain, *m, *t, *version, tile);
+        }
+        memory.finish_map(*m, *label);
+    }
+    Ok(updates.len())
 }
 
-/// The own map (`robot`'s) of a state payload: label, versions and values, for the monitor.
+/// The own map (`robot`'s) of a state payload into `map`, for the monitor: checked whole,
+/// then the tiles newer than `map`'s label are taken. Returns the tiles taken.
 pub fn own_map_into(
     map: &mut CoverageMap,
     words: &[u32],
@@ -131,26 +130,12 @@ pub fn own_map_into(
     if view.label <= map.label() {
         return Ok(Vec::new());
     }
-    let mine = map.label();
-    let mut changed = Vec::new();
-    for t in 0..tiles {
-        if u64::from(view.versions[t]) > mine {
-            let mut tile = [0f32; TILE_CELLS];
-            for (dst, src) in tile
-                .iter_mut()
-                .zip(&view.values[t * TILE_CELLS..(t + 1) * TILE_CELLS])
-            {
-                *dst = f32::from_bits(*src);
-            }
-            if tile.iter().any(|v| !(v.is_finite() && *v >= 0.0)) {
-                return Err(Invalid::NonFinite("coverage value"));
-            }
-            map.write_tile(t, u64::from(view.versions[t]), &tile);
-            changed.push(t);
-        }
+    let newer = newer_tiles(&view, map.label())?;
+    for (t, version, tile) in &newer {
+        map.write_tile(*t, *version, tile);
     }
     map.set_label(view.label);
-    Ok(changed)
+    Ok(newer.iter().map(|(t, _, _)| *t).collect())
 }
 
 /// The merged coverage a robot acts on, from its collection in a state payload, row-major

@@ -20,3 +20,6 @@ pub mod services;
 pub use messages::{ClockHeader, Invalid, Report, RobotPose, StateHeader, phase, report};
 pub use namespace::{LastOneOut, SwarmId};
 pub use services::{IpcError, Swarm};
+
+#[cfg(test)]
+mod tests;

@@ -85,7 +85,13 @@ impl Swarm {
 
     /// Whether SIGINT or SIGTERM was received (at any time so far).
     pub fn termination_requested(&self) -> bool {
-        if !self.terminated.get() && self.node.wait(std::time::Duration::ZERO).is_err() {
+        // Only SIGINT / SIGTERM count: another signal merely interrupts the zero sleep.
+        if !self.terminated.get()
+            && matches!(
+                self.node.wait(std::time::Duration::ZERO),
+                Err(iceoryx2::node::NodeWaitFailure::TerminationRequest)
+            )
+        {
             self.terminated.set(true);
         }
         self.terminated.get()

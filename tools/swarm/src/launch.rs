@@ -219,9 +219,12 @@ pub fn launch(scenario: &Scenario, id: &SwarmId, out: &Path, plan: &Plan) -> Res
         }
         let _ = ports.swarm.wait(&ports.listener, Duration::from_millis(20));
         while let Ok(Some(sample)) = ports.clock.receive() {
-            clock_seen = true;
             let h = *sample.user_header();
-            if check_clock(&h, sample.payload(), team).is_err() || h.phase != phase::KILL {
+            if check_clock(&h, sample.payload(), team).is_err() {
+                continue;
+            }
+            clock_seen = true;
+            if h.phase != phase::KILL {
                 continue;
             }
             let victim = h.subject as usize;

@@ -130,12 +130,12 @@ pub fn monitor(
             .map_err(|e| anyhow!("reading the clock: {e:?}"))?
         {
             any = true;
-            clock_seen = true;
             let h = *sample.user_header();
             if check_clock(&h, sample.payload(), team).is_err() {
                 agg.dropped += 1;
                 continue;
             }
+            clock_seen = true;
             agg.first_tick
                 .get_or_insert_with(|| (h.tick, Instant::now()));
             match h.phase {

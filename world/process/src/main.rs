@@ -161,7 +161,15 @@ fn run(args: &Args) -> Result<(), String> {
         return Err("--kill needs the launcher (swarm run), which did not connect".into());
     }
     if args.referee && !agents.monitor_hello {
-        return Err("the referee monitor did not connect".into());
+        return Err(format!(
+            "the referee monitor did not connect within {} s{}",
+            args.startup_s,
+            if ports.swarm.termination_requested() {
+                " (terminated by signal)"
+            } else {
+                ""
+            }
+        ));
     }
     let missing: Vec<usize> = (0..team).filter(|i| !agents.alive[*i]).collect();
     if !missing.is_empty() {
