@@ -70,10 +70,11 @@ proptest! {
         match merge_collection(&mut memory, &d, &words, tick) {
             Ok(taken) => {
                 prop_assert!(taken <= 2);
-                for m in 0..2 {
-                    if memory.maps()[m] != before[m] {
-                        prop_assert!(memory.maps()[m].label() <= tick);
+                for (now, then) in memory.maps().iter().zip(&before) {
+                    if now != then {
+                        prop_assert!(now.label() <= tick);
                     }
+                }
                 }
             }
             Err(_) => prop_assert_eq!(memory.maps(), &before[..], "a refused collection changes nothing"),
