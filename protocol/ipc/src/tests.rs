@@ -75,7 +75,6 @@ proptest! {
                         prop_assert!(now.label() <= tick);
                     }
                 }
-                }
             }
             Err(_) => prop_assert_eq!(memory.maps(), &before[..], "a refused collection changes nothing"),
         }
