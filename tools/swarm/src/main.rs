@@ -628,8 +628,22 @@ fn run_swarm(args: &RunArgs) -> Result<()> {
     if outcome.interrupted {
         bail!("interrupted");
     }
-    if !outcome.failures.is_empty() {
-        bail!("{} process(es) of the swarm failed", outcome.failures.len());
+    // Agents may die (that is what the swarm is built to survive); the world and the
+    // monitor may not.
+    let fatal: Vec<&(String, String)> = outcome
+        .failures
+        .iter()
+        .filter(|(role, _)| !role.starts_with("agent"))
+        .collect();
+    if !fatal.is_empty() {
+        bail!(
+            "the swarm's {} failed",
+            fatal
+                .iter()
+                .map(|(r, _)| r.as_str())
+                .collect::<Vec<_>>()
+                .join(" and ")
+        );
     }
     if !completed {
         bail!("coverage did not complete");

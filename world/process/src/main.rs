@@ -84,6 +84,9 @@ struct Agents {
     gone: Vec<bool>,
     started: bool,
     dropped: u64,
+    /// The longest wait of one lock-step phase after start-up: (duration, tick).
+    longest_wait: (Duration, u64),
+    last_tick: u64,
 }
 
 struct Ports {
@@ -135,6 +138,8 @@ fn run(args: &Args) -> Result<(), String> {
         gone: vec![false; team],
         started: false,
         dropped: 0,
+        longest_wait: (Duration::ZERO, 0),
+        last_tick: 0,
     };
     for k in &args.kills {
         if k.agent >= team {
@@ -181,6 +186,7 @@ fn run(args: &Args) -> Result<(), String> {
     let started = Instant::now();
     let mut tick = 0u64;
     let outcome = loop {
+        agents.last_tick = tick;
         // Agents started again since the last tick take part from this one.
         for i in 0..team {
             if std::mem::take(&mut agents.rejoining[i]) && !agents.alive[i] {
@@ -284,7 +290,11 @@ fn run(args: &Args) -> Result<(), String> {
     }
     match outcome {
         Ok(why) => {
-            eprintln!("world: run over at tick {tick}: {why}");
+            eprintln!(
+                "world: run over at tick {tick}: {why} (longest wait of a phase: {:.0} ms, at tick {})",
+                agents.longest_wait.0.as_secs_f64() * 1e3,
+                agents.longest_wait.1
+            );
             Ok(())
         }
         Err(e) => Err(e),
@@ -356,7 +366,23 @@ fn wait_until(
     until: Instant,
     done: impl Fn(&Agents) -> bool,
 ) -> Result<(), String> {
-    let mut checked = Instant::now();
+    let entered = Instant::now();
+    let mut checked = entered;
+    let result = wait_loop(ports, agents, team, until, &done, &mut checked);
+    if agents.started && entered.elapsed() > agents.longest_wait.0 {
+        agents.longest_wait = (entered.elapsed(), agents.last_tick);
+    }
+    result
+}
+
+fn wait_loop(
+    ports: &Ports,
+    agents: &mut Agents,
+    team: usize,
+    until: Instant,
+    done: &impl Fn(&Agents) -> bool,
+    checked: &mut Instant,
+) -> Result<(), String> {
     loop {
         drain(&ports.reports, agents, team);
         if done(agents) {
@@ -367,8 +393,8 @@ fn wait_until(
             return Ok(());
         }
         // A wait this long may be a dead agent: iceoryx2 knows before the deadline does.
-        if now - checked > NODE_CHECK_EVERY {
-            checked = now;
+        if now - *checked > NODE_CHECK_EVERY {
+            *checked = now;
             let alive = ports.swarm.alive_node_names();
             for i in 0..team {
                 if agents.alive[i] && !alive.contains(&format!("agent-{i}")) {
