@@ -34,6 +34,28 @@ pub fn swarm(args: &[&str]) -> Output {
         .expect("swarm runs")
 }
 
+/// Starts a workspace binary with `args`, stdout discarded, stderr captured.
+pub fn spawn(program: &str, args: &[&str]) -> std::process::Child {
+    Command::new(binary(program))
+        .args(args)
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap_or_else(|e| panic!("starting {program}: {e}"))
+}
+
+/// Waits for every `(role, child)`, asserts each exited with 0, returns their stderr.
+pub fn wait_all(children: Vec<(&str, std::process::Child)>) -> String {
+    let mut all = String::new();
+    for (role, child) in children {
+        let out = child.wait_with_output().expect("waiting for a child");
+        let err = String::from_utf8_lossy(&out.stderr).to_string();
+        assert!(out.status.success(), "{role}: {err}");
+        all.push_str(&err);
+    }
+    all
+}
+
 /// A fresh, empty temporary directory removed when dropped.
 pub struct TempDir(PathBuf);
 

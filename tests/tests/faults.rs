@@ -6,7 +6,7 @@ use std::path::Path;
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 
-use integration_tests::{TempDir, binary, read_json, swarm};
+use integration_tests::{TempDir, binary, read_json, spawn, swarm, wait_all};
 use serde_json::Value;
 
 fn leftovers(id: &str) -> usize {
@@ -299,14 +299,6 @@ fn hostile_messages_are_dropped_and_counted_and_change_nothing() {
     let file = file.to_str().unwrap().to_string();
     let id = format!("rogue{}", std::process::id());
     let out = dir.join("out");
-    let spawn = |program: &str, args: &[&str]| {
-        Command::new(binary(program))
-            .args(args)
-            .stdout(Stdio::null())
-            .stderr(Stdio::piped())
-            .spawn()
-            .unwrap()
-    };
     let world = spawn(
         "world",
         &[
@@ -406,16 +398,10 @@ fn hostile_messages_are_dropped_and_counted_and_change_nothing() {
         std::thread::sleep(Duration::from_millis(5));
     }
     drop((reports, states, clock, rogue));
-    let mut stderr_all = String::new();
-    for (role, child) in std::iter::once(("world", world))
-        .chain(agents.into_iter().map(|c| ("agent", c)))
-        .chain(std::iter::once(("monitor", monitor)))
-    {
-        let o = child.wait_with_output().unwrap();
-        let err = String::from_utf8_lossy(&o.stderr).to_string();
-        assert!(o.status.success(), "{role}: {err}");
-        stderr_all.push_str(&err);
-    }
+    let mut children = vec![("world", world)];
+    children.extend(agents.into_iter().map(|c| ("agent", c)));
+    children.push(("monitor", monitor));
+    let stderr_all = wait_all(children);
     drop(last_one_out);
     assert!(sent > 10);
     assert!(stderr_all.contains("world: dropped"), "{stderr_all}");

@@ -6,7 +6,7 @@ use std::path::Path;
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 
-use integration_tests::{TempDir, binary, read_json, swarm};
+use integration_tests::{TempDir, binary, read_json, spawn, swarm, wait_all};
 use serde_json::Value;
 
 /// The keys of the run contract that must agree between a process run and `simulate`.
@@ -176,14 +176,6 @@ fn a_hand_launched_swarm_runs_to_its_time_cap_with_its_monitor() {
     let scenario = scenario.to_str().unwrap();
     let id = format!("hand{}", std::process::id());
     let out = dir.join("out");
-    let spawn = |program: &str, args: &[&str]| {
-        Command::new(binary(program))
-            .args(args)
-            .stdout(Stdio::null())
-            .stderr(Stdio::piped())
-            .spawn()
-            .unwrap()
-    };
     // As a user would, in separate terminals: the world, the agents, a monitor.
     let world = spawn(
         "world",
@@ -206,17 +198,10 @@ fn a_hand_launched_swarm_runs_to_its_time_cap_with_its_monitor() {
             out.to_str().unwrap(),
         ],
     );
-    for (role, child) in std::iter::once(("world", world))
-        .chain(agents.into_iter().map(|c| ("agent", c)))
-        .chain(std::iter::once(("monitor", monitor)))
-    {
-        let o = child.wait_with_output().unwrap();
-        assert!(
-            o.status.success(),
-            "{role}: {}",
-            String::from_utf8_lossy(&o.stderr)
-        );
-    }
+    let mut children = vec![("world", world)];
+    children.extend(agents.into_iter().map(|c| ("agent", c)));
+    children.push(("monitor", monitor));
+    wait_all(children);
     let observed = read_json(&out.join("summary.json"));
     let sim_dir = TempDir::new("by-hand-sim");
     let o = swarm(&[

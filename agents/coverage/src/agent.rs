@@ -263,17 +263,7 @@ impl Agent {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::grid::Grid;
-
-    fn domain() -> Domain {
-        Domain::new(
-            Grid::new(Vector2::new(100.0, 100.0), 1.0),
-            3,
-            |_| 100.0,
-            |_| 1.0,
-            0.0,
-        )
-    }
+    use crate::test_support::domain;
 
     fn params(meeting: Meeting) -> AgentParams {
         AgentParams {

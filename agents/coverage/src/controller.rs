@@ -163,29 +163,13 @@ pub fn control(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::actuator::PolynomialActuator;
-    use crate::grid::Grid;
     use crate::map_memory::LackSource;
+    use crate::test_support::{ACT, domain};
 
-    const ACT: PolynomialActuator = PolynomialActuator {
-        max_action: 5.0,
-        full_action_fraction: 0.5,
-        range: 10.0,
-    };
     const GAINS: ControlGains = ControlGains {
         beta: 0.5,
         max_speed: 1.0,
     };
-
-    fn domain() -> Domain {
-        Domain::new(
-            Grid::new(Vector2::new(100.0, 100.0), 1.0),
-            3,
-            |_| 100.0,
-            |_| 1.0,
-            0.0,
-        )
-    }
 
     #[test]
     fn the_written_out_loop_visits_exactly_the_actuator_disc() {

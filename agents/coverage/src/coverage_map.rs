@@ -144,13 +144,7 @@ impl CoverageMap {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::actuator::PolynomialActuator;
-
-    const ACT: PolynomialActuator = PolynomialActuator {
-        max_action: 5.0,
-        full_action_fraction: 0.5,
-        range: 10.0,
-    };
+    use crate::test_support::ACT;
 
     fn grid() -> Grid {
         Grid::new(Vector2::new(100.0, 100.0), 1.0)

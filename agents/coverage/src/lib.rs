@@ -37,6 +37,8 @@ pub mod map_memory;
 pub mod objective;
 pub mod penalty;
 pub mod team_coverage;
+#[cfg(test)]
+mod test_support;
 
 pub use actuator::{Actuator, PolynomialActuator};
 pub use agent::{ActuatorModel, Agent, AgentParams, Meeting, MeetingReport, PeerState};

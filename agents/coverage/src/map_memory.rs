@@ -299,23 +299,7 @@ impl MapMemory {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::actuator::PolynomialActuator;
-
-    const ACT: PolynomialActuator = PolynomialActuator {
-        max_action: 5.0,
-        full_action_fraction: 0.5,
-        range: 10.0,
-    };
-
-    fn domain() -> Domain {
-        Domain::new(
-            Grid::new(Vector2::new(100.0, 100.0), 1.0),
-            3,
-            |_| 100.0,
-            |_| 1.0,
-            0.0,
-        )
-    }
+    use crate::test_support::{ACT, domain};
 
     /// Robot `id` rests at `p` for `ticks` ticks of 1 s, from label `start`.
     fn dwell(memory: &mut MapMemory, d: &Domain, p: Vector2<f64>, ticks: u64, start: u64) {

@@ -242,25 +242,9 @@ impl ObjectiveSelector {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::actuator::PolynomialActuator;
     use crate::grid::Grid;
     use crate::map_memory::LackSource;
-
-    const ACT: PolynomialActuator = PolynomialActuator {
-        max_action: 5.0,
-        full_action_fraction: 0.5,
-        range: 10.0,
-    };
-
-    fn domain() -> Domain {
-        Domain::new(
-            Grid::new(Vector2::new(100.0, 100.0), 1.0),
-            3,
-            |_| 100.0,
-            |_| 1.0,
-            0.0,
-        )
-    }
+    use crate::test_support::{ACT, domain};
 
     /// Covers a cell completely by dwelling at grid points of it for a long time.
     fn cover(memory: &mut MapMemory, d: &Domain, cell: CellId, label: &mut u64) {
