@@ -4,6 +4,20 @@
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
+/// The keys of `summary.json` that other tools read (the output contract of `simulate`
+/// and `run`).
+pub const CONTRACT_KEYS: [&str; 9] = [
+    "completed",
+    "t_complete",
+    "t_e1e-2",
+    "t_e1e-3",
+    "path_total",
+    "path_per_robot",
+    "ticks",
+    "seed",
+    "strategy",
+];
+
 /// The directory the workspace's binaries are built into, next to this test executable
 /// (`target/<profile>/deps/<test>` → `target/<profile>`).
 pub fn bin_dir() -> PathBuf {

@@ -1,7 +1,7 @@
 //! `swarm simulate`, `swarm experiment` and `swarm scenario` as a user runs them: real
 //! processes, real files.
 
-use integration_tests::{TempDir, read_json, swarm};
+use integration_tests::{CONTRACT_KEYS, TempDir, read_json, swarm};
 use serde_json::Value;
 
 fn ok(out: &std::process::Output) {
@@ -26,18 +26,7 @@ fn simulate(dir: &TempDir, extra: &[&str]) -> Value {
 fn simulate_writes_the_summary_contract_and_the_error_curve() {
     let dir = TempDir::new("simulate");
     let summary = simulate(&dir, &["--seed", "3"]);
-    for key in [
-        "completed",
-        "t_complete",
-        "t_e1e-2",
-        "t_e1e-3",
-        "path_total",
-        "path_per_robot",
-        "ticks",
-        "seed",
-        "strategy",
-        "scenario",
-    ] {
+    for key in CONTRACT_KEYS.iter().chain(&["scenario"]) {
         assert!(
             summary.get(key).is_some(),
             "summary.json lacks {key}: {summary}"

@@ -6,24 +6,16 @@ use std::path::Path;
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 
-use integration_tests::{TempDir, binary, read_json, spawn, swarm, wait_all};
+use integration_tests::{CONTRACT_KEYS, TempDir, binary, read_json, spawn, swarm, wait_all};
 use serde_json::Value;
 
-/// The keys of the run contract that must agree between a process run and `simulate`.
-const SAME: [&str; 12] = [
-    "completed",
-    "t_complete",
-    "t_e1e-2",
-    "t_e1e-3",
-    "path_total",
-    "path_per_robot",
-    "ticks",
-    "seed",
-    "strategy",
-    "final_error",
-    "selections",
-    "conflicts",
-];
+/// The keys that must agree between a process run and `simulate`: the output contract
+/// and the figures of the run itself.
+fn same_keys() -> impl Iterator<Item = &'static str> {
+    CONTRACT_KEYS
+        .into_iter()
+        .chain(["final_error", "selections", "conflicts"])
+}
 
 fn run_args(dir: &Path, agents: usize, seed: u64, strategy: &str) -> Vec<String> {
     vec![
@@ -76,7 +68,7 @@ fn leftovers(id: &str) -> Vec<String> {
 }
 
 fn assert_same_run(run: &Value, sim: &Value, what: &str) {
-    for key in SAME {
+    for key in same_keys() {
         assert_eq!(
             run[key], sim[key],
             "{what}: {key} differs between run and simulate"
