@@ -65,13 +65,20 @@ pub fn error_curve(trace: &Trace, out: &Path) -> Result<(), PlotError> {
 /// component (dashed) over time.
 pub fn actions(trace: &Trace, out: &Path) -> Result<(), PlotError> {
     let robots = trace.ranges.len();
-    let height = 80 + 230 * robots as u32;
+    let height = 100 + 230 * robots as u32;
     let root = BitMapBackend::new(out, (900, height)).into_drawing_area();
     root.fill(&WHITE)?;
-    let (title, body) = root.split_vertically(50);
+    let (title, body) = root.split_vertically(70);
+    let (title, key) = title.split_vertically(42);
     title.titled(
         "Action of each robot: |u_i| and its global and local components (10)(11)",
         ("sans-serif", 22),
+    )?;
+    // One key for every panel, so that no legend hides a curve.
+    key.draw_text(
+        "solid, robot colour: |u_i|      dotted black: global component      dashed, light: local component",
+        &("sans-serif", 15).into_text_style(&key),
+        (70, 4),
     )?;
     let t_end = trace.ticks.last().map_or(1.0, |t| t.time).max(trace.dt);
     let top = trace
@@ -131,13 +138,6 @@ pub fn actions(trace: &Trace, out: &Path) -> Result<(), PlotError> {
             .legend(move |(x, y)| {
                 PathElement::new(vec![(x, y), (x + 20, y)], colour.mix(0.6).stroke_width(1))
             });
-        chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::UpperRight)
-            .border_style(BLACK)
-            .background_style(WHITE.mix(0.9))
-            .label_font(("sans-serif", 13))
-            .draw()?;
     }
     root.present()?;
     Ok(())

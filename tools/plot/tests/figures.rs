@@ -80,7 +80,7 @@ fn every_figure_is_drawn_at_its_size_and_is_not_blank() {
     figures::timeseries::error_curve(&t, &dir.join("f3.png")).unwrap();
     check_png(&dir.join("f3.png"), 900, 560);
     figures::timeseries::actions(&t, &dir.join("f4.png")).unwrap();
-    check_png(&dir.join("f4.png"), 900, 80 + 230 * 4);
+    check_png(&dir.join("f4.png"), 900, 100 + 230 * 4);
     figures::maps::penalty_maps(&t, &dir.join("f5.png")).unwrap();
     check_png(&dir.join("f5.png"), 300 * 4 + 110, 60 + 300 * 3);
     figures::maps::global_maps(&t, &dir.join("f6.png")).unwrap();
