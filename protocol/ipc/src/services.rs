@@ -318,20 +318,6 @@ impl Swarm {
 
     /// Whether a live node named `name` is in the swarm.
     pub fn node_alive(&self, name: &str) -> bool {
-        use iceoryx2::node::NodeView;
-        let mut alive = false;
-        let _ = Node::<ipc::Service>::list(self.node.config(), |state| {
-            if let NodeState::Alive(view) = state
-                && view
-                    .details()
-                    .as_ref()
-                    .is_some_and(|d| d.name().as_str() == name)
-            {
-                alive = true;
-                return CallbackProgression::Stop;
-            }
-            CallbackProgression::Continue
-        });
-        alive
+        self.alive_node_names().contains(name)
     }
 }

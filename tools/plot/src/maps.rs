@@ -23,6 +23,16 @@ pub fn trace_domain(trace: &Trace) -> Result<Domain, PlotError> {
     Ok(scenario.build_domain())
 }
 
+/// The domain of a trace for the map figures, which need its snapshots.
+fn snapshot_domain(trace: &Trace) -> Result<Domain, PlotError> {
+    if trace.snapshots.is_empty() {
+        return Err(PlotError(
+            "the trace has no snapshots (record with --snapshots)".into(),
+        ));
+    }
+    trace_domain(trace)
+}
+
 fn colour_of(v: f64) -> RGBColor {
     ViridisRGB.get_color(v.clamp(0.0, 1.0) as f32)
 }
@@ -205,12 +215,7 @@ fn records_at(trace: &Trace, tick: u64) -> Option<&[RobotRecord]> {
 /// `P(Υ)` of its merged coverage, with every robot's position and, for the robot itself,
 /// its actuator range (dashed), communication radius (dotted), action and objective.
 pub fn penalty_maps(trace: &Trace, out: &Path) -> Result<(), PlotError> {
-    if trace.snapshots.is_empty() {
-        return Err(PlotError(
-            "the trace has no snapshots (record with --snapshots)".into(),
-        ));
-    }
-    let domain = trace_domain(trace)?;
+    let domain = snapshot_domain(trace)?;
     let grid = domain.grid();
     let robots = trace.ranges.len();
     let (cell, bar) = (300u32, 110u32);
@@ -260,12 +265,7 @@ pub fn penalty_maps(trace: &Trace, out: &Path) -> Result<(), PlotError> {
 
 /// Fig. 6: the team's coverage `Λ/Λ*` at every snapshot time, with every robot.
 pub fn global_maps(trace: &Trace, out: &Path) -> Result<(), PlotError> {
-    if trace.snapshots.is_empty() {
-        return Err(PlotError(
-            "the trace has no snapshots (record with --snapshots)".into(),
-        ));
-    }
-    let domain = trace_domain(trace)?;
+    let domain = snapshot_domain(trace)?;
     let grid = domain.grid();
     let n = trace.snapshots.len();
     let (cell, bar) = (420u32, 110u32);

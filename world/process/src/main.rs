@@ -230,15 +230,15 @@ fn run(args: &Args) -> Result<(), String> {
         wait_until(&ports, &mut agents, team, t, |a| {
             (0..team).all(|i| !a.alive[i] || a.state_tick[i] == Some(tick))
         })?;
-        if ports.swarm.termination_requested() {
-            break Ok("terminated by signal");
-        }
-        mark_dead(
+        if !close_phase(
+            &ports,
             &mut agents,
             tick,
             |a, i| a.state_tick[i] != Some(tick),
             "state",
-        );
+        ) {
+            break Ok("terminated by signal");
+        }
 
         publish(&ports, &world, &agents.alive, tick, phase::STATES)?;
         let t = Instant::now() + deadline;
@@ -247,15 +247,15 @@ fn run(args: &Args) -> Result<(), String> {
             (0..team).all(|i| !a.alive[i] || a.command[i].is_some_and(|c| c.0 == tick))
                 && (!referee || a.verdict.is_some_and(|v| v.0 == tick))
         })?;
-        if ports.swarm.termination_requested() {
-            break Ok("terminated by signal");
-        }
-        mark_dead(
+        if !close_phase(
+            &ports,
             &mut agents,
             tick,
             |a, i| a.command[i].is_none_or(|c| c.0 != tick),
             "command",
-        );
+        ) {
+            break Ok("terminated by signal");
+        }
         if args.referee && agents.verdict.is_none_or(|v| v.0 != tick) {
             break Err("the referee monitor missed its deadline".to_string());
         }
@@ -452,6 +452,22 @@ fn drain(reports: &ReportSubscriber, agents: &mut Agents, team: usize) {
             (i, _) => agents.command[i as usize] = Some((r.tick, Vector2::new(r.vx, r.vy))),
         }
     }
+}
+
+/// The end of a lock-step phase: `false` when a termination was requested; otherwise the
+/// agents that `missed` their `what` are marked dead and `true`.
+fn close_phase(
+    ports: &Ports,
+    agents: &mut Agents,
+    tick: u64,
+    missed: impl Fn(&Agents, usize) -> bool,
+    what: &str,
+) -> bool {
+    if ports.swarm.termination_requested() {
+        return false;
+    }
+    mark_dead(agents, tick, missed, what);
+    true
 }
 
 fn mark_dead(agents: &mut Agents, tick: u64, missed: impl Fn(&Agents, usize) -> bool, what: &str) {
