@@ -338,7 +338,7 @@ fn hostile_messages_are_dropped_and_counted_and_change_nothing() {
     let reports = rogue.report_publisher().unwrap();
     let states = rogue.state_publisher().unwrap();
     let clock = rogue.clock_publisher().unwrap();
-    let words = rogue.state_words();
+    let words = rogue.max_state_words();
     let started = Instant::now();
     let mut sent = 0;
     while started.elapsed() < Duration::from_millis(1500) {
@@ -383,7 +383,7 @@ fn hostile_messages_are_dropped_and_counted_and_change_nothing() {
                 phase: 2,
                 robots: 4,
                 subject: 0,
-                _reserved: 0,
+                flags: 0,
             };
             let _ = c
                 .write_from_fn(|_| RobotPose {

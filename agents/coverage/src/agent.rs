@@ -222,7 +222,9 @@ impl Agent {
     }
 
     /// Chooses the objective and computes the action of this tick, eqs. (5)-(11), (22).
+    /// Tiles written into the memory since the last tick are taken into account first.
     pub fn act(&mut self, domain: &Domain) -> Action {
+        self.memory.flush(domain);
         self.objective = self
             .selector
             .objective(domain, &mut self.memory, self.position);

@@ -53,6 +53,10 @@ pub struct MapMemory {
     /// (a grid cell in it changed since), so (21) costs a sum over last-level cells.
     leaf_penalty: Vec<f64>,
     leaf_dirty: Vec<bool>,
+    /// Tiles written by [`MapMemory::write_tile`] whose merged values are not refreshed
+    /// yet (see [`MapMemory::flush`]).
+    pending: Vec<usize>,
+    is_pending: Vec<bool>,
 }
 
 impl MapMemory {
@@ -72,6 +76,8 @@ impl MapMemory {
                 .collect(),
             leaf_penalty: vec![0.0; h.count_at(h.levels())],
             leaf_dirty: vec![true; h.count_at(h.levels())],
+            pending: Vec::new(),
+            is_pending: vec![false; grid.tile_count()],
         };
         memory.refresh(domain, grid.all());
         memory
@@ -95,6 +101,7 @@ impl MapMemory {
     /// The coverage the robot acts on at `index` (see [`LackSource`]).
     #[inline]
     pub fn coverage(&self, index: usize) -> f32 {
+        debug_assert!(self.pending.is_empty(), "read before MapMemory::flush");
         self.merged[index]
     }
 
@@ -155,18 +162,28 @@ impl MapMemory {
 
     /// Writes tile `t` of robot `m`'s map as read from a newer copy elsewhere, e.g. shared
     /// memory (the tiles of one newer copy are written, then [`MapMemory::finish_map`]).
-    pub fn write_tile(
-        &mut self,
-        domain: &Domain,
-        m: usize,
-        t: usize,
-        version: u64,
-        values: &[f32; TILE_CELLS],
-    ) {
+    /// What the robot acts on is brought up to date by [`MapMemory::flush`], once for all
+    /// the tiles written meanwhile (several maps often change the same tile in one tick).
+    pub fn write_tile(&mut self, m: usize, t: usize, version: u64, values: &[f32; TILE_CELLS]) {
         self.maps[m].write_tile(t, version, values);
-        if self.source == LackSource::Memory || m == self.owner {
+        if (self.source == LackSource::Memory || m == self.owner) && !self.is_pending[t] {
+            self.is_pending[t] = true;
+            self.pending.push(t);
+        }
+    }
+
+    /// Refreshes the merged coverage and the hierarchy's counts over the tiles written by
+    /// [`MapMemory::write_tile`] since the last flush. Nothing derived from the maps may be
+    /// read before ([`crate::Agent::act`] flushes first).
+    pub fn flush(&mut self, domain: &Domain) {
+        let mut pending = std::mem::take(&mut self.pending);
+        pending.sort_unstable();
+        for &t in &pending {
+            self.is_pending[t] = false;
             self.refresh(domain, domain.grid().tile_rect(t));
         }
+        pending.clear();
+        self.pending = pending;
     }
 
     /// Sets robot `m`'s map label after its newer tiles were written.
@@ -233,6 +250,7 @@ impl MapMemory {
 
     /// The non-covered points of a hierarchy cell.
     pub fn noncovered(&self, cell: CellId) -> NonCovered {
+        debug_assert!(self.pending.is_empty(), "read before MapMemory::flush");
         self.noncovered[cell.level as usize - 1][cell.linear()]
     }
 
@@ -263,6 +281,7 @@ impl MapMemory {
     /// `e_{iψ_jl}`, the coverage error of a cell for this robot, eq. (21):
     /// `∫_ψ P(Υ_i) Φ dx / ∫_ψ Φ dx`, summed over the last-level cells inside `ψ`.
     pub fn cell_error(&mut self, domain: &Domain, cell: CellId) -> f64 {
+        debug_assert!(self.pending.is_empty(), "read before MapMemory::flush");
         let h = domain.hierarchy();
         let grid = domain.grid();
         let levels = h.levels();

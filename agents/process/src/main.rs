@@ -1,9 +1,9 @@
 //! `agent`: one robot of a coverage swarm as a process. It owns the robot's collection of
 //! maps and its controller (the `coverage` core) and, in lock step with the `world`
 //! process over iceoryx2: integrates its own coverage up to each tick's pose, publishes its
-//! state (position, objective cell, every map it holds), reads the states of the peers
-//! within `r_c` zero-copy from shared memory and merges them, applies the control law and
-//! sends its velocity command.
+//! state (position, objective cell, and of its maps only the tiles that the peers in range
+//! may lack: `protocol::delta`), reads the states of the peers within `r_c` zero-copy from
+//! shared memory and merges them, applies the control law and sends its velocity command.
 //!
 //! Which copy of a peer's map is merged at tick `k` is the one the peer published for tick
 //! `k`, whatever the scheduling: every sample is labelled with its tick.
@@ -15,8 +15,8 @@ use std::time::{Duration, Instant};
 use clap::{Parser, ValueEnum};
 use coverage::{Agent, CellId, Domain, PeerState, StrategyKind};
 use nalgebra::Vector2;
-use protocol::collection::{merge_collection, write_collection};
-use protocol::messages::{check_clock, check_state};
+use protocol::delta::{self, Delta};
+use protocol::messages::{FULL_STATES, check_clock, check_state};
 use protocol::services::{
     ClockSubscriber, IpcListener, IpcNotifier, ReportPublisher, StatePublisher, StateSubscriber,
 };
@@ -129,6 +129,9 @@ fn run(args: &Args) -> Result<(), String> {
         last_action: None,
         rejoin: args.rejoin,
         dropped: 0,
+        peer_labels: vec![None; team],
+        own_published: 0,
+        unreachable: 0,
     };
     let timeout = Duration::from_secs_f64(args.world_timeout_s);
     let mut heard = Instant::now();
@@ -163,9 +166,21 @@ fn run(args: &Args) -> Result<(), String> {
                             robot.me, robot.dropped
                         );
                     }
+                    if robot.unreachable > 0 {
+                        eprintln!(
+                            "agent {}: {} newer maps could not be taken (their delta did not \
+                             reach back to this agent's copy)",
+                            robot.me, robot.unreachable
+                        );
+                    }
                     return Ok(());
                 }
-                phase::POSES => robot.on_poses(&ports, header.tick, sample.payload())?,
+                phase::POSES => robot.on_poses(
+                    &ports,
+                    header.tick,
+                    sample.payload(),
+                    header.flags & FULL_STATES != 0,
+                )?,
                 phase::STATES => robot.on_states(&ports, header.tick, sample.payload())?,
                 _ => {} // a fault being injected elsewhere
             }
@@ -213,6 +228,13 @@ struct Robot {
     last_action: Option<coverage::Action>,
     rejoin: bool,
     dropped: u64,
+    /// Each peer's labels in its last state sample, and that sample's tick: what it holds
+    /// at least when it reads this agent's next sample.
+    peer_labels: Vec<Option<(u64, Vec<u32>)>>,
+    /// The own map's label in this agent's last sample.
+    own_published: u64,
+    /// Newer maps of peers that could not be taken (see `delta::Merged::unreachable`).
+    unreachable: u64,
 }
 
 fn v2(v: Option<Vector2<f64>>) -> [f64; 2] {
@@ -225,7 +247,15 @@ fn position(p: &RobotPose) -> Vector2<f64> {
 
 impl Robot {
     /// Phase 1 of tick `k`: integrate coverage up to the pose of `k`, publish the state.
-    fn on_poses(&mut self, ports: &Ports, tick: u64, poses: &[RobotPose]) -> Result<(), String> {
+    /// Its delta reaches back to what the live peers within `r_c` (the readers of this
+    /// tick) held at the last tick; `full` asks for every tile.
+    fn on_poses(
+        &mut self,
+        ports: &Ports,
+        tick: u64,
+        poses: &[RobotPose],
+        full: bool,
+    ) -> Result<(), String> {
         let here = position(&poses[self.me]);
         let alive = poses[self.me].alive != 0;
         match (&mut self.agent, self.last_tick) {
@@ -257,9 +287,20 @@ impl Robot {
             return Ok(()); // not (or no longer) part of the run: the world ignores this robot
         }
         let agent = self.agent.as_ref().expect("created above");
+        let r_c = agent.params().comm_radius;
+        // Exactly the test `Agent::contacts` applies on the reader's side.
+        let readers = poses.iter().enumerate().filter_map(|(j, p)| {
+            let within = (here - position(p)).norm_squared() <= r_c * r_c;
+            (j != self.me && p.alive != 0 && within).then(|| match &self.peer_labels[j] {
+                Some((k, labels)) if k + 1 == tick => Some(&labels[..]),
+                _ => None,
+            })
+        });
+        let maps = agent.memory().maps();
+        let from = delta::plan(maps, self.me, self.own_published, readers, full);
         let mut sample = ports
             .state_out
-            .loan_slice_uninit(self.team * protocol::messages::map_words(self.tiles))
+            .loan_slice_uninit(delta::words(maps, &from))
             .map_err(|e| format!("loaning a state sample: {e:?}"))?;
         let cell = agent.selector().current_cell();
         *sample.user_header_mut() = protocol::StateHeader {
@@ -283,9 +324,10 @@ impl Robot {
                 .objective()
                 .map_or([0; 3], |o| [u32::from(o.cell.level), o.cell.ix, o.cell.iy]),
         };
-        write_collection(agent.memory().maps(), sample.payload_mut());
-        // SAFETY: `write_collection` wrote every word of the payload.
+        delta::write(maps, &from, sample.payload_mut());
+        // SAFETY: `delta::write` wrote every word of the payload.
         let sample = unsafe { sample.assume_init() };
+        self.own_published = agent.memory().own().label();
         sample
             .send()
             .map_err(|e| format!("publishing the state: {e:?}"))?;
@@ -332,12 +374,32 @@ impl Robot {
                 continue;
             }
             let j = h.robot as usize;
-            if h.tick != tick || j == self.me || !wanted[j] {
+            if h.tick != tick || j == self.me {
                 continue;
             }
-            if merge_collection(agent.memory_mut(), &self.domain, sample.payload(), tick).is_err() {
-                self.dropped += 1; // corrupt or hostile: nothing of it is taken
+            let Ok(labels) = delta::labels(sample.payload(), self.team, tick) else {
+                self.dropped += 1;
                 continue;
+            };
+            // What j holds at least when it reads this agent's next sample.
+            match &mut self.peer_labels[j] {
+                Some((k, held)) => {
+                    *k = tick;
+                    held.copy_from_slice(labels);
+                }
+                slot => *slot = Some((tick, labels.to_vec())),
+            }
+            if !wanted[j] {
+                continue;
+            }
+            let merged = Delta::parse(sample.payload(), self.team, self.tiles, tick)
+                .and_then(|d| delta::merge(agent.memory_mut(), &d));
+            match merged {
+                Ok(m) => self.unreachable += m.unreachable as u64,
+                Err(_) => {
+                    self.dropped += 1; // corrupt or hostile: nothing of it is taken
+                    continue;
+                }
             }
             wanted[j] = false;
             if h.cell_level > 0 && h.cell_level <= u32::from(self.domain.hierarchy().levels()) {

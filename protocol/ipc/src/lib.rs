@@ -5,14 +5,15 @@
 //!
 //! A tick in lock step (`k` = tick):
 //! 1. world → clock `POSES(k)`: every robot's pose; agents integrate their coverage up to
-//!    it and publish their state of tick `k` (position, objective cell, all their maps),
-//!    then report `STATE`;
+//!    it and publish their state of tick `k` (position, objective cell, their maps as a
+//!    delta: only the tiles the peers in range may lack, see [`delta`]), then report
+//!    `STATE`;
 //! 2. world → clock `STATES(k)` once every live agent has: agents meet the peers in range
 //!    (reading their states from shared memory), act, and report `COMMAND`; the referee
 //!    monitor aggregates the agents' own maps into `e_Dx` and reports its verdict;
 //! 3. the world steps the physics with the commands, or announces `OVER`.
 
-pub mod collection;
+pub mod delta;
 pub mod messages;
 pub mod namespace;
 pub mod services;

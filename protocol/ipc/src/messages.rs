@@ -28,8 +28,13 @@ pub struct ClockHeader {
     pub robots: u32,
     /// The robot a `KILL` phase is about.
     pub subject: u32,
-    pub _reserved: u32,
+    /// [`FULL_STATES`]: at these `POSES`, every agent publishes its whole collection.
+    pub flags: u32,
 }
+
+/// [`ClockHeader::flags`]: the agents' states of this tick carry every tile of every map
+/// (a monitor asked for it, to record maps or to catch up).
+pub const FULL_STATES: u32 = 1;
 
 /// Where a robot is at a tick, and whether its agent is alive.
 #[derive(Debug, Clone, Copy, Default, ZeroCopySend, PartialEq)]
@@ -55,6 +60,9 @@ pub mod report {
     pub const KILLED: u32 = 3;
     /// The launcher saw agent `vx`'s process end (at any time, even before it connected).
     pub const GONE: u32 = 4;
+    /// A monitor asks for the agents' whole collections in their states of `tick` (or the
+    /// next tick, if `tick` has passed).
+    pub const SYNC: u32 = 5;
 }
 
 /// The robot id the referee monitor reports under.
@@ -74,9 +82,9 @@ pub struct Report {
     pub vy: f64,
 }
 
-/// Header of an agent's state sample. Its payload (`[u32]`) is the agent's whole collection
-/// of maps, map by map: the label, one version per tile, then every tile's 64 values as
-/// `f32` bits; see [`map_words`].
+/// Header of an agent's state sample. Its payload (`[u32]`) is the agent's collection of
+/// maps as a delta: every label, and per map the tiles its possible readers may lack; see
+/// [`crate::delta`].
 #[derive(Debug, Clone, Copy, Default, ZeroCopySend, PartialEq)]
 #[type_name("SwarmStateHeader")]
 #[repr(C)]
@@ -104,19 +112,22 @@ pub struct StateHeader {
     pub objective_cell: [u32; 3],
 }
 
-/// `u32` words one map takes in a state payload: label, versions, tile values.
-pub fn map_words(tiles: usize) -> usize {
-    1 + tiles + tiles * coverage::grid::TILE_CELLS
-}
-
 /// Why a message was dropped.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub enum Invalid {
     RobotOutOfRange(u32),
     NonFinite(&'static str),
     Shape(&'static str),
-    Stale { tick: u64, expected: u64 },
+    Stale {
+        tick: u64,
+        expected: u64,
+    },
     UnknownKind(u32),
+    /// A delta that starts after the reader's copy: the reader missed samples.
+    Gap {
+        held: u64,
+        from: u64,
+    },
 }
 
 impl std::fmt::Display for Invalid {
@@ -127,6 +138,9 @@ impl std::fmt::Display for Invalid {
             Invalid::Shape(what) => write!(f, "{what} does not match the scenario"),
             Invalid::Stale { tick, expected } => write!(f, "tick {tick}, expected {expected}"),
             Invalid::UnknownKind(k) => write!(f, "unknown kind {k}"),
+            Invalid::Gap { held, from } => {
+                write!(f, "delta from label {from} but the copy held is {held}")
+            }
         }
     }
 }
@@ -155,7 +169,12 @@ pub fn check_report(r: &Report, team: usize) -> Result<(), Invalid> {
     }
     if !matches!(
         r.kind,
-        report::HELLO | report::STATE | report::COMMAND | report::KILLED | report::GONE
+        report::HELLO
+            | report::STATE
+            | report::COMMAND
+            | report::KILLED
+            | report::GONE
+            | report::SYNC
     ) {
         return Err(Invalid::UnknownKind(r.kind));
     }
@@ -165,7 +184,8 @@ pub fn check_report(r: &Report, team: usize) -> Result<(), Invalid> {
     Ok(())
 }
 
-/// Checks a state sample's header and payload length against the scenario's shape.
+/// Checks a state sample's header and payload length against the scenario's shape (the
+/// payload itself is checked by [`crate::delta::Delta::parse`]).
 pub fn check_state(
     h: &StateHeader,
     words: usize,
@@ -178,7 +198,7 @@ pub fn check_state(
     if h.team as usize != team || h.tiles_per_map as usize != tiles {
         return Err(Invalid::Shape("team or map shape"));
     }
-    if words != team * map_words(tiles) {
+    if words < team || words > crate::delta::max_words(team, tiles) {
         return Err(Invalid::Shape("state payload length"));
     }
     let numbers = [h.x, h.y]

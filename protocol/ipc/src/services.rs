@@ -8,7 +8,7 @@ use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::prelude::*;
 use iceoryx2::service::ipc;
 
-use crate::messages::{ClockHeader, Report, RobotPose, StateHeader, map_words};
+use crate::messages::{ClockHeader, Report, RobotPose, StateHeader};
 use crate::namespace::SwarmId;
 
 pub type ClockPublisher = Publisher<ipc::Service, [RobotPose], ClockHeader>;
@@ -215,19 +215,22 @@ impl Swarm {
         ))
     }
 
-    /// Payload length of a state sample, in words.
-    pub fn state_words(&self) -> usize {
-        self.team * map_words(self.tiles)
+    /// The longest payload of a state sample, in words: a delta with every tile of every map
+    /// (see [`crate::delta::max_words`]).
+    pub fn max_state_words(&self) -> usize {
+        crate::delta::max_words(self.team, self.tiles)
     }
 
-    /// An agent's state: position, objective cell and whole collection of maps. In lock
-    /// step at most the sample of this tick and of the last are alive, so the pool is a few
-    /// samples, not the worst case iceoryx2 would preallocate for every subscriber.
+    /// An agent's state: position, objective cell and its collection of maps as a delta.
+    /// In lock step at most the sample of this tick and of the last are alive, so the pool
+    /// is a few samples, not the worst case iceoryx2 would preallocate for every
+    /// subscriber. Each slot is sized for the longest delta, but shared memory is touched
+    /// (and becomes resident) only as far as a sample is written.
     pub fn state_publisher(&self) -> Result<StatePublisher, IpcError> {
         Ok(try_ipc!(
             self.states()?
                 .publisher_builder()
-                .initial_max_slice_len(self.state_words())
+                .initial_max_slice_len(self.max_state_words())
                 .override_sample_preallocation(|_| 6)
                 .create(),
             "creating the state publisher"

@@ -1,11 +1,14 @@
 //! Everything read from shared memory is checked: arbitrary headers and payloads are
-//! accepted or refused, never a panic, and a refused collection changes nothing.
+//! accepted or refused, never a panic, and a refused sample changes nothing. And the delta
+//! exchange gives exactly what the whole-collection exchange of the paper gives.
 
-use coverage::{Domain, Grid, LackSource, MapMemory};
+use std::mem::MaybeUninit;
+
+use coverage::{Agent, CoverageMap, Domain, Grid, LackSource, MapMemory, PeerState};
 use nalgebra::Vector2;
 use proptest::prelude::*;
 
-use crate::collection::{merge_collection, own_map_into, write_collection};
+use crate::delta::{self, Delta};
 use crate::messages::*;
 
 fn domain() -> Domain {
@@ -27,11 +30,22 @@ fn any_f64() -> impl Strategy<Value = f64> {
     ]
 }
 
+/// The payload of `maps` with `from`, as a vector.
+fn payload(maps: &[CoverageMap], from: &[u64]) -> Vec<u32> {
+    let mut words = vec![MaybeUninit::uninit(); delta::words(maps, from)];
+    delta::write(maps, from, &mut words);
+    // SAFETY: `delta::write` wrote every word.
+    words
+        .into_iter()
+        .map(|w| unsafe { w.assume_init() })
+        .collect()
+}
+
 proptest! {
     #[test]
     fn clock_checks_never_panic(tick in any::<u64>(), phase in any::<u32>(), robots in 0u32..10,
                                 xs in proptest::collection::vec(any_f64(), 0..10)) {
-        let h = ClockHeader { tick, phase, robots, subject: 0, _reserved: 0 };
+        let h = ClockHeader { tick, phase, robots, subject: 0, flags: 0 };
         let poses: Vec<RobotPose> = xs.iter().map(|x| RobotPose { x: *x, y: 1.0, alive: 1, _reserved: 0 }).collect();
         if check_clock(&h, &poses, 4).is_ok() {
             prop_assert_eq!(poses.len(), 4);
@@ -54,75 +68,230 @@ proptest! {
         let h = StateHeader { robot, team, tiles_per_map: tiles, x, y: 0.0, ..StateHeader::default() };
         if check_state(&h, words, 2, 9).is_ok() {
             prop_assert!(robot < 2 && team == 2 && tiles == 9 && x.is_finite());
-            prop_assert_eq!(words, 2 * map_words(9));
+            prop_assert!((2..=delta::max_words(2, 9)).contains(&words));
         }
     }
 
-    /// A payload of the right length but arbitrary words: merging it never panics, and a
-    /// map is taken only if it is consistent (label within the tick, versions within the
-    /// label, values finite and non-negative).
+    /// Arbitrary words: parsing and merging never panic, and a map is taken only if it is
+    /// consistent (label within the tick, versions within the label, values finite and
+    /// non-negative); a refused sample changes nothing.
     #[test]
-    fn merging_arbitrary_collections_never_panics(words in proptest::collection::vec(any::<u32>(), 2 * map_words(9)),
-                                                  tick in 0u64..1_000_000) {
+    fn merging_arbitrary_payloads_never_panics(words in proptest::collection::vec(any::<u32>(), 0..400),
+                                               tick in 0u64..1_000_000) {
         let d = domain();
         let mut memory = MapMemory::new(&d, 2, 0, LackSource::Memory);
         let before = memory.maps().to_vec();
-        match merge_collection(&mut memory, &d, &words, tick) {
-            Ok(taken) => {
-                prop_assert!(taken <= 2);
-                for (now, then) in memory.maps().iter().zip(&before) {
-                    if now != then {
-                        prop_assert!(now.label() <= tick);
+        if let Ok(delta) = Delta::parse(&words, 2, 9, tick) {
+            match delta::merge(&mut memory, &delta) {
+                Ok(merged) => {
+                    prop_assert!(merged.maps <= 2);
+                    for (now, then) in memory.maps().iter().zip(&before) {
+                        if now != then {
+                            prop_assert!(now.label() <= tick);
+                        }
                     }
                 }
+                Err(_) => prop_assert_eq!(memory.maps(), &before[..], "a refused sample changes nothing"),
             }
-            Err(_) => prop_assert_eq!(memory.maps(), &before[..], "a refused collection changes nothing"),
+            let mut own = CoverageMap::new(d.grid());
+            let _ = delta::own_map_into(&mut own, &delta, 1);
+            let _ = delta::merged_row_major(&delta, d.grid(), None);
         }
-        let mut own = coverage::CoverageMap::new(d.grid());
-        let _ = own_map_into(&mut own, &words, 1, 9, tick);
+    }
+
+    /// A valid payload with one word changed is refused or still consistent: never a panic.
+    #[test]
+    fn corrupting_one_word_never_panics(at in any::<prop::sample::Index>(), word in any::<u32>()) {
+        let d = domain();
+        let writer = walked(&d, 7);
+        let mut words = payload(writer.maps(), &[0, 3]);
+        let i = at.index(words.len());
+        words[i] = word;
+        let mut memory = MapMemory::new(&d, 2, 0, LackSource::Memory);
+        if let Ok(delta) = Delta::parse(&words, 2, 9, 7) {
+            let _ = delta::merge(&mut memory, &delta);
+        }
     }
 }
 
-#[test]
-fn a_written_collection_merges_back_exactly() {
-    let d = domain();
+/// Robot 1 of a team of 2 after `ticks` ticks: resting at (4, 4) until tick 3, then at
+/// (16, 16) (so some tiles last changed at 3 and others later).
+fn walked(d: &Domain, ticks: u64) -> MapMemory {
     let act = coverage::PolynomialActuator {
         max_action: 5.0,
         full_action_fraction: 0.5,
         range: 5.0,
     };
-    let mut writer = MapMemory::new(&d, 2, 1, LackSource::Memory);
-    for k in 1..=7 {
-        writer.integrate_own(
-            &d,
-            &act,
-            Vector2::new(5.0 + k as f64, 8.0),
-            Vector2::new(6.0 + k as f64, 8.0),
-            1.0,
-            1,
-            k,
+    let mut writer = MapMemory::new(d, 2, 1, LackSource::Memory);
+    for k in 1..=ticks {
+        let p = if k <= 3 {
+            Vector2::new(4.0, 4.0)
+        } else {
+            Vector2::new(16.0, 16.0)
+        };
+        writer.integrate_own(d, &act, p, p, 1.0, 1, k);
+    }
+    writer
+}
+
+#[test]
+fn a_written_delta_merges_back_exactly_and_bad_ones_change_nothing() {
+    let d = domain();
+    let writer = walked(&d, 7);
+    // The reader holds robot 1's map of label 3: a delta from 3 brings it up exactly.
+    let mut reader = MapMemory::new(&d, 2, 0, LackSource::Memory);
+    let old = walked(&d, 3);
+    reader.merge(&d, old.maps());
+    let words = payload(writer.maps(), &[0, 3]);
+    let full = payload(writer.maps(), &[0, 0]);
+    assert!(
+        words.len() < full.len(),
+        "tiles unchanged since 3 stay home"
+    );
+    let delta = Delta::parse(&words, 2, 9, 7).unwrap();
+    let merged = delta::merge(&mut reader, &delta).unwrap();
+    assert_eq!((merged.maps, merged.unreachable), (1, 0));
+    assert_eq!(reader.maps()[1], writer.maps()[1]);
+
+    // A reader that holds nothing is not completed by a delta from 3: nothing is taken.
+    let mut fresh = MapMemory::new(&d, 2, 0, LackSource::Memory);
+    let merged = delta::merge(&mut fresh, &delta).unwrap();
+    assert_eq!((merged.maps, merged.unreachable), (0, 1));
+    assert_eq!(fresh.maps()[1].label(), 0);
+    let mut own = CoverageMap::new(d.grid());
+    assert!(matches!(
+        delta::own_map_into(&mut own, &delta, 1),
+        Err(Invalid::Gap { held: 0, from: 3 })
+    ));
+
+    // Labels beyond the sample's tick, a NaN, trailing words, disordered tiles: refused.
+    assert!(Delta::parse(&words, 2, 9, 6).is_err());
+    let first_value = 2 + 2 + 2 + 2;
+    let mut nan = full.clone();
+    nan[first_value] = f32::NAN.to_bits();
+    let mut fresh = MapMemory::new(&d, 2, 0, LackSource::Memory);
+    let parsed = Delta::parse(&nan, 2, 9, 7).unwrap();
+    assert!(delta::merge(&mut fresh, &parsed).is_err());
+    assert_eq!(fresh.maps()[1].label(), 0, "nothing of it was taken");
+    let mut long = full.clone();
+    long.push(0);
+    assert!(Delta::parse(&long, 2, 9, 7).is_err());
+    let tiles = full[2 + 2 + 1] as usize;
+    assert!(tiles >= 2);
+    let mut swapped = full.clone();
+    let second = 2 + 2 + 2 + delta::TILE_WORDS;
+    swapped.swap(2 + 2 + 2, second);
+    assert!(Delta::parse(&swapped, 2, 9, 7).is_err());
+    // The whole collection gives the merged map a robot acts on.
+    let whole = Delta::parse(&full, 2, 9, 7).unwrap();
+    let merged = delta::merged_row_major(&whole, d.grid(), None).unwrap();
+    let grid = d.grid();
+    for (n, (ix, iy)) in grid.all().cells().enumerate() {
+        assert_eq!(merged[n], writer.coverage(grid.index(ix, iy)));
+    }
+    assert!(delta::merged_row_major(&delta, d.grid(), None).is_err());
+}
+
+/// A team of robots that move by their own commands (no physics) for `ticks` ticks, two
+/// ways side by side: the paper's exchange (every robot meets the peers in range with a
+/// snapshot of their whole collections) and the delta exchange (each robot writes one
+/// sample per tick reaching back to what its readers held at the last tick; readers merge
+/// those samples). Every robot's collection must be the same in both, at every tick, and
+/// the deltas must be far smaller than the collections.
+#[test]
+fn the_delta_exchange_gives_exactly_the_whole_collection_exchange() {
+    for (seed, robots, comm_radius) in [(1, 6, 30.0), (2, 8, 60.0), (3, 5, 200.0)] {
+        let mut s = scenario::Scenario::default();
+        s.team.robots = robots;
+        s.team.comm_radius = comm_radius;
+        let d = s.build_domain();
+        let dt = s.time.dt;
+        let starts = s.start_positions(seed).unwrap();
+        let team = starts.len();
+        let new_team = || -> Vec<Agent> {
+            (0..team)
+                .map(|i| Agent::new(&d, team, i, starts[i], s.agent_params(i)))
+                .collect()
+        };
+        let (mut whole, mut deltas) = (new_team(), new_team());
+        let mut labels_last: Vec<Option<Vec<u32>>> = vec![None; team];
+        let mut published = vec![0u64; team];
+        let (mut delta_words, mut whole_words, mut merges) = (0usize, 0usize, 0usize);
+        for tick in 1..=600u64 {
+            for team in [&mut whole, &mut deltas] {
+                for a in team.iter_mut() {
+                    let v = a.act(&d).velocity;
+                    let to = (a.position() + v * dt).map(|c| c.clamp(0.5, 99.5));
+                    a.advance(&d, to, dt, s.time.coverage_samples, tick);
+                }
+            }
+            // The paper's exchange.
+            let snapshot: Vec<Agent> = whole.clone();
+            let peers: Vec<PeerState<'_>> = snapshot.iter().map(Agent::peer_state).collect();
+            for a in whole.iter_mut() {
+                a.meet(&d, &peers);
+            }
+            // The delta exchange: write every sample, then read.
+            let samples: Vec<Vec<u32>> = deltas
+                .iter()
+                .map(|a| {
+                    let me = a.id();
+                    let readers = deltas.iter().filter_map(|r| {
+                        let within = (a.position() - r.position()).norm_squared()
+                            <= comm_radius * comm_radius;
+                        (r.id() != me && within).then(|| labels_last[r.id()].as_deref())
+                    });
+                    let maps = a.memory().maps();
+                    let from = delta::plan(maps, me, published[me], readers, false);
+                    payload(maps, &from)
+                })
+                .collect();
+            for (a, p) in deltas.iter().zip(published.iter_mut()) {
+                *p = a.memory().own().label();
+            }
+            let states: Vec<PeerState<'_>> = deltas
+                .iter()
+                .map(|a| PeerState {
+                    maps: &[],
+                    ..a.peer_state()
+                })
+                .collect();
+            let cells: Vec<_> = states.clone();
+            for a in deltas.iter_mut() {
+                let met = a.contacts(&states);
+                for &j in &met {
+                    let parsed = Delta::parse(&samples[j], team, d.grid().tile_count(), tick)
+                        .expect("a written sample parses");
+                    let m = delta::merge(a.memory_mut(), &parsed).unwrap();
+                    assert_eq!(m.unreachable, 0, "tick {tick}: a delta fell short");
+                    merges += m.maps;
+                }
+                a.resolve_conflicts(&d, &cells, &met);
+            }
+            for (j, sample) in samples.iter().enumerate() {
+                labels_last[j] = Some(delta::labels(sample, team, tick).unwrap().to_vec());
+                delta_words += sample.len();
+                whole_words += delta::max_words(team, d.grid().tile_count());
+            }
+            for (a, b) in whole.iter().zip(&deltas) {
+                assert_eq!(a.position(), b.position(), "seed {seed} tick {tick}");
+                assert!(
+                    a.memory().maps() == b.memory().maps(),
+                    "seed {seed} tick {tick}: robot {}'s collections differ",
+                    a.id()
+                );
+            }
+        }
+        assert!(
+            merges > 100,
+            "seed {seed}: the robots did exchange ({merges})"
+        );
+        eprintln!(
+            "seed {seed}, {robots} robots, r_c {comm_radius}: deltas {delta_words} words, whole collections {whole_words}"
+        );
+        assert!(
+            delta_words * 8 < whole_words,
+            "seed {seed}: deltas {delta_words} words vs whole {whole_words}"
         );
     }
-    let mut words = vec![std::mem::MaybeUninit::uninit(); 2 * map_words(9)];
-    write_collection(writer.maps(), &mut words);
-    let words: Vec<u32> = words
-        .into_iter()
-        .map(|w| unsafe { w.assume_init() })
-        .collect();
-    let mut reader = MapMemory::new(&d, 2, 0, LackSource::Memory);
-    assert_eq!(merge_collection(&mut reader, &d, &words, 7), Ok(1));
-    assert_eq!(reader.maps()[1], writer.maps()[1]);
-    // The same sample claiming a label beyond its tick is refused.
-    let mut fresh = MapMemory::new(&d, 2, 0, LackSource::Memory);
-    assert!(merge_collection(&mut fresh, &d, &words, 6).is_err());
-    assert_eq!(fresh.maps()[1].label(), 0);
-    // A NaN in a newer tile is refused whole.
-    let mut bad = words.clone();
-    let first_value = map_words(9) + 1 + 9;
-    for w in bad.iter_mut().skip(first_value).take(64 * 9) {
-        *w = f32::NAN.to_bits();
-    }
-    let mut fresh = MapMemory::new(&d, 2, 0, LackSource::Memory);
-    assert!(merge_collection(&mut fresh, &d, &bad, 7).is_err());
-    assert_eq!(fresh.maps()[1].label(), 0, "nothing of it was taken");
 }

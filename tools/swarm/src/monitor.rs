@@ -10,7 +10,7 @@ use anyhow::{Result, anyhow, bail};
 use coverage::{CoverageMap, Domain, TeamCoverage};
 use indicatif::{ProgressBar, ProgressStyle};
 use nalgebra::Vector2;
-use protocol::collection::{merged_row_major, own_map_into};
+use protocol::delta::{self, Delta};
 use protocol::messages::{MONITOR, check_clock, check_state};
 use protocol::{Report, StateHeader, Swarm, SwarmId, phase, report};
 use scenario::Scenario;
@@ -75,10 +75,12 @@ pub fn monitor(
     let clock = swarm.clock_subscriber()?;
     let states = swarm.state_subscriber()?;
     let listener = swarm.from_world_listener()?;
-    let reporter = if referee {
+    // Every monitor may ask for whole collections (`SYNC`); only the referee says hello and
+    // gives verdicts.
+    let reporter = {
         let publisher = swarm.report_publisher()?;
         let notifier = swarm.to_world_notifier()?;
-        let send = move |kind: u32, tick: u64, error: f64, complete: bool| -> Result<()> {
+        move |kind: u32, tick: u64, error: f64, complete: bool| -> Result<()> {
             publisher
                 .send_copy(Report {
                     tick,
@@ -92,10 +94,7 @@ pub fn monitor(
                 .notify()
                 .map_err(|e| anyhow!("waking the world: {e:?}"))?;
             Ok(())
-        };
-        Some(send)
-    } else {
-        None
+        }
     };
 
     let bar = if progress {
@@ -116,11 +115,11 @@ pub fn monitor(
     let mut clock_seen = false;
     loop {
         // A report sent before the world subscribed is lost: say hello until it answers.
-        if let Some(send) = &reporter
+        if referee
             && !clock_seen
             && hello_sent.is_none_or(|t| t.elapsed() > Duration::from_millis(200))
         {
-            send(report::HELLO, 0, 1.0, false)?;
+            reporter(report::HELLO, 0, 1.0, false)?;
             hello_sent = Some(Instant::now());
         }
         swarm.wait(&listener, Duration::from_millis(100))?;
@@ -169,16 +168,27 @@ pub fn monitor(
                             continue;
                         }
                         let r = sh.robot as usize;
-                        agg.take_state(&domain, r, s.payload(), h.tick, sh.selections, sh.yields);
+                        let Ok(d) = Delta::parse(s.payload(), team, tiles, h.tick) else {
+                            agg.dropped += 1;
+                            continue;
+                        };
+                        agg.take_state(&domain, r, &d, sh.selections, sh.yields);
                         if wants_maps {
-                            merged[r] = merged_row_major(
-                                s.payload(),
-                                team,
-                                domain.grid(),
-                                own_only.then_some(r),
-                            );
+                            match delta::merged_row_major(&d, domain.grid(), own_only.then_some(r))
+                            {
+                                Ok(m) => merged[r] = m,
+                                Err(e) => bail!(
+                                    "agent {r}'s state of tick {} lacks maps to record: {e}",
+                                    h.tick
+                                ),
+                            }
                         }
                         headers[r] = Some(sh);
+                    }
+                    // Whole collections when maps are recorded next, or to catch up.
+                    let wants_next = recorder.as_ref().is_some_and(|r| r.wants_maps(h.tick + 1));
+                    if wants_next || std::mem::take(&mut agg.behind) {
+                        reporter(report::SYNC, h.tick + 1, 0.0, false)?;
                     }
                     let (error, complete) = agg.tick(&domain, scenario, h.tick, &poses);
                     if let Some(rec) = recorder.as_mut() {
@@ -209,8 +219,8 @@ pub fn monitor(
                         }
                         previous = Some((here, error));
                     }
-                    if let Some(send) = &reporter {
-                        send(report::COMMAND, h.tick, error, complete)?;
+                    if referee {
+                        reporter(report::COMMAND, h.tick, error, complete)?;
                     }
                     if h.tick % 50 == 0 {
                         bar.set_position(h.tick);
@@ -250,6 +260,8 @@ struct Aggregate {
     errors: Vec<(f64, f64)>,
     alive: Vec<bool>,
     dropped: u64,
+    /// A delta did not reach back to a copy of an own map: whole collections are needed.
+    behind: bool,
     first_tick: Option<(u64, Instant)>,
     ticks_alive: Vec<u64>,
     deaths: Vec<Death>,
@@ -270,6 +282,7 @@ impl Aggregate {
             errors: Vec::new(),
             alive: vec![true; team],
             dropped: 0,
+            behind: false,
             first_tick: None,
             ticks_alive: vec![0; team],
             deaths: Vec::new(),
@@ -293,18 +306,11 @@ impl Aggregate {
         &mut self,
         domain: &Domain,
         robot: usize,
-        words: &[u32],
-        tick: u64,
+        delta: &Delta<'_>,
         sel: u64,
         yields: u64,
     ) {
-        match own_map_into(
-            &mut self.own[robot],
-            words,
-            robot,
-            domain.grid().tile_count(),
-            tick,
-        ) {
+        match delta::own_map_into(&mut self.own[robot], delta, robot) {
             Ok(changed) => {
                 for t in changed {
                     self.team
@@ -313,6 +319,7 @@ impl Aggregate {
                 self.selections[robot] = sel;
                 self.yields[robot] = yields;
             }
+            Err(protocol::Invalid::Gap { .. }) => self.behind = true,
             Err(_) => self.dropped += 1,
         }
     }

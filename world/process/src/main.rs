@@ -10,7 +10,7 @@ use std::time::{Duration, Instant};
 
 use clap::Parser;
 use nalgebra::Vector2;
-use protocol::messages::{LAUNCHER, MONITOR, check_report};
+use protocol::messages::{FULL_STATES, LAUNCHER, MONITOR, check_report};
 use protocol::services::{ClockPublisher, IpcListener, IpcNotifier, ReportSubscriber};
 use protocol::{IpcError, Report, RobotPose, Swarm, SwarmId, phase, report};
 use scenario::Scenario;
@@ -75,6 +75,8 @@ struct Agents {
     command: Vec<Option<(u64, Vector2<f64>)>>,
     monitor_hello: bool,
     verdict: Option<(u64, bool)>,
+    /// Ticks at which a monitor asked for whole collections (`report::SYNC`).
+    sync: std::collections::BTreeSet<u64>,
     launcher_hello: bool,
     /// The launcher killed these agents at these ticks.
     killed: Vec<(u64, usize)>,
@@ -132,6 +134,7 @@ fn run(args: &Args) -> Result<(), String> {
         command: vec![None; team],
         monitor_hello: false,
         verdict: None,
+        sync: Default::default(),
         launcher_hello: false,
         killed: Vec::new(),
         rejoining: vec![false; team],
@@ -203,9 +206,9 @@ fn run(args: &Args) -> Result<(), String> {
                 &ports,
                 &world,
                 &agents.alive,
-                tick,
-                phase::KILL,
+                (tick, phase::KILL),
                 k.agent as u32,
+                0,
             )?;
             let until = Instant::now() + Duration::from_secs(10);
             let victim = k.agent;
@@ -225,7 +228,18 @@ fn run(args: &Args) -> Result<(), String> {
                 "the launcher did not carry out the kills of tick {tick}"
             ));
         }
-        publish(&ports, &world, &agents.alive, tick, phase::POSES)?;
+        // Whole collections in this tick's states if a monitor asked for them by now.
+        let asked = agents.sync.range(..=tick).count();
+        let flags = if asked > 0 { FULL_STATES } else { 0 };
+        agents.sync = agents.sync.split_off(&(tick + 1));
+        publish_subject(
+            &ports,
+            &world,
+            &agents.alive,
+            (tick, phase::POSES),
+            0,
+            flags,
+        )?;
         let t = Instant::now() + deadline;
         wait_until(&ports, &mut agents, team, t, |a| {
             (0..team).all(|i| !a.alive[i] || a.state_tick[i] == Some(tick))
@@ -319,16 +333,16 @@ fn publish(
     tick: u64,
     phase: u32,
 ) -> Result<(), String> {
-    publish_subject(ports, world, alive, tick, phase, 0)
+    publish_subject(ports, world, alive, (tick, phase), 0, 0)
 }
 
 fn publish_subject(
     ports: &Ports,
     world: &World,
     alive: &[bool],
-    tick: u64,
-    phase: u32,
+    (tick, phase): (u64, u32),
     subject: u32,
+    flags: u32,
 ) -> Result<(), String> {
     let mut sample = ports
         .clock
@@ -339,6 +353,7 @@ fn publish_subject(
     h.phase = phase;
     h.robots = world.len() as u32;
     h.subject = subject;
+    h.flags = flags;
     let sample = sample.write_from_fn(|i| {
         let p = world.robot(i).position;
         RobotPose {
@@ -424,6 +439,10 @@ fn drain(reports: &ReportSubscriber, agents: &mut Agents, team: usize) {
         match (r.robot, r.kind) {
             (MONITOR, report::HELLO) => agents.monitor_hello = true,
             (MONITOR, report::COMMAND) => agents.verdict = Some((r.tick, r.vy != 0.0)),
+            // Bounded: a flood of requests cannot grow the world's memory.
+            (MONITOR, report::SYNC) if agents.sync.len() < 1024 => {
+                agents.sync.insert(r.tick);
+            }
             (MONITOR, _) => agents.dropped += 1,
             (LAUNCHER, report::HELLO) => agents.launcher_hello = true,
             (LAUNCHER, report::KILLED) if r.vx >= 0.0 && (r.vx as usize) < team => {

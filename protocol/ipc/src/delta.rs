@@ -1,0 +1,349 @@
+//! The delta exchange of maps: what an agent's state sample carries of its collection, and
+//! how a reader merges it straight from shared memory.
+//!
+//! The paper's sharing rule (Section II) hands a met robot the whole collection and keeps,
+//! of each map, the newer copy. Sent whole that is `N` maps per robot per tick. But two
+//! copies of robot `m`'s map differ only in the tiles whose version exceeds the older
+//! copy's label ([`CoverageMap`]), so a sample only needs, per map, the tiles that changed
+//! after the oldest label any possible reader holds:
+//!
+//! - the writer knows who can read it at tick `k` (the peers within `r_c` of the poses of
+//!   `k`, which every agent has) and what they held at least: the labels of their samples
+//!   of tick `k − 1` (labels only grow, so a reader holds at least those at tick `k`);
+//! - per map it writes `from_m`, the smallest such label (or 0 when a reader is unknown),
+//!   and every tile with a version above `from_m`;
+//! - a reader whose copy of map `m` is older than the sample's takes the tiles newer than
+//!   its own label, which the sample holds whenever `from_m ≤` that label. The result is
+//!   the sample's copy exactly, as the whole-collection exchange would give it.
+//!
+//! Layout of a payload (`u32` words), for a team of `N`:
+//! `labels[N]`, then per map `m`: `from_m`, `count_m`, and `count_m` tiles of
+//! `[index, version, 64 values as f32 bits]`, in increasing index order. Everything is
+//! checked before anything is taken; a sample that fails a check changes nothing.
+
+use std::mem::MaybeUninit;
+
+use coverage::grid::TILE_CELLS;
+use coverage::{CoverageMap, MapMemory};
+
+use crate::messages::Invalid;
+
+/// Words of one tile in a payload: index, version, values.
+pub const TILE_WORDS: usize = 2 + TILE_CELLS;
+
+/// The largest payload a team of `team` robots with `tiles` tiles per map can need (every
+/// tile of every map), in words.
+pub fn max_words(team: usize, tiles: usize) -> usize {
+    team + team * (2 + tiles * TILE_WORDS)
+}
+
+fn label_word(label: u64) -> u32 {
+    u32::try_from(label).expect("scenario::MAX_TICKS keeps labels within u32")
+}
+
+/// Per map, the label after which the sample carries every changed tile (`from_m`), given
+/// what the sample's possible readers hold. `readers` yields, for each peer that may read
+/// the sample, the labels it held (`None` when unknown: it may hold nothing). The owner's
+/// own map always carries at least the tiles changed since `own_published`, its label in
+/// the owner's previous sample, so that a monitor following every sample misses nothing.
+/// `full` asks for every tile of every map (`from_m = 0`).
+pub fn plan<'a>(
+    maps: &[CoverageMap],
+    owner: usize,
+    own_published: u64,
+    readers: impl Iterator<Item = Option<&'a [u32]>>,
+    full: bool,
+) -> Vec<u64> {
+    let mut from: Vec<u64> = maps.iter().map(CoverageMap::label).collect();
+    from[owner] = from[owner].min(own_published);
+    if full {
+        from.fill(0);
+        return from;
+    }
+    for held in readers {
+        match held {
+            None => from.fill(0),
+            Some(labels) => {
+                for (f, l) in from.iter_mut().zip(labels) {
+                    *f = (*f).min(u64::from(*l));
+                }
+            }
+        }
+    }
+    from
+}
+
+/// Words the payload of `maps` with `from` (see [`plan`]) takes.
+pub fn words(maps: &[CoverageMap], from: &[u64]) -> usize {
+    maps.len()
+        + maps
+            .iter()
+            .zip(from)
+            .map(|(map, f)| 2 + map.tiles_changed_since(*f).count() * TILE_WORDS)
+            .sum::<usize>()
+}
+
+/// Writes the payload of `maps` with `from` into `out` (of exactly [`words`] words).
+pub fn write(maps: &[CoverageMap], from: &[u64], out: &mut [MaybeUninit<u32>]) {
+    let mut w = 0;
+    let mut put = |v: u32| {
+        out[w].write(v);
+        w += 1;
+    };
+    for map in maps {
+        put(label_word(map.label()));
+    }
+    for (map, f) in maps.iter().zip(from) {
+        put(label_word(*f));
+        put(map.tiles_changed_since(*f).count() as u32);
+        for t in map.tiles_changed_since(*f) {
+            put(t as u32);
+            put(label_word(map.tile_version(t)));
+            for v in map.tile(t) {
+                put(v.to_bits());
+            }
+        }
+    }
+    debug_assert_eq!(w, out.len(), "the payload was sized by `words`");
+}
+
+/// The labels at the head of a payload, checked against the sample's tick.
+pub fn labels(payload: &[u32], team: usize, tick: u64) -> Result<&[u32], Invalid> {
+    let labels = payload
+        .get(..team)
+        .ok_or(Invalid::Shape("state payload length"))?;
+    if let Some(l) = labels.iter().find(|l| u64::from(**l) > tick) {
+        return Err(Invalid::Stale {
+            tick: u64::from(*l),
+            expected: tick,
+        });
+    }
+    Ok(labels)
+}
+
+/// One map of a checked payload.
+#[derive(Clone, Copy, Debug)]
+pub struct MapDelta<'a> {
+    pub label: u64,
+    /// Every tile changed after this label is in `tiles`.
+    pub from: u64,
+    tiles: &'a [u32],
+}
+
+/// One tile of a [`MapDelta`].
+pub struct TileDelta<'a> {
+    pub index: usize,
+    pub version: u64,
+    values: &'a [u32],
+}
+
+impl TileDelta<'_> {
+    /// The tile's values, checked (finite, non-negative).
+    pub fn values(&self) -> Result<[f32; TILE_CELLS], Invalid> {
+        let mut tile = [0f32; TILE_CELLS];
+        for (dst, src) in tile.iter_mut().zip(self.values) {
+            *dst = f32::from_bits(*src);
+        }
+        if tile.iter().any(|v| !(v.is_finite() && *v >= 0.0)) {
+            return Err(Invalid::NonFinite("coverage value"));
+        }
+        Ok(tile)
+    }
+}
+
+impl<'a> MapDelta<'a> {
+    pub fn tiles(&self) -> impl Iterator<Item = TileDelta<'a>> + 'a {
+        self.tiles.chunks_exact(TILE_WORDS).map(|w| TileDelta {
+            index: w[0] as usize,
+            version: u64::from(w[1]),
+            values: &w[2..],
+        })
+    }
+
+    /// Whether the tiles a copy labelled `held` lacks are all here.
+    pub fn completes(&self, held: u64) -> bool {
+        self.from <= held
+    }
+
+    /// Whether every tile of the map is here (what a map with label 0 needs none of).
+    pub fn is_whole(&self) -> bool {
+        self.from == 0 || self.label == 0
+    }
+}
+
+/// A state payload whose structure has been checked whole: labels within the tick, `from`
+/// within each label, tile indices in range and increasing, versions in `(from, label]`,
+/// and no word left over.
+#[derive(Debug)]
+pub struct Delta<'a> {
+    maps: Vec<MapDelta<'a>>,
+}
+
+impl<'a> Delta<'a> {
+    /// Checks `payload` (a sample of `tick` from a team of `team`, `tiles` tiles per map).
+    pub fn parse(
+        payload: &'a [u32],
+        team: usize,
+        tiles: usize,
+        tick: u64,
+    ) -> Result<Delta<'a>, Invalid> {
+        let labels = labels(payload, team, tick)?;
+        let mut at = team;
+        let mut maps = Vec::with_capacity(team);
+        for label in labels {
+            let label = u64::from(*label);
+            let head = payload
+                .get(at..at + 2)
+                .ok_or(Invalid::Shape("state payload length"))?;
+            let (from, count) = (u64::from(head[0]), head[1] as usize);
+            if from > label {
+                return Err(Invalid::Shape("delta starts after its map's label"));
+            }
+            if count > tiles {
+                return Err(Invalid::Shape("more tiles than a map has"));
+            }
+            let body = payload
+                .get(at + 2..at + 2 + count * TILE_WORDS)
+                .ok_or(Invalid::Shape("state payload length"))?;
+            let mut last = None;
+            for w in body.chunks_exact(TILE_WORDS) {
+                let (index, version) = (w[0] as usize, u64::from(w[1]));
+                if index >= tiles || last.is_some_and(|l| index <= l) {
+                    return Err(Invalid::Shape("tile index"));
+                }
+                if version <= from || version > label {
+                    return Err(Invalid::Shape("tile version outside its delta"));
+                }
+                last = Some(index);
+            }
+            maps.push(MapDelta {
+                label,
+                from,
+                tiles: body,
+            });
+            at += 2 + count * TILE_WORDS;
+        }
+        if at != payload.len() {
+            return Err(Invalid::Shape("state payload length"));
+        }
+        Ok(Delta { maps })
+    }
+
+    pub fn map(&self, m: usize) -> MapDelta<'a> {
+        self.maps[m]
+    }
+
+    pub fn labels(&self) -> impl Iterator<Item = u64> + '_ {
+        self.maps.iter().map(|m| m.label)
+    }
+}
+
+/// What merging one peer's sample did.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Merged {
+    /// Maps brought up to the peer's copy.
+    pub maps: usize,
+    /// Maps the peer had newer but whose delta does not reach back to this reader's copy
+    /// (the writer did not know this reader): left as they are.
+    pub unreachable: usize,
+}
+
+/// The sharing rule (Section II) against a peer's checked sample: every map whose copy in
+/// the sample is newer than the one in `memory` (and whose delta reaches back to it) is
+/// brought up to the sample's copy: its tiles newer than the reader's label are written in.
+/// Tile values are checked before anything is written: a sample with a bad value changes
+/// nothing. What the robot acts on is refreshed by [`MapMemory::flush`] (once per tick,
+/// after every sample: `Agent::act` does it).
+pub fn merge(memory: &mut MapMemory, delta: &Delta<'_>) -> Result<Merged, Invalid> {
+    let mut taken = Vec::new();
+    let mut unreachable = 0;
+    for (m, d) in delta.maps.iter().enumerate().take(memory.maps().len()) {
+        let held = memory.maps()[m].label();
+        if d.label <= held {
+            continue;
+        }
+        if !d.completes(held) {
+            unreachable += 1;
+            continue;
+        }
+        let mut tiles = Vec::new();
+        for t in d.tiles().filter(|t| t.version > held) {
+            tiles.push((t.index, t.version, t.values()?));
+        }
+        taken.push((m, d.label, tiles));
+    }
+    for (m, label, tiles) in &taken {
+        for (t, version, values) in tiles {
+            memory.write_tile(*m, *t, *version, values);
+        }
+        memory.finish_map(*m, *label);
+    }
+    Ok(Merged {
+        maps: taken.len(),
+        unreachable,
+    })
+}
+
+/// Brings `map` (a copy of robot `robot`'s own map, e.g. the monitor's) up to the sample's.
+/// Returns the tiles taken, or [`Invalid::Gap`] when the delta does not reach back to
+/// `map`'s label (the follower missed samples and needs a whole one).
+pub fn own_map_into(
+    map: &mut CoverageMap,
+    delta: &Delta<'_>,
+    robot: usize,
+) -> Result<Vec<usize>, Invalid> {
+    let d = delta.map(robot);
+    if d.label <= map.label() {
+        return Ok(Vec::new());
+    }
+    if !d.completes(map.label()) {
+        return Err(Invalid::Gap {
+            held: map.label(),
+            from: d.from,
+        });
+    }
+    let mut tiles = Vec::new();
+    for t in d.tiles().filter(|t| t.version > map.label()) {
+        tiles.push((t.index, t.version, t.values()?));
+    }
+    for (t, version, values) in &tiles {
+        map.write_tile(*t, *version, values);
+    }
+    map.set_label(d.label);
+    Ok(tiles.iter().map(|(t, _, _)| *t).collect())
+}
+
+/// The merged coverage a robot acts on, from a sample that carries its whole collection
+/// (see [`MapDelta::is_whole`]), row-major over the grid: the sum of all its maps in robot
+/// order (as `MapMemory` sums them), or only map `own` when the scenario's lack is computed
+/// from the own map. An error if the sample is not whole.
+pub fn merged_row_major(
+    delta: &Delta<'_>,
+    grid: &coverage::Grid,
+    own: Option<usize>,
+) -> Result<Vec<f32>, Invalid> {
+    let maps: Vec<usize> = match own {
+        Some(m) => vec![m],
+        None => (0..delta.maps.len()).collect(),
+    };
+    let mut by_storage = vec![0f32; grid.storage_len()];
+    for m in maps {
+        let d = delta.map(m);
+        if !d.is_whole() {
+            return Err(Invalid::Shape("a sample without the whole collection"));
+        }
+        // Tiles not in a whole sample have version 0: still zero.
+        for t in d.tiles() {
+            let values = t.values()?;
+            let base = t.index * TILE_CELLS;
+            for (s, v) in by_storage[base..base + TILE_CELLS].iter_mut().zip(values) {
+                *s += v;
+            }
+        }
+    }
+    Ok(grid
+        .all()
+        .cells()
+        .map(|(ix, iy)| by_storage[grid.index(ix, iy)])
+        .collect())
+}
