@@ -18,7 +18,8 @@ use nalgebra::Vector2;
 use protocol::delta::{self, Delta};
 use protocol::messages::{FULL_STATES, check_clock, check_state};
 use protocol::services::{
-    ClockSubscriber, IpcListener, IpcNotifier, ReportPublisher, StatePublisher, StateSubscriber,
+    ClockSubscriber, IpcListener, IpcNotifier, ReportPublisher, StatePublisher, StateSample,
+    StateSubscriber,
 };
 use protocol::{IpcError, Report, RobotPose, Swarm, SwarmId, phase, report};
 use scenario::Scenario;
@@ -363,6 +364,8 @@ impl Robot {
         for &k in &met {
             wanted[peers[k].id] = true;
         }
+        // The samples of the peers met, held until each map is taken from the newest.
+        let mut samples: Vec<(usize, StateSample)> = Vec::with_capacity(met.len());
         while let Some(sample) = ports
             .states_in
             .receive()
@@ -389,27 +392,33 @@ impl Robot {
                 }
                 slot => *slot = Some((tick, labels.to_vec())),
             }
-            if !wanted[j] {
-                continue;
-            }
-            let merged = Delta::parse(sample.payload(), self.team, self.tiles, tick)
-                .and_then(|d| delta::merge(agent.memory_mut(), &d));
-            match merged {
-                Ok(m) => self.unreachable += m.unreachable as u64,
-                Err(_) => {
-                    self.dropped += 1; // corrupt or hostile: nothing of it is taken
-                    continue;
+            if std::mem::take(&mut wanted[j]) {
+                if h.cell_level > 0 && h.cell_level <= u32::from(self.domain.hierarchy().levels())
+                {
+                    cells[j] = Some(CellId {
+                        level: h.cell_level as u8,
+                        ix: h.cell_ix,
+                        iy: h.cell_iy,
+                    });
                 }
-            }
-            wanted[j] = false;
-            if h.cell_level > 0 && h.cell_level <= u32::from(self.domain.hierarchy().levels()) {
-                cells[j] = Some(CellId {
-                    level: h.cell_level as u8,
-                    ix: h.cell_ix,
-                    iy: h.cell_iy,
-                });
+                samples.push((j, sample));
             }
         }
+        let mut deltas = Vec::with_capacity(samples.len());
+        for (j, sample) in &samples {
+            match Delta::parse(sample.payload(), self.team, self.tiles, tick) {
+                Ok(d) => deltas.push((*j, d)),
+                Err(_) => {
+                    self.dropped += 1; // corrupt or hostile: nothing of it is taken
+                    cells[*j] = None;
+                }
+            }
+        }
+        let merged = delta::merge(agent.memory_mut(), &deltas);
+        self.unreachable += merged.unreachable as u64;
+        self.dropped += merged.refused as u64;
+        drop(deltas);
+        drop(samples);
         let peers: Vec<PeerState<'_>> = peers
             .into_iter()
             .map(|p| PeerState {

@@ -238,50 +238,74 @@ impl<'a> Delta<'a> {
     }
 }
 
-/// What merging one peer's sample did.
+/// What merging the samples of the peers met did.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct Merged {
-    /// Maps brought up to the peer's copy.
+    /// Maps brought up to a peer's copy.
     pub maps: usize,
-    /// Maps the peer had newer but whose delta does not reach back to this reader's copy
-    /// (the writer did not know this reader): left as they are.
+    /// Maps a peer had newer than the copy taken (or than the reader's, if none was taken)
+    /// whose delta does not reach back to the reader's copy (its writer did not know this
+    /// reader): left as they are.
     pub unreachable: usize,
+    /// Samples refused for a bad tile value: nothing of them was taken.
+    pub refused: usize,
 }
 
-/// The sharing rule (Section II) against a peer's checked sample: every map whose copy in
-/// the sample is newer than the one in `memory` (and whose delta reaches back to it) is
-/// brought up to the sample's copy: its tiles newer than the reader's label are written in.
-/// Tile values are checked before anything is written: a sample with a bad value changes
-/// nothing. What the robot acts on is refreshed by [`MapMemory::flush`] (once per tick,
-/// after every sample: `Agent::act` does it).
-pub fn merge(memory: &mut MapMemory, delta: &Delta<'_>) -> Result<Merged, Invalid> {
-    let mut taken = Vec::new();
-    let mut unreachable = 0;
-    for (m, d) in delta.maps.iter().enumerate().take(memory.maps().len()) {
-        let held = memory.maps()[m].label();
-        if d.label <= held {
-            continue;
+/// The sharing rule (Section II) against the checked samples of the peers met, `(peer
+/// id, sample)`: of each robot's map the newest copy among them is kept, if newer than
+/// the one in `memory` (ties go to the smallest peer id; copies with one label are equal).
+/// Each map is taken once, from one sample, and only its tiles newer than the reader's
+/// label are read. Tile values are checked before anything is written: a sample with a
+/// bad value is refused whole and the maps are chosen again without it. What the robot
+/// acts on is refreshed by [`MapMemory::flush`] (`Agent::act` does it).
+pub fn merge(memory: &mut MapMemory, peers: &[(usize, Delta<'_>)]) -> Merged {
+    let team = memory.maps().len();
+    let mut refused = vec![false; peers.len()];
+    'choose: loop {
+        let mut writes = Vec::new();
+        let mut unreachable = 0;
+        for m in 0..team {
+            let held = memory.maps()[m].label();
+            let usable = |k: &usize| !refused[*k];
+            let best = (0..peers.len())
+                .filter(usable)
+                .filter(|k| {
+                    let d = peers[*k].1.map(m);
+                    d.label > held && d.completes(held)
+                })
+                .max_by_key(|k| (peers[*k].1.map(m).label, std::cmp::Reverse(peers[*k].0)));
+            let taken = best.map_or(held, |k| peers[k].1.map(m).label);
+            unreachable += usize::from(
+                (0..peers.len())
+                    .filter(usable)
+                    .any(|k| peers[k].1.map(m).label > taken),
+            );
+            let Some(k) = best else { continue };
+            let d = peers[k].1.map(m);
+            let mut tiles = Vec::new();
+            for t in d.tiles().filter(|t| t.version > held) {
+                match t.values() {
+                    Ok(values) => tiles.push((t.index, t.version, values)),
+                    Err(_) => {
+                        refused[k] = true;
+                        continue 'choose;
+                    }
+                }
+            }
+            writes.push((m, d.label, tiles));
         }
-        if !d.completes(held) {
-            unreachable += 1;
-            continue;
+        for (m, label, tiles) in &writes {
+            for (t, version, values) in tiles {
+                memory.write_tile(*m, *t, *version, values);
+            }
+            memory.finish_map(*m, *label);
         }
-        let mut tiles = Vec::new();
-        for t in d.tiles().filter(|t| t.version > held) {
-            tiles.push((t.index, t.version, t.values()?));
-        }
-        taken.push((m, d.label, tiles));
+        return Merged {
+            maps: writes.len(),
+            unreachable,
+            refused: refused.iter().filter(|r| **r).count(),
+        };
     }
-    for (m, label, tiles) in &taken {
-        for (t, version, values) in tiles {
-            memory.write_tile(*m, *t, *version, values);
-        }
-        memory.finish_map(*m, *label);
-    }
-    Ok(Merged {
-        maps: taken.len(),
-        unreachable,
-    })
 }
 
 /// Brings `map` (a copy of robot `robot`'s own map, e.g. the monitor's) up to the sample's.

@@ -17,6 +17,7 @@ pub type ReportPublisher = Publisher<ipc::Service, Report, ()>;
 pub type ReportSubscriber = Subscriber<ipc::Service, Report, ()>;
 pub type StatePublisher = Publisher<ipc::Service, [u32], StateHeader>;
 pub type StateSubscriber = Subscriber<ipc::Service, [u32], StateHeader>;
+pub type StateSample = iceoryx2::sample::Sample<ipc::Service, [u32], StateHeader>;
 pub type IpcNotifier = Notifier<ipc::Service>;
 pub type IpcListener = Listener<ipc::Service>;
 
@@ -208,7 +209,8 @@ impl Swarm {
                 .max_nodes(self.processes() + 1)
                 .history_size(0)
                 .subscriber_max_buffer_size(1)
-                .subscriber_max_borrowed_samples(1)
+                // A reader holds the samples of every peer it meets at once.
+                .subscriber_max_borrowed_samples(self.team.max(1))
                 .enable_safe_overflow(true)
                 .open_or_create(),
             "opening the state service"

@@ -82,17 +82,17 @@ proptest! {
         let mut memory = MapMemory::new(&d, 2, 0, LackSource::Memory);
         let before = memory.maps().to_vec();
         if let Ok(delta) = Delta::parse(&words, 2, 9, tick) {
-            match delta::merge(&mut memory, &delta) {
-                Ok(merged) => {
-                    prop_assert!(merged.maps <= 2);
-                    for (now, then) in memory.maps().iter().zip(&before) {
-                        if now != then {
-                            prop_assert!(now.label() <= tick);
-                        }
-                    }
-                }
-                Err(_) => prop_assert_eq!(memory.maps(), &before[..], "a refused sample changes nothing"),
+            let merged = delta::merge(&mut memory, &[(1, delta)]);
+            prop_assert!(merged.maps <= 2);
+            if merged.refused > 0 {
+                prop_assert_eq!(memory.maps(), &before[..], "a refused sample changes nothing");
             }
+            for (now, then) in memory.maps().iter().zip(&before) {
+                if now != then {
+                    prop_assert!(now.label() <= tick);
+                }
+            }
+            let delta = Delta::parse(&words, 2, 9, tick).unwrap();
             let mut own = CoverageMap::new(d.grid());
             let _ = delta::own_map_into(&mut own, &delta, 1);
             let _ = delta::merged_row_major(&delta, d.grid(), None);
@@ -109,7 +109,7 @@ proptest! {
         words[i] = word;
         let mut memory = MapMemory::new(&d, 2, 0, LackSource::Memory);
         if let Ok(delta) = Delta::parse(&words, 2, 9, 7) {
-            let _ = delta::merge(&mut memory, &delta);
+            let _ = delta::merge(&mut memory, &[(1, delta)]);
         }
     }
 }
@@ -149,14 +149,23 @@ fn a_written_delta_merges_back_exactly_and_bad_ones_change_nothing() {
         "tiles unchanged since 3 stay home"
     );
     let delta = Delta::parse(&words, 2, 9, 7).unwrap();
-    let merged = delta::merge(&mut reader, &delta).unwrap();
+    let merged = delta::merge(&mut reader, &[(1, Delta::parse(&words, 2, 9, 7).unwrap())]);
     assert_eq!((merged.maps, merged.unreachable), (1, 0));
     assert_eq!(reader.maps()[1], writer.maps()[1]);
 
     // A reader that holds nothing is not completed by a delta from 3: nothing is taken.
     let mut fresh = MapMemory::new(&d, 2, 0, LackSource::Memory);
-    let merged = delta::merge(&mut fresh, &delta).unwrap();
+    let merged = delta::merge(&mut fresh, &[(1, Delta::parse(&words, 2, 9, 7).unwrap())]);
     assert_eq!((merged.maps, merged.unreachable), (0, 1));
+    // ... but a whole sample of the same copy alongside it is taken.
+    let both = [
+        (1, Delta::parse(&words, 2, 9, 7).unwrap()),
+        (5, Delta::parse(&full, 2, 9, 7).unwrap()),
+    ];
+    let merged = delta::merge(&mut fresh, &both);
+    assert_eq!((merged.maps, merged.unreachable), (1, 0));
+    assert_eq!(fresh.maps()[1], writer.maps()[1]);
+    let mut fresh = MapMemory::new(&d, 2, 0, LackSource::Memory);
     assert_eq!(fresh.maps()[1].label(), 0);
     let mut own = CoverageMap::new(d.grid());
     assert!(matches!(
@@ -171,8 +180,17 @@ fn a_written_delta_merges_back_exactly_and_bad_ones_change_nothing() {
     nan[first_value] = f32::NAN.to_bits();
     let mut fresh = MapMemory::new(&d, 2, 0, LackSource::Memory);
     let parsed = Delta::parse(&nan, 2, 9, 7).unwrap();
-    assert!(delta::merge(&mut fresh, &parsed).is_err());
+    let merged = delta::merge(&mut fresh, &[(1, parsed)]);
+    assert_eq!((merged.maps, merged.refused), (0, 1));
     assert_eq!(fresh.maps()[1].label(), 0, "nothing of it was taken");
+    // A refused sample gives way to a sound one of the same copy.
+    let pair = [
+        (1, Delta::parse(&nan, 2, 9, 7).unwrap()),
+        (2, Delta::parse(&full, 2, 9, 7).unwrap()),
+    ];
+    let merged = delta::merge(&mut fresh, &pair);
+    assert_eq!((merged.maps, merged.refused), (1, 1));
+    assert_eq!(fresh.maps()[1], writer.maps()[1]);
     let mut long = full.clone();
     long.push(0);
     assert!(Delta::parse(&long, 2, 9, 7).is_err());
@@ -259,13 +277,16 @@ fn the_delta_exchange_gives_exactly_the_whole_collection_exchange() {
             let cells: Vec<_> = states.clone();
             for a in deltas.iter_mut() {
                 let met = a.contacts(&states);
-                for &j in &met {
-                    let parsed = Delta::parse(&samples[j], team, d.grid().tile_count(), tick)
-                        .expect("a written sample parses");
-                    let m = delta::merge(a.memory_mut(), &parsed).unwrap();
-                    assert_eq!(m.unreachable, 0, "tick {tick}: a delta fell short");
-                    merges += m.maps;
-                }
+                let parsed: Vec<(usize, Delta<'_>)> = met
+                    .iter()
+                    .map(|&j| {
+                        let p = Delta::parse(&samples[j], team, d.grid().tile_count(), tick);
+                        (j, p.expect("a written sample parses"))
+                    })
+                    .collect();
+                let m = delta::merge(a.memory_mut(), &parsed);
+                assert_eq!(m.unreachable, 0, "tick {tick}: a delta fell short");
+                merges += m.maps;
                 a.resolve_conflicts(&d, &cells, &met);
             }
             for (j, sample) in samples.iter().enumerate() {

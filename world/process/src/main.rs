@@ -88,6 +88,8 @@ struct Agents {
     dropped: u64,
     /// The longest wait of one lock-step phase after start-up: (duration, tick).
     longest_wait: (Duration, u64),
+    /// Time spent waiting in each lock-step phase (states, commands) after start-up.
+    phase_wait: [Duration; 2],
     last_tick: u64,
 }
 
@@ -142,6 +144,7 @@ fn run(args: &Args) -> Result<(), String> {
         started: false,
         dropped: 0,
         longest_wait: (Duration::ZERO, 0),
+        phase_wait: [Duration::ZERO; 2],
         last_tick: 0,
     };
     for k in &args.kills {
@@ -240,10 +243,11 @@ fn run(args: &Args) -> Result<(), String> {
             0,
             flags,
         )?;
-        let t = Instant::now() + deadline;
-        wait_until(&ports, &mut agents, team, t, |a| {
+        let entered = Instant::now();
+        wait_until(&ports, &mut agents, team, entered + deadline, |a| {
             (0..team).all(|i| !a.alive[i] || a.state_tick[i] == Some(tick))
         })?;
+        agents.phase_wait[0] += entered.elapsed();
         if !close_phase(
             &ports,
             &mut agents,
@@ -255,12 +259,13 @@ fn run(args: &Args) -> Result<(), String> {
         }
 
         publish(&ports, &world, &agents.alive, tick, phase::STATES)?;
-        let t = Instant::now() + deadline;
+        let entered = Instant::now();
         let referee = args.referee;
-        wait_until(&ports, &mut agents, team, t, |a| {
+        wait_until(&ports, &mut agents, team, entered + deadline, |a| {
             (0..team).all(|i| !a.alive[i] || a.command[i].is_some_and(|c| c.0 == tick))
                 && (!referee || a.verdict.is_some_and(|v| v.0 == tick))
         })?;
+        agents.phase_wait[1] += entered.elapsed();
         if !close_phase(
             &ports,
             &mut agents,
@@ -304,8 +309,12 @@ fn run(args: &Args) -> Result<(), String> {
     }
     match outcome {
         Ok(why) => {
+            let per_tick = |d: Duration| d.as_secs_f64() * 1e6 / (tick + 1) as f64;
             eprintln!(
-                "world: run over at tick {tick}: {why} (longest wait of a phase: {:.0} ms, at tick {})",
+                "world: run over at tick {tick}: {why} (mean wait per tick: {:.0} us for states, \
+                 {:.0} us for commands; longest wait of a phase: {:.0} ms, at tick {})",
+                per_tick(agents.phase_wait[0]),
+                per_tick(agents.phase_wait[1]),
                 agents.longest_wait.0.as_secs_f64() * 1e3,
                 agents.longest_wait.1
             );
