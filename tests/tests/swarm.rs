@@ -289,3 +289,55 @@ fn a_recorded_process_run_gives_the_same_trace_as_in_one_process() {
         b.len()
     );
 }
+
+/// `swarm bench exchange` runs the same workload over iceoryx2, Unix sockets and memcpy:
+/// the deltas are the same bytes and bring the same maps up to date in every transport
+/// (the workload is deterministic, in one process or many), and the JSON carries the
+/// figures users compare.
+#[test]
+fn the_exchange_benchmark_moves_the_same_deltas_over_every_transport() {
+    let dir = TempDir::new("bench-exchange");
+    let json = dir.join("exchange.json");
+    let out = swarm(&[
+        "bench",
+        "exchange",
+        "--agents",
+        "3",
+        "--ticks",
+        "30",
+        "--json",
+        json.to_str().unwrap(),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let r = read_json(&json);
+    for t in ["iceoryx2", "socket", "memcpy"] {
+        for key in ["maps_per_s_per_reader", "tick_median_us", "tick_p99_us"] {
+            let v = r[t][key].as_f64().unwrap();
+            assert!(v.is_finite() && v > 0.0, "{t}.{key} = {v}");
+        }
+    }
+    let ice = &r["iceoryx2"];
+    assert_eq!(ice["bytes_per_tick"], r["memcpy"]["bytes_per_tick"]);
+    for t in ["socket", "memcpy"] {
+        let a = ice["maps_updated_per_s_per_reader"].as_f64().unwrap()
+            / ice["maps_per_s_per_reader"].as_f64().unwrap();
+        let b = r[t]["maps_updated_per_s_per_reader"].as_f64().unwrap()
+            / r[t]["maps_per_s_per_reader"].as_f64().unwrap();
+        assert!(
+            (a - b).abs() < 1e-9,
+            "{t}: {a} vs {b} maps updated per map read"
+        );
+    }
+    for key in ["ratio_vs_socket", "ratio_vs_memcpy"] {
+        assert!(r[key].as_f64().unwrap() > 0.0);
+    }
+    assert_eq!(ice["processes"], 3);
+
+    let bad = swarm(&["bench", "exchange", "--agents", "1"]);
+    assert!(!bad.status.success());
+    assert!(String::from_utf8_lossy(&bad.stderr).contains("at least 2 agents"));
+}

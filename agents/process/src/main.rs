@@ -393,8 +393,7 @@ impl Robot {
                 slot => *slot = Some((tick, labels.to_vec())),
             }
             if std::mem::take(&mut wanted[j]) {
-                if h.cell_level > 0 && h.cell_level <= u32::from(self.domain.hierarchy().levels())
-                {
+                if h.cell_level > 0 && h.cell_level <= u32::from(self.domain.hierarchy().levels()) {
                     cells[j] = Some(CellId {
                         level: h.cell_level as u8,
                         ix: h.cell_ix,

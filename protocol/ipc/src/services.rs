@@ -18,6 +18,12 @@ pub type ReportSubscriber = Subscriber<ipc::Service, Report, ()>;
 pub type StatePublisher = Publisher<ipc::Service, [u32], StateHeader>;
 pub type StateSubscriber = Subscriber<ipc::Service, [u32], StateHeader>;
 pub type StateSample = iceoryx2::sample::Sample<ipc::Service, [u32], StateHeader>;
+/// A loaned state sample, before its payload is written.
+pub type StateSampleUninit = iceoryx2::sample_mut_uninit::SampleMutUninit<
+    ipc::Service,
+    [std::mem::MaybeUninit<u32>],
+    StateHeader,
+>;
 pub type IpcNotifier = Notifier<ipc::Service>;
 pub type IpcListener = Listener<ipc::Service>;
 

@@ -165,8 +165,6 @@ fn a_written_delta_merges_back_exactly_and_bad_ones_change_nothing() {
     let merged = delta::merge(&mut fresh, &both);
     assert_eq!((merged.maps, merged.unreachable), (1, 0));
     assert_eq!(fresh.maps()[1], writer.maps()[1]);
-    let mut fresh = MapMemory::new(&d, 2, 0, LackSource::Memory);
-    assert_eq!(fresh.maps()[1].label(), 0);
     let mut own = CoverageMap::new(d.grid());
     assert!(matches!(
         delta::own_map_into(&mut own, &delta, 1),

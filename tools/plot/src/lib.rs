@@ -11,6 +11,7 @@
 //!
 //! Every robot has the same colour in every figure ([`robot_colour`]).
 
+pub mod exchange;
 pub mod experiment;
 pub mod maps;
 pub mod timeseries;

@@ -14,6 +14,7 @@ use coverage::StrategyKind;
 use indicatif::{ProgressBar, ProgressStyle};
 use scenario::Scenario;
 use serde::Serialize;
+mod exchange;
 mod launch;
 mod monitor;
 
@@ -103,6 +104,22 @@ enum Command {
     Bench {
         #[command(subcommand)]
         bench: Bench,
+    },
+    /// One agent process of `swarm bench exchange` (started by it, not by hand).
+    #[command(hide = true)]
+    BenchWorker {
+        #[arg(long)]
+        transport: String,
+        #[arg(long)]
+        rendezvous: String,
+        #[arg(long)]
+        id: usize,
+        #[arg(long)]
+        agents: usize,
+        #[arg(long)]
+        resolution: f64,
+        #[arg(long)]
+        ticks: u64,
     },
     /// Draw the paper's figures: Figs. 3-6 and an animated GIF from a trace (`--record`),
     /// or Fig. 7 from an experiment directory.
@@ -287,6 +304,27 @@ enum Bench {
         #[arg(long)]
         json: Option<PathBuf>,
     },
+    /// Map exchange throughput, every agent within r_c of every other: this project's
+    /// iceoryx2 delta exchange between agent processes, the same deltas as postcard
+    /// messages over Unix domain sockets, and memcpy in one process (the ceiling), side by
+    /// side. Several --agents and --resolution values give a sweep (every combination).
+    Exchange {
+        /// Team sizes, e.g. `--agents 4,16,64`.
+        #[arg(long, value_delimiter = ',', default_value = "4")]
+        agents: Vec<usize>,
+        /// Grid cell edges, e.g. `--resolution 1,0.25` (100x100 and 400x400 cells).
+        #[arg(long, value_delimiter = ',', default_value = "1")]
+        resolution: Vec<f64>,
+        /// Timed ticks per transport (after 5 ticks of warm-up).
+        #[arg(long, default_value_t = 200)]
+        ticks: u64,
+        /// Also write the figures as JSON to this file (one object; an array for a sweep).
+        #[arg(long)]
+        json: Option<PathBuf>,
+        /// Also draw tick time against team size, per transport and grid, to this PNG.
+        #[arg(long)]
+        plot: Option<PathBuf>,
+    },
     /// Runs per second of `experiment` on this machine, and the projected time of the
     /// paper's full study (2000 runs of each strategy).
     Experiment {
@@ -408,6 +446,39 @@ fn run(cli: Cli) -> Result<()> {
                     json,
                 },
         } => bench_run(scenario.as_deref(), &agents, ticks, json.as_deref()),
+        Command::Bench {
+            bench:
+                Bench::Exchange {
+                    agents,
+                    resolution,
+                    ticks,
+                    json,
+                    plot,
+                },
+        } => bench_exchange(
+            &agents,
+            &resolution,
+            ticks,
+            json.as_deref(),
+            plot.as_deref(),
+        ),
+        Command::BenchWorker {
+            transport,
+            rendezvous,
+            id,
+            agents,
+            resolution,
+            ticks,
+        } => exchange::worker(&exchange::WorkerArgs {
+            transport: exchange::Transport::parse(&transport)?,
+            rendezvous,
+            id,
+            workload: exchange::Workload {
+                agents,
+                resolution,
+                ticks,
+            },
+        }),
         Command::Bench {
             bench:
                 Bench::Experiment {
@@ -710,6 +781,114 @@ fn bench_run(path: Option<&Path>, agents: &[usize], ticks: u64, json: Option<&Pa
     }
     if let Some(json) = json {
         write_json(json, &rows)?;
+    }
+    Ok(())
+}
+
+fn bench_exchange(
+    agents: &[usize],
+    resolutions: &[f64],
+    ticks: u64,
+    json: Option<&Path>,
+    plot: Option<&Path>,
+) -> Result<()> {
+    if agents.iter().any(|n| *n < 2) {
+        bail!("--agents: the exchange needs at least 2 agents");
+    }
+    if let Some(r) = resolutions.iter().find(|r| !(r.is_finite() && **r > 0.0)) {
+        bail!("--resolution must be positive, got {r}");
+    }
+    let mut results = Vec::new();
+    for &resolution in resolutions {
+        for &n in agents {
+            let w = exchange::Workload {
+                agents: n,
+                resolution,
+                ticks,
+            };
+            let bar = ProgressBar::new_spinner();
+            bar.set_style(ProgressStyle::with_template("{spinner} {msg}").expect("a template"));
+            bar.enable_steady_tick(std::time::Duration::from_millis(200));
+            let label = format!("{n} agents, resolution {resolution}");
+            let r = exchange::bench(&w, &|t| bar.set_message(format!("{label}: {t}")))
+                .with_context(|| format!("--agents {n} --resolution {resolution}"));
+            bar.finish_and_clear();
+            let r = r?;
+            say!(
+                "{n} agents, {} cells, {ticks} ticks (whole collection {:.1} MB):",
+                r.cells,
+                r.full_collection_bytes as f64 / 1e6
+            );
+            for (name, t) in [
+                ("iceoryx2", &r.iceoryx2),
+                ("socket", &r.socket),
+                ("memcpy", &r.memcpy),
+                ("memcpy whole", &r.memcpy_full_collections),
+            ] {
+                say!(
+                    "  {name:<13} tick median {:>9.1} us, p99 {:>9.1} us, {:>12.0} maps/s per reader, \
+                     {:>9.0} updated maps/s per reader, {:>10.3} MB/tick, CPU {:.2} s/process",
+                    t.tick_median_us,
+                    t.tick_p99_us,
+                    t.maps_per_s_per_reader,
+                    t.maps_updated_per_s_per_reader,
+                    t.bytes_per_tick / 1e6,
+                    t.cpu_s_per_process_mean
+                );
+            }
+            say!(
+                "  iceoryx2 / socket {:.1}x, iceoryx2 / memcpy {:.2}x, iceoryx2 / memcpy of whole collections {:.1}x",
+                r.ratio_vs_socket,
+                r.ratio_vs_memcpy,
+                r.ratio_vs_memcpy_full_collections
+            );
+            results.push(r);
+        }
+    }
+    if let Some(json) = json {
+        if results.len() == 1 {
+            write_json(json, &results[0])?;
+        } else {
+            write_json(json, &results)?;
+        }
+    }
+    if let Some(plot) = plot {
+        let mut series = Vec::new();
+        for (k, &resolution) in resolutions.iter().enumerate() {
+            let cells = results
+                .iter()
+                .find(|r| r.resolution == resolution)
+                .map_or(0, |r| r.cells);
+            for t in [
+                "iceoryx2",
+                "socket",
+                "memcpy",
+                "memcpy of whole collections",
+            ] {
+                let points = results
+                    .iter()
+                    .filter(|r| r.resolution == resolution)
+                    .map(|r| {
+                        let f = match t {
+                            "iceoryx2" => &r.iceoryx2,
+                            "socket" => &r.socket,
+                            "memcpy" => &r.memcpy,
+                            _ => &r.memcpy_full_collections,
+                        };
+                        (r.agents as f64, f.tick_median_us.max(0.1))
+                    })
+                    .collect();
+                series.push(figures::exchange::Series {
+                    name: format!("{t}, {cells} cells"),
+                    points,
+                    dashed: k > 0,
+                });
+            }
+        }
+        // Colours pair up by transport: order by transport, then grid.
+        series.sort_by_key(|s| s.name.split(',').next().map(str::to_string));
+        figures::exchange::tick_times(&series, plot).map_err(|e| anyhow::anyhow!("{e}"))?;
+        say!("wrote {}", plot.display());
     }
     Ok(())
 }
