@@ -130,8 +130,7 @@ fn run(args: &Args) -> Result<(), String> {
         last_action: None,
         rejoin: args.rejoin,
         dropped: 0,
-        peer_labels: vec![None; team],
-        own_published: 0,
+        writer: delta::Writer::new(team, args.id),
         unreachable: 0,
     };
     let timeout = Duration::from_secs_f64(args.world_timeout_s);
@@ -229,11 +228,8 @@ struct Robot {
     last_action: Option<coverage::Action>,
     rejoin: bool,
     dropped: u64,
-    /// Each peer's labels in its last state sample, and that sample's tick: what it holds
-    /// at least when it reads this agent's next sample.
-    peer_labels: Vec<Option<(u64, Vec<u32>)>>,
-    /// The own map's label in this agent's last sample.
-    own_published: u64,
+    /// What this agent's samples' readers hold at least.
+    writer: delta::Writer,
     /// Newer maps of peers that could not be taken (see `delta::Merged::unreachable`).
     unreachable: u64,
 }
@@ -292,13 +288,10 @@ impl Robot {
         // Exactly the test `Agent::contacts` applies on the reader's side.
         let readers = poses.iter().enumerate().filter_map(|(j, p)| {
             let within = (here - position(p)).norm_squared() <= r_c * r_c;
-            (j != self.me && p.alive != 0 && within).then(|| match &self.peer_labels[j] {
-                Some((k, labels)) if k + 1 == tick => Some(&labels[..]),
-                _ => None,
-            })
+            (j != self.me && p.alive != 0 && within).then_some(j)
         });
         let maps = agent.memory().maps();
-        let from = delta::plan(maps, self.me, self.own_published, readers, full);
+        let from = self.writer.plan(maps, tick, readers, full);
         let mut sample = ports
             .state_out
             .loan_slice_uninit(delta::words(maps, &from))
@@ -328,7 +321,7 @@ impl Robot {
         delta::write(maps, &from, sample.payload_mut());
         // SAFETY: `delta::write` wrote every word of the payload.
         let sample = unsafe { sample.assume_init() };
-        self.own_published = agent.memory().own().label();
+        self.writer.published(maps);
         sample
             .send()
             .map_err(|e| format!("publishing the state: {e:?}"))?;
@@ -384,14 +377,7 @@ impl Robot {
                 self.dropped += 1;
                 continue;
             };
-            // What j holds at least when it reads this agent's next sample.
-            match &mut self.peer_labels[j] {
-                Some((k, held)) => {
-                    *k = tick;
-                    held.copy_from_slice(labels);
-                }
-                slot => *slot = Some((tick, labels.to_vec())),
-            }
+            self.writer.heard(j, tick, labels);
             if std::mem::take(&mut wanted[j]) {
                 if h.cell_level > 0 && h.cell_level <= u32::from(self.domain.hierarchy().levels()) {
                     cells[j] = Some(CellId {

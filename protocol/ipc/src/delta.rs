@@ -41,39 +41,76 @@ fn label_word(label: u64) -> u32 {
     u32::try_from(label).expect("scenario::MAX_TICKS keeps labels within u32")
 }
 
-/// Per map, the label after which the sample carries every changed tile (`from_m`), given
-/// what the sample's possible readers hold. `readers` yields, for each peer that may read
-/// the sample, the labels it held (`None` when unknown: it may hold nothing). The owner's
-/// own map always carries at least the tiles changed since `own_published`, its label in
-/// the owner's previous sample, so that a monitor following every sample misses nothing.
-/// `full` asks for every tile of every map (`from_m = 0`).
-pub fn plan<'a>(
-    maps: &[CoverageMap],
+/// What a writer knows of its possible readers: the labels each peer's last sample carried
+/// (and that sample's tick), and its own map's label in its own last sample.
+#[derive(Clone, Debug)]
+pub struct Writer {
     owner: usize,
     own_published: u64,
-    readers: impl Iterator<Item = Option<&'a [u32]>>,
-    full: bool,
-) -> Vec<u64> {
-    let mut from: Vec<u64> = maps.iter().map(CoverageMap::label).collect();
-    from[owner] = from[owner].min(own_published);
-    if full {
-        from.fill(0);
-        return from;
-    }
-    for held in readers {
-        match held {
-            None => from.fill(0),
-            Some(labels) => {
-                for (f, l) in from.iter_mut().zip(labels) {
-                    *f = (*f).min(u64::from(*l));
-                }
-            }
-        }
-    }
-    from
+    heard: Vec<Option<(u64, Vec<u32>)>>,
 }
 
-/// Words the payload of `maps` with `from` (see [`plan`]) takes.
+impl Writer {
+    /// The writer of robot `owner`'s samples in a team of `team`, having heard nothing.
+    pub fn new(team: usize, owner: usize) -> Writer {
+        Writer {
+            owner,
+            own_published: 0,
+            heard: vec![None; team],
+        }
+    }
+
+    /// Peer `peer`'s sample of `tick` carried `labels` (checked by [`labels`]): what the
+    /// peer holds at least from then on.
+    pub fn heard(&mut self, peer: usize, tick: u64, labels: &[u32]) {
+        match &mut self.heard[peer] {
+            Some((k, held)) if held.len() == labels.len() => {
+                *k = tick;
+                held.copy_from_slice(labels);
+            }
+            slot => *slot = Some((tick, labels.to_vec())),
+        }
+    }
+
+    /// Per map, the label after which the sample of `tick` carries every changed tile
+    /// (`from_m`): the smallest label any of `readers` (the peers that may read it) held
+    /// at `tick − 1`, or 0 for a reader not heard at `tick − 1` (it may hold nothing).
+    /// The own map always carries at least the tiles changed since the writer's previous
+    /// sample, so that a monitor following every sample misses nothing. `full` asks for
+    /// every tile of every map (`from_m = 0`).
+    pub fn plan(
+        &self,
+        maps: &[CoverageMap],
+        tick: u64,
+        readers: impl IntoIterator<Item = usize>,
+        full: bool,
+    ) -> Vec<u64> {
+        let mut from: Vec<u64> = maps.iter().map(CoverageMap::label).collect();
+        from[self.owner] = from[self.owner].min(self.own_published);
+        if full {
+            from.fill(0);
+            return from;
+        }
+        for j in readers {
+            match &self.heard[j] {
+                Some((k, labels)) if k + 1 == tick => {
+                    for (f, l) in from.iter_mut().zip(labels) {
+                        *f = (*f).min(u64::from(*l));
+                    }
+                }
+                _ => from.fill(0),
+            }
+        }
+        from
+    }
+
+    /// The sample planned was published with `maps`.
+    pub fn published(&mut self, maps: &[CoverageMap]) {
+        self.own_published = maps[self.owner].label();
+    }
+}
+
+/// Words the payload of `maps` with `from` (see [`Writer::plan`]) takes.
 pub fn words(maps: &[CoverageMap], from: &[u64]) -> usize {
     maps.len()
         + maps

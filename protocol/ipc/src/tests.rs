@@ -230,8 +230,8 @@ fn the_delta_exchange_gives_exactly_the_whole_collection_exchange() {
                 .collect()
         };
         let (mut whole, mut deltas) = (new_team(), new_team());
-        let mut labels_last: Vec<Option<Vec<u32>>> = vec![None; team];
-        let mut published = vec![0u64; team];
+        let mut writers: Vec<delta::Writer> =
+            (0..team).map(|i| delta::Writer::new(team, i)).collect();
         let (mut delta_words, mut whole_words, mut merges) = (0usize, 0usize, 0usize);
         for tick in 1..=600u64 {
             for team in [&mut whole, &mut deltas] {
@@ -250,21 +250,19 @@ fn the_delta_exchange_gives_exactly_the_whole_collection_exchange() {
             // The delta exchange: write every sample, then read.
             let samples: Vec<Vec<u32>> = deltas
                 .iter()
-                .map(|a| {
-                    let me = a.id();
+                .zip(writers.iter_mut())
+                .map(|(a, writer)| {
                     let readers = deltas.iter().filter_map(|r| {
                         let within = (a.position() - r.position()).norm_squared()
                             <= comm_radius * comm_radius;
-                        (r.id() != me && within).then(|| labels_last[r.id()].as_deref())
+                        (r.id() != a.id() && within).then_some(r.id())
                     });
                     let maps = a.memory().maps();
-                    let from = delta::plan(maps, me, published[me], readers, false);
+                    let from = writer.plan(maps, tick, readers, false);
+                    writer.published(maps);
                     payload(maps, &from)
                 })
                 .collect();
-            for (a, p) in deltas.iter().zip(published.iter_mut()) {
-                *p = a.memory().own().label();
-            }
             let states: Vec<PeerState<'_>> = deltas
                 .iter()
                 .map(|a| PeerState {
@@ -288,7 +286,13 @@ fn the_delta_exchange_gives_exactly_the_whole_collection_exchange() {
                 a.resolve_conflicts(&d, &cells, &met);
             }
             for (j, sample) in samples.iter().enumerate() {
-                labels_last[j] = Some(delta::labels(sample, team, tick).unwrap().to_vec());
+                // Every agent reads every sample's labels, as an agent process does.
+                let labels = delta::labels(sample, team, tick).unwrap();
+                for (i, w) in writers.iter_mut().enumerate() {
+                    if i != j {
+                        w.heard(j, tick, labels);
+                    }
+                }
                 delta_words += sample.len();
                 whole_words += delta::max_words(team, d.grid().tile_count());
             }

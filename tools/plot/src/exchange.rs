@@ -11,6 +11,8 @@ use crate::{PlotError, init_fonts, robot_colour};
 pub struct Series {
     pub name: String,
     pub points: Vec<(f64, f64)>,
+    /// Lines of one colour belong together (e.g. one transport).
+    pub colour: usize,
     /// Dashed (e.g. the second grid resolution).
     pub dashed: bool,
 }
@@ -46,8 +48,8 @@ pub fn tick_times(series: &[Series], out: &Path) -> Result<(), PlotError> {
         .y_label_formatter(&|v| format!("{v:.0}"))
         .label_style(("sans-serif", 15))
         .draw()?;
-    for (i, s) in series.iter().enumerate() {
-        let colour = robot_colour(i / 2);
+    for s in series {
+        let colour = robot_colour(s.colour);
         let style = colour.stroke_width(2);
         if s.dashed {
             chart

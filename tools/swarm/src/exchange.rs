@@ -55,8 +55,7 @@ pub struct ExchangeAgent {
     dt: f64,
     samples: u32,
     memory: MapMemory,
-    peer_labels: Vec<Option<Vec<u32>>>,
-    own_published: u64,
+    writer: delta::Writer,
     position: Vector2<f64>,
 }
 
@@ -73,8 +72,7 @@ impl ExchangeAgent {
             actuator: params.actuator,
             dt: s.time.dt,
             samples: s.time.coverage_samples,
-            peer_labels: vec![None; workload.agents],
-            own_published: 0,
+            writer: delta::Writer::new(workload.agents, me),
             position: Self::path(me, workload.agents, 0),
         })
     }
@@ -107,37 +105,27 @@ impl ExchangeAgent {
         self.position = to;
     }
 
-    /// This tick's delta plan: every peer reads it.
-    fn plan(&self) -> Vec<u64> {
-        let readers = (0..self.team)
-            .filter(|j| *j != self.me)
-            .map(|j| self.peer_labels[j].as_deref());
-        delta::plan(
-            self.memory.maps(),
-            self.me,
-            self.own_published,
-            readers,
-            false,
-        )
+    /// The delta plan of this tick's sample: every peer reads it.
+    fn plan(&self, tick: u64) -> Vec<u64> {
+        let peers = (0..self.team).filter(|j| *j != self.me);
+        self.writer.plan(self.memory.maps(), tick, peers, false)
     }
 
-    /// Writes this tick's delta into a buffer sized by `len` (given the plan's length).
-    fn write_with<T>(&mut self, out: impl FnOnce(usize) -> Result<T>) -> Result<(T, Vec<u64>)>
-    where
-        T: AsMut<[MaybeUninit<u32>]>,
-    {
-        let from = self.plan();
-        let mut buf = out(delta::words(self.memory.maps(), &from))?;
-        delta::write(self.memory.maps(), &from, buf.as_mut());
-        self.own_published = self.memory.own().label();
-        Ok((buf, from))
+    fn maps(&self) -> &[coverage::CoverageMap] {
+        self.memory.maps()
     }
 
-    /// The delta as words.
-    pub fn sample(&mut self) -> Vec<u32> {
-        let (buf, _) = self
-            .write_with(|n| Ok(vec![MaybeUninit::uninit(); n]))
-            .expect("a vector");
+    /// The sample planned was written.
+    fn published(&mut self) {
+        self.writer.published(self.memory.maps());
+    }
+
+    /// This tick's sample, as words.
+    pub fn sample(&mut self, tick: u64) -> Vec<u32> {
+        let from = self.plan(tick);
+        let mut buf = vec![MaybeUninit::uninit(); delta::words(self.maps(), &from)];
+        delta::write(self.maps(), &from, &mut buf);
+        self.published();
         // SAFETY: `delta::write` wrote every word.
         buf.into_iter()
             .map(|w| unsafe { w.assume_init() })
@@ -150,7 +138,7 @@ impl ExchangeAgent {
         for (j, words) in peers {
             let d = Delta::parse(words, self.team, self.tiles(), tick)
                 .map_err(|e| anyhow!("agent {j}'s sample of tick {tick}: {e}"))?;
-            self.peer_labels[*j] = Some(d.labels().map(|l| l as u32).collect());
+            self.writer.heard(*j, tick, &words[..self.team]);
             deltas.push((*j, d));
         }
         let merged = delta::merge(&mut self.memory, &deltas);
@@ -206,6 +194,7 @@ pub struct ExchangeResult {
 }
 
 /// Per-tick records of a transport, turned into figures.
+#[derive(Default)]
 struct Timings {
     ticks_us: Vec<f64>,
     bytes: f64,
@@ -240,12 +229,6 @@ const WARM_UP: u64 = 5;
 
 /// Runs the benchmark for one workload: the three transports one after the other.
 pub fn bench(w: &Workload, progress: &dyn Fn(&str)) -> Result<ExchangeResult> {
-    if w.agents < 2 {
-        bail!("--agents: the exchange needs at least 2 agents");
-    }
-    if w.ticks == 0 {
-        bail!("--ticks must be at least 1");
-    }
     let probe = ExchangeAgent::new(w, 0)?;
     let tiles = probe.tiles();
     let cells = probe.domain.grid().cell_count();
@@ -304,24 +287,14 @@ fn bench_memcpy(w: &Workload) -> Result<(Timings, Timings)> {
     let mut inbox: Vec<Vec<u32>> = vec![Vec::new(); w.agents];
     let mut full_inbox = vec![0u32; full_words];
     let started = cpu_seconds();
-    let mut same = Timings {
-        ticks_us: Vec::new(),
-        bytes: 0.0,
-        updated: 0.0,
-        cpu: Vec::new(),
-    };
-    let mut full = Timings {
-        ticks_us: Vec::new(),
-        bytes: 0.0,
-        updated: 0.0,
-        cpu: Vec::new(),
-    };
+    let mut same = Timings::default();
+    let mut full = Timings::default();
     for tick in 1..=WARM_UP + w.ticks {
         let samples: Vec<Vec<u32>> = team
             .iter_mut()
             .map(|a| {
                 a.advance(tick);
-                a.sample()
+                a.sample(tick)
             })
             .collect();
         let t = Instant::now();
@@ -494,12 +467,7 @@ trait LockStep {
 }
 
 fn coordinate(w: &Workload, lock: &mut dyn LockStep) -> Result<Timings> {
-    let mut t = Timings {
-        ticks_us: Vec::new(),
-        bytes: 0.0,
-        updated: 0.0,
-        cpu: Vec::new(),
-    };
+    let mut t = Timings::default();
     for tick in 1..=WARM_UP + w.ticks {
         let started = Instant::now();
         let written = lock.phase(tick, false)?;
@@ -819,15 +787,13 @@ fn iceoryx_worker(args: &WorkerArgs, agent: &mut ExchangeAgent) -> Result<()> {
             match h.phase {
                 phase::POSES => {
                     agent.advance(h.tick);
-                    let mut written = 0;
-                    let (sample, _) = agent.write_with(|n| {
-                        written = n;
-                        states_out
-                            .loan_slice_uninit(n)
-                            .map_err(|e| anyhow!("{e:?}"))
-                            .map(SampleBuf)
-                    })?;
-                    let mut sample = sample.0;
+                    let from = agent.plan(h.tick);
+                    let written = delta::words(agent.maps(), &from);
+                    let mut sample = states_out
+                        .loan_slice_uninit(written)
+                        .map_err(|e| anyhow!("{e:?}"))?;
+                    delta::write(agent.maps(), &from, sample.payload_mut());
+                    agent.published();
                     *sample.user_header_mut() = StateHeader {
                         tick: h.tick,
                         robot: args.id as u32,
@@ -876,15 +842,6 @@ fn iceoryx_worker(args: &WorkerArgs, agent: &mut ExchangeAgent) -> Result<()> {
     }
 }
 
-/// A loaned state sample, as the buffer `ExchangeAgent::write_with` writes into.
-struct SampleBuf(protocol::services::StateSampleUninit);
-
-impl AsMut<[MaybeUninit<u32>]> for SampleBuf {
-    fn as_mut(&mut self) -> &mut [MaybeUninit<u32>] {
-        self.0.payload_mut()
-    }
-}
-
 fn socket_worker(args: &WorkerArgs, agent: &mut ExchangeAgent) -> Result<()> {
     let dir = Path::new(&args.rendezvous);
     let team = args.workload.agents;
@@ -930,7 +887,7 @@ fn socket_worker(args: &WorkerArgs, agent: &mut ExchangeAgent) -> Result<()> {
         match kind {
             CTL_WRITE => {
                 agent.advance(tick);
-                let words = agent.sample();
+                let words = agent.sample(tick);
                 let message = DeltaMessage::from_words(tick, me, team, &words);
                 let bytes = postcard::to_allocvec(&message)?;
                 let mut framed = Vec::with_capacity(bytes.len() + 4);

@@ -795,6 +795,9 @@ fn bench_exchange(
     if agents.iter().any(|n| *n < 2) {
         bail!("--agents: the exchange needs at least 2 agents");
     }
+    if ticks == 0 {
+        bail!("--ticks must be at least 1");
+    }
     if let Some(r) = resolutions.iter().find(|r| !(r.is_finite() && **r > 0.0)) {
         bail!("--resolution must be positive, got {r}");
     }
@@ -853,40 +856,34 @@ fn bench_exchange(
         }
     }
     if let Some(plot) = plot {
+        type Pick = fn(&exchange::ExchangeResult) -> &exchange::TransportFigures;
+        let transports: [(&str, Pick); 4] = [
+            ("iceoryx2", |r| &r.iceoryx2),
+            ("socket", |r| &r.socket),
+            ("memcpy", |r| &r.memcpy),
+            ("memcpy of whole collections", |r| {
+                &r.memcpy_full_collections
+            }),
+        ];
+        // One colour per transport, one dash per grid.
         let mut series = Vec::new();
-        for (k, &resolution) in resolutions.iter().enumerate() {
-            let cells = results
-                .iter()
-                .find(|r| r.resolution == resolution)
-                .map_or(0, |r| r.cells);
-            for t in [
-                "iceoryx2",
-                "socket",
-                "memcpy",
-                "memcpy of whole collections",
-            ] {
-                let points = results
+        for (colour, (name, pick)) in transports.into_iter().enumerate() {
+            for (k, &resolution) in resolutions.iter().enumerate() {
+                let runs: Vec<_> = results
                     .iter()
                     .filter(|r| r.resolution == resolution)
-                    .map(|r| {
-                        let f = match t {
-                            "iceoryx2" => &r.iceoryx2,
-                            "socket" => &r.socket,
-                            "memcpy" => &r.memcpy,
-                            _ => &r.memcpy_full_collections,
-                        };
-                        (r.agents as f64, f.tick_median_us.max(0.1))
-                    })
                     .collect();
                 series.push(figures::exchange::Series {
-                    name: format!("{t}, {cells} cells"),
-                    points,
+                    name: format!("{name}, {} cells", runs.first().map_or(0, |r| r.cells)),
+                    points: runs
+                        .iter()
+                        .map(|r| (r.agents as f64, pick(r).tick_median_us.max(0.1)))
+                        .collect(),
+                    colour,
                     dashed: k > 0,
                 });
             }
         }
-        // Colours pair up by transport: order by transport, then grid.
-        series.sort_by_key(|s| s.name.split(',').next().map(str::to_string));
         figures::exchange::tick_times(&series, plot).map_err(|e| anyhow::anyhow!("{e}"))?;
         say!("wrote {}", plot.display());
     }

@@ -232,9 +232,9 @@ fn run(args: &Args) -> Result<(), String> {
             ));
         }
         // Whole collections in this tick's states if a monitor asked for them by now.
-        let asked = agents.sync.range(..=tick).count();
-        let flags = if asked > 0 { FULL_STATES } else { 0 };
-        agents.sync = agents.sync.split_off(&(tick + 1));
+        let later = agents.sync.split_off(&(tick + 1));
+        let asked = std::mem::replace(&mut agents.sync, later);
+        let flags = if asked.is_empty() { 0 } else { FULL_STATES };
         publish_subject(
             &ports,
             &world,
