@@ -13,7 +13,7 @@ use std::process::ExitCode;
 use std::time::{Duration, Instant};
 
 use clap::{Parser, ValueEnum};
-use coverage::{Agent, CellId, Domain, PeerState, StrategyKind};
+use coverage::{Agent, CellId, Domain, Meeting, PeerState, StrategyKind};
 use nalgebra::Vector2;
 use protocol::delta::{self, Delta};
 use protocol::messages::{FULL_STATES, check_clock, check_state};
@@ -284,14 +284,17 @@ impl Robot {
             return Ok(()); // not (or no longer) part of the run: the world ignores this robot
         }
         let agent = self.agent.as_ref().expect("created above");
-        let r_c = agent.params().comm_radius;
-        // Exactly the test `Agent::contacts` applies on the reader's side.
-        let readers = poses.iter().enumerate().filter_map(|(j, p)| {
-            let within = (here - position(p)).norm_squared() <= r_c * r_c;
-            (j != self.me && p.alive != 0 && within).then_some(j)
-        });
+        let positions: Vec<Option<Vector2<f64>>> = poses
+            .iter()
+            .map(|p| (p.alive != 0).then(|| position(p)))
+            .collect();
+        let meetings = delta::Meetings {
+            positions: &positions,
+            comm_radius: agent.params().comm_radius,
+            certain: agent.params().meeting == Meeting::WhileInRange,
+        };
         let maps = agent.memory().maps();
-        let from = self.writer.plan(maps, tick, readers, full);
+        let from = self.writer.plan(maps, tick, &meetings, full);
         let mut sample = ports
             .state_out
             .loan_slice_uninit(delta::words(maps, &from))

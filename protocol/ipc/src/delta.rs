@@ -10,8 +10,11 @@
 //! - the writer knows who can read it at tick `k` (the peers within `r_c` of the poses of
 //!   `k`, which every agent has) and what they held at least: the labels of their samples
 //!   of tick `k − 1` (labels only grow, so a reader holds at least those at tick `k`);
-//! - per map it writes `from_m`, the smallest such label (or 0 when a reader is unknown),
-//!   and every tile with a version above `from_m`;
+//! - a reader surely takes map `m` from another peer it meets when that peer's copy is
+//!   newer (its owner, which labels its map with the tick, or a peer whose copy was newer
+//!   already at `k − 1`): such a reader needs nothing of map `m` from this sample;
+//! - per map it writes `from_m`, the smallest label of the readers that need it (or 0 when
+//!   such a reader is unknown), and every tile with a version above `from_m`;
 //! - a reader whose copy of map `m` is older than the sample's takes the tiles newer than
 //!   its own label, which the sample holds whenever `from_m ≤` that label. The result is
 //!   the sample's copy exactly, as the whole-collection exchange would give it.
@@ -25,6 +28,7 @@ use std::mem::MaybeUninit;
 
 use coverage::grid::TILE_CELLS;
 use coverage::{CoverageMap, MapMemory};
+use nalgebra::Vector2;
 
 use crate::messages::Invalid;
 
@@ -73,8 +77,15 @@ impl Writer {
     }
 
     /// Per map, the label after which the sample of `tick` carries every changed tile
-    /// (`from_m`): the smallest label any of `readers` (the peers that may read it) held
-    /// at `tick − 1`, or 0 for a reader not heard at `tick − 1` (it may hold nothing).
+    /// (`from_m`). For each of its readers (the live peers within `r_c`, see
+    /// [`Meetings`]) the sample must reach back to the reader's copy of map `m` (the
+    /// label in the reader's sample of `tick − 1`, or 0 for a reader not heard then: it
+    /// may hold nothing), unless the reader surely takes map `m` from another peer it
+    /// meets: one whose copy is newer (or as new with a smaller id) by what its sample of
+    /// `tick − 1` said, or `m`'s owner, which covered at `tick − 1`, is alive, and so
+    /// labels its map `tick` before publishing. A map no reader takes from this sample
+    /// gets `from_m` = its label: no tiles.
+    ///
     /// The own map always carries at least the tiles changed since the writer's previous
     /// sample, so that a monitor following every sample misses nothing. `full` asks for
     /// every tile of every map (`from_m = 0`).
@@ -82,23 +93,47 @@ impl Writer {
         &self,
         maps: &[CoverageMap],
         tick: u64,
-        readers: impl IntoIterator<Item = usize>,
+        meetings: &Meetings<'_>,
         full: bool,
     ) -> Vec<u64> {
+        let team = maps.len();
         let mut from: Vec<u64> = maps.iter().map(CoverageMap::label).collect();
         from[self.owner] = from[self.owner].min(self.own_published);
         if full {
             from.fill(0);
             return from;
         }
-        for j in readers {
-            match &self.heard[j] {
-                Some((k, labels)) if k + 1 == tick => {
-                    for (f, l) in from.iter_mut().zip(labels) {
-                        *f = (*f).min(u64::from(*l));
-                    }
+        let last = |j: usize| match &self.heard[j] {
+            Some((k, labels)) if k + 1 == tick => Some(labels.as_slice()),
+            _ => None,
+        };
+        // Owners whose map is labelled `tick` in their sample of `tick`.
+        let fresh: Vec<bool> = (0..team)
+            .map(|j| meetings.alive(j) && last(j).is_some_and(|l| u64::from(l[j]) + 1 == tick))
+            .collect();
+        for r in meetings.readers_of(self.owner) {
+            let held = last(r);
+            let sources: Vec<(usize, &[u32])> = if meetings.certain {
+                (0..team)
+                    .filter(|&p| p != r && p != self.owner && meetings.meet(r, p))
+                    .filter_map(|p| last(p).map(|l| (p, l)))
+                    .collect()
+            } else {
+                Vec::new()
+            };
+            for (m, f) in from.iter_mut().enumerate() {
+                let mine = maps[m].label();
+                let elsewhere = m != self.owner
+                    && m != r
+                    && meetings.certain
+                    && ((fresh[m] && meetings.meet(r, m))
+                        || sources.iter().any(|(p, l)| {
+                            let theirs = u64::from(l[m]);
+                            theirs > mine || (theirs == mine && *p < self.owner)
+                        }));
+                if !elsewhere {
+                    *f = (*f).min(held.map_or(0, |l| u64::from(l[m])));
                 }
-                _ => from.fill(0),
             }
         }
         from
@@ -107,6 +142,38 @@ impl Writer {
     /// The sample planned was published with `maps`.
     pub fn published(&mut self, maps: &[CoverageMap]) {
         self.own_published = maps[self.owner].label();
+    }
+}
+
+/// Who meets whom at one tick, as every agent can tell from the tick's poses: the robots
+/// alive then (`positions[j]` is `None` for the others) and `r_c`, with the test
+/// `coverage::Agent::contacts` applies.
+#[derive(Clone, Copy, Debug)]
+pub struct Meetings<'a> {
+    pub positions: &'a [Option<Vector2<f64>>],
+    pub comm_radius: f64,
+    /// Every live pair within `r_c` meets (the scenario's `meeting = "while_in_range"`).
+    /// Otherwise (`"on_entry"`) pairs within `r_c` only may meet, and
+    /// [`Writer::plan`] assumes nothing of where a reader takes its maps.
+    pub certain: bool,
+}
+
+impl Meetings<'_> {
+    fn alive(&self, j: usize) -> bool {
+        self.positions[j].is_some()
+    }
+
+    /// Whether live robots `a` and `b` are within `r_c` of each other.
+    fn meet(&self, a: usize, b: usize) -> bool {
+        match (self.positions[a], self.positions[b]) {
+            (Some(pa), Some(pb)) => (pb - pa).norm_squared() <= self.comm_radius * self.comm_radius,
+            _ => false,
+        }
+    }
+
+    /// The peers that may read robot `writer`'s sample.
+    pub fn readers_of(&self, writer: usize) -> impl Iterator<Item = usize> + '_ {
+        (0..self.positions.len()).filter(move |&j| j != writer && self.meet(writer, j))
     }
 }
 

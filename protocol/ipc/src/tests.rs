@@ -4,7 +4,7 @@
 
 use std::mem::MaybeUninit;
 
-use coverage::{Agent, CoverageMap, Domain, Grid, LackSource, MapMemory, PeerState};
+use coverage::{Agent, CoverageMap, Domain, Grid, LackSource, MapMemory, Meeting, PeerState};
 use nalgebra::Vector2;
 use proptest::prelude::*;
 
@@ -208,6 +208,74 @@ fn a_written_delta_merges_back_exactly_and_bad_ones_change_nothing() {
     assert!(delta::merged_row_major(&delta, d.grid(), None).is_err());
 }
 
+/// Maps of a team of `labels.len()` robots, labelled `labels`, all tiles zero.
+fn labelled(d: &Domain, labels: &[u64]) -> Vec<CoverageMap> {
+    labels
+        .iter()
+        .map(|l| {
+            let mut m = CoverageMap::new(d.grid());
+            m.set_label(*l);
+            m
+        })
+        .collect()
+}
+
+/// Robots 0, 1 and 2 close together, robot 3 far away. At tick 10, robot 2 holds robot 3's
+/// map at label 2; robots 0 and 1 hold it at label 5. Robot 2 takes it from robot 0 (ties
+/// go to the smaller id), so robot 0 must send it from label 2 and robot 1 need not; of
+/// robot 1's own map, which robot 1 labels 10 this tick, robot 0 sends nothing.
+#[test]
+fn a_writer_leaves_out_what_its_readers_take_from_another_peer() {
+    let d = domain();
+    let tick = 10;
+    let near = |x: f64| Some(Vector2::new(x, 50.0));
+    let positions = [
+        near(40.0),
+        near(45.0),
+        near(50.0),
+        Some(Vector2::new(95.0, 95.0)),
+    ];
+    let meetings = delta::Meetings {
+        positions: &positions,
+        comm_radius: 20.0,
+        certain: true,
+    };
+    // What each robot's sample of tick 9 said: robot 1 had its own map at 9.
+    let heard = [[9, 8, 2, 5], [8, 9, 2, 5], [8, 8, 9, 2], [1, 1, 1, 9]];
+    let writers: Vec<delta::Writer> = (0..2)
+        .map(|w| {
+            let mut writer = delta::Writer::new(4, w);
+            for (j, labels) in heard.iter().enumerate().filter(|(j, _)| *j != w) {
+                writer.heard(j, tick - 1, labels);
+            }
+            writer
+        })
+        .collect();
+    let maps0 = labelled(&d, &[10, 9, 8, 5]);
+    let from0 = writers[0].plan(&maps0, tick, &meetings, false);
+    assert_eq!(from0[3], 2, "robot 2 takes robot 3's map from robot 0");
+    assert_eq!(from0[1], 9, "robot 1's own map comes from robot 1");
+    assert_eq!(from0[2], 8, "robot 2 holds its own map");
+    let maps1 = labelled(&d, &[9, 10, 8, 5]);
+    let from1 = writers[1].plan(&maps1, tick, &meetings, false);
+    assert_eq!(
+        from1[3], 5,
+        "robot 0 wins the tie: robot 1 sends none of map 3"
+    );
+    assert_eq!(from1[0], 9, "robot 0's own map comes from robot 0");
+    // Meeting on entry promises nothing: robot 2 may meet robot 0 alone, or robot 1 alone.
+    let on_entry = delta::Meetings {
+        certain: false,
+        ..meetings
+    };
+    assert_eq!(writers[1].plan(&maps1, tick, &on_entry, false)[3], 2);
+    assert_eq!(writers[0].plan(&maps0, tick, &on_entry, false)[1], 8);
+    // A reader not heard at tick 9 may hold nothing: what no other peer surely has, from 0.
+    let late = writers[0].plan(&maps0, tick + 1, &meetings, false);
+    assert_eq!(late, vec![0; 4]);
+    assert_eq!(writers[0].plan(&maps0, tick, &meetings, true), vec![0; 4]);
+}
+
 /// A team of robots that move by their own commands (no physics) for `ticks` ticks, two
 /// ways side by side: the paper's exchange (every robot meets the peers in range with a
 /// snapshot of their whole collections) and the delta exchange (each robot writes one
@@ -216,10 +284,16 @@ fn a_written_delta_merges_back_exactly_and_bad_ones_change_nothing() {
 /// the deltas must be far smaller than the collections.
 #[test]
 fn the_delta_exchange_gives_exactly_the_whole_collection_exchange() {
-    for (seed, robots, comm_radius) in [(1, 6, 30.0), (2, 8, 60.0), (3, 5, 200.0)] {
+    for (seed, robots, comm_radius, meeting) in [
+        (1, 6, 30.0, Meeting::WhileInRange),
+        (2, 8, 60.0, Meeting::WhileInRange),
+        (3, 5, 200.0, Meeting::WhileInRange),
+        (4, 8, 40.0, Meeting::OnEntry),
+    ] {
         let mut s = scenario::Scenario::default();
         s.team.robots = robots;
         s.team.comm_radius = comm_radius;
+        s.team.meeting = meeting;
         let d = s.build_domain();
         let dt = s.time.dt;
         let starts = s.start_positions(seed).unwrap();
@@ -248,17 +322,18 @@ fn the_delta_exchange_gives_exactly_the_whole_collection_exchange() {
                 a.meet(&d, &peers);
             }
             // The delta exchange: write every sample, then read.
+            let positions: Vec<_> = deltas.iter().map(|a| Some(a.position())).collect();
             let samples: Vec<Vec<u32>> = deltas
                 .iter()
                 .zip(writers.iter_mut())
                 .map(|(a, writer)| {
-                    let readers = deltas.iter().filter_map(|r| {
-                        let within = (a.position() - r.position()).norm_squared()
-                            <= comm_radius * comm_radius;
-                        (r.id() != a.id() && within).then_some(r.id())
-                    });
+                    let meetings = delta::Meetings {
+                        positions: &positions,
+                        comm_radius,
+                        certain: meeting == Meeting::WhileInRange,
+                    };
                     let maps = a.memory().maps();
-                    let from = writer.plan(maps, tick, readers, false);
+                    let from = writer.plan(maps, tick, &meetings, false);
                     writer.published(maps);
                     payload(maps, &from)
                 })
@@ -305,8 +380,10 @@ fn the_delta_exchange_gives_exactly_the_whole_collection_exchange() {
                 );
             }
         }
+        // Robots that stay in range meet only once when meeting on entry.
+        let enough = if meeting == Meeting::OnEntry { 10 } else { 100 };
         assert!(
-            merges > 100,
+            merges > enough,
             "seed {seed}: the robots did exchange ({merges})"
         );
         eprintln!(

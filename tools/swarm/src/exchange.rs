@@ -105,10 +105,17 @@ impl ExchangeAgent {
         self.position = to;
     }
 
-    /// The delta plan of this tick's sample: every peer reads it.
+    /// The delta plan of this tick's sample: every peer reads it, and meets every other.
     fn plan(&self, tick: u64) -> Vec<u64> {
-        let peers = (0..self.team).filter(|j| *j != self.me);
-        self.writer.plan(self.memory.maps(), tick, peers, false)
+        let positions: Vec<_> = (0..self.team)
+            .map(|j| Some(Self::path(j, self.team, tick)))
+            .collect();
+        let meetings = delta::Meetings {
+            positions: &positions,
+            comm_radius: f64::INFINITY,
+            certain: true,
+        };
+        self.writer.plan(self.memory.maps(), tick, &meetings, false)
     }
 
     fn maps(&self) -> &[coverage::CoverageMap] {
