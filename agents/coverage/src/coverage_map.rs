@@ -65,7 +65,13 @@ impl CoverageMap {
 
     /// The tiles that changed after label `since`.
     pub fn tiles_changed_since(&self, since: u64) -> impl Iterator<Item = usize> + '_ {
-        (0..self.versions.len()).filter(move |&t| self.versions[t] > since)
+        // No tile is newer than the map's label.
+        let tiles = if since >= self.label {
+            0
+        } else {
+            self.versions.len()
+        };
+        (0..tiles).filter(move |&t| self.versions[t] > since)
     }
 
     /// Integrates eq. (1) over one tick: the robot moved from `from` to `to` during `dt`,
@@ -131,7 +137,8 @@ impl CoverageMap {
 
     /// Writes tile `t` as received from a newer copy (e.g. read from shared memory).
     pub fn write_tile(&mut self, t: usize, version: u64, values: &[f32; TILE_CELLS]) {
-        self.tiles[t] = Arc::new(Tile(*values));
+        // In place unless the tile is shared (the zero tile of a new map is).
+        Arc::make_mut(&mut self.tiles[t]).0 = *values;
         self.versions[t] = version;
     }
 

@@ -319,6 +319,7 @@ impl MapMemory {
 mod tests {
     use super::*;
     use crate::test_support::{ACT, domain};
+    use proptest::prelude::*;
 
     /// Robot `id` rests at `p` for `ticks` ticks of 1 s, from label `start`.
     fn dwell(memory: &mut MapMemory, d: &Domain, p: Vector2<f64>, ticks: u64, start: u64) {
@@ -396,6 +397,92 @@ mod tests {
         let i = d.grid().index(50, 50);
         assert_eq!(a.coverage(i), 0.0);
         assert_eq!(a.maps()[1].value(i), b.coverage(i), "but the map is kept");
+    }
+
+    /// Memory acts on the sum of its maps in robot order (or its own map), as from scratch.
+    fn check_against_scratch(d: &Domain, m: &MapMemory) -> Result<(), TestCaseError> {
+        let grid = d.grid();
+        let h = d.hierarchy();
+        let mut counts = vec![0u32; h.count_at(1)];
+        for (ix, iy) in grid.all().cells() {
+            let i = grid.index(ix, iy);
+            let maps: Vec<&CoverageMap> = match m.source {
+                LackSource::Memory => m.maps().iter().collect(),
+                LackSource::Own => vec![m.own()],
+            };
+            let sum = maps.iter().fold(0.0f32, |s, map| s + map.value(i));
+            prop_assert_eq!(m.coverage(i), sum, "cell ({}, {})", ix, iy);
+            if !d.is_covered(i, m.coverage(i)) {
+                counts[h.cell_of(i, 1)] += 1;
+            }
+        }
+        for cell in h.cells_at(1) {
+            prop_assert_eq!(m.noncovered(cell).count, counts[cell.linear()]);
+        }
+        Ok(())
+    }
+
+    #[derive(Clone, Debug)]
+    enum Step {
+        /// Robot `0` of memory `.0` moves by `.1` from where it is, covering.
+        Cover(usize, (f64, f64)),
+        /// Memory `.0` merges memory `.1`'s collection.
+        Merge(usize, usize),
+        /// Memory `.0` takes a newer copy of map `.1`'s tile `.2`, as from shared memory.
+        Write(usize, usize, usize, f32),
+    }
+
+    fn step() -> impl Strategy<Value = Step> {
+        prop_oneof![
+            (0..3usize, (-3.0..3.0f64, -3.0..3.0f64)).prop_map(|(a, v)| Step::Cover(a, v)),
+            (0..3usize, 0..3usize).prop_map(|(a, b)| Step::Merge(a, b)),
+            (0..3usize, 0..3usize, 0..20usize, 0.0..40.0f32)
+                .prop_map(|(a, m, t, v)| Step::Write(a, m, t, v)),
+        ]
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(24))]
+        /// The merged coverage and the hierarchy's counts, kept up to date tile by tile,
+        /// equal what the maps give from scratch, on a grid with partial edge tiles.
+        #[test]
+        fn merged_coverage_is_always_the_sum_of_the_maps(
+            steps in proptest::collection::vec(step(), 1..40),
+            own in any::<bool>(),
+        ) {
+            let d = Domain::new(Grid::new(Vector2::new(37.0, 29.0), 1.0), 2, |_| 30.0, |_| 1.0, 0.0);
+            let source = if own { LackSource::Own } else { LackSource::Memory };
+            let mut memories: Vec<MapMemory> =
+                (0..3).map(|i| MapMemory::new(&d, 3, i, source)).collect();
+            let mut at = [Vector2::new(5.0, 5.0), Vector2::new(18.0, 14.0), Vector2::new(30.0, 20.0)];
+            for (k, s) in steps.into_iter().enumerate() {
+                let label = k as u64 + 1;
+                match s {
+                    Step::Cover(a, (dx, dy)) => {
+                        let to = (at[a] + Vector2::new(dx, dy)).map(|c| c.clamp(0.0, 28.0));
+                        memories[a].integrate_own(&d, &ACT, at[a], to, 2.0, 2, label);
+                        at[a] = to;
+                    }
+                    Step::Merge(a, b) => {
+                        let theirs = memories[b].maps().to_vec();
+                        memories[a].merge(&d, &theirs);
+                    }
+                    Step::Write(a, m, t, v) => {
+                        let t = t % d.grid().tile_count();
+                        let mut values = *memories[a].maps()[m].tile(t);
+                        for (c, x) in values.iter_mut().enumerate() {
+                            *x += v * (c % 3) as f32;
+                        }
+                        memories[a].write_tile(m, t, label, &values);
+                        memories[a].finish_map(m, label);
+                        memories[a].flush(&d);
+                    }
+                }
+                for m in &memories {
+                    check_against_scratch(&d, m)?;
+                }
+            }
+        }
     }
 
     /// Eq. (21) from scratch, over the grid cells of `cell`.

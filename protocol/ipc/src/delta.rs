@@ -242,16 +242,29 @@ pub struct TileDelta<'a> {
 }
 
 impl TileDelta<'_> {
-    /// The tile's values, checked (finite, non-negative).
-    pub fn values(&self) -> Result<[f32; TILE_CELLS], Invalid> {
+    /// Checks the tile's values: finite and non-negative.
+    pub fn check(&self) -> Result<(), Invalid> {
+        // Below the bits of +infinity: finite and positive (or +0); and -0.
+        let fine = |b: u32| b < 0x7f80_0000 || b == 0x8000_0000;
+        if self.values.iter().all(|b| fine(*b)) {
+            Ok(())
+        } else {
+            Err(Invalid::NonFinite("coverage value"))
+        }
+    }
+
+    /// The tile's values, as they are (see [`TileDelta::check`]).
+    pub fn unchecked_values(&self) -> [f32; TILE_CELLS] {
         let mut tile = [0f32; TILE_CELLS];
         for (dst, src) in tile.iter_mut().zip(self.values) {
             *dst = f32::from_bits(*src);
         }
-        if tile.iter().any(|v| !(v.is_finite() && *v >= 0.0)) {
-            return Err(Invalid::NonFinite("coverage value"));
-        }
-        Ok(tile)
+        tile
+    }
+
+    /// The tile's values, checked.
+    pub fn values(&self) -> Result<[f32; TILE_CELLS], Invalid> {
+        self.check().map(|()| self.unchecked_values())
     }
 }
 
@@ -366,6 +379,7 @@ pub fn merge(memory: &mut MapMemory, peers: &[(usize, Delta<'_>)]) -> Merged {
     let team = memory.maps().len();
     let mut refused = vec![false; peers.len()];
     'choose: loop {
+        // (map, sample, label held before): checked whole before anything is written.
         let mut writes = Vec::new();
         let mut unreachable = 0;
         for m in 0..team {
@@ -386,23 +400,18 @@ pub fn merge(memory: &mut MapMemory, peers: &[(usize, Delta<'_>)]) -> Merged {
             );
             let Some(k) = best else { continue };
             let d = peers[k].1.map(m);
-            let mut tiles = Vec::new();
-            for t in d.tiles().filter(|t| t.version > held) {
-                match t.values() {
-                    Ok(values) => tiles.push((t.index, t.version, values)),
-                    Err(_) => {
-                        refused[k] = true;
-                        continue 'choose;
-                    }
-                }
+            if d.tiles().any(|t| t.version > held && t.check().is_err()) {
+                refused[k] = true;
+                continue 'choose;
             }
-            writes.push((m, d.label, tiles));
+            writes.push((m, k, held));
         }
-        for (m, label, tiles) in &writes {
-            for (t, version, values) in tiles {
-                memory.write_tile(*m, *t, *version, values);
+        for &(m, k, held) in &writes {
+            let d = peers[k].1.map(m);
+            for t in d.tiles().filter(|t| t.version > held) {
+                memory.write_tile(m, t.index, t.version, &t.unchecked_values());
             }
-            memory.finish_map(*m, *label);
+            memory.finish_map(m, d.label);
         }
         return Merged {
             maps: writes.len(),
