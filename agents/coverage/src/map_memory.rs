@@ -211,7 +211,9 @@ impl MapMemory {
                 LackSource::Own => sum.copy_from_slice(maps[*owner].tile(t)),
                 LackSource::Memory => {
                     sum.fill(0.0);
-                    for m in maps.iter() {
+                    // A tile at version 0 was never covered: adding its zeros changes no
+                    // sum (of non-negative values), so the sum is the same without it.
+                    for m in maps.iter().filter(|m| m.tile_version(t) != 0) {
                         for (s, v) in sum.iter_mut().zip(m.tile(t)) {
                             *s += *v;
                         }
