@@ -55,7 +55,11 @@ pub fn tick_times(series: &[Series], out: &Path) -> Result<(), PlotError> {
             chart
                 .draw_series(DashedLineSeries::new(s.points.clone(), 8, 5, style))?
                 .label(&s.name)
-                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], style));
+                .legend(move |(x, y)| {
+                    EmptyElement::at((x, y))
+                        + PathElement::new(vec![(0, 0), (8, 0)], style)
+                        + PathElement::new(vec![(12, 0), (20, 0)], style)
+                });
         } else {
             chart
                 .draw_series(LineSeries::new(s.points.clone(), style))?
