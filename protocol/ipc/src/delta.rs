@@ -111,26 +111,33 @@ impl Writer {
         let fresh: Vec<bool> = (0..team)
             .map(|j| meetings.alive(j) && last(j).is_some_and(|l| u64::from(l[j]) + 1 == tick))
             .collect();
+        let mut sources: Vec<(usize, &[u32])> = Vec::with_capacity(team);
         for r in meetings.readers_of(self.owner) {
             let held = last(r);
-            let sources: Vec<(usize, &[u32])> = if meetings.certain {
-                (0..team)
-                    .filter(|&p| p != r && p != self.owner && meetings.meet(r, p))
-                    .filter_map(|p| last(p).map(|l| (p, l)))
-                    .collect()
-            } else {
-                Vec::new()
-            };
+            // The other peers `r` meets, listed the first time a map needs them.
+            let mut listed = false;
             for (m, f) in from.iter_mut().enumerate() {
                 let mine = maps[m].label();
+                // The writer's own map and the reader's own (it may have lost it) are never
+                // surely taken elsewhere, nor is anything when meetings are uncertain.
                 let elsewhere = m != self.owner
                     && m != r
                     && meetings.certain
-                    && ((fresh[m] && meetings.meet(r, m))
-                        || sources.iter().any(|(p, l)| {
+                    && ((fresh[m] && meetings.meet(r, m)) || {
+                        if !listed {
+                            sources.clear();
+                            sources.extend(
+                                (0..team)
+                                    .filter(|&p| p != r && p != self.owner && meetings.meet(r, p))
+                                    .filter_map(|p| last(p).map(|l| (p, l))),
+                            );
+                            listed = true;
+                        }
+                        sources.iter().any(|(p, l)| {
                             let theirs = u64::from(l[m]);
                             theirs > mine || (theirs == mine && *p < self.owner)
-                        }));
+                        })
+                    });
                 if !elsewhere {
                     *f = (*f).min(held.map_or(0, |l| u64::from(l[m])));
                 }
