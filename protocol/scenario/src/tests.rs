@@ -46,6 +46,21 @@ fn the_default_is_the_papers_section_iv() {
     assert_eq!(s.r_max(), s.size().norm());
 }
 
+/// The scenario files the docs give commands for load, and say what they claim.
+#[test]
+fn the_docs_scenarios_load() {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../docs/benchmarks");
+    let floor = Scenario::load(Some(&dir.join("floor.toml"))).unwrap();
+    assert_eq!(floor.domain.resolution, 10.0);
+    assert_eq!(floor.coverage.target, 1_000_000.0);
+    let rest = Scenario {
+        domain: Scenario::default().domain,
+        coverage: Scenario::default().coverage,
+        ..floor.clone()
+    };
+    assert_eq!(rest, Scenario::default(), "otherwise the paper's setup");
+}
+
 #[test]
 fn serialising_round_trips() {
     let s = Scenario::default();
