@@ -95,7 +95,7 @@ fn hot_path(c: &mut Criterion) {
         |b| {
             b.iter_batched(
                 || agent.clone(),
-                |mut a| black_box(a.memory_mut().merge(&d, peer.memory().maps())),
+                |mut a| black_box(a.memory_mut().merge(peer.memory().maps())),
                 BatchSize::SmallInput,
             )
         },
@@ -104,13 +104,13 @@ fn hot_path(c: &mut Criterion) {
         "merge a peer's map, one tick newer (an exchange in range)",
         |b| {
             let mut a = agent.clone();
-            a.memory_mut().merge(&d, peer.memory().maps());
+            a.memory_mut().merge(peer.memory().maps());
             let mut newer = peer.clone();
             let to = newer.position() + Vector2::new(0.2, 0.0);
             newer.advance(&d, to, 0.2, 1, 1501);
             b.iter_batched(
                 || a.clone(),
-                |mut a| black_box(a.memory_mut().merge(&d, newer.memory().maps())),
+                |mut a| black_box(a.memory_mut().merge(newer.memory().maps())),
                 BatchSize::SmallInput,
             )
         },

@@ -168,7 +168,7 @@ impl Agent {
             ..MeetingReport::default()
         };
         for &k in &met {
-            report.maps_updated += self.memory.merge(domain, peers[k].maps);
+            report.maps_updated += self.memory.merge(peers[k].maps);
         }
         report.yielded = self.resolve_conflicts(domain, peers, &met);
         report
@@ -222,9 +222,17 @@ impl Agent {
     }
 
     /// Chooses the objective and computes the action of this tick, eqs. (5)-(11), (22).
-    /// Tiles written into the memory since the last tick are taken into account first.
+    /// What it reads of the memory is first brought up to date with the maps written
+    /// since ([`crate::MapMemory::settle`]).
     pub fn act(&mut self, domain: &Domain) -> Action {
-        self.memory.flush(domain);
+        // The local terms read the disc of radius R around the robot; the objective
+        // settles the cells it reads itself.
+        let near = domain.grid().rect_around_segment(
+            self.position,
+            self.position,
+            self.params.actuator.range(),
+        );
+        self.memory.settle(domain, &near);
         self.objective = self
             .selector
             .objective(domain, &mut self.memory, self.position);

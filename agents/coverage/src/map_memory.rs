@@ -53,8 +53,11 @@ pub struct MapMemory {
     /// (a grid cell in it changed since), so (21) costs a sum over last-level cells.
     leaf_penalty: Vec<f64>,
     leaf_dirty: Vec<bool>,
-    /// Tiles written by [`MapMemory::write_tile`] whose merged values are not refreshed
-    /// yet (see [`MapMemory::flush`]).
+    /// Tiles of maps changed since the merged values and counts over them were last
+    /// brought up to date: settled when something reads them ([`MapMemory::settle`]), so
+    /// a tile that changes tick after tick far from where the robot looks is summed once
+    /// when looked at, not every tick. `pending` may list a tile settled since; the flags
+    /// say.
     pending: Vec<usize>,
     is_pending: Vec<bool>,
 }
@@ -98,10 +101,14 @@ impl MapMemory {
         &self.maps[self.owner]
     }
 
-    /// The coverage the robot acts on at `index` (see [`LackSource`]).
+    /// The coverage the robot acts on at `index` (see [`LackSource`]). The cell must have
+    /// been settled ([`MapMemory::settle`] or [`MapMemory::flush`]) since its maps changed.
     #[inline]
     pub fn coverage(&self, index: usize) -> f32 {
-        debug_assert!(self.pending.is_empty(), "read before MapMemory::flush");
+        assert!(
+            !self.is_pending[index / TILE_CELLS],
+            "MapMemory::coverage read before MapMemory::settle"
+        );
         self.merged[index]
     }
 
@@ -126,7 +133,11 @@ impl MapMemory {
             samples,
             label,
         );
-        self.refresh(domain, rect);
+        // The robot acts on these cells next: settled at once.
+        for t in domain.grid().tiles_of(&rect) {
+            self.mark(t);
+        }
+        self.settle(domain, &rect);
         rect
     }
 
@@ -137,53 +148,89 @@ impl MapMemory {
     /// The owner's own map is taken from a peer only if the peer's copy is newer, which
     /// happens only when this memory was restarted empty: that is how a restarted robot
     /// recovers its map.
-    pub fn merge(&mut self, domain: &Domain, peer: &[CoverageMap]) -> usize {
+    pub fn merge(&mut self, peer: &[CoverageMap]) -> usize {
         peer.iter()
             .enumerate()
             .take(self.maps.len())
-            .filter(|(m, theirs)| self.merge_map(domain, *m, theirs))
+            .filter(|(m, theirs)| self.merge_map(*m, theirs))
             .count()
     }
 
     /// The sharing rule for one map: takes `theirs` as robot `m`'s map if it is newer than
     /// the copy in memory. Returns whether it was.
-    pub fn merge_map(&mut self, domain: &Domain, m: usize, theirs: &CoverageMap) -> bool {
+    pub fn merge_map(&mut self, m: usize, theirs: &CoverageMap) -> bool {
         if theirs.label() <= self.maps[m].label() {
             return false;
         }
         let changed = self.maps[m].update_from(theirs);
         if self.source == LackSource::Memory || m == self.owner {
             for t in changed {
-                self.refresh(domain, domain.grid().tile_rect(t));
+                self.mark(t);
             }
         }
+        self.compact();
         true
     }
 
-    /// Writes tile `t` of robot `m`'s map as read from a newer copy elsewhere, e.g. shared
-    /// memory (the tiles of one newer copy are written, then [`MapMemory::finish_map`]).
-    /// What the robot acts on is brought up to date by [`MapMemory::flush`], once for all
-    /// the tiles written meanwhile (several maps often change the same tile in one tick).
-    pub fn write_tile(&mut self, m: usize, t: usize, version: u64, values: &[f32; TILE_CELLS]) {
-        self.maps[m].write_tile(t, version, values);
-        if (self.source == LackSource::Memory || m == self.owner) && !self.is_pending[t] {
+    /// Tile `t` of a map the robot acts on changed.
+    fn mark(&mut self, t: usize) {
+        if !self.is_pending[t] {
             self.is_pending[t] = true;
             self.pending.push(t);
         }
     }
 
-    /// Refreshes the merged coverage and the hierarchy's counts over the tiles written by
-    /// [`MapMemory::write_tile`] since the last flush. Nothing derived from the maps may be
-    /// read before ([`crate::Agent::act`] flushes first).
+    /// Keeps `pending` from growing past a few times the tiles (it keeps settled tiles
+    /// until the next flush).
+    fn compact(&mut self) {
+        if self.pending.len() > 4 * self.is_pending.len() {
+            let flags = &self.is_pending;
+            self.pending.retain(|t| flags[*t]);
+            self.pending.sort_unstable();
+            self.pending.dedup();
+        }
+    }
+
+    /// Writes tile `t` of robot `m`'s map as read from a newer copy elsewhere, e.g. shared
+    /// memory (the tiles of one newer copy are written, then [`MapMemory::finish_map`]).
+    /// What the robot acts on there is brought up to date when read, once for all the
+    /// tiles written meanwhile (several maps often change the same tile in one tick, and a
+    /// tile far from the robot over many ticks).
+    pub fn write_tile(&mut self, m: usize, t: usize, version: u64, values: &[f32; TILE_CELLS]) {
+        self.maps[m].write_tile(t, version, values);
+        if self.source == LackSource::Memory || m == self.owner {
+            self.mark(t);
+        }
+    }
+
+    /// Brings the merged coverage and the hierarchy's counts up to the maps over the
+    /// changed tiles that `rect` touches.
+    pub fn settle(&mut self, domain: &Domain, rect: &CellRect) {
+        let grid = domain.grid();
+        for t in grid.tiles_of(rect) {
+            if std::mem::take(&mut self.is_pending[t]) {
+                self.refresh(domain, grid.tile_rect(t));
+            }
+        }
+        self.compact();
+    }
+
+    /// [`MapMemory::settle`] over the whole grid.
     pub fn flush(&mut self, domain: &Domain) {
         let mut pending = std::mem::take(&mut self.pending);
-        pending.sort_unstable();
         for &t in &pending {
-            self.is_pending[t] = false;
-            self.refresh(domain, domain.grid().tile_rect(t));
+            if std::mem::take(&mut self.is_pending[t]) {
+                self.refresh(domain, domain.grid().tile_rect(t));
+            }
         }
         pending.clear();
         self.pending = pending;
+    }
+
+    /// Settles the grid cells of hierarchy cell `cell`.
+    fn settle_cell(&mut self, domain: &Domain, cell: CellId) {
+        let rect = domain.hierarchy().grid_cells(domain.grid(), cell);
+        self.settle(domain, &rect);
     }
 
     /// Sets robot `m`'s map label after its newer tiles were written.
@@ -251,25 +298,26 @@ impl MapMemory {
     }
 
     /// The non-covered points of a hierarchy cell.
-    pub fn noncovered(&self, cell: CellId) -> NonCovered {
-        debug_assert!(self.pending.is_empty(), "read before MapMemory::flush");
+    pub fn noncovered(&mut self, domain: &Domain, cell: CellId) -> NonCovered {
+        self.settle_cell(domain, cell);
         self.noncovered[cell.level as usize - 1][cell.linear()]
     }
 
     /// Whether every point of a hierarchy cell is covered (in this robot's belief).
-    pub fn is_covered(&self, cell: CellId) -> bool {
-        self.noncovered(cell).count == 0
+    pub fn is_covered(&mut self, domain: &Domain, cell: CellId) -> bool {
+        self.noncovered(domain, cell).count == 0
     }
 
     /// Number of non-covered grid cells in the whole domain.
-    pub fn noncovered_total(&self) -> usize {
+    pub fn noncovered_total(&mut self, domain: &Domain) -> usize {
+        self.flush(domain);
         self.noncovered[0].iter().map(|n| n.count as usize).sum()
     }
 
     /// `π_{ijl}`, the centroid of the non-covered points of a cell (Section III); `None` if
     /// the cell is covered.
-    pub fn centroid(&self, domain: &Domain, cell: CellId) -> Option<Vector2<f64>> {
-        let n = self.noncovered(cell);
+    pub fn centroid(&mut self, domain: &Domain, cell: CellId) -> Option<Vector2<f64>> {
+        let n = self.noncovered(domain, cell);
         (n.count > 0).then(|| {
             let w = domain.grid().cell_size();
             let c = f64::from(n.count);
@@ -283,7 +331,7 @@ impl MapMemory {
     /// `e_{iψ_jl}`, the coverage error of a cell for this robot, eq. (21):
     /// `∫_ψ P(Υ_i) Φ dx / ∫_ψ Φ dx`, summed over the last-level cells inside `ψ`.
     pub fn cell_error(&mut self, domain: &Domain, cell: CellId) -> f64 {
-        debug_assert!(self.pending.is_empty(), "read before MapMemory::flush");
+        self.settle_cell(domain, cell);
         let h = domain.hierarchy();
         let grid = domain.grid();
         let levels = h.levels();
@@ -337,8 +385,10 @@ mod tests {
         let mut b = MapMemory::new(&d, 3, 1, LackSource::Memory);
         dwell(&mut a, &d, Vector2::new(20.0, 20.0), 4, 0);
         dwell(&mut b, &d, Vector2::new(24.0, 20.0), 6, 0);
-        assert_eq!(a.merge(&d, b.maps()), 1);
-        assert_eq!(b.merge(&d, a.maps()), 1);
+        assert_eq!(a.merge(b.maps()), 1);
+        assert_eq!(b.merge(a.maps()), 1);
+        a.flush(&d);
+        b.flush(&d);
         let i = d.grid().index(22, 20);
         assert_eq!(a.coverage(i), a.maps()[0].value(i) + a.maps()[1].value(i));
         assert_eq!(
@@ -354,9 +404,11 @@ mod tests {
         // An older copy never replaces a newer one.
         let stale = b.maps().to_vec();
         dwell(&mut b, &d, Vector2::new(24.0, 20.0), 2, 6);
-        assert_eq!(a.merge(&d, b.maps()), 1);
+        assert_eq!(a.merge(b.maps()), 1);
+        a.flush(&d);
         let before = a.coverage(i);
-        assert_eq!(a.merge(&d, &stale), 0);
+        assert_eq!(a.merge(&stale), 0);
+        a.flush(&d);
         assert_eq!(a.coverage(i), before);
         assert_eq!(a.maps()[1].label(), 8);
     }
@@ -368,8 +420,9 @@ mod tests {
         let mut b = MapMemory::new(&d, 3, 1, LackSource::Memory);
         let mut c = MapMemory::new(&d, 3, 2, LackSource::Memory);
         dwell(&mut c, &d, Vector2::new(80.0, 80.0), 5, 0);
-        b.merge(&d, c.maps()); // b meets c
-        a.merge(&d, b.maps()); // later a meets b, never c
+        b.merge(c.maps()); // b meets c
+        a.merge(b.maps()); // later a meets b, never c
+        a.flush(&d);
         assert_eq!(a.maps()[2], *c.own(), "c's map reached a through b");
         let i = d.grid().index(80, 80);
         assert!((a.coverage(i) - 25.0).abs() < 1e-4);
@@ -381,9 +434,10 @@ mod tests {
         let mut a = MapMemory::new(&d, 2, 0, LackSource::Own);
         let mut b = MapMemory::new(&d, 2, 1, LackSource::Own);
         dwell(&mut a, &d, Vector2::new(50.0, 50.0), 3, 0);
-        b.merge(&d, a.maps());
+        b.merge(a.maps());
         let mut restarted = MapMemory::new(&d, 2, 0, LackSource::Own);
-        restarted.merge(&d, b.maps());
+        restarted.merge(b.maps());
+        restarted.flush(&d);
         assert_eq!(restarted.own(), a.own());
         let i = d.grid().index(50, 50);
         assert_eq!(restarted.coverage(i), a.coverage(i));
@@ -395,31 +449,39 @@ mod tests {
         let mut a = MapMemory::new(&d, 2, 0, LackSource::Own);
         let mut b = MapMemory::new(&d, 2, 1, LackSource::Own);
         dwell(&mut b, &d, Vector2::new(50.0, 50.0), 30, 0);
-        a.merge(&d, b.maps());
+        a.merge(b.maps());
         let i = d.grid().index(50, 50);
         assert_eq!(a.coverage(i), 0.0);
         assert_eq!(a.maps()[1].value(i), b.coverage(i), "but the map is kept");
     }
 
-    /// Memory acts on the sum of its maps in robot order (or its own map), as from scratch.
-    fn check_against_scratch(d: &Domain, m: &MapMemory) -> Result<(), TestCaseError> {
+    /// The sum of the maps memory acts on at `i`, in robot order, from scratch.
+    fn scratch(m: &MapMemory, i: usize) -> f32 {
+        let maps: Vec<&CoverageMap> = match m.source {
+            LackSource::Memory => m.maps().iter().collect(),
+            LackSource::Own => vec![m.own()],
+        };
+        maps.iter().fold(0.0f32, |s, map| s + map.value(i))
+    }
+
+    /// Memory acts on the sum of its maps in robot order (or its own map), as from scratch:
+    /// the counts of every level-1 cell (which settle it), then every cell's coverage.
+    fn check_against_scratch(d: &Domain, m: &mut MapMemory) -> Result<(), TestCaseError> {
         let grid = d.grid();
         let h = d.hierarchy();
         let mut counts = vec![0u32; h.count_at(1)];
         for (ix, iy) in grid.all().cells() {
             let i = grid.index(ix, iy);
-            let maps: Vec<&CoverageMap> = match m.source {
-                LackSource::Memory => m.maps().iter().collect(),
-                LackSource::Own => vec![m.own()],
-            };
-            let sum = maps.iter().fold(0.0f32, |s, map| s + map.value(i));
-            prop_assert_eq!(m.coverage(i), sum, "cell ({}, {})", ix, iy);
-            if !d.is_covered(i, m.coverage(i)) {
+            if !d.is_covered(i, scratch(m, i)) {
                 counts[h.cell_of(i, 1)] += 1;
             }
         }
         for cell in h.cells_at(1) {
-            prop_assert_eq!(m.noncovered(cell).count, counts[cell.linear()]);
+            prop_assert_eq!(m.noncovered(d, cell).count, counts[cell.linear()]);
+        }
+        for (ix, iy) in grid.all().cells() {
+            let i = grid.index(ix, iy);
+            prop_assert_eq!(m.coverage(i), scratch(m, i), "cell ({}, {})", ix, iy);
         }
         Ok(())
     }
@@ -432,6 +494,10 @@ mod tests {
         Merge(usize, usize),
         /// Memory `.0` takes a newer copy of map `.1`'s tile `.2`, as from shared memory.
         Write(usize, usize, usize, f32),
+        /// Memory `.0` reads the cells around `.1` (settling them only).
+        Look(usize, (usize, usize)),
+        /// Every memory is read whole.
+        Check,
     }
 
     fn step() -> impl Strategy<Value = Step> {
@@ -440,13 +506,16 @@ mod tests {
             (0..3usize, 0..3usize).prop_map(|(a, b)| Step::Merge(a, b)),
             (0..3usize, 0..3usize, 0..20usize, 0.0..40.0f32)
                 .prop_map(|(a, m, t, v)| Step::Write(a, m, t, v)),
+            (0..3usize, (0..37usize, 0..29usize)).prop_map(|(a, c)| Step::Look(a, c)),
+            Just(Step::Check),
         ]
     }
 
     proptest! {
         #![proptest_config(ProptestConfig::with_cases(24))]
-        /// The merged coverage and the hierarchy's counts, kept up to date tile by tile,
-        /// equal what the maps give from scratch, on a grid with partial edge tiles.
+        /// The merged coverage and the hierarchy's counts, brought up to date tile by tile
+        /// when read, equal what the maps give from scratch wherever read, on a grid with
+        /// partial edge tiles.
         #[test]
         fn merged_coverage_is_always_the_sum_of_the_maps(
             steps in proptest::collection::vec(step(), 1..40),
@@ -467,7 +536,7 @@ mod tests {
                     }
                     Step::Merge(a, b) => {
                         let theirs = memories[b].maps().to_vec();
-                        memories[a].merge(&d, &theirs);
+                        memories[a].merge(&theirs);
                     }
                     Step::Write(a, m, t, v) => {
                         let t = t % d.grid().tile_count();
@@ -477,12 +546,24 @@ mod tests {
                         }
                         memories[a].write_tile(m, t, label, &values);
                         memories[a].finish_map(m, label);
-                        memories[a].flush(&d);
+                    }
+                    Step::Look(a, (x, y)) => {
+                        let rect = CellRect { x0: x, x1: (x + 9).min(37), y0: y, y1: (y + 5).min(29) };
+                        memories[a].settle(&d, &rect);
+                        for (ix, iy) in rect.cells() {
+                            let i = d.grid().index(ix, iy);
+                            prop_assert_eq!(memories[a].coverage(i), scratch(&memories[a], i));
+                        }
+                    }
+                    Step::Check => {
+                        for m in &mut memories {
+                            check_against_scratch(&d, m)?;
+                        }
                     }
                 }
-                for m in &memories {
-                    check_against_scratch(&d, m)?;
-                }
+            }
+            for m in &mut memories {
+                check_against_scratch(&d, m)?;
             }
         }
     }
@@ -519,12 +600,12 @@ mod tests {
                 b.integrate_own(&d, &ACT, q, q, 2.0, 1, label);
             }
             if round % 2 == 1 {
-                a.merge(&d, b.maps());
+                a.merge(b.maps()); // settled cell by cell by `cell_error`
             }
             for level in 1..=3 {
                 for cell in d.hierarchy().cells_at(level) {
-                    let brute = brute_cell_error(&d, &a, cell);
                     let cached = a.cell_error(&d, cell);
+                    let brute = brute_cell_error(&d, &a, cell);
                     assert!(
                         (cached - brute).abs() < 1e-12,
                         "{cell:?}: {cached} vs {brute}"
@@ -543,14 +624,14 @@ mod tests {
             ix: 0,
             iy: 0,
         };
-        assert_eq!(a.noncovered(top).count, 2500);
-        assert_eq!(a.noncovered_total(), 10_000);
+        assert_eq!(a.noncovered(&d, top).count, 2500);
+        assert_eq!(a.noncovered_total(&d), 10_000);
         let c = a.centroid(&d, top).unwrap();
         assert!((c - Vector2::new(25.0, 25.0)).norm() < 1e-12);
         assert_eq!(a.cell_error(&d, top), 1.0);
         // 20 s at full action covers (Λ = 100) the disc of radius 5 around (10, 10).
         dwell(&mut a, &d, Vector2::new(10.0, 10.0), 20, 0);
-        let covered_now = 10_000 - a.noncovered_total();
+        let covered_now = 10_000 - a.noncovered_total(&d);
         let brute = d
             .grid()
             .all()

@@ -165,7 +165,11 @@ impl ObjectiveSelector {
         p: Vector2<f64>,
     ) -> Option<()> {
         let levels = domain.hierarchy().levels() as usize;
-        while self.path.last().is_some_and(|c| memory.is_covered(*c)) {
+        while self
+            .path
+            .last()
+            .is_some_and(|c| memory.is_covered(domain, *c))
+        {
             self.path.pop();
         }
         while self.path.len() < levels {
@@ -193,7 +197,7 @@ impl ObjectiveSelector {
         let mut pick = |allow_excluded: bool| {
             let mut best: Option<(f64, CellId)> = None;
             for c in candidates {
-                if memory.is_covered(*c) {
+                if memory.is_covered(domain, *c) {
                     continue;
                 }
                 if !allow_excluded && Some(*c) == self.excluded {
@@ -213,15 +217,19 @@ impl ObjectiveSelector {
     /// Section IV's baseline: keep the current cell until it is covered, then take the
     /// last-level cell whose non-covered centroid is nearest (ties: the first in order).
     fn nearest(&mut self, domain: &Domain, memory: &mut MapMemory, p: Vector2<f64>) -> Option<()> {
-        if self.path.last().is_some_and(|c| !memory.is_covered(*c)) {
+        if self
+            .path
+            .last()
+            .is_some_and(|c| !memory.is_covered(domain, *c))
+        {
             return Some(());
         }
         self.path.clear();
         let h = domain.hierarchy();
-        let pick = |allow_excluded: bool| {
+        let mut pick = |allow_excluded: bool| {
             let mut best: Option<(f64, CellId)> = None;
             for c in h.cells_at(h.levels()) {
-                if memory.is_covered(c) || (!allow_excluded && Some(c) == self.excluded) {
+                if memory.is_covered(domain, c) || (!allow_excluded && Some(c) == self.excluded) {
                     continue;
                 }
                 let d = (memory.centroid(domain, c)? - p).norm_squared();
@@ -260,7 +268,7 @@ mod tests {
             }
             y += 5.0;
         }
-        assert!(memory.is_covered(cell));
+        assert!(memory.is_covered(d, cell));
     }
 
     #[test]
@@ -326,7 +334,7 @@ mod tests {
         for w in parents.windows(2) {
             if w[0] != w[1] {
                 assert!(
-                    m.is_covered(w[0]),
+                    m.is_covered(&d, w[0]),
                     "left parent {:?} before finishing it",
                     w[0]
                 );
@@ -337,7 +345,7 @@ mod tests {
         assert!(switches <= 2, "one level-1 cell at a time: {tops:?}");
         for w in tops.windows(2) {
             if w[0] != w[1] {
-                assert!(m.is_covered(w[0]));
+                assert!(m.is_covered(&d, w[0]));
             }
         }
         // No leaf twice.

@@ -1,7 +1,8 @@
 //! Micro-benchmarks of an agent process's share of the map exchange, `protocol::delta`,
 //! on the paper's setup with every robot in range of every other (the worst case): writing
-//! its state sample (plan, size, write), and taking its peers' samples (parse each, merge,
-//! refresh what the robot acts on). Run with `cargo bench -p protocol`; figures are per call.
+//! its state sample (plan, size, write), and taking its peers' samples then acting on them
+//! (parse each, merge, control law and objective over what changed). Run with
+//! `cargo bench -p protocol`; figures are per call.
 
 use std::hint::black_box;
 use std::mem::MaybeUninit;
@@ -137,7 +138,7 @@ fn exchange(c: &mut Criterion) {
         );
         c.bench_function(
             &format!(
-                "take {} peers' samples (parse, merge, refresh), {robots} robots",
+                "take {} peers' samples and act (parse, merge, control law, objective), {robots} robots",
                 robots - 1
             ),
             |b| {
@@ -174,8 +175,8 @@ fn exchange(c: &mut Criterion) {
                             })
                             .collect();
                         let merged = delta::merge(a.memory_mut(), &peers);
-                        a.memory_mut().flush(d);
                         black_box(merged);
+                        black_box(a.act(d));
                         a // dropped after the timing
                     },
                     BatchSize::SmallInput,

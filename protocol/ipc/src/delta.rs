@@ -381,7 +381,7 @@ pub struct Merged {
 /// Each map is taken once, from one sample, and only its tiles newer than the reader's
 /// label are read. Tile values are checked before anything is written: a sample with a
 /// bad value is refused whole and the maps are chosen again without it. What the robot
-/// acts on is refreshed by [`MapMemory::flush`] (`Agent::act` does it).
+/// acts on is brought up to date where it is read (`MapMemory::settle`).
 pub fn merge(memory: &mut MapMemory, peers: &[(usize, Delta<'_>)]) -> Merged {
     let team = memory.maps().len();
     let mut refused = vec![false; peers.len()];
@@ -391,21 +391,19 @@ pub fn merge(memory: &mut MapMemory, peers: &[(usize, Delta<'_>)]) -> Merged {
         let mut unreachable = 0;
         for m in 0..team {
             let held = memory.maps()[m].label();
-            let usable = |k: &usize| !refused[*k];
-            let best = (0..peers.len())
-                .filter(usable)
-                .filter(|k| {
-                    let d = peers[*k].1.map(m);
-                    d.label > held && d.completes(held)
-                })
-                .max_by_key(|k| (peers[*k].1.map(m).label, std::cmp::Reverse(peers[*k].0)));
-            let taken = best.map_or(held, |k| peers[k].1.map(m).label);
-            unreachable += usize::from(
-                (0..peers.len())
-                    .filter(usable)
-                    .any(|k| peers[k].1.map(m).label > taken),
-            );
-            let Some(k) = best else { continue };
+            // One pass: the newest complete copy `(label, peer id, sample)`, and the newest.
+            let mut best: Option<(u64, usize, usize)> = None;
+            let mut newest = held;
+            for (k, (id, delta)) in peers.iter().enumerate().filter(|(k, _)| !refused[*k]) {
+                let d = delta.map(m);
+                newest = newest.max(d.label);
+                let better = best.is_none_or(|(l, i, _)| d.label > l || (d.label == l && *id < i));
+                if d.label > held && d.completes(held) && better {
+                    best = Some((d.label, *id, k));
+                }
+            }
+            unreachable += usize::from(newest > best.map_or(held, |b| b.0));
+            let Some((_, _, k)) = best else { continue };
             let d = peers[k].1.map(m);
             if d.tiles().any(|t| t.version > held && t.check().is_err()) {
                 refused[k] = true;

@@ -141,7 +141,7 @@ fn a_written_delta_merges_back_exactly_and_bad_ones_change_nothing() {
     // The reader holds robot 1's map of label 3: a delta from 3 brings it up exactly.
     let mut reader = MapMemory::new(&d, 2, 0, LackSource::Memory);
     let old = walked(&d, 3);
-    reader.merge(&d, old.maps());
+    reader.merge(old.maps());
     let words = payload(writer.maps(), &[0, 3]);
     let full = payload(writer.maps(), &[0, 0]);
     assert!(

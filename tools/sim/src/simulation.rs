@@ -275,6 +275,10 @@ impl Simulation {
         if !recorder.wants_maps(self.tick) {
             return;
         }
+        // What each robot acts on, everywhere (it is brought up to date where read).
+        for a in &mut self.agents {
+            a.memory_mut().flush(&self.domain);
+        }
         let grid = self.domain.grid();
         let positions: Vec<[f64; 2]> = self
             .agents
@@ -400,7 +404,7 @@ impl Simulation {
                     let (receiver, source) = pair_mut(&mut self.agents, i, j);
                     receiver
                         .memory_mut()
-                        .merge_map(&self.domain, m, &source.memory().maps()[m]);
+                        .merge_map(m, &source.memory().maps()[m]);
                 }
             }
         }
