@@ -18,8 +18,8 @@ use nalgebra::Vector2;
 use protocol::delta::{self, Delta};
 use protocol::messages::{FULL_STATES, check_clock, check_state};
 use protocol::services::{
-    ClockSubscriber, IpcListener, IpcNotifier, ReportPublisher, StatePublisher, StateSample,
-    StateSubscriber,
+    ClockSubscriber, HELLO_EVERY, IpcListener, IpcNotifier, ReportPublisher, StatePublisher,
+    StateSample, StateSubscriber,
 };
 use protocol::{IpcError, Report, RobotPose, Swarm, SwarmId, phase, report};
 use scenario::Scenario;
@@ -68,9 +68,6 @@ fn main() -> ExitCode {
         }
     }
 }
-
-/// How often a process repeats its hello until the world's first clock sample.
-const HELLO_EVERY: Duration = Duration::from_millis(200);
 
 struct Ports {
     clock: ClockSubscriber,
@@ -142,9 +139,14 @@ fn run(args: &Args) -> Result<(), String> {
             ports.report(args.id, report::HELLO, 0, Vector2::zeros())?;
             hello_sent = Some(Instant::now());
         }
+        let wait = if robot.agent.is_none() {
+            HELLO_EVERY
+        } else {
+            Duration::from_millis(100)
+        };
         ports
             .swarm
-            .wait(&ports.listener, Duration::from_millis(100))
+            .wait(&ports.listener, wait)
             .map_err(|e| e.to_string())?;
         let mut any = false;
         while let Some(sample) = ports

@@ -129,14 +129,14 @@ pub struct LastOneOut(pub SwarmId);
 
 impl Drop for LastOneOut {
     fn drop(&mut self) {
-        // Processes of a swarm often end together: each looks for a while, so the last to
-        // go sees the others gone.
-        for _ in 0..10 {
+        // Processes of a swarm often end together: each looks for up to half a second, so
+        // the last to go sees the others gone.
+        for _ in 0..50 {
             if !self.0.in_use() {
                 self.0.remove_leftovers();
                 return;
             }
-            std::thread::sleep(std::time::Duration::from_millis(50));
+            std::thread::sleep(std::time::Duration::from_millis(10));
         }
     }
 }

@@ -31,6 +31,11 @@ pub type IpcListener = Listener<ipc::Service>;
 /// monitors, launchers.
 const EXTRA_PROCESSES: usize = 8;
 
+/// How often a process repeats its hello to the world until the world's first clock
+/// sample (a report sent before the world subscribed is lost), and how long it waits for
+/// a word from the world meanwhile. Short: start-up waits on it.
+pub const HELLO_EVERY: std::time::Duration = std::time::Duration::from_millis(10);
+
 /// An error of the IPC layer, with what was being done.
 #[derive(Debug)]
 pub struct IpcError(pub String);

@@ -11,6 +11,7 @@ use std::time::{Duration, Instant};
 
 use anyhow::{Context, Result, bail};
 use protocol::messages::{LAUNCHER, check_clock};
+use protocol::services::HELLO_EVERY;
 use protocol::{Report, Swarm, SwarmId, phase, report};
 use scenario::{Death, Scenario};
 
@@ -183,12 +184,13 @@ pub fn launch(scenario: &Scenario, id: &SwarmId, out: &Path, plan: &Plan) -> Res
     let mut interrupted_at: Option<Instant> = None;
     let mut hello: Option<Instant> = None;
     let mut clock_seen = false;
+    let mut faults = Some(faults);
     loop {
         for m in members.iter_mut().filter(|m| m.status.is_none()) {
             if let Ok(Some(status)) = m.child.try_wait() {
                 m.status = Some(status);
-                if let Some(agent) = m.agent {
-                    faults.report(report::GONE, 0, agent);
+                if let (Some(agent), Some(f)) = (m.agent, &faults) {
+                    f.report(report::GONE, 0, agent);
                 }
             }
         }
@@ -212,18 +214,37 @@ pub fn launch(scenario: &Scenario, id: &SwarmId, out: &Path, plan: &Plan) -> Res
                 }
             }
         }
-        let ports = &faults;
-        if !clock_seen && hello.is_none_or(|t| t.elapsed() > Duration::from_millis(200)) {
+        let Some(ports) = &faults else {
+            std::thread::sleep(Duration::from_millis(5));
+            continue;
+        };
+        if !clock_seen && hello.is_none_or(|t| t.elapsed() > HELLO_EVERY) {
+            // Until the world answers, what it is told may be lost: say it again, with the
+            // agents that already ended (so that the world does not wait for them).
             ports.report(report::HELLO, 0, 0);
+            for agent in members
+                .iter()
+                .filter(|m| m.status.is_some())
+                .filter_map(|m| m.agent)
+            {
+                ports.report(report::GONE, 0, agent);
+            }
             hello = Some(Instant::now());
         }
-        let _ = ports.swarm.wait(&ports.listener, Duration::from_millis(20));
+        let wait = if clock_seen {
+            Duration::from_millis(20)
+        } else {
+            HELLO_EVERY
+        };
+        let _ = ports.swarm.wait(&ports.listener, wait);
+        let mut over = false;
         while let Ok(Some(sample)) = ports.clock.receive() {
             let h = *sample.user_header();
             if check_clock(&h, sample.payload(), team).is_err() {
                 continue;
             }
             clock_seen = true;
+            over |= h.phase == phase::OVER;
             if h.phase != phase::KILL {
                 continue;
             }
@@ -255,6 +276,12 @@ pub fn launch(scenario: &Scenario, id: &SwarmId, out: &Path, plan: &Plan) -> Res
                 }
             }
             ports.report(report::KILLED, h.tick, victim);
+        }
+        if over {
+            // The run is over: leave the swarm's namespace, so that its processes, each
+            // waiting to be the last to leave and clean up (`LastOneOut`), need not wait
+            // for the launcher too.
+            faults = None;
         }
     }
     drop(faults);

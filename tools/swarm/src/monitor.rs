@@ -12,6 +12,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 use nalgebra::Vector2;
 use protocol::delta::{self, Delta};
 use protocol::messages::{MONITOR, check_clock, check_state};
+use protocol::services::HELLO_EVERY;
 use protocol::{Report, StateHeader, Swarm, SwarmId, phase, report};
 use scenario::Scenario;
 use simulator::trace::RobotRecord;
@@ -115,14 +116,16 @@ pub fn monitor(
     let mut clock_seen = false;
     loop {
         // A report sent before the world subscribed is lost: say hello until it answers.
-        if referee
-            && !clock_seen
-            && hello_sent.is_none_or(|t| t.elapsed() > Duration::from_millis(200))
-        {
+        if referee && !clock_seen && hello_sent.is_none_or(|t| t.elapsed() > HELLO_EVERY) {
             reporter(report::HELLO, 0, 1.0, false)?;
             hello_sent = Some(Instant::now());
         }
-        swarm.wait(&listener, Duration::from_millis(100))?;
+        let wait = if clock_seen {
+            Duration::from_millis(100)
+        } else {
+            HELLO_EVERY
+        };
+        swarm.wait(&listener, wait)?;
         let mut any = false;
         while let Some(sample) = clock
             .receive()
