@@ -5,7 +5,6 @@
 //! `cargo bench -p protocol`; figures are per call.
 
 use std::hint::black_box;
-use std::mem::MaybeUninit;
 
 use coverage::{Agent, Domain};
 use criterion::{BatchSize, Criterion, criterion_group, criterion_main};
@@ -35,13 +34,8 @@ fn sample(
     };
     let maps = agent.memory().maps();
     let from = writer.plan(maps, tick, &meetings, false);
-    let mut out = vec![MaybeUninit::uninit(); delta::words(maps, &from)];
-    delta::write(maps, &from, &mut out);
     writer.published(maps);
-    // SAFETY: `delta::write` wrote every word.
-    out.into_iter()
-        .map(|w| unsafe { w.assume_init() })
-        .collect()
+    delta::payload(maps, &from)
 }
 
 impl Team {

@@ -218,6 +218,17 @@ pub fn write(maps: &[CoverageMap], from: &[u64], out: &mut [MaybeUninit<u32>]) {
     debug_assert_eq!(w, out.len(), "the payload was sized by `words`");
 }
 
+/// The payload of `maps` with `from`, as a vector: for transports other than a loaned
+/// shared-memory sample (which [`write`] fills in place), benchmarks and tests.
+pub fn payload(maps: &[CoverageMap], from: &[u64]) -> Vec<u32> {
+    let mut out = vec![MaybeUninit::uninit(); words(maps, from)];
+    write(maps, from, &mut out);
+    // SAFETY: `write` wrote every word.
+    out.into_iter()
+        .map(|w| unsafe { w.assume_init() })
+        .collect()
+}
+
 /// The labels at the head of a payload, checked against the sample's tick.
 pub fn labels(payload: &[u32], team: usize, tick: u64) -> Result<&[u32], Invalid> {
     let labels = payload
@@ -261,7 +272,7 @@ impl TileDelta<'_> {
     }
 
     /// The tile's values, as they are (see [`TileDelta::check`]).
-    pub fn unchecked_values(&self) -> [f32; TILE_CELLS] {
+    fn unchecked_values(&self) -> [f32; TILE_CELLS] {
         let mut tile = [0f32; TILE_CELLS];
         for (dst, src) in tile.iter_mut().zip(self.values) {
             *dst = f32::from_bits(*src);

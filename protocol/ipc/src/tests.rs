@@ -2,8 +2,6 @@
 //! accepted or refused, never a panic, and a refused sample changes nothing. And the delta
 //! exchange gives exactly what the whole-collection exchange of the paper gives.
 
-use std::mem::MaybeUninit;
-
 use coverage::{Agent, CoverageMap, Domain, Grid, LackSource, MapMemory, Meeting, PeerState};
 use nalgebra::Vector2;
 use proptest::prelude::*;
@@ -28,17 +26,6 @@ fn any_f64() -> impl Strategy<Value = f64> {
         Just(f64::INFINITY),
         -1e3f64..1e3
     ]
-}
-
-/// The payload of `maps` with `from`, as a vector.
-fn payload(maps: &[CoverageMap], from: &[u64]) -> Vec<u32> {
-    let mut words = vec![MaybeUninit::uninit(); delta::words(maps, from)];
-    delta::write(maps, from, &mut words);
-    // SAFETY: `delta::write` wrote every word.
-    words
-        .into_iter()
-        .map(|w| unsafe { w.assume_init() })
-        .collect()
 }
 
 proptest! {
@@ -104,7 +91,7 @@ proptest! {
     fn corrupting_one_word_never_panics(at in any::<prop::sample::Index>(), word in any::<u32>()) {
         let d = domain();
         let writer = walked(&d, 7);
-        let mut words = payload(writer.maps(), &[0, 3]);
+        let mut words = delta::payload(writer.maps(), &[0, 3]);
         let i = at.index(words.len());
         words[i] = word;
         let mut memory = MapMemory::new(&d, 2, 0, LackSource::Memory);
@@ -142,8 +129,8 @@ fn a_written_delta_merges_back_exactly_and_bad_ones_change_nothing() {
     let mut reader = MapMemory::new(&d, 2, 0, LackSource::Memory);
     let old = walked(&d, 3);
     reader.merge(old.maps());
-    let words = payload(writer.maps(), &[0, 3]);
-    let full = payload(writer.maps(), &[0, 0]);
+    let words = delta::payload(writer.maps(), &[0, 3]);
+    let full = delta::payload(writer.maps(), &[0, 0]);
     assert!(
         words.len() < full.len(),
         "tiles unchanged since 3 stay home"
@@ -335,7 +322,7 @@ fn the_delta_exchange_gives_exactly_the_whole_collection_exchange() {
                     let maps = a.memory().maps();
                     let from = writer.plan(maps, tick, &meetings, false);
                     writer.published(maps);
-                    payload(maps, &from)
+                    delta::payload(maps, &from)
                 })
                 .collect();
             let states: Vec<PeerState<'_>> = deltas

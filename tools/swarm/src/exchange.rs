@@ -12,7 +12,6 @@
 //! (eq. (1)), writes its delta for all its peers, then reads every peer's and merges it.
 
 use std::io::{Read, Write};
-use std::mem::MaybeUninit;
 use std::os::unix::net::{UnixListener, UnixStream};
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
@@ -130,13 +129,9 @@ impl ExchangeAgent {
     /// This tick's sample, as words.
     pub fn sample(&mut self, tick: u64) -> Vec<u32> {
         let from = self.plan(tick);
-        let mut buf = vec![MaybeUninit::uninit(); delta::words(self.maps(), &from)];
-        delta::write(self.maps(), &from, &mut buf);
+        let words = delta::payload(self.maps(), &from);
         self.published();
-        // SAFETY: `delta::write` wrote every word.
-        buf.into_iter()
-            .map(|w| unsafe { w.assume_init() })
-            .collect()
+        words
     }
 
     /// Merges the peers' samples of `tick`; returns the maps brought up to date.
