@@ -18,8 +18,8 @@ use nalgebra::Vector2;
 use protocol::delta::{self, Delta};
 use protocol::messages::{FULL_STATES, check_clock, check_state};
 use protocol::services::{
-    ClockSubscriber, HELLO_EVERY, IpcListener, IpcNotifier, ReportPublisher, StatePublisher,
-    StateSample, StateSubscriber,
+    ClockSubscriber, Hello, IpcListener, IpcNotifier, ReportPublisher, StatePublisher, StateSample,
+    StateSubscriber,
 };
 use protocol::{IpcError, Report, RobotPose, Swarm, SwarmId, phase, report};
 use scenario::Scenario;
@@ -132,18 +132,13 @@ fn run(args: &Args) -> Result<(), String> {
     };
     let timeout = Duration::from_secs_f64(args.world_timeout_s);
     let mut heard = Instant::now();
-    let mut hello_sent: Option<Instant> = None;
+    let mut hello = Hello::default();
     loop {
         // A report sent before the world subscribed is lost: say hello until it answers.
-        if robot.agent.is_none() && hello_sent.is_none_or(|t| t.elapsed() > HELLO_EVERY) {
+        if robot.agent.is_none() && hello.due() {
             ports.report(args.id, report::HELLO, 0, Vector2::zeros())?;
-            hello_sent = Some(Instant::now());
         }
-        let wait = if robot.agent.is_none() {
-            HELLO_EVERY
-        } else {
-            Duration::from_millis(100)
-        };
+        let wait = Hello::wait(robot.agent.is_some(), Duration::from_millis(100));
         ports
             .swarm
             .wait(&ports.listener, wait)

@@ -36,6 +36,30 @@ const EXTRA_PROCESSES: usize = 8;
 /// a word from the world meanwhile. Short: start-up waits on it.
 pub const HELLO_EVERY: std::time::Duration = std::time::Duration::from_millis(10);
 
+/// A process's hello to the world, said again every [`HELLO_EVERY`] until the world
+/// answers with its first clock sample.
+#[derive(Debug, Default)]
+pub struct Hello {
+    said: Option<std::time::Instant>,
+}
+
+impl Hello {
+    /// Whether to say hello now (it then counts as said).
+    pub fn due(&mut self) -> bool {
+        let due = self.said.is_none_or(|t| t.elapsed() > HELLO_EVERY);
+        if due {
+            self.said = Some(std::time::Instant::now());
+        }
+        due
+    }
+
+    /// How long to wait for a word from the world: [`HELLO_EVERY`] until it answered (so
+    /// that hellos go out on time), `then` after.
+    pub fn wait(answered: bool, then: std::time::Duration) -> std::time::Duration {
+        if answered { then } else { HELLO_EVERY }
+    }
+}
+
 /// An error of the IPC layer, with what was being done.
 #[derive(Debug)]
 pub struct IpcError(pub String);

@@ -11,7 +11,7 @@ use std::time::{Duration, Instant};
 
 use anyhow::{Context, Result, bail};
 use protocol::messages::{LAUNCHER, check_clock};
-use protocol::services::HELLO_EVERY;
+use protocol::services::Hello;
 use protocol::{Report, Swarm, SwarmId, phase, report};
 use scenario::{Death, Scenario};
 
@@ -182,7 +182,7 @@ pub fn launch(scenario: &Scenario, id: &SwarmId, out: &Path, plan: &Plan) -> Res
     let mut deaths = Vec::new();
     let mut restarts = vec![0u32; team];
     let mut interrupted_at: Option<Instant> = None;
-    let mut hello: Option<Instant> = None;
+    let mut hello = Hello::default();
     let mut clock_seen = false;
     let mut faults = Some(faults);
     loop {
@@ -218,7 +218,7 @@ pub fn launch(scenario: &Scenario, id: &SwarmId, out: &Path, plan: &Plan) -> Res
             std::thread::sleep(Duration::from_millis(5));
             continue;
         };
-        if !clock_seen && hello.is_none_or(|t| t.elapsed() > HELLO_EVERY) {
+        if !clock_seen && hello.due() {
             // Until the world answers, what it is told may be lost: say it again, with the
             // agents that already ended (so that the world does not wait for them).
             ports.report(report::HELLO, 0, 0);
@@ -229,13 +229,8 @@ pub fn launch(scenario: &Scenario, id: &SwarmId, out: &Path, plan: &Plan) -> Res
             {
                 ports.report(report::GONE, 0, agent);
             }
-            hello = Some(Instant::now());
         }
-        let wait = if clock_seen {
-            Duration::from_millis(20)
-        } else {
-            HELLO_EVERY
-        };
+        let wait = Hello::wait(clock_seen, Duration::from_millis(20));
         let _ = ports.swarm.wait(&ports.listener, wait);
         let mut over = false;
         while let Ok(Some(sample)) = ports.clock.receive() {

@@ -12,7 +12,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 use nalgebra::Vector2;
 use protocol::delta::{self, Delta};
 use protocol::messages::{MONITOR, check_clock, check_state};
-use protocol::services::HELLO_EVERY;
+use protocol::services::Hello;
 use protocol::{Report, StateHeader, Swarm, SwarmId, phase, report};
 use scenario::Scenario;
 use simulator::trace::RobotRecord;
@@ -112,20 +112,17 @@ pub fn monitor(
     let own_only = scenario.coverage.lack_source == coverage::LackSource::Own;
     let mut previous: Option<(Vec<[f64; 2]>, f64)> = None;
     let mut heard = Instant::now();
-    let mut hello_sent: Option<Instant> = None;
+    let mut hello = Hello::default();
     let mut clock_seen = false;
     loop {
         // A report sent before the world subscribed is lost: say hello until it answers.
-        if referee && !clock_seen && hello_sent.is_none_or(|t| t.elapsed() > HELLO_EVERY) {
+        if referee && !clock_seen && hello.due() {
             reporter(report::HELLO, 0, 1.0, false)?;
-            hello_sent = Some(Instant::now());
         }
-        let wait = if clock_seen {
-            Duration::from_millis(100)
-        } else {
-            HELLO_EVERY
-        };
-        swarm.wait(&listener, wait)?;
+        swarm.wait(
+            &listener,
+            Hello::wait(clock_seen, Duration::from_millis(100)),
+        )?;
         let mut any = false;
         while let Some(sample) = clock
             .receive()
