@@ -150,6 +150,27 @@ fn draw_robots(chart: &mut Chart, trace: &Trace, o: &Overlay) -> Result<(), Plot
     Ok(())
 }
 
+type Area<'a> = DrawingArea<BitMapBackend<'a>, plotters::coord::Shift>;
+
+/// A figure of `panels` (width, height) pixels of map panels, with `title` above them
+/// and a colour bar labelled `bar` beside: the whole (to present) and the panels' area.
+fn framed<'a>(
+    out: &'a Path,
+    panels: (u32, u32),
+    title: &str,
+    bar: &str,
+) -> Result<(Area<'a>, Area<'a>), PlotError> {
+    let (title_height, bar_width) = (60, 110);
+    let root = BitMapBackend::new(out, (panels.0 + bar_width, panels.1 + title_height))
+        .into_drawing_area();
+    root.fill(&WHITE)?;
+    let (title_area, body) = root.split_vertically(title_height);
+    title_area.titled(title, ("sans-serif", 22))?;
+    let (panels, bar_area) = body.split_horizontally(panels.0);
+    colour_bar(&bar_area, bar)?;
+    Ok((root, panels))
+}
+
 fn map_chart<'a, 'b>(
     area: &'a DrawingArea<BitMapBackend<'b>, plotters::coord::Shift>,
     trace: &Trace,
@@ -218,20 +239,13 @@ pub fn penalty_maps(trace: &Trace, out: &Path) -> Result<(), PlotError> {
     let domain = snapshot_domain(trace)?;
     let grid = domain.grid();
     let robots = trace.ranges.len();
-    let (cell, bar) = (300u32, 110u32);
-    let size = (
-        cell * robots as u32 + bar,
-        60 + cell * trace.snapshots.len() as u32,
-    );
-    let root = BitMapBackend::new(out, size).into_drawing_area();
-    root.fill(&WHITE)?;
-    let (title, body) = root.split_vertically(60);
-    title.titled(
+    let cell = 300u32;
+    let (root, panels) = framed(
+        out,
+        (cell * robots as u32, cell * trace.snapshots.len() as u32),
         "Penalisation map P(Υ) of each robot's merged coverage (24)",
-        ("sans-serif", 22),
+        "P(Υ): 0 covered, 1 uncovered",
     )?;
-    let (panels, bar_area) = body.split_horizontally(cell * robots as u32);
-    colour_bar(&bar_area, "P(Υ): 0 covered, 1 uncovered")?;
     let areas = panels.split_evenly((trace.snapshots.len(), robots));
     for (row, snap) in trace.snapshots.iter().enumerate() {
         for r in 0..robots {
@@ -268,16 +282,13 @@ pub fn global_maps(trace: &Trace, out: &Path) -> Result<(), PlotError> {
     let domain = snapshot_domain(trace)?;
     let grid = domain.grid();
     let n = trace.snapshots.len();
-    let (cell, bar) = (420u32, 110u32);
-    let root = BitMapBackend::new(out, (cell * n as u32 + bar, cell + 60)).into_drawing_area();
-    root.fill(&WHITE)?;
-    let (title, body) = root.split_vertically(60);
-    title.titled(
+    let cell = 420u32;
+    let (root, panels) = framed(
+        out,
+        (cell * n as u32, cell),
         "Global coverage map Λ/Λ* through the coverage process",
-        ("sans-serif", 22),
+        "Λ/Λ*",
     )?;
-    let (panels, bar_area) = body.split_horizontally(cell * n as u32);
-    colour_bar(&bar_area, "Λ/Λ*")?;
     for (area, snap) in panels.split_evenly((1, n)).iter().zip(&trace.snapshots) {
         let mut chart = map_chart(area, trace, &format!("t = {:.0}", snap.time), true)?;
         draw_cells(&mut chart, trace, &|ix, iy| {
