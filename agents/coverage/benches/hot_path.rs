@@ -79,13 +79,17 @@ fn hot_path(c: &mut Criterion) {
             b.iter(|| {
                 a.act(&d);
                 let me = a.peer_state();
+                // A rival met on the way to the objective, heading for the same cell.
+                let towards = a
+                    .objective()
+                    .map_or(Vector2::zeros(), |o| o.point - me.position);
+                let reach = towards.norm().min(a.params().comm_radius);
                 let rival = coverage::PeerState {
                     id: 1,
-                    position: a.objective().map_or(me.position, |o| o.point),
+                    position: me.position + towards.try_normalize(0.0).unwrap_or_default() * reach,
                     objective_cell: me.objective_cell,
-                    maps: &[],
                 };
-                a.resolve_conflicts(&d, &[rival], &[0]);
+                a.meet(&d, &[rival], &coverage::HeldMaps(Vec::new()));
                 black_box(a.act(&d))
             })
         },

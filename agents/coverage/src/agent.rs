@@ -7,11 +7,10 @@ use serde::{Deserialize, Serialize};
 
 use crate::actuator::{Actuator, PolynomialActuator};
 use crate::controller::{Action, ControlGains, control, local_terms};
-use crate::coverage_map::CoverageMap;
 use crate::domain::Domain;
 use crate::grid::CellRect;
-use crate::hierarchy::CellId;
 use crate::map_memory::{LackSource, MapMemory};
+use crate::meeting::{Meeting, MeetingReport, PeerMaps, PeerState, within_range};
 use crate::objective::{ConflictExclusion, Objective, ObjectiveSelector, StrategyKind, yields_to};
 
 /// The actuator models a scenario can name; each implements [`Actuator`].
@@ -40,18 +39,6 @@ impl Actuator for ActuatorModel {
     }
 }
 
-/// When two robots within the communication radius count as meeting.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
-#[serde(rename_all = "snake_case")]
-pub enum Meeting {
-    /// At every tick they are within `r_c` of each other: they share maps and apply the
-    /// conflict rule each tick.
-    #[default]
-    WhileInRange,
-    /// Only at the tick they come within `r_c` (after having been apart).
-    OnEntry,
-}
-
 /// Everything that fixes how one robot behaves.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct AgentParams {
@@ -65,27 +52,6 @@ pub struct AgentParams {
     /// `r_c`, the communication radius.
     pub comm_radius: f64,
     pub meeting: Meeting,
-}
-
-/// What a robot learns of a peer at a tick: where it is, which cell it is heading for, and
-/// its whole collection of maps (as of that tick).
-#[derive(Clone, Copy, Debug)]
-pub struct PeerState<'a> {
-    pub id: usize,
-    pub position: Vector2<f64>,
-    pub objective_cell: Option<CellId>,
-    pub maps: &'a [CoverageMap],
-}
-
-/// What happened when a robot met its peers at one tick.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
-pub struct MeetingReport {
-    /// Peers met.
-    pub met: usize,
-    /// Maps replaced by newer copies.
-    pub maps_updated: usize,
-    /// Whether the robot yielded its objective cell (conflict rule).
-    pub yielded: bool,
 }
 
 /// One robot: memory, objective selector, control law and position.
@@ -144,47 +110,51 @@ impl Agent {
     }
 
     /// What this robot tells the peers it meets.
-    pub fn peer_state(&self) -> PeerState<'_> {
+    pub fn peer_state(&self) -> PeerState {
         PeerState {
             id: self.id,
             position: self.position,
             objective_cell: self.selector.current_cell(),
-            maps: self.memory.maps(),
         }
     }
 
-    /// The meeting rule. `peers` are every other robot's states of this tick (the robot
-    /// itself is skipped); those within `r_c` are met, according to [`Meeting`]. Of each
-    /// robot's map the newest copy is kept (Section II), and if a met peer heads for the
-    /// same last-level cell and is nearer to it, this robot yields the cell and selects
-    /// again from level 1 (Section IV).
+    /// The meeting of Sections II and IV, the only place it is composed. `peers` are the
+    /// other robots' states of this tick (the robot itself is skipped) and `maps` their
+    /// collections as of the start of the tick; those within `r_c` are met, according to
+    /// [`Meeting`]. Of each robot's map the newest copy among the peers met is kept
+    /// (Section II, [`MapMemory::take_newest`]), and if a met peer heads for the same
+    /// last-level cell and is nearer to it, this robot yields the cell and selects again
+    /// from level 1 (Section IV).
     ///
-    /// Only the states passed in are read, so the outcome depends on the tick's states
-    /// alone, not on the order in which robots meet.
-    pub fn meet(&mut self, domain: &Domain, peers: &[PeerState<'_>]) -> MeetingReport {
+    /// Only what is passed in is read, so the outcome depends on the tick's states alone,
+    /// not on the order in which robots meet.
+    pub fn meet(
+        &mut self,
+        domain: &Domain,
+        peers: &[PeerState],
+        maps: &dyn PeerMaps,
+    ) -> MeetingReport {
         let met = self.contacts(peers);
-        let mut report = MeetingReport {
+        let ids: Vec<usize> = met.iter().map(|&k| peers[k].id).collect();
+        let taken = self.memory.take_newest(maps, &ids);
+        let yielded = self.resolve_conflicts(domain, peers, &met);
+        MeetingReport {
             met: met.len(),
-            ..MeetingReport::default()
-        };
-        for &k in &met {
-            report.maps_updated += self.memory.merge(peers[k].maps);
+            taken,
+            yielded,
         }
-        report.yielded = self.resolve_conflicts(domain, peers, &met);
-        report
     }
 
-    /// The first part of [`Agent::meet`]: which of `peers` this robot meets at this tick
-    /// (as indices into `peers`). It remembers who was in range, for [`Meeting::OnEntry`].
-    pub fn contacts(&mut self, peers: &[PeerState<'_>]) -> Vec<usize> {
-        let r_c2 = self.params.comm_radius * self.params.comm_radius;
+    /// Which of `peers` this robot meets at this tick (as indices into `peers`). It
+    /// remembers who was in range, for [`Meeting::OnEntry`].
+    fn contacts(&mut self, peers: &[PeerState]) -> Vec<usize> {
         let team = self.in_range.len();
         let mut met = Vec::new();
         for (k, peer) in peers.iter().enumerate() {
             if peer.id == self.id || peer.id >= team {
                 continue;
             }
-            let within = (peer.position - self.position).norm_squared() <= r_c2;
+            let within = within_range(self.position, peer.position, self.params.comm_radius);
             let entered = within && !self.in_range[peer.id];
             self.in_range[peer.id] = within;
             let meets = match self.params.meeting {
@@ -198,15 +168,10 @@ impl Agent {
         met
     }
 
-    /// The last part of [`Agent::meet`], the conflict rule: if a met peer (`met` indexes
-    /// `peers`) heads for this robot's last-level cell and is nearer to it, this robot
-    /// yields the cell. Returns whether it yielded.
-    pub fn resolve_conflicts(
-        &mut self,
-        domain: &Domain,
-        peers: &[PeerState<'_>],
-        met: &[usize],
-    ) -> bool {
+    /// The conflict rule of Section IV: if a met peer (`met` indexes `peers`) heads for
+    /// this robot's last-level cell and is nearer to it, this robot yields the cell.
+    /// Returns whether it yielded.
+    fn resolve_conflicts(&mut self, domain: &Domain, peers: &[PeerState], met: &[usize]) -> bool {
         let Some(cell) = self.selector.current_cell() else {
             return false;
         };
@@ -273,6 +238,7 @@ impl Agent {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::meeting::HeldMaps;
     use crate::test_support::domain;
 
     fn params(meeting: Meeting) -> AgentParams {
@@ -306,8 +272,10 @@ mod tests {
 
     fn meet_both(d: &Domain, x: &mut Agent, y: &mut Agent) -> (MeetingReport, MeetingReport) {
         let (sx, sy) = (x.clone(), y.clone());
-        let rx = x.meet(d, &[sx.peer_state(), sy.peer_state()]);
-        let ry = y.meet(d, &[sx.peer_state(), sy.peer_state()]);
+        let states = [sx.peer_state(), sy.peer_state()];
+        let maps = HeldMaps(vec![Some(sx.memory().maps()), Some(sy.memory().maps())]);
+        let rx = x.meet(d, &states, &maps);
+        let ry = y.meet(d, &states, &maps);
         (rx, ry)
     }
 

@@ -135,6 +135,16 @@ impl CoverageMap {
         changed
     }
 
+    /// A copy that shares no tile with this one, as a process that received the map through
+    /// shared memory holds it.
+    pub fn detached(&self) -> CoverageMap {
+        CoverageMap {
+            label: self.label,
+            versions: self.versions.clone(),
+            tiles: self.tiles.iter().map(|t| Arc::new((**t).clone())).collect(),
+        }
+    }
+
     /// Writes tile `t` as received from a newer copy (e.g. read from shared memory).
     pub fn write_tile(&mut self, t: usize, version: u64, values: &[f32; TILE_CELLS]) {
         // In place unless the tile is shared (the zero tile of a new map is).

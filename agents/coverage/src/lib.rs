@@ -34,6 +34,7 @@ pub mod domain;
 pub mod grid;
 pub mod hierarchy;
 pub mod map_memory;
+pub mod meeting;
 pub mod objective;
 pub mod penalty;
 pub mod team_coverage;
@@ -41,12 +42,15 @@ pub mod team_coverage;
 mod test_support;
 
 pub use actuator::{Actuator, PolynomialActuator};
-pub use agent::{ActuatorModel, Agent, AgentParams, Meeting, MeetingReport, PeerState};
+pub use agent::{ActuatorModel, Agent, AgentParams};
 pub use controller::{Action, ControlGains};
 pub use coverage_map::CoverageMap;
 pub use domain::Domain;
 pub use grid::{CellRect, Grid};
 pub use hierarchy::{CellId, HierarchicalGrid};
 pub use map_memory::{LackSource, MapMemory};
+pub use meeting::{
+    HeldMaps, Meeting, MeetingReport, PeerMaps, PeerState, Taken, meet_team, within_range,
+};
 pub use objective::{ConflictExclusion, Objective, ObjectiveSelector, StrategyKind};
 pub use team_coverage::TeamCoverage;

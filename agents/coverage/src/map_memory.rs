@@ -9,6 +9,7 @@ use crate::coverage_map::CoverageMap;
 use crate::domain::Domain;
 use crate::grid::{CellRect, Grid, TILE_CELLS};
 use crate::hierarchy::CellId;
+use crate::meeting::{self, HeldMaps, PeerMaps, Taken};
 
 /// What a robot's coverage lack `Υ_i` in (5), (6) and (21) is computed from.
 ///
@@ -23,6 +24,14 @@ pub enum LackSource {
     Memory,
     /// The robot's own map only.
     Own,
+}
+
+/// Lists tile `t` as changed since it was last settled.
+fn mark(pending: &mut Vec<usize>, is_pending: &mut [bool], t: usize) {
+    if !is_pending[t] {
+        is_pending[t] = true;
+        pending.push(t);
+    }
 }
 
 /// Non-covered grid cells inside one cell of the hierarchy: their number and the sums of
@@ -96,6 +105,15 @@ impl MapMemory {
         &self.maps
     }
 
+    /// A copy of this memory whose maps share no tile with this one's (see
+    /// [`CoverageMap::detached`]).
+    pub fn detached(&self) -> MapMemory {
+        MapMemory {
+            maps: self.maps.iter().map(CoverageMap::detached).collect(),
+            ..self.clone()
+        }
+    }
+
     /// The robot's own map `M_{c_i}`.
     pub fn own(&self) -> &CoverageMap {
         &self.maps[self.owner]
@@ -141,43 +159,46 @@ impl MapMemory {
         rect
     }
 
-    /// The sharing rule of Section II: keeps, of each robot's map, the newer of the copy in
-    /// memory and the copy in `peer` (the collection of a robot met). Returns how many maps
-    /// were replaced.
+    /// The sharing rule of Section II against the peers `met` (robot ids), read through
+    /// `peers`: of each robot's map the newest copy among them replaces the one in memory
+    /// if newer ([`meeting::choose_newest`]). Only the tiles newer than the copy held are
+    /// taken; what the robot acts on there is brought up to date when read
+    /// ([`MapMemory::settle`]), once for all the tiles written meanwhile.
     ///
     /// The owner's own map is taken from a peer only if the peer's copy is newer, which
     /// happens only when this memory was restarted empty: that is how a restarted robot
     /// recovers its map.
-    pub fn merge(&mut self, peer: &[CoverageMap]) -> usize {
-        peer.iter()
-            .enumerate()
-            .take(self.maps.len())
-            .filter(|(m, theirs)| self.merge_map(*m, theirs))
-            .count()
-    }
-
-    /// The sharing rule for one map: takes `theirs` as robot `m`'s map if it is newer than
-    /// the copy in memory. Returns whether it was.
-    pub fn merge_map(&mut self, m: usize, theirs: &CoverageMap) -> bool {
-        if theirs.label() <= self.maps[m].label() {
-            return false;
-        }
-        let changed = self.maps[m].update_from(theirs);
-        if self.source == LackSource::Memory || m == self.owner {
-            for t in changed {
-                self.mark(t);
-            }
+    pub fn take_newest(&mut self, peers: &dyn PeerMaps, met: &[usize]) -> Taken {
+        let held: Vec<u64> = self.maps.iter().map(CoverageMap::label).collect();
+        let (chosen, taken) = meeting::choose_newest(peers, met, &held);
+        for (m, peer) in chosen {
+            let acts_on = self.source == LackSource::Memory || m == self.owner;
+            let MapMemory {
+                maps,
+                pending,
+                is_pending,
+                ..
+            } = self;
+            peers.copy_into(peer, m, &mut maps[m], &mut |t| {
+                if acts_on {
+                    mark(pending, is_pending, t);
+                }
+            });
         }
         self.compact();
-        true
+        taken
+    }
+
+    /// [`MapMemory::take_newest`] from one peer's whole collection. Returns how many maps
+    /// were replaced.
+    pub fn merge(&mut self, peer: &[CoverageMap]) -> usize {
+        let team = self.maps.len();
+        self.take_newest(&HeldMaps::one(team, 0, peer), &[0]).maps
     }
 
     /// Tile `t` of a map the robot acts on changed.
     fn mark(&mut self, t: usize) {
-        if !self.is_pending[t] {
-            self.is_pending[t] = true;
-            self.pending.push(t);
-        }
+        mark(&mut self.pending, &mut self.is_pending, t);
     }
 
     /// Keeps `pending` from growing past a few times the tiles (it keeps settled tiles
@@ -188,18 +209,6 @@ impl MapMemory {
             self.pending.retain(|t| flags[*t]);
             self.pending.sort_unstable();
             self.pending.dedup();
-        }
-    }
-
-    /// Writes tile `t` of robot `m`'s map as read from a newer copy elsewhere, e.g. shared
-    /// memory (the tiles of one newer copy are written, then [`MapMemory::finish_map`]).
-    /// What the robot acts on there is brought up to date when read, once for all the
-    /// tiles written meanwhile (several maps often change the same tile in one tick, and a
-    /// tile far from the robot over many ticks).
-    pub fn write_tile(&mut self, m: usize, t: usize, version: u64, values: &[f32; TILE_CELLS]) {
-        self.maps[m].write_tile(t, version, values);
-        if self.source == LackSource::Memory || m == self.owner {
-            self.mark(t);
         }
     }
 
@@ -231,11 +240,6 @@ impl MapMemory {
     fn settle_cell(&mut self, domain: &Domain, cell: CellId) {
         let rect = domain.hierarchy().grid_cells(domain.grid(), cell);
         self.settle(domain, &rect);
-    }
-
-    /// Sets robot `m`'s map label after its newer tiles were written.
-    pub fn finish_map(&mut self, m: usize, label: u64) {
-        self.maps[m].set_label(label);
     }
 
     /// Recomputes merged coverage and the hierarchy's counts over `rect`.
@@ -455,6 +459,31 @@ mod tests {
         assert_eq!(a.maps()[1].value(i), b.coverage(i), "but the map is kept");
     }
 
+    /// A peer whose copy of map `m` is newer in one tile only, as read from shared memory.
+    struct OneTile {
+        m: usize,
+        t: usize,
+        label: u64,
+        values: [f32; TILE_CELLS],
+    }
+
+    impl PeerMaps for OneTile {
+        fn label(&self, _: usize, m: usize) -> u64 {
+            if m == self.m { self.label } else { 0 }
+        }
+        fn copy_into(
+            &self,
+            _: usize,
+            _: usize,
+            into: &mut CoverageMap,
+            changed: &mut dyn FnMut(usize),
+        ) {
+            into.write_tile(self.t, self.label, &self.values);
+            into.set_label(self.label);
+            changed(self.t);
+        }
+    }
+
     /// The sum of the maps memory acts on at `i`, in robot order, from scratch.
     fn scratch(m: &MapMemory, i: usize) -> f32 {
         let maps: Vec<&CoverageMap> = match m.source {
@@ -544,8 +573,7 @@ mod tests {
                         for (c, x) in values.iter_mut().enumerate() {
                             *x += v * (c % 3) as f32;
                         }
-                        memories[a].write_tile(m, t, label, &values);
-                        memories[a].finish_map(m, label);
+                        memories[a].take_newest(&OneTile { m, t, label, values }, &[9]);
                     }
                     Step::Look(a, (x, y)) => {
                         let rect = CellRect { x0: x, x1: (x + 9).min(37), y0: y, y1: (y + 5).min(29) };

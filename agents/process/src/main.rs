@@ -13,9 +13,9 @@ use std::process::ExitCode;
 use std::time::{Duration, Instant};
 
 use clap::{Parser, ValueEnum};
-use coverage::{Agent, CellId, Domain, Meeting, PeerState, StrategyKind};
+use coverage::{Agent, CellId, Domain, Meeting, PeerState, StrategyKind, within_range};
 use nalgebra::Vector2;
-use protocol::delta::{self, Delta};
+use protocol::delta::{self, Delta, PeerDeltas};
 use protocol::messages::{FULL_STATES, check_clock, check_state};
 use protocol::services::{
     ClockSubscriber, Hello, IpcListener, IpcNotifier, ReportPublisher, StatePublisher, StateSample,
@@ -227,7 +227,7 @@ struct Robot {
     dropped: u64,
     /// What this agent's samples' readers hold at least.
     writer: delta::Writer,
-    /// Newer maps of peers that could not be taken (see `delta::Merged::unreachable`).
+    /// Newer maps of peers that could not be taken (see `coverage::Taken::unreachable`).
     unreachable: u64,
 }
 
@@ -339,9 +339,8 @@ impl Robot {
         if poses[self.me].alive == 0 {
             return Ok(());
         }
-        let mut cells: Vec<Option<CellId>> = vec![None; self.team];
-        // Dead agents neither read nor are read.
-        let peers: Vec<PeerState<'_>> = poses
+        // Dead agents neither read nor are read. The objective cells come with the samples.
+        let mut peers: Vec<PeerState> = poses
             .iter()
             .enumerate()
             .filter(|(_, p)| p.alive != 0)
@@ -349,16 +348,17 @@ impl Robot {
                 id: j,
                 position: position(p),
                 objective_cell: None,
-                maps: &[],
             })
             .collect();
-        let met = agent.contacts(&peers);
+        // The samples of the peers in range (those the meeting may read), held until the
+        // meeting has taken what it needs of them.
+        let r_c = agent.params().comm_radius;
         let mut wanted: Vec<bool> = vec![false; self.team];
-        for &k in &met {
-            wanted[peers[k].id] = true;
+        for p in &peers {
+            wanted[p.id] = p.id != self.me && within_range(agent.position(), p.position, r_c);
         }
-        // The samples of the peers met, held until each map is taken from the newest.
-        let mut samples: Vec<(usize, StateSample)> = Vec::with_capacity(met.len());
+        let mut cells: Vec<Option<CellId>> = vec![None; self.team];
+        let mut samples: Vec<(usize, StateSample)> = Vec::new();
         while let Some(sample) = ports
             .states_in
             .receive()
@@ -389,28 +389,24 @@ impl Robot {
                 samples.push((j, sample));
             }
         }
-        let mut deltas = Vec::with_capacity(samples.len());
+        let mut deltas = PeerDeltas::new(self.team);
         for (j, sample) in &samples {
             match Delta::parse(sample.payload(), self.team, self.tiles, tick) {
-                Ok(d) => deltas.push((*j, d)),
+                Ok(d) => deltas.insert(*j, d),
                 Err(_) => {
                     self.dropped += 1; // corrupt or hostile: nothing of it is taken
                     cells[*j] = None;
                 }
             }
         }
-        let merged = delta::merge(agent.memory_mut(), &deltas);
-        self.unreachable += merged.unreachable as u64;
-        self.dropped += merged.refused as u64;
+        for p in &mut peers {
+            p.objective_cell = cells[p.id];
+        }
+        let report = agent.meet(&self.domain, &peers, &deltas);
+        self.unreachable += report.taken.unreachable as u64;
+        self.dropped += report.taken.refused as u64;
         drop(deltas);
         drop(samples);
-        let peers: Vec<PeerState<'_>> = peers
-            .into_iter()
-            .map(|p| PeerState {
-                objective_cell: cells[p.id],
-                ..p
-            })
-            .collect();
         if self.rejoin && agent.memory().own().label() > 0 {
             eprintln!(
                 "agent {}: recovered its map (label {}) from a peer at tick {tick}",
@@ -419,7 +415,6 @@ impl Robot {
             );
             self.rejoin = false;
         }
-        agent.resolve_conflicts(&self.domain, &peers, &met);
         let action = agent.act(&self.domain);
         self.last_action = Some(action);
         ports.report(self.me, report::COMMAND, tick, action.velocity)

@@ -9,7 +9,7 @@ use std::hint::black_box;
 use coverage::{Agent, Domain};
 use criterion::{BatchSize, Criterion, criterion_group, criterion_main};
 use nalgebra::Vector2;
-use protocol::delta::{self, Delta, Meetings, Writer};
+use protocol::delta::{self, Delta, Meetings, PeerDeltas, Writer};
 
 /// A team of `robots` driving themselves, exchanging deltas every tick, all in range.
 #[derive(Clone)]
@@ -80,7 +80,7 @@ impl Team {
         let tiles = d.grid().tile_count();
         let team = self.agents.len();
         for (i, a) in self.agents.iter_mut().enumerate() {
-            let peers: Vec<(usize, Delta<'_>)> = (0..team)
+            let peers: PeerDeltas = (0..team)
                 .filter(|j| *j != i)
                 .map(|j| {
                     (
@@ -89,7 +89,8 @@ impl Team {
                     )
                 })
                 .collect();
-            delta::merge(a.memory_mut(), &peers);
+            let met: Vec<usize> = (0..team).filter(|j| *j != i).collect();
+            a.memory_mut().take_newest(&peers, &met);
         }
         for (j, s) in self.samples.iter().enumerate() {
             let labels = delta::labels(s, team, tick).unwrap();
@@ -144,23 +145,12 @@ fn exchange(c: &mut Criterion) {
                         // A clone shares its tiles with `a`; an agent process owns its own:
                         // make the tiles the merge writes this agent's alone, untimed.
                         let mut own = a.clone();
-                        for s in &moved.samples[1..] {
-                            let delta = Delta::parse(s, robots, tiles, next).unwrap();
-                            for m in 0..robots {
-                                let held = own.memory().maps()[m].label();
-                                for t in delta.map(m).tiles().filter(|t| t.version > held) {
-                                    let map = &own.memory().maps()[m];
-                                    let (v, values) =
-                                        (map.tile_version(t.index), *map.tile(t.index));
-                                    own.memory_mut().write_tile(m, t.index, v, &values);
-                                }
-                            }
-                        }
+                        *own.memory_mut() = a.memory().detached();
                         own.memory_mut().flush(d);
                         own
                     },
                     |mut a| {
-                        let peers: Vec<(usize, Delta<'_>)> = (1..robots)
+                        let peers: PeerDeltas = (1..robots)
                             .map(|j| {
                                 (
                                     j,
@@ -168,7 +158,8 @@ fn exchange(c: &mut Criterion) {
                                 )
                             })
                             .collect();
-                        let merged = delta::merge(a.memory_mut(), &peers);
+                        let met: Vec<usize> = (1..robots).collect();
+                        let merged = a.memory_mut().take_newest(&peers, &met);
                         black_box(merged);
                         black_box(a.act(d));
                         a // dropped after the timing

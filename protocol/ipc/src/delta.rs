@@ -27,7 +27,7 @@
 use std::mem::MaybeUninit;
 
 use coverage::grid::TILE_CELLS;
-use coverage::{CoverageMap, MapMemory};
+use coverage::{CoverageMap, PeerMaps};
 use nalgebra::Vector2;
 
 use crate::messages::Invalid;
@@ -153,8 +153,8 @@ impl Writer {
 }
 
 /// Who meets whom at one tick, as every agent can tell from the tick's poses: the robots
-/// alive then (`positions[j]` is `None` for the others) and `r_c`, with the test
-/// `coverage::Agent::contacts` applies.
+/// alive then (`positions[j]` is `None` for the others) and `r_c`, with the meeting's own
+/// range test (`coverage::within_range`).
 #[derive(Clone, Copy, Debug)]
 pub struct Meetings<'a> {
     pub positions: &'a [Option<Vector2<f64>>],
@@ -173,7 +173,7 @@ impl Meetings<'_> {
     /// Whether live robots `a` and `b` are within `r_c` of each other.
     fn meet(&self, a: usize, b: usize) -> bool {
         match (self.positions[a], self.positions[b]) {
-            (Some(pa), Some(pb)) => (pb - pa).norm_squared() <= self.comm_radius * self.comm_radius,
+            (Some(pa), Some(pb)) => coverage::within_range(pa, pb, self.comm_radius),
             _ => false,
         }
     }
@@ -373,67 +373,76 @@ impl<'a> Delta<'a> {
     }
 }
 
-/// What merging the samples of the peers met did.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
-pub struct Merged {
-    /// Maps brought up to a peer's copy.
-    pub maps: usize,
-    /// Maps a peer had newer than the copy taken (or than the reader's, if none was taken)
-    /// whose delta does not reach back to the reader's copy (its writer did not know this
-    /// reader): left as they are.
-    pub unreachable: usize,
-    /// Samples refused for a bad tile value: nothing of them was taken.
-    pub refused: usize,
+/// The checked samples of the peers a reader meets, by robot id: their maps at the start
+/// of the tick, which `coverage::Agent::meet` reads (the sharing rule is the core's, this
+/// only reads the bytes). Only the tiles newer than the reader's copy are read, and a
+/// chosen copy's values are checked before anything is written.
+pub struct PeerDeltas<'a> {
+    by_id: Vec<Option<Delta<'a>>>,
 }
 
-/// The sharing rule (Section II) against the checked samples of the peers met, `(peer
-/// id, sample)`: of each robot's map the newest copy among them is kept, if newer than
-/// the one in `memory` (ties go to the smallest peer id; copies with one label are equal).
-/// Each map is taken once, from one sample, and only its tiles newer than the reader's
-/// label are read. Tile values are checked before anything is written: a sample with a
-/// bad value is refused whole and the maps are chosen again without it. What the robot
-/// acts on is brought up to date where it is read (`MapMemory::settle`).
-pub fn merge(memory: &mut MapMemory, peers: &[(usize, Delta<'_>)]) -> Merged {
-    let team = memory.maps().len();
-    let mut refused = vec![false; peers.len()];
-    'choose: loop {
-        // (map, sample, label held before): checked whole before anything is written.
-        let mut writes = Vec::new();
-        let mut unreachable = 0;
-        for m in 0..team {
-            let held = memory.maps()[m].label();
-            // One pass: the newest complete copy `(label, peer id, sample)`, and the newest.
-            let mut best: Option<(u64, usize, usize)> = None;
-            let mut newest = held;
-            for (k, (id, delta)) in peers.iter().enumerate().filter(|(k, _)| !refused[*k]) {
-                let d = delta.map(m);
-                newest = newest.max(d.label);
-                let better = best.is_none_or(|(l, i, _)| d.label > l || (d.label == l && *id < i));
-                if d.label > held && d.completes(held) && better {
-                    best = Some((d.label, *id, k));
-                }
-            }
-            unreachable += usize::from(newest > best.map_or(held, |b| b.0));
-            let Some((_, _, k)) = best else { continue };
-            let d = peers[k].1.map(m);
-            if d.tiles().any(|t| t.version > held && t.check().is_err()) {
-                refused[k] = true;
-                continue 'choose;
-            }
-            writes.push((m, k, held));
+impl<'a> PeerDeltas<'a> {
+    /// No sample yet, for a team of `team`.
+    pub fn new(team: usize) -> PeerDeltas<'a> {
+        PeerDeltas {
+            by_id: (0..team).map(|_| None).collect(),
         }
-        for &(m, k, held) in &writes {
-            let d = peers[k].1.map(m);
-            for t in d.tiles().filter(|t| t.version > held) {
-                memory.write_tile(m, t.index, t.version, &t.unchecked_values());
-            }
-            memory.finish_map(m, d.label);
+    }
+
+    /// Peer `peer`'s sample of the tick.
+    pub fn insert(&mut self, peer: usize, delta: Delta<'a>) {
+        if peer >= self.by_id.len() {
+            self.by_id.resize_with(peer + 1, || None);
         }
-        return Merged {
-            maps: writes.len(),
-            unreachable,
-            refused: refused.iter().filter(|r| **r).count(),
-        };
+        self.by_id[peer] = Some(delta);
+    }
+
+    fn map(&self, peer: usize, m: usize) -> Option<MapDelta<'a>> {
+        self.by_id.get(peer)?.as_ref().map(|d| d.map(m))
+    }
+}
+
+impl<'a> FromIterator<(usize, Delta<'a>)> for PeerDeltas<'a> {
+    fn from_iter<I: IntoIterator<Item = (usize, Delta<'a>)>>(samples: I) -> PeerDeltas<'a> {
+        let mut deltas = PeerDeltas::new(0);
+        for (peer, delta) in samples {
+            deltas.insert(peer, delta);
+        }
+        deltas
+    }
+}
+
+impl PeerMaps for PeerDeltas<'_> {
+    fn label(&self, peer: usize, m: usize) -> u64 {
+        self.map(peer, m).map_or(0, |d| d.label)
+    }
+
+    fn reaches(&self, peer: usize, m: usize, held: u64) -> bool {
+        self.map(peer, m).is_some_and(|d| d.completes(held))
+    }
+
+    fn check(&self, peer: usize, m: usize, held: u64) -> bool {
+        self.map(peer, m).is_some_and(|d| {
+            d.tiles()
+                .filter(|t| t.version > held)
+                .all(|t| t.check().is_ok())
+        })
+    }
+
+    fn copy_into(
+        &self,
+        peer: usize,
+        m: usize,
+        into: &mut CoverageMap,
+        changed: &mut dyn FnMut(usize),
+    ) {
+        let Some(d) = self.map(peer, m) else { return };
+        let held = into.label();
+        for t in d.tiles().filter(|t| t.version > held) {
+            into.write_tile(t.index, t.version, &t.unchecked_values());
+            changed(t.index);
+        }
+        into.set_label(d.label);
     }
 }
 

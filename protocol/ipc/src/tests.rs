@@ -2,11 +2,13 @@
 //! accepted or refused, never a panic, and a refused sample changes nothing. And the delta
 //! exchange gives exactly what the whole-collection exchange of the paper gives.
 
-use coverage::{Agent, CoverageMap, Domain, Grid, LackSource, MapMemory, Meeting, PeerState};
+use coverage::{
+    Agent, CoverageMap, Domain, Grid, HeldMaps, LackSource, MapMemory, Meeting, PeerState, Taken,
+};
 use nalgebra::Vector2;
 use proptest::prelude::*;
 
-use crate::delta::{self, Delta};
+use crate::delta::{self, Delta, PeerDeltas};
 use crate::messages::*;
 
 fn domain() -> Domain {
@@ -69,7 +71,7 @@ proptest! {
         let mut memory = MapMemory::new(&d, 2, 0, LackSource::Memory);
         let before = memory.maps().to_vec();
         if let Ok(delta) = Delta::parse(&words, 2, 9, tick) {
-            let merged = delta::merge(&mut memory, &[(1, delta)]);
+            let merged = merge(&mut memory, vec![(1, delta)]);
             prop_assert!(merged.maps <= 2);
             if merged.refused > 0 {
                 prop_assert_eq!(memory.maps(), &before[..], "a refused sample changes nothing");
@@ -96,9 +98,15 @@ proptest! {
         words[i] = word;
         let mut memory = MapMemory::new(&d, 2, 0, LackSource::Memory);
         if let Ok(delta) = Delta::parse(&words, 2, 9, 7) {
-            let _ = delta::merge(&mut memory, &[(1, delta)]);
+            let _ = merge(&mut memory, vec![(1, delta)]);
         }
     }
+}
+
+/// The sharing rule against the parsed samples `(peer id, sample)`, as an agent applies it.
+fn merge(memory: &mut MapMemory, samples: Vec<(usize, Delta<'_>)>) -> Taken {
+    let met: Vec<usize> = samples.iter().map(|(j, _)| *j).collect();
+    memory.take_newest(&samples.into_iter().collect::<PeerDeltas>(), &met)
 }
 
 /// Robot 1 of a team of 2 after `ticks` ticks: resting at (4, 4) until tick 3, then at
@@ -136,20 +144,26 @@ fn a_written_delta_merges_back_exactly_and_bad_ones_change_nothing() {
         "tiles unchanged since 3 stay home"
     );
     let delta = Delta::parse(&words, 2, 9, 7).unwrap();
-    let merged = delta::merge(&mut reader, &[(1, Delta::parse(&words, 2, 9, 7).unwrap())]);
+    let merged = merge(
+        &mut reader,
+        vec![(1, Delta::parse(&words, 2, 9, 7).unwrap())],
+    );
     assert_eq!((merged.maps, merged.unreachable), (1, 0));
     assert_eq!(reader.maps()[1], writer.maps()[1]);
 
     // A reader that holds nothing is not completed by a delta from 3: nothing is taken.
     let mut fresh = MapMemory::new(&d, 2, 0, LackSource::Memory);
-    let merged = delta::merge(&mut fresh, &[(1, Delta::parse(&words, 2, 9, 7).unwrap())]);
+    let merged = merge(
+        &mut fresh,
+        vec![(1, Delta::parse(&words, 2, 9, 7).unwrap())],
+    );
     assert_eq!((merged.maps, merged.unreachable), (0, 1));
     // ... but a whole sample of the same copy alongside it is taken.
-    let both = [
+    let both = vec![
         (1, Delta::parse(&words, 2, 9, 7).unwrap()),
         (5, Delta::parse(&full, 2, 9, 7).unwrap()),
     ];
-    let merged = delta::merge(&mut fresh, &both);
+    let merged = merge(&mut fresh, both);
     assert_eq!((merged.maps, merged.unreachable), (1, 0));
     assert_eq!(fresh.maps()[1], writer.maps()[1]);
     let mut own = CoverageMap::new(d.grid());
@@ -165,15 +179,15 @@ fn a_written_delta_merges_back_exactly_and_bad_ones_change_nothing() {
     nan[first_value] = f32::NAN.to_bits();
     let mut fresh = MapMemory::new(&d, 2, 0, LackSource::Memory);
     let parsed = Delta::parse(&nan, 2, 9, 7).unwrap();
-    let merged = delta::merge(&mut fresh, &[(1, parsed)]);
+    let merged = merge(&mut fresh, vec![(1, parsed)]);
     assert_eq!((merged.maps, merged.refused), (0, 1));
     assert_eq!(fresh.maps()[1].label(), 0, "nothing of it was taken");
     // A refused sample gives way to a sound one of the same copy.
-    let pair = [
+    let pair = vec![
         (1, Delta::parse(&nan, 2, 9, 7).unwrap()),
         (2, Delta::parse(&full, 2, 9, 7).unwrap()),
     ];
-    let merged = delta::merge(&mut fresh, &pair);
+    let merged = merge(&mut fresh, pair);
     assert_eq!((merged.maps, merged.refused), (1, 1));
     assert_eq!(fresh.maps()[1], writer.maps()[1]);
     let mut long = full.clone();
@@ -304,9 +318,10 @@ fn the_delta_exchange_gives_exactly_the_whole_collection_exchange() {
             }
             // The paper's exchange.
             let snapshot: Vec<Agent> = whole.clone();
-            let peers: Vec<PeerState<'_>> = snapshot.iter().map(Agent::peer_state).collect();
+            let peers: Vec<PeerState> = snapshot.iter().map(Agent::peer_state).collect();
+            let held = HeldMaps(snapshot.iter().map(|a| Some(a.memory().maps())).collect());
             for a in whole.iter_mut() {
-                a.meet(&d, &peers);
+                a.meet(&d, &peers, &held);
             }
             // The delta exchange: write every sample, then read.
             let positions: Vec<_> = deltas.iter().map(|a| Some(a.position())).collect();
@@ -325,27 +340,22 @@ fn the_delta_exchange_gives_exactly_the_whole_collection_exchange() {
                     delta::payload(maps, &from)
                 })
                 .collect();
-            let states: Vec<PeerState<'_>> = deltas
-                .iter()
-                .map(|a| PeerState {
-                    maps: &[],
-                    ..a.peer_state()
-                })
-                .collect();
-            let cells: Vec<_> = states.clone();
+            let states: Vec<PeerState> = deltas.iter().map(Agent::peer_state).collect();
             for a in deltas.iter_mut() {
-                let met = a.contacts(&states);
-                let parsed: Vec<(usize, Delta<'_>)> = met
-                    .iter()
-                    .map(|&j| {
+                // Every sample in range is parsed, as an agent process does.
+                let parsed: PeerDeltas = (0..team)
+                    .filter(|&j| {
+                        j != a.id()
+                            && coverage::within_range(a.position(), states[j].position, comm_radius)
+                    })
+                    .map(|j| {
                         let p = Delta::parse(&samples[j], team, d.grid().tile_count(), tick);
                         (j, p.expect("a written sample parses"))
                     })
                     .collect();
-                let m = delta::merge(a.memory_mut(), &parsed);
+                let m = a.meet(&d, &states, &parsed).taken;
                 assert_eq!(m.unreachable, 0, "tick {tick}: a delta fell short");
                 merges += m.maps;
-                a.resolve_conflicts(&d, &cells, &met);
             }
             for (j, sample) in samples.iter().enumerate() {
                 // Every agent reads every sample's labels, as an agent process does.

@@ -1,4 +1,4 @@
-use coverage::{Action, Agent, Domain, PeerState, TeamCoverage};
+use coverage::{Action, Agent, Domain, TeamCoverage};
 use nalgebra::Vector2;
 use scenario::{Scenario, ScenarioError};
 use world_physics::{Rect, World, WorldConfig, WorldError};
@@ -345,74 +345,9 @@ impl Simulation {
         self.recorder.take().map(|r| r.finish(done))
     }
 
-    /// Phase 1: every robot meets the peers in range, as [`Agent::meet`] does with a
-    /// snapshot of every robot's state of this tick, without copying the snapshot: for each
-    /// map, receivers take the newest copy among the peers they meet, in ascending order of
-    /// the label taken, so every copy read is still the one of the start of the tick (a
-    /// robot that receives a newer copy itself is served before it receives it).
+    /// Phase 1: every live robot meets the live peers in range ([`coverage::meet_team`]).
     fn meet(&mut self) {
-        let n = self.agents.len();
-        let cells: Vec<_> = self
-            .agents
-            .iter()
-            .map(|a| a.selector().current_cell())
-            .collect();
-        // Dead agents neither read nor are read.
-        let peers: Vec<PeerState<'_>> = self
-            .agents
-            .iter()
-            .filter(|a| self.alive[a.id()])
-            .map(|a| PeerState {
-                id: a.id(),
-                position: a.position(),
-                objective_cell: cells[a.id()],
-                maps: &[],
-            })
-            .collect();
-        let met: Vec<Vec<usize>> = self
-            .agents
-            .iter_mut()
-            .zip(&self.alive)
-            .map(|(a, alive)| {
-                if *alive {
-                    a.contacts(&peers)
-                } else {
-                    Vec::new()
-                }
-            })
-            .collect();
-        // `met` holds indices into `peers`; the merge plan wants agent ids.
-        let met_ids: Vec<Vec<usize>> = met
-            .iter()
-            .map(|m| m.iter().map(|&k| peers[k].id).collect())
-            .collect();
-        if met.iter().any(|m| !m.is_empty()) {
-            for m in 0..n {
-                let label = |j: usize| self.agents[j].memory().maps()[m].label();
-                // (label taken, receiver, source)
-                let mut plan: Vec<(u64, usize, usize)> = (0..n)
-                    .filter_map(|i| {
-                        let best = met_ids[i]
-                            .iter()
-                            .copied()
-                            .max_by_key(|&j| (label(j), std::cmp::Reverse(j)))?;
-                        (label(best) > label(i)).then(|| (label(best), i, best))
-                    })
-                    .collect();
-                plan.sort_unstable();
-                for (_, i, j) in plan {
-                    let (receiver, source) = pair_mut(&mut self.agents, i, j);
-                    receiver
-                        .memory_mut()
-                        .merge_map(m, &source.memory().maps()[m]);
-                }
-            }
-        }
-        for ((agent, met), alive) in self.agents.iter_mut().zip(&met).zip(&self.alive) {
-            if *alive {
-                agent.resolve_conflicts(&self.domain, &peers, met);
-            }
-        }
+        coverage::meet_team(&self.domain, &mut self.agents, &self.alive);
     }
 
     /// Runs to completion or the time cap; `observe` sees every tick.
@@ -453,71 +388,67 @@ impl Simulation {
     }
 }
 
-/// `(&mut v[i], &v[j])` for `i != j`.
-fn pair_mut<T>(v: &mut [T], i: usize, j: usize) -> (&mut T, &T) {
-    assert_ne!(i, j);
-    if i < j {
-        let (a, b) = v.split_at_mut(j);
-        (&mut a[i], &b[0])
-    } else {
-        let (a, b) = v.split_at_mut(i);
-        (&mut b[0], &a[j])
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
-    use coverage::{CoverageMap, StrategyKind};
+    use coverage::{CoverageMap, HeldMaps, PeerState, StrategyKind};
 
     fn scenario() -> Scenario {
         Scenario::default()
     }
 
-    type Snapshot = (
-        usize,
-        Vector2<f64>,
-        Option<coverage::CellId>,
-        Vec<CoverageMap>,
-    );
-
     /// The reference meeting: every robot runs `Agent::meet` on a full copy of every
-    /// robot's state, as an agent process does with the states it reads.
+    /// robot's state and collection, as an agent process does with the states it reads.
+    /// Dead robots neither read nor are read.
     fn meet_with_snapshots(sim: &mut Simulation) {
-        let snapshot: Vec<Snapshot> = sim
+        let alive = sim.alive.clone();
+        let peers: Vec<PeerState> = sim
             .agents
             .iter()
-            .map(|a| {
-                (
-                    a.id(),
-                    a.position(),
-                    a.selector().current_cell(),
-                    a.memory().maps().to_vec(),
-                )
-            })
+            .filter(|a| alive[a.id()])
+            .map(Agent::peer_state)
             .collect();
-        let peers: Vec<PeerState<'_>> = snapshot
+        let copies: Vec<Vec<CoverageMap>> = sim
+            .agents
             .iter()
-            .map(|(id, position, cell, maps)| PeerState {
-                id: *id,
-                position: *position,
-                objective_cell: *cell,
-                maps,
-            })
+            .map(|a| a.memory().maps().to_vec())
             .collect();
-        for agent in sim.agents.iter_mut() {
-            agent.meet(&sim.domain, &peers);
+        let maps = HeldMaps(
+            copies
+                .iter()
+                .zip(&alive)
+                .map(|(c, alive)| alive.then_some(c.as_slice()))
+                .collect(),
+        );
+        for agent in sim.agents.iter_mut().filter(|a| alive[a.id()]) {
+            agent.meet(&sim.domain, &peers, &maps);
         }
     }
 
     #[test]
     fn meeting_without_snapshots_equals_meeting_with_them() {
-        for (seed, robots) in [(3, 4), (11, 8)] {
+        let kills = [
+            Death {
+                agent: 2,
+                tick: 300,
+            },
+            Death {
+                agent: 5,
+                tick: 700,
+            },
+        ];
+        for (seed, robots, kills) in [(3, 4, &[][..]), (11, 8, &[][..]), (4, 8, &kills[..])] {
             let mut s = scenario();
             s.team.robots = robots;
             s.team.comm_radius = 35.0;
-            let mut fast = Simulation::new(&s, seed).unwrap();
-            let mut reference = Simulation::new(&s, seed).unwrap();
+            let mut fast = Simulation::new(&s, seed)
+                .unwrap()
+                .with_kills(kills)
+                .unwrap();
+            let mut reference = Simulation::new(&s, seed)
+                .unwrap()
+                .with_kills(kills)
+                .unwrap();
             for _ in 0..1500 {
                 fast.step();
                 reference.step_with(meet_with_snapshots);

@@ -20,7 +20,7 @@ use std::time::{Duration, Instant};
 use anyhow::{Context, Result, anyhow, bail};
 use coverage::{ActuatorModel, Domain, MapMemory};
 use nalgebra::Vector2;
-use protocol::delta::{self, Delta};
+use protocol::delta::{self, Delta, PeerDeltas};
 use protocol::messages::{check_clock, check_report, check_state};
 use protocol::{Report, StateHeader, Swarm, SwarmId, phase, report};
 use scenario::Scenario;
@@ -136,14 +136,15 @@ impl ExchangeAgent {
 
     /// Merges the peers' samples of `tick`; returns the maps brought up to date.
     pub fn take(&mut self, tick: u64, peers: &[(usize, &[u32])]) -> Result<usize> {
-        let mut deltas = Vec::with_capacity(peers.len());
+        let mut deltas = PeerDeltas::new(self.team);
         for (j, words) in peers {
             let d = Delta::parse(words, self.team, self.tiles(), tick)
                 .map_err(|e| anyhow!("agent {j}'s sample of tick {tick}: {e}"))?;
             self.writer.heard(*j, tick, &words[..self.team]);
-            deltas.push((*j, d));
+            deltas.insert(*j, d);
         }
-        let merged = delta::merge(&mut self.memory, &deltas);
+        let met: Vec<usize> = peers.iter().map(|(j, _)| *j).collect();
+        let merged = self.memory.take_newest(&deltas, &met);
         self.memory.flush(&self.domain);
         if merged.unreachable > 0 || merged.refused > 0 {
             bail!("agent {}: {merged:?} at tick {tick}", self.me);

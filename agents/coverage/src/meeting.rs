@@ -1,0 +1,308 @@
+//! The meeting of Section II and IV: who meets whom (the communication radius `r_c`), the
+//! sharing rule (of every robot's map the newest copy wins), and what a robot reads of the
+//! peers it meets. [`crate::Agent::meet`] composes them; this module holds the parts.
+//!
+//! A robot reads its peers' maps through [`PeerMaps`], "the peers' maps at the start of the
+//! tick", whatever holds them: the simulator's team in one process
+//! ([`crate::team::Team`]), or the samples an agent process reads from shared memory (the
+//! `protocol` crate's parsed deltas). The rule itself is written once, here
+//! ([`take_newest`]).
+
+use nalgebra::Vector2;
+use serde::{Deserialize, Serialize};
+
+use crate::agent::Agent;
+use crate::coverage_map::CoverageMap;
+use crate::domain::Domain;
+use crate::hierarchy::CellId;
+
+/// When two robots within the communication radius count as meeting.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum Meeting {
+    /// At every tick they are within `r_c` of each other: they share maps and apply the
+    /// conflict rule each tick.
+    #[default]
+    WhileInRange,
+    /// Only at the tick they come within `r_c` (after having been apart).
+    OnEntry,
+}
+
+/// Whether robots at `a` and `b` are within the communication radius `r_c` of each other
+/// (Section II: "two robots meet if their distance is lower than ... `r_c`"). The one range
+/// test of the system: the meeting, the delta writer's readers and an agent process's
+/// choice of samples all use it.
+#[inline]
+pub fn within_range(a: Vector2<f64>, b: Vector2<f64>, comm_radius: f64) -> bool {
+    (b - a).norm_squared() <= comm_radius * comm_radius
+}
+
+/// What a robot learns of a peer at a tick besides its maps: where it is and which cell it
+/// is heading for.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PeerState {
+    pub id: usize,
+    pub position: Vector2<f64>,
+    pub objective_cell: Option<CellId>,
+}
+
+/// The peers' collections of maps at the start of a tick, as a robot meeting them reads
+/// them. `peer` is a robot id, `m` the robot whose map is meant.
+///
+/// A copy is read whole or not at all: [`take_newest`] asks [`PeerMaps::check`] before it
+/// writes anything of a peer's.
+pub trait PeerMaps {
+    /// The label of `peer`'s copy of robot `m`'s map; 0 when nothing of `peer` can be read.
+    fn label(&self, peer: usize, m: usize) -> u64;
+
+    /// Whether `peer`'s copy of map `m` holds every tile that a copy labelled `held` lacks
+    /// (a delta may not reach back that far). Copies held whole always do.
+    fn reaches(&self, _peer: usize, _m: usize, _held: u64) -> bool {
+        true
+    }
+
+    /// Whether the tiles of `peer`'s copy of map `m` newer than `held` are coverage values
+    /// (finite, non-negative). Copies of this process's own making always are.
+    fn check(&self, _peer: usize, _m: usize, _held: u64) -> bool {
+        true
+    }
+
+    /// Brings `into` (an older copy of map `m`) up to `peer`'s copy: the tiles newer than
+    /// `into`'s label, then the label. Calls `changed` with every tile written.
+    fn copy_into(
+        &self,
+        peer: usize,
+        m: usize,
+        into: &mut CoverageMap,
+        changed: &mut dyn FnMut(usize),
+    );
+}
+
+/// Whole collections held in this process, indexed by robot id (`None`: nothing to read).
+pub struct HeldMaps<'a>(pub Vec<Option<&'a [CoverageMap]>>);
+
+impl<'a> HeldMaps<'a> {
+    /// Only `peer`'s collection, in a team of `team`.
+    pub fn one(team: usize, peer: usize, maps: &'a [CoverageMap]) -> HeldMaps<'a> {
+        let mut held = vec![None; team.max(peer + 1)];
+        held[peer] = Some(maps);
+        HeldMaps(held)
+    }
+}
+
+impl PeerMaps for HeldMaps<'_> {
+    fn label(&self, peer: usize, m: usize) -> u64 {
+        self.0
+            .get(peer)
+            .copied()
+            .flatten()
+            .map_or(0, |maps| maps[m].label())
+    }
+    fn copy_into(
+        &self,
+        peer: usize,
+        m: usize,
+        into: &mut CoverageMap,
+        changed: &mut dyn FnMut(usize),
+    ) {
+        if let Some(maps) = self.0[peer] {
+            into.update_from(&maps[m]).into_iter().for_each(changed);
+        }
+    }
+}
+
+/// What happened when a robot met its peers at one tick.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct MeetingReport {
+    /// Peers met.
+    pub met: usize,
+    /// What the sharing rule took.
+    pub taken: Taken,
+    /// Whether the robot yielded its objective cell (conflict rule).
+    pub yielded: bool,
+}
+
+/// What taking the newest copies from the peers met did.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Taken {
+    /// Maps brought up to a peer's copy.
+    pub maps: usize,
+    /// Maps a peer had newer than the copy taken (or than the reader's, if none was taken)
+    /// whose copy does not reach back to the reader's (see [`PeerMaps::reaches`]): left as
+    /// they are.
+    pub unreachable: usize,
+    /// Peers refused for a bad tile value: nothing of them was taken.
+    pub refused: usize,
+}
+
+/// The sharing rule of Section II: of each robot's map, the newest copy among the peers
+/// `met` is kept, if newer than `held[m]`, the reader's (ties go to the smallest peer id;
+/// copies with one label are equal). Each map is taken once, from one peer. A peer with a
+/// bad tile value is refused whole, before anything is written, and the maps are chosen
+/// again without it. Returns, per map taken, `(m, peer)`.
+pub fn choose_newest(
+    maps: &dyn PeerMaps,
+    met: &[usize],
+    held: &[u64],
+) -> (Vec<(usize, usize)>, Taken) {
+    let mut refused = vec![false; met.len()];
+    'choose: loop {
+        let mut chosen = Vec::new();
+        let mut unreachable = 0;
+        for (m, &held) in held.iter().enumerate() {
+            // One pass: the newest complete copy `(label, peer id, index in met)`, and the
+            // newest label of all.
+            let mut best: Option<(u64, usize, usize)> = None;
+            let mut newest = held;
+            for (k, &peer) in met.iter().enumerate().filter(|(k, _)| !refused[*k]) {
+                let label = maps.label(peer, m);
+                newest = newest.max(label);
+                let better = best.is_none_or(|(l, p, _)| label > l || (label == l && peer < p));
+                if label > held && better && maps.reaches(peer, m, held) {
+                    best = Some((label, peer, k));
+                }
+            }
+            unreachable += usize::from(newest > best.map_or(held, |b| b.0));
+            let Some((_, peer, k)) = best else { continue };
+            if !maps.check(peer, m, held) {
+                refused[k] = true;
+                continue 'choose;
+            }
+            chosen.push((m, peer));
+        }
+        let taken = Taken {
+            maps: chosen.len(),
+            unreachable,
+            refused: refused.iter().filter(|r| **r).count(),
+        };
+        return (chosen, taken);
+    }
+}
+
+/// Every live robot of a team held in one process meets the live peers in range, by
+/// [`Agent::meet`], each reading the others' maps as they were at the start of the tick
+/// (so the outcome does not depend on the order robots are visited). Dead robots neither
+/// read nor are read. Returns each robot's report (the default for dead ones).
+pub fn meet_team(domain: &Domain, agents: &mut [Agent], alive: &[bool]) -> Vec<MeetingReport> {
+    let peers: Vec<PeerState> = agents
+        .iter()
+        .filter(|a| alive[a.id()])
+        .map(Agent::peer_state)
+        .collect();
+    let start = StartOfTick::new(agents, alive);
+    (0..agents.len())
+        .map(|i| {
+            if !alive[i] {
+                return MeetingReport::default();
+            }
+            let (before, rest) = agents.split_at_mut(i);
+            let (me, after) = rest.split_first_mut().expect("i < agents.len()");
+            let view = TeamView {
+                start: &start,
+                before,
+                after,
+            };
+            me.meet(domain, &peers, &view)
+        })
+        .collect()
+}
+
+/// The labels of every live robot's copies at the start of a tick, and the copies that the
+/// meeting may replace before a peer reads them, set aside. A copy is read where it is held
+/// when it cannot change during the meeting: the owner's own map, unless a live peer holds
+/// a newer copy of it (a robot that lost its map). Copies of one map with one label are
+/// equal (they are snapshots of one history), so one is set aside per label, and none for
+/// the oldest label any live robot holds (no robot takes it).
+struct StartOfTick {
+    team: usize,
+    /// `[holder * team + m]`; 0 for dead holders (they are not read).
+    labels: Vec<u64>,
+    /// Per map: the owner's copy stays as it is during the meeting; its label.
+    owner_copy: Vec<Option<u64>>,
+    /// `(m, label, copy)`, sorted.
+    set_aside: Vec<(usize, u64, CoverageMap)>,
+}
+
+impl StartOfTick {
+    fn new(agents: &[Agent], alive: &[bool]) -> StartOfTick {
+        let team = agents.len();
+        let mut labels = vec![0; team * team];
+        for (h, a) in agents.iter().enumerate().filter(|(h, _)| alive[*h]) {
+            for (m, map) in a.memory().maps().iter().enumerate() {
+                labels[h * team + m] = map.label();
+            }
+        }
+        let mut owner_copy = Vec::with_capacity(team);
+        let mut set_aside = Vec::new();
+        for m in 0..team {
+            let held = || {
+                (0..team)
+                    .filter(|h| alive[*h])
+                    .map(|h| (h, labels[h * team + m]))
+            };
+            let own = agents[m].memory().maps()[m].label();
+            let stays = held().all(|(_, l)| l <= own);
+            owner_copy.push(stays.then_some(own));
+            let Some(oldest) = held().map(|(_, l)| l).min() else {
+                continue;
+            };
+            let mut wanted: Vec<(u64, usize)> = held()
+                .filter(|&(_, l)| l > oldest && !(stays && l == own))
+                .map(|(h, l)| (l, h))
+                .collect();
+            wanted.sort_unstable();
+            wanted.dedup_by_key(|(l, _)| *l);
+            for (l, h) in wanted {
+                set_aside.push((m, l, agents[h].memory().maps()[m].clone()));
+            }
+        }
+        StartOfTick {
+            team,
+            labels,
+            owner_copy,
+            set_aside,
+        }
+    }
+}
+
+/// One robot's view of [`StartOfTick`]: the other robots (`before` it and `after` it).
+struct TeamView<'a> {
+    start: &'a StartOfTick,
+    before: &'a [Agent],
+    after: &'a [Agent],
+}
+
+impl PeerMaps for TeamView<'_> {
+    fn label(&self, peer: usize, m: usize) -> u64 {
+        self.start.labels[peer * self.start.team + m]
+    }
+
+    fn copy_into(
+        &self,
+        peer: usize,
+        m: usize,
+        into: &mut CoverageMap,
+        changed: &mut dyn FnMut(usize),
+    ) {
+        let label = self.label(peer, m);
+        let me = self.before.len();
+        let source = match self.start.owner_copy[m] {
+            Some(own) if own == label && m != me => {
+                let owner = if m < me {
+                    &self.before[m]
+                } else {
+                    &self.after[m - me - 1]
+                };
+                &owner.memory().maps()[m]
+            }
+            _ => {
+                let set_aside = &self.start.set_aside;
+                let k = set_aside
+                    .binary_search_by(|(sm, sl, _)| (*sm, *sl).cmp(&(m, label)))
+                    .expect("every copy a robot may take was set aside");
+                &set_aside[k].2
+            }
+        };
+        into.update_from(source).into_iter().for_each(changed);
+    }
+}
