@@ -169,6 +169,9 @@ impl MapMemory {
     /// happens only when this memory was restarted empty: that is how a restarted robot
     /// recovers its map.
     pub fn take_newest(&mut self, peers: &dyn PeerMaps, met: &[usize]) -> Taken {
+        if met.is_empty() {
+            return Taken::default();
+        }
         let held: Vec<u64> = self.maps.iter().map(CoverageMap::label).collect();
         let (chosen, taken) = meeting::choose_newest(peers, met, &held);
         for (m, peer) in chosen {

@@ -211,8 +211,8 @@ pub fn meet_team(domain: &Domain, agents: &mut [Agent], alive: &[bool]) -> Vec<M
 /// meeting may replace before a peer reads them, set aside. A copy is read where it is held
 /// when it cannot change during the meeting: the owner's own map, unless a live peer holds
 /// a newer copy of it (a robot that lost its map). Copies of one map with one label are
-/// equal (they are snapshots of one history), so one is set aside per label, and none for
-/// the oldest label any live robot holds (no robot takes it).
+/// equal (they are snapshots of one history), so one is set aside per label, and only a
+/// label that some live robot within range of a holder lacks (no other can be taken).
 struct StartOfTick {
     team: usize,
     /// `[holder * team + m]`; 0 for dead holders (they are not read).
@@ -232,30 +232,35 @@ impl StartOfTick {
                 labels[h * team + m] = map.label();
             }
         }
-        let mut owner_copy = Vec::with_capacity(team);
-        let mut set_aside = Vec::new();
-        for m in 0..team {
-            let held = || {
-                (0..team)
-                    .filter(|h| alive[*h])
-                    .map(|h| (h, labels[h * team + m]))
-            };
-            let own = agents[m].memory().maps()[m].label();
-            let stays = held().all(|(_, l)| l <= own);
-            owner_copy.push(stays.then_some(own));
-            let Some(oldest) = held().map(|(_, l)| l).min() else {
-                continue;
-            };
-            let mut wanted: Vec<(u64, usize)> = held()
-                .filter(|&(_, l)| l > oldest && !(stays && l == own))
-                .map(|(h, l)| (l, h))
-                .collect();
-            wanted.sort_unstable();
-            wanted.dedup_by_key(|(l, _)| *l);
-            for (l, h) in wanted {
-                set_aside.push((m, l, agents[h].memory().maps()[m].clone()));
+        let owner_copy: Vec<Option<u64>> = (0..team)
+            .map(|m| {
+                let own = agents[m].memory().maps()[m].label();
+                let stays = (0..team).all(|h| labels[h * team + m] <= own);
+                stays.then_some(own)
+            })
+            .collect();
+        // `(m, label, holder)` of every copy a live robot in range of its holder may take.
+        let mut wanted = Vec::new();
+        for (i, reader) in agents.iter().enumerate().filter(|(i, _)| alive[*i]) {
+            let r_c = reader.params().comm_radius;
+            for (h, holder) in agents.iter().enumerate() {
+                if h == i || !alive[h] || !within_range(reader.position(), holder.position(), r_c) {
+                    continue;
+                }
+                for m in 0..team {
+                    let l = labels[h * team + m];
+                    if l > labels[i * team + m] && owner_copy[m] != Some(l) {
+                        wanted.push((m, l, h));
+                    }
+                }
             }
         }
+        wanted.sort_unstable();
+        wanted.dedup_by_key(|(m, l, _)| (*m, *l));
+        let set_aside = wanted
+            .into_iter()
+            .map(|(m, l, h)| (m, l, agents[h].memory().maps()[m].clone()))
+            .collect();
         StartOfTick {
             team,
             labels,
@@ -287,7 +292,7 @@ impl PeerMaps for TeamView<'_> {
         let label = self.label(peer, m);
         let me = self.before.len();
         let source = match self.start.owner_copy[m] {
-            Some(own) if own == label && m != me => {
+            Some(own) if own == label => {
                 let owner = if m < me {
                     &self.before[m]
                 } else {
