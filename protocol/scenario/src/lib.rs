@@ -8,7 +8,7 @@
 use coverage::hierarchy::{self, MAX_LEVELS};
 use coverage::{
     Actuator, ActuatorModel, AgentParams, ConflictExclusion, ControlGains, Domain, Grid,
-    LackSource, Meeting, StrategyKind,
+    LackSource, Meeting, Rect, StrategyKind,
 };
 use nalgebra::Vector2;
 use rand::{RngExt, SeedableRng};
@@ -46,6 +46,13 @@ pub struct DomainSpec {
 pub struct Box2 {
     pub min: [f64; 2],
     pub max: [f64; 2],
+}
+
+impl Box2 {
+    /// The box as plane geometry.
+    pub fn rect(&self) -> Rect {
+        Rect::new(self.min[0], self.min[1], self.max[0], self.max[1])
+    }
 }
 
 /// A box with a value, overriding a uniform map inside it.
@@ -365,7 +372,7 @@ impl Scenario {
             && p.y >= r
             && p.x <= lx - r
             && p.y <= ly - r
-            && self.walls.iter().all(|w| box_distance(w, p) >= r)
+            && self.walls.iter().all(|w| w.rect().distance(p) >= r)
     }
 
     /// Domain size as a vector.
@@ -452,16 +459,8 @@ impl Scenario {
     }
 
     /// The walls as boxes `(min, max)`.
-    pub fn wall_boxes(&self) -> Vec<(Vector2<f64>, Vector2<f64>)> {
-        self.walls
-            .iter()
-            .map(|w| {
-                (
-                    Vector2::new(w.min[0], w.min[1]),
-                    Vector2::new(w.max[0], w.max[1]),
-                )
-            })
-            .collect()
+    pub fn wall_boxes(&self) -> Vec<Rect> {
+        self.walls.iter().map(Box2::rect).collect()
     }
 
     /// The start positions: `team.starts` if given, else drawn uniformly at random over the
@@ -498,35 +497,6 @@ impl Scenario {
     }
 }
 
-/// Fault injection: agent `agent` dies (is killed) at tick `tick`, before it integrates
-/// its coverage up to that tick. Written `AGENT@TICK` on command lines.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
-pub struct Death {
-    pub agent: usize,
-    pub tick: u64,
-}
-
-impl std::str::FromStr for Death {
-    type Err = String;
-
-    /// `AGENT@TICK`, e.g. `2@500`.
-    fn from_str(s: &str) -> Result<Death, String> {
-        let (a, t) = s
-            .split_once('@')
-            .ok_or_else(|| format!("{s:?}: expected AGENT@TICK, e.g. 2@500"))?;
-        Ok(Death {
-            agent: a
-                .trim()
-                .parse()
-                .map_err(|_| format!("{s:?}: AGENT must be a robot id"))?,
-            tick: t
-                .trim()
-                .parse()
-                .map_err(|_| format!("{s:?}: TICK must be a tick number"))?,
-        })
-    }
-}
-
 fn positive(field: &str, v: f64) -> Result<(), ScenarioError> {
     if v.is_finite() && v > 0.0 {
         Ok(())
@@ -556,11 +526,8 @@ fn check_box(field: &str, min: [f64; 2], max: [f64; 2]) -> Result<(), ScenarioEr
     Ok(())
 }
 
-fn box_distance(b: &Box2, p: Vector2<f64>) -> f64 {
-    let dx = (b.min[0] - p.x).max(p.x - b.max[0]).max(0.0);
-    let dy = (b.min[1] - p.y).max(p.y - b.max[1]).max(0.0);
-    (dx * dx + dy * dy).sqrt()
-}
+pub mod faults;
+pub use faults::Death;
 
 #[cfg(test)]
 mod tests;

@@ -3,8 +3,8 @@
 use std::collections::BTreeMap;
 use std::path::Path;
 
+use outcome::Stats;
 use plotters::prelude::*;
-use simulator::Stats;
 
 use crate::{PlotError, strategy_colour};
 

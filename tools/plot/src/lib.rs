@@ -1,5 +1,5 @@
 //! The paper's figures, headless, as PNG (plotters' bitmap backend), and an animation of a
-//! run as GIF, drawn from a recorded [`simulator::Trace`] or an experiment directory:
+//! run as GIF, drawn from a recorded [`outcome::Trace`] or an experiment directory:
 //!
 //! * Fig. 3, [`timeseries::error_curve`]: `e_Dx` over time, completion marked;
 //! * Fig. 4, [`timeseries::actions`]: per robot `|u_i|` and its global and local components;

@@ -4,12 +4,12 @@ use std::path::Path;
 
 use coverage::Domain;
 use coverage::penalty::penalty;
+use outcome::Trace;
+use outcome::trace::RobotRecord;
 use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
 use plotters::style::colors::colormaps::ViridisRGB;
 use scenario::Scenario;
-use simulator::Trace;
-use simulator::trace::RobotRecord;
 
 use crate::{PlotError, robot_colour};
 

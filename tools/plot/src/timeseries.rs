@@ -2,8 +2,8 @@
 
 use std::path::Path;
 
+use outcome::Trace;
 use plotters::prelude::*;
-use simulator::Trace;
 
 use crate::{PlotError, robot_colour};
 
@@ -103,7 +103,7 @@ pub fn actions(trace: &Trace, out: &Path) -> Result<(), PlotError> {
             .x_label_formatter(&|v| format!("{v:.0}"))
             .label_style(("sans-serif", 13))
             .draw()?;
-        let series = |f: fn(&simulator::trace::RobotRecord) -> [f64; 2]| {
+        let series = |f: fn(&outcome::trace::RobotRecord) -> [f64; 2]| {
             trace
                 .ticks
                 .iter()

@@ -4,7 +4,8 @@
 use std::path::{Path, PathBuf};
 
 use image::AnimationDecoder;
-use simulator::{RecordOptions, Simulation, Trace};
+use outcome::{RecordOptions, Trace};
+use simulator::Simulation;
 
 fn out_dir(tag: &str) -> PathBuf {
     let dir = std::env::temp_dir().join(format!("figures-test-{tag}-{}", std::process::id()));
@@ -141,7 +142,7 @@ fn fig7_from_an_experiment() {
         jobs: 2,
     };
     let result = exp.run(&|_| {}).unwrap();
-    simulator::write_runs_csv(&dir.join("runs.csv"), &result.runs).unwrap();
+    outcome::write_runs_csv(&dir.join("runs.csv"), &result.runs).unwrap();
     let files = figures::experiment::path_and_time(&dir.join("runs.csv"), &dir).unwrap();
     for f in files {
         check_png(&f, 1000, 720);

@@ -10,15 +10,12 @@
 //! 4. every robot integrates its own coverage (1) along the way, and the team's true
 //!    coverage and the domain error (4) are updated.
 
-mod experiment;
-mod report;
-mod simulation;
-pub mod trace;
+//!
+//! What a run gives (its summary, trace and statistics) is the `outcome` crate's, shared
+//! with the swarm's monitor and the figures.
 
-pub use experiment::{
-    Experiment, ExperimentResult, Stats, StrategyStats, run_seed, write_runs_csv,
-};
-pub use report::{AgentStats, RunSummary, random_kills, write_error_csv, write_json};
-pub use scenario::Death;
-pub use simulation::{ERROR_LEVELS, SimError, Simulation, TickReport};
-pub use trace::{RecordOptions, Recorder, Trace};
+mod experiment;
+mod simulation;
+
+pub use experiment::{Experiment, ExperimentResult, run_seed};
+pub use simulation::{SimError, Simulation, TickReport};

@@ -1,10 +1,10 @@
 use coverage::{Action, Agent, Domain, TeamCoverage};
 use nalgebra::Vector2;
 use scenario::{Scenario, ScenarioError};
-use world_physics::{Rect, World, WorldConfig, WorldError};
+use world_physics::{World, WorldConfig, WorldError};
 
-use crate::report::{AgentStats, RunSummary};
-use crate::trace::{RecordOptions, Recorder, Trace, robot_record};
+use outcome::trace::robot_record;
+use outcome::{RecordOptions, Recorder, RunSummary, Tally, Trace};
 use scenario::Death;
 
 /// Why a simulation could not start.
@@ -49,22 +49,14 @@ pub struct Simulation {
     team: TeamCoverage,
     tick: u64,
     max_ticks: u64,
-    path: Vec<f64>,
-    t_below: [Option<f64>; 2],
-    completed_at: Option<f64>,
+    /// Path lengths, crossings, completion, deaths (the same tally as a swarm's monitor).
+    tally: Tally,
     error_every_tick: bool,
     recorder: Option<Recorder>,
-    /// Fault injection: which agents are alive, who is to die at which tick, who died.
+    /// Fault injection: which agents are alive, who is to die at which tick.
     alive: Vec<bool>,
     kills: Vec<Death>,
-    deaths: Vec<Death>,
-    ticks_alive: Vec<u64>,
-    /// Where the world had each robot at the end of the last tick (for path lengths).
-    last_positions: Vec<Vector2<f64>>,
 }
-
-/// Error levels whose first crossing is reported (`t_e1e-2`, `t_e1e-3`).
-pub const ERROR_LEVELS: [f64; 2] = [1e-2, 1e-3];
 
 impl Simulation {
     /// Builds the world and the team of `scenario` with start positions from `seed` (or the
@@ -73,22 +65,11 @@ impl Simulation {
         scenario.validate().map_err(SimError::Scenario)?;
         let starts = scenario.start_positions(seed).map_err(SimError::Scenario)?;
         let domain = scenario.build_domain();
-        let world = World::new(&WorldConfig {
-            size: scenario.size(),
-            walls: scenario
-                .wall_boxes()
-                .into_iter()
-                .map(|(min, max)| Rect { min, max })
-                .collect(),
-            robot_radius: scenario.team.radius,
-            starts: starts.clone(),
-            dt: scenario.time.dt,
-            substeps: scenario.time.substeps,
-        })
-        .map_err(SimError::World)?;
+        let world =
+            World::new(&WorldConfig::of(scenario, starts.clone())).map_err(SimError::World)?;
         let team = starts.len();
-        let last_positions: Vec<Vector2<f64>> =
-            (0..team).map(|i| world.robot(i).position).collect();
+        let mut tally = Tally::new(scenario);
+        tally.moved(&world.positions());
         // Positions always come from the world (rapier stores them in f32), as they do for
         // agent processes.
         let agents = (0..team)
@@ -111,16 +92,11 @@ impl Simulation {
             agents,
             tick: 0,
             max_ticks: scenario.max_ticks(),
-            path: vec![0.0; team],
-            t_below: [None; 2],
-            completed_at: None,
+            tally,
             error_every_tick: false,
             recorder: None,
             alive: vec![true; team],
             kills: Vec::new(),
-            deaths: Vec::new(),
-            ticks_alive: vec![0; team],
-            last_positions,
         })
     }
 
@@ -128,18 +104,12 @@ impl Simulation {
     /// does it to a process: from that tick on its robot stands still, it neither acts nor
     /// shares maps, and the coverage it integrated until then still counts.
     pub fn with_kills(mut self, kills: &[Death]) -> Result<Simulation, SimError> {
-        for k in kills {
-            if k.agent >= self.agents.len() {
-                return Err(SimError::Scenario(scenario::ScenarioError {
-                    field: "kill".into(),
-                    message: format!(
-                        "agent {} does not exist in a team of {}",
-                        k.agent,
-                        self.agents.len()
-                    ),
-                }));
-            }
-        }
+        scenario::faults::check_kills(kills, self.agents.len()).map_err(|message| {
+            SimError::Scenario(scenario::ScenarioError {
+                field: "kill".into(),
+                message,
+            })
+        })?;
         self.kills = kills.to_vec();
         self.kills.sort_by_key(|k| (k.tick, k.agent));
         self.kills.dedup_by_key(|k| k.agent);
@@ -150,11 +120,9 @@ impl Simulation {
     /// Agents due to die at `tick` die now.
     fn apply_kills(&mut self, tick: u64) {
         for k in self.kills.iter().filter(|k| k.tick == tick) {
-            if self.alive[k.agent] {
-                self.alive[k.agent] = false;
-                self.deaths.push(*k);
-            }
+            self.alive[k.agent] = false;
         }
+        self.tally.alive_at(tick, &self.alive);
     }
 
     /// Evaluate `e_{D_x}` at every tick (for a per-tick record), not only where a level
@@ -179,7 +147,7 @@ impl Simulation {
 
     /// Whether the completion criterion holds.
     pub fn is_complete(&self) -> bool {
-        self.completed_at.is_some()
+        self.tally.completed_at().is_some()
     }
 
     /// Whether the run is over: complete, or at the time cap.
@@ -208,9 +176,7 @@ impl Simulation {
             .zip(&self.alive)
             .map(|(a, alive)| if *alive { a.act(&self.domain) } else { still })
             .collect();
-        for (n, alive) in self.ticks_alive.iter_mut().zip(&self.alive) {
-            *n += u64::from(*alive);
-        }
+        self.tally.acted();
         self.record_robots(&actions);
         let commands: Vec<Vector2<f64>> = actions.iter().map(|a| a.velocity).collect();
         self.world.step(&commands);
@@ -219,49 +185,27 @@ impl Simulation {
         self.apply_kills(self.tick);
         let label = self.tick;
         let samples = self.scenario.time.coverage_samples;
+        let positions = self.world.positions();
+        self.tally.moved(&positions);
         let mut changed = Vec::with_capacity(self.agents.len());
-        for (i, agent) in self.agents.iter_mut().enumerate() {
-            let to = self.world.robot(i).position;
-            self.path[i] += (to - self.last_positions[i]).norm();
-            self.last_positions[i] = to;
-            if self.alive[i] {
-                changed.push(agent.advance(&self.domain, to, dt, samples, label));
+        for ((agent, to), alive) in self.agents.iter_mut().zip(&positions).zip(&self.alive) {
+            if *alive {
+                changed.push(agent.advance(&self.domain, *to, dt, samples, label));
             }
         }
         for rect in changed {
             let own = self.agents.iter().map(|a| a.memory().own());
             self.team.update(&self.domain, own, rect);
         }
-        let time = self.tick as f64 * dt;
         // The exact error is needed when it is reported, or when it may have crossed a
         // level of interest; otherwise its lower bound shows that it has not.
-        let max_error = self.scenario.completion.max_error;
         let bound = self.team.error_lower_bound();
-        let pending = self
-            .t_below
-            .iter()
-            .zip(ERROR_LEVELS)
-            .any(|(slot, level)| slot.is_none() && bound < level);
-        let error = (self.error_every_tick || pending || (max_error > 0.0 && bound <= max_error))
+        let error = (self.error_every_tick || self.tally.needs_error(bound))
             .then(|| self.team.error(&self.domain));
-        if let Some(error) = error {
-            for (slot, level) in self.t_below.iter_mut().zip(ERROR_LEVELS) {
-                if slot.is_none() && error < level {
-                    *slot = Some(time);
-                }
-            }
-        }
-        let done = if max_error == 0.0 {
-            self.team.noncovered() == 0
-        } else {
-            error.is_some_and(|e| e <= max_error)
-        };
-        if done && self.completed_at.is_none() {
-            self.completed_at = Some(time);
-        }
+        self.tally.covered(self.tick, error, self.team.noncovered());
         TickReport {
             tick: self.tick,
-            time,
+            time: self.tally.time(self.tick),
             error,
             actions,
         }
@@ -341,7 +285,7 @@ impl Simulation {
 
     /// The trace recorded so far, if recording (ends the recording).
     pub fn take_trace(&mut self) -> Option<Trace> {
-        let done = self.completed_at;
+        let done = self.tally.completed_at();
         self.recorder.take().map(|r| r.finish(done))
     }
 
@@ -361,30 +305,13 @@ impl Simulation {
 
     /// The run's summary so far.
     pub fn summary(&mut self) -> RunSummary {
-        RunSummary {
-            completed: self.is_complete(),
-            t_complete: self.completed_at,
-            t_e1e2: self.t_below[0],
-            t_e1e3: self.t_below[1],
-            path_total: self.path.iter().sum(),
-            path_per_robot: self.path.clone(),
-            ticks: self.tick,
-            seed: self.seed,
-            strategy: self.scenario.strategy.kind,
-            final_error: self.team.error(&self.domain),
-            robots: self.agents.len(),
-            selections: self.agents.iter().map(|a| a.selector().selections()).sum(),
-            conflicts: self.agents.iter().map(|a| a.selector().yields()).sum(),
-            agents: (0..self.agents.len())
-                .map(|i| AgentStats {
-                    alive: self.alive[i],
-                    ticks_alive: self.ticks_alive[i],
-                    path: self.path[i],
-                    restarts: 0,
-                })
-                .collect(),
-            deaths: self.deaths.clone(),
-        }
+        self.tally.summary(
+            self.seed,
+            self.scenario.strategy.kind,
+            self.team.error(&self.domain),
+            self.agents.iter().map(|a| a.selector().selections()).sum(),
+            self.agents.iter().map(|a| a.selector().yields()).sum(),
+        )
     }
 }
 
@@ -546,10 +473,8 @@ mod tests {
             sim.step();
             for a in sim.agents() {
                 let p = a.position();
-                for (lo, hi) in &walls {
-                    let dx = (lo.x - p.x).max(p.x - hi.x).max(0.0);
-                    let dy = (lo.y - p.y).max(p.y - hi.y).max(0.0);
-                    let d = (dx * dx + dy * dy).sqrt();
+                for wall in &walls {
+                    let d = wall.distance(p);
                     assert!(
                         d > s.team.radius - 0.05,
                         "robot {} at {p:?} is in a wall",

@@ -18,7 +18,8 @@ mod exchange;
 mod launch;
 mod monitor;
 
-use simulator::{Experiment, RunSummary, Simulation, write_error_csv, write_json, write_runs_csv};
+use outcome::{RunSummary, write_error_csv, write_json, write_runs_csv};
+use simulator::{Experiment, Simulation};
 
 #[derive(Parser)]
 #[command(
@@ -185,7 +186,7 @@ struct RunArgs {
 struct FaultArgs {
     /// Kill agent AGENT at tick TICK (SIGKILL of its process in `swarm run`; repeatable).
     #[arg(long = "kill", value_name = "AGENT@TICK", value_parser = parse_death)]
-    kills: Vec<simulator::Death>,
+    kills: Vec<scenario::Death>,
     /// Kill K distinct agents at random ticks in 1..=--kill-before, drawn from the seed.
     #[arg(long, value_name = "K", default_value_t = 0)]
     kill_random: usize,
@@ -194,35 +195,15 @@ struct FaultArgs {
     kill_before: u64,
 }
 
-fn parse_death(s: &str) -> std::result::Result<simulator::Death, String> {
+fn parse_death(s: &str) -> std::result::Result<scenario::Death, String> {
     s.parse()
 }
 
 impl FaultArgs {
     /// The kills of a run of `team` agents with seed `seed`, in tick order.
-    fn plan(&self, team: usize, seed: u64) -> Result<Vec<simulator::Death>> {
-        let mut kills = self.kills.clone();
-        for k in &kills {
-            if k.agent >= team {
-                bail!(
-                    "--kill {}@{}: the team has agents 0..{}",
-                    k.agent,
-                    k.tick,
-                    team - 1
-                );
-            }
-        }
-        if self.kill_random > 0 {
-            let random = simulator::random_kills(team, self.kill_random, self.kill_before, seed)
-                .map_err(anyhow::Error::msg)?;
-            kills.extend(
-                random
-                    .into_iter()
-                    .filter(|r| !self.kills.iter().any(|k| k.agent == r.agent)),
-            );
-        }
-        kills.sort_by_key(|k| (k.tick, k.agent));
-        Ok(kills)
+    fn plan(&self, team: usize, seed: u64) -> Result<Vec<scenario::Death>> {
+        scenario::faults::plan(&self.kills, self.kill_random, self.kill_before, team, seed)
+            .map_err(anyhow::Error::msg)
     }
 }
 
@@ -266,7 +247,7 @@ impl RecordArgs {
         ]
     }
 
-    fn options(&self) -> Result<Option<simulator::RecordOptions>> {
+    fn options(&self) -> Result<Option<outcome::RecordOptions>> {
         if !self.record {
             return Ok(None);
         }
@@ -279,7 +260,7 @@ impl RecordArgs {
         if self.snapshots.iter().any(|t| !(t.is_finite() && *t >= 0.0)) {
             bail!("--snapshots must be times >= 0");
         }
-        Ok(Some(simulator::RecordOptions {
+        Ok(Some(outcome::RecordOptions {
             every: self.record_every,
             snapshot_times: self.snapshots.clone(),
             frame_every: self.frame_every,
@@ -678,7 +659,7 @@ fn run_swarm(args: &RunArgs) -> Result<()> {
         for (i, r) in outcome.restarts.iter().enumerate() {
             value["agents"][i]["restarts"] = (*r).into();
         }
-        simulator::write_json(&summary, &value)?;
+        outcome::write_json(&summary, &value)?;
     }
     for d in &outcome.deaths {
         eprintln!("swarm: killed agent {} at tick {}", d.agent, d.tick);
@@ -968,7 +949,7 @@ fn plot(
                 input.display()
             );
         }
-        let trace = simulator::Trace::load(&trace_path)?;
+        let trace = outcome::Trace::load(&trace_path)?;
         let target = |name: &str| out.join(name);
         figures::timeseries::error_curve(&trace, &target("fig3_error.png"))?;
         figures::timeseries::actions(&trace, &target("fig4_actions.png"))?;
@@ -1009,7 +990,7 @@ fn progress_bar(len: u64) -> ProgressBar {
 
 #[derive(Serialize)]
 struct ExperimentOutput<'a> {
-    strategies: &'a std::collections::BTreeMap<StrategyKind, simulator::StrategyStats>,
+    strategies: &'a std::collections::BTreeMap<StrategyKind, outcome::StrategyStats>,
     runs_per_strategy: u64,
     seed: u64,
     wall_seconds: f64,

@@ -10,13 +10,13 @@ use anyhow::{Result, anyhow, bail};
 use coverage::{CoverageMap, Domain, TeamCoverage};
 use indicatif::{ProgressBar, ProgressStyle};
 use nalgebra::Vector2;
+use outcome::trace::RobotRecord;
+use outcome::{RecordOptions, Recorder, RunSummary, Tally, Trace};
 use protocol::delta::{self, Delta};
 use protocol::messages::{MONITOR, check_clock, check_state};
 use protocol::services::Hello;
 use protocol::{Report, StateHeader, Swarm, SwarmId, phase, report};
 use scenario::Scenario;
-use simulator::trace::RobotRecord;
-use simulator::{AgentStats, Death, ERROR_LEVELS, RecordOptions, Recorder, RunSummary, Trace};
 
 /// A robot's record of the previous tick from the state it published at this one.
 fn robot_record_from(h: Option<&StateHeader>, position: [f64; 2]) -> RobotRecord {
@@ -107,7 +107,7 @@ pub fn monitor(
         ProgressStyle::with_template("{elapsed_precise} tick {pos}/{len} {msg}")
             .expect("a valid template"),
     );
-    let mut agg = Aggregate::new(&domain, team);
+    let mut agg = Aggregate::new(&domain, scenario);
     let mut recorder = record.map(|o| Recorder::new(scenario, seed, o));
     let own_only = scenario.coverage.lack_source == coverage::LackSource::Own;
     let mut previous: Option<(Vec<[f64; 2]>, f64)> = None;
@@ -151,7 +151,7 @@ pub fn monitor(
                         .map(|p| Vector2::new(p.x, p.y))
                         .collect();
                     let alive: Vec<bool> = sample.payload().iter().map(|p| p.alive != 0).collect();
-                    agg.observe_alive(h.tick, alive);
+                    agg.observe_alive(h.tick, &alive);
                     let wants_maps = recorder.as_ref().is_some_and(|r| r.wants_maps(h.tick));
                     let mut headers: Vec<Option<StateHeader>> = vec![None; team];
                     let mut merged: Vec<Vec<f32>> = vec![Vec::new(); team];
@@ -190,7 +190,7 @@ pub fn monitor(
                     if wants_next || std::mem::take(&mut agg.behind) {
                         reporter(report::SYNC, h.tick + 1, 0.0, false)?;
                     }
-                    let (error, complete) = agg.tick(&domain, scenario, h.tick, &poses);
+                    let (error, complete) = agg.tick(&domain, h.tick, &poses);
                     if let Some(rec) = recorder.as_mut() {
                         let here: Vec<[f64; 2]> = poses.iter().map(|p| [p.x, p.y]).collect();
                         // The robots of the previous tick: this tick's states carry their actions.
@@ -224,7 +224,7 @@ pub fn monitor(
                     }
                     if h.tick % 50 == 0 {
                         bar.set_position(h.tick);
-                        let live = agg.alive.iter().filter(|a| **a).count();
+                        let live = agg.tally.alive().iter().filter(|a| **a).count();
                         bar.set_message(format!("e_Dx {error:.5}, {live}/{team} agents alive"));
                     }
                 }
@@ -246,60 +246,46 @@ pub fn monitor(
     }
 }
 
-/// The team's coverage and the run's figures, tick by tick, as the simulator computes them.
+/// The team's coverage and the run's tally, tick by tick, as the simulator keeps them.
 struct Aggregate {
     own: Vec<CoverageMap>,
     team: TeamCoverage,
-    path: Vec<f64>,
-    last: Option<Vec<Vector2<f64>>>,
+    tally: Tally,
+    /// Whether a tick was seen: the agents acted at it, since another followed.
+    seen: bool,
     selections: Vec<u64>,
     yields: Vec<u64>,
-    t_below: [Option<f64>; 2],
-    completed_at: Option<f64>,
-    ticks: u64,
     errors: Vec<(f64, f64)>,
-    alive: Vec<bool>,
     dropped: u64,
     /// A delta did not reach back to a copy of an own map: whole collections are needed.
     behind: bool,
     first_tick: Option<(u64, Instant)>,
-    ticks_alive: Vec<u64>,
-    deaths: Vec<Death>,
 }
 
 impl Aggregate {
-    fn new(domain: &Domain, team: usize) -> Aggregate {
+    fn new(domain: &Domain, scenario: &Scenario) -> Aggregate {
+        let team = scenario.team.robots;
         Aggregate {
             own: vec![CoverageMap::new(domain.grid()); team],
             team: TeamCoverage::new(domain),
-            path: vec![0.0; team],
-            last: None,
+            tally: Tally::new(scenario),
+            seen: false,
             selections: vec![0; team],
             yields: vec![0; team],
-            t_below: [None; 2],
-            completed_at: None,
-            ticks: 0,
             errors: Vec::new(),
-            alive: vec![true; team],
             dropped: 0,
             behind: false,
             first_tick: None,
-            ticks_alive: vec![0; team],
-            deaths: Vec::new(),
         }
     }
 
-    /// The world's alive flags at `tick`: deaths, and ticks each agent was alive.
-    fn observe_alive(&mut self, tick: u64, alive: Vec<bool>) {
-        for (i, (now, before)) in alive.iter().zip(&self.alive).enumerate() {
-            if *before && !now {
-                self.deaths.push(Death { agent: i, tick });
-            }
+    /// The world's alive flags at `tick`. The agents alive at the tick before acted then
+    /// (a tick followed it; at the last tick of a run nobody acts).
+    fn observe_alive(&mut self, tick: u64, alive: &[bool]) {
+        if std::mem::replace(&mut self.seen, true) {
+            self.tally.acted();
         }
-        for (n, a) in self.ticks_alive.iter_mut().zip(&alive) {
-            *n += u64::from(*a);
-        }
-        self.alive = alive;
+        self.tally.alive_at(tick, alive);
     }
 
     fn take_state(
@@ -325,72 +311,31 @@ impl Aggregate {
     }
 
     /// The end of tick `tick`: path lengths, error, crossings, completion.
-    fn tick(
-        &mut self,
-        domain: &Domain,
-        scenario: &Scenario,
-        tick: u64,
-        poses: &[Vector2<f64>],
-    ) -> (f64, bool) {
-        if let Some(last) = &self.last {
-            for (i, (p, q)) in poses.iter().zip(last).enumerate() {
-                self.path[i] += (p - q).norm();
-            }
-        }
-        self.last = Some(poses.to_vec());
-        self.ticks = tick;
+    fn tick(&mut self, domain: &Domain, tick: u64, poses: &[Vector2<f64>]) -> (f64, bool) {
+        self.tally.moved(poses);
         let error = self.team.error(domain);
         if tick == 0 {
             return (error, false);
         }
-        let time = tick as f64 * scenario.time.dt;
-        self.errors.push((time, error));
-        for (slot, level) in self.t_below.iter_mut().zip(ERROR_LEVELS) {
-            if slot.is_none() && error < level {
-                *slot = Some(time);
-            }
-        }
-        let max_error = scenario.completion.max_error;
-        let done = if max_error == 0.0 {
-            self.team.noncovered() == 0
-        } else {
-            error <= max_error
-        };
-        if done && self.completed_at.is_none() {
-            self.completed_at = Some(time);
-        }
+        self.errors.push((self.tally.time(tick), error));
+        let done = self
+            .tally
+            .covered(tick, Some(error), self.team.noncovered());
         (error, done)
     }
 
     fn finish(mut self, domain: &Domain, scenario: &Scenario, seed: u64) -> Observed {
-        let summary = RunSummary {
-            completed: self.completed_at.is_some(),
-            t_complete: self.completed_at,
-            t_e1e2: self.t_below[0],
-            t_e1e3: self.t_below[1],
-            path_total: self.path.iter().sum(),
-            path_per_robot: self.path.clone(),
-            ticks: self.ticks,
+        let summary = self.tally.summary(
             seed,
-            strategy: scenario.strategy.kind,
-            final_error: self.team.error(domain),
-            robots: self.path.len(),
-            selections: self.selections.iter().sum(),
-            conflicts: self.yields.iter().sum(),
-            // Agents act at every tick but the last, where the run ends.
-            agents: (0..self.path.len())
-                .map(|i| AgentStats {
-                    alive: self.alive[i],
-                    ticks_alive: self.ticks_alive[i] - u64::from(self.alive[i]),
-                    path: self.path[i],
-                    restarts: 0,
-                })
-                .collect(),
-            deaths: self.deaths.clone(),
-        };
+            scenario.strategy.kind,
+            self.team.error(domain),
+            self.selections.iter().sum(),
+            self.yields.iter().sum(),
+        );
+        let ticks = self.tally.ticks();
         let ticks_per_second = match self.first_tick {
-            Some((first, at)) if self.ticks > first => {
-                (self.ticks - first) as f64 / at.elapsed().as_secs_f64()
+            Some((first, at)) if ticks > first => {
+                (ticks - first) as f64 / at.elapsed().as_secs_f64()
             }
             _ => 0.0,
         };
@@ -399,7 +344,7 @@ impl Aggregate {
             trace: None,
             ticks_per_second,
             errors: self.errors,
-            alive: self.alive,
+            alive: self.tally.alive().to_vec(),
             dropped: self.dropped,
         }
     }
@@ -424,7 +369,7 @@ pub fn write_outputs(
         invalid_messages_dropped: u64,
         scenario: &'a Scenario,
     }
-    simulator::write_json(
+    outcome::write_json(
         &out.join("summary.json"),
         &Output {
             run: &observed.summary,
@@ -436,7 +381,7 @@ pub fn write_outputs(
             scenario,
         },
     )?;
-    simulator::write_error_csv(&out.join("error.csv"), &observed.errors)?;
+    outcome::write_error_csv(&out.join("error.csv"), &observed.errors)?;
     if let Some(trace) = &observed.trace {
         trace.save(&out.join("trace.postcard"))?;
     }

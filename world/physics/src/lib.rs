@@ -3,8 +3,10 @@
 //!
 //! This crate has one job: given every robot's commanded velocity for a tick, advance the
 //! world by one tick (in a fixed number of sub-steps) and report where the robots are.
-//! It knows nothing about coverage, scenarios or inter-process communication; the
-//! in-process simulator and the `world` process both drive it.
+//! It knows nothing about coverage or inter-process communication; of a scenario it reads
+//! only the domain, walls, robot bodies and time step ([`WorldConfig::of`], the one place
+//! a world is built from a scenario). The in-process simulator and the `world` process
+//! both drive it.
 //!
 //! Robots are *dynamic* rapier bodies with locked rotation, zero gravity, zero friction and
 //! zero restitution, whose linear velocity is set before every sub-step: kinematic bodies

@@ -1,12 +1,8 @@
 use nalgebra::Vector2;
 use rapier2d::prelude::*;
 
-/// An axis-aligned rectangle `[min, max]`, used for interior walls.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Rect {
-    pub min: Vector2<f64>,
-    pub max: Vector2<f64>,
-}
+pub use coverage::Rect;
+use scenario::Scenario;
 
 /// What the world is made of. All lengths in the domain's units, times in its time units.
 #[derive(Clone, Debug, PartialEq)]
@@ -23,6 +19,20 @@ pub struct WorldConfig {
     pub dt: f64,
     /// Physics sub-steps per tick (the commanded velocity is held through all of them).
     pub substeps: u32,
+}
+
+impl WorldConfig {
+    /// The world of `scenario` with its robots at `starts`.
+    pub fn of(scenario: &Scenario, starts: Vec<Vector2<f64>>) -> WorldConfig {
+        WorldConfig {
+            size: scenario.size(),
+            walls: scenario.wall_boxes(),
+            robot_radius: scenario.team.radius,
+            starts,
+            dt: scenario.time.dt,
+            substeps: scenario.time.substeps,
+        }
+    }
 }
 
 /// Why a world could not be built.
@@ -184,22 +194,6 @@ impl World {
     /// Every robot's position, in robot order.
     pub fn positions(&self) -> Vec<Vector2<f64>> {
         (0..self.len()).map(|i| self.robot(i).position).collect()
-    }
-}
-
-impl Rect {
-    pub fn new(x0: f64, y0: f64, x1: f64, y1: f64) -> Rect {
-        Rect {
-            min: Vector2::new(x0, y0),
-            max: Vector2::new(x1, y1),
-        }
-    }
-
-    /// Distance from `p` to the rectangle (0 inside).
-    pub fn distance(&self, p: Vector2<f64>) -> f64 {
-        let dx = (self.min.x - p.x).max(p.x - self.max.x).max(0.0);
-        let dy = (self.min.y - p.y).max(p.y - self.max.y).max(0.0);
-        (dx * dx + dy * dy).sqrt()
     }
 }
 

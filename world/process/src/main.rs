@@ -14,7 +14,7 @@ use protocol::messages::{FULL_STATES, LAUNCHER, MONITOR, check_report};
 use protocol::services::{ClockPublisher, IpcListener, IpcNotifier, ReportSubscriber};
 use protocol::{IpcError, Report, RobotPose, Swarm, SwarmId, phase, report};
 use scenario::Scenario;
-use world_physics::{Rect, World, WorldConfig};
+use world_physics::{World, WorldConfig};
 
 #[derive(Parser)]
 #[command(
@@ -112,19 +112,7 @@ fn run(args: &Args) -> Result<(), String> {
     let id = SwarmId::new(&args.swarm)?;
     let seed = args.seed.unwrap_or(scenario.team.seed);
     let starts = scenario.start_positions(seed).map_err(|e| e.to_string())?;
-    let mut world = World::new(&WorldConfig {
-        size: scenario.size(),
-        walls: scenario
-            .wall_boxes()
-            .into_iter()
-            .map(|(min, max)| Rect { min, max })
-            .collect(),
-        robot_radius: scenario.team.radius,
-        starts,
-        dt: scenario.time.dt,
-        substeps: scenario.time.substeps,
-    })
-    .map_err(|e| e.to_string())?;
+    let mut world = World::new(&WorldConfig::of(&scenario, starts)).map_err(|e| e.to_string())?;
     let team = world.len();
     let tiles = scenario.build_domain().grid().tile_count();
     let _cleanup = protocol::LastOneOut(id.clone());
@@ -147,14 +135,7 @@ fn run(args: &Args) -> Result<(), String> {
         phase_wait: [Duration::ZERO; 2],
         last_tick: 0,
     };
-    for k in &args.kills {
-        if k.agent >= team {
-            return Err(format!(
-                "--kill {}@{}: no agent {} in a team of {team}",
-                k.agent, k.tick, k.agent
-            ));
-        }
-    }
+    scenario::faults::check_kills(&args.kills, team)?;
 
     // Start-up: every agent (and the referee) says hello; those that do not are dead.
     let startup = Instant::now() + Duration::from_secs(args.startup_s);

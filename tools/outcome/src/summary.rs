@@ -66,35 +66,3 @@ pub fn write_error_csv(path: &Path, rows: &[(f64, f64)]) -> std::io::Result<()> 
     }
     out.flush()
 }
-
-/// `count` distinct agents of a team of `team`, each killed at a tick drawn uniformly from
-/// `1..=before`, from `seed`: the same plan for `swarm simulate` and `swarm run`.
-pub fn random_kills(
-    team: usize,
-    count: usize,
-    before: u64,
-    seed: u64,
-) -> Result<Vec<Death>, String> {
-    use rand::seq::SliceRandom;
-    use rand::{RngExt, SeedableRng};
-    if count > team {
-        return Err(format!(
-            "--kill-random {count}: the team has only {team} agents"
-        ));
-    }
-    if before == 0 {
-        return Err("--kill-before must be at least 1".into());
-    }
-    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed ^ 0x6b69_6c6c_7365_6564);
-    let mut agents: Vec<usize> = (0..team).collect();
-    agents.shuffle(&mut rng);
-    let mut kills: Vec<Death> = agents[..count]
-        .iter()
-        .map(|&agent| Death {
-            agent,
-            tick: rng.random_range(1..=before),
-        })
-        .collect();
-    kills.sort_by_key(|k| (k.tick, k.agent));
-    Ok(kills)
-}

@@ -1,0 +1,40 @@
+//! Plane geometry shared by the scenario, the world and the tests: axis-aligned boxes
+//! (interior walls).
+
+use nalgebra::Vector2;
+
+/// An axis-aligned rectangle `[min, max]` of the plane, e.g. an interior wall.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Rect {
+    pub min: Vector2<f64>,
+    pub max: Vector2<f64>,
+}
+
+impl Rect {
+    pub fn new(x0: f64, y0: f64, x1: f64, y1: f64) -> Rect {
+        Rect {
+            min: Vector2::new(x0, y0),
+            max: Vector2::new(x1, y1),
+        }
+    }
+
+    /// Distance from `p` to the rectangle (0 inside).
+    pub fn distance(&self, p: Vector2<f64>) -> f64 {
+        let dx = (self.min.x - p.x).max(p.x - self.max.x).max(0.0);
+        let dy = (self.min.y - p.y).max(p.y - self.max.y).max(0.0);
+        (dx * dx + dy * dy).sqrt()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn distance_is_zero_inside_and_euclidean_outside() {
+        let r = Rect::new(1.0, 1.0, 3.0, 2.0);
+        assert_eq!(r.distance(Vector2::new(2.0, 1.5)), 0.0);
+        assert_eq!(r.distance(Vector2::new(5.0, 1.5)), 2.0);
+        assert_eq!(r.distance(Vector2::new(6.0, 6.0)), 5.0);
+    }
+}

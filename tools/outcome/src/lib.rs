@@ -1,0 +1,16 @@
+//! What a coverage run gives, the same whether the team ran in one process (the simulator)
+//! or as a swarm of processes (the referee monitor): the run's [`Tally`] kept tick by tick,
+//! its [`RunSummary`] (`summary.json`) and error series (`error.csv`), a recorded
+//! [`Trace`] for the figures, and the statistics of many runs ([`Stats`], `runs.csv`).
+//!
+//! No physics and no IPC: the simulator, the monitor and the figures all depend on it.
+
+mod stats;
+mod summary;
+mod tally;
+pub mod trace;
+
+pub use stats::{Stats, StrategyStats, write_runs_csv};
+pub use summary::{AgentStats, RunSummary, write_error_csv, write_json};
+pub use tally::{ERROR_LEVELS, Tally};
+pub use trace::{RecordOptions, Recorder, Trace};
