@@ -1,5 +1,5 @@
 //! Helpers for the integration tests in `tests/tests/`: they run the workspace's real
-//! binaries (`swarm`, and later `world` and `agent`) as child processes.
+//! binaries (`swarm`, `world` and `agent`) as child processes.
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
@@ -17,6 +17,13 @@ pub const CONTRACT_KEYS: [&str; 9] = [
     "seed",
     "strategy",
 ];
+
+/// `text` with `from` replaced by `to`; panics if `from` is not in it (an edit of a
+/// scenario that silently did nothing would leave a test testing something else).
+pub fn edited(text: &str, from: &str, to: &str) -> String {
+    assert!(text.contains(from), "{from:?} is not in:\n{text}");
+    text.replace(from, to)
+}
 
 /// The directory the workspace's binaries are built into, next to this test executable
 /// (`target/<profile>/deps/<test>` → `target/<profile>`).

@@ -6,7 +6,7 @@ use std::path::Path;
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 
-use integration_tests::{TempDir, binary, read_json, spawn, swarm, wait_all};
+use integration_tests::{TempDir, binary, edited, read_json, spawn, swarm, wait_all};
 use serde_json::Value;
 
 fn leftovers(id: &str) -> usize {
@@ -293,7 +293,7 @@ fn hostile_messages_are_dropped_and_counted_and_change_nothing() {
     let file = dir.join("short.toml");
     std::fs::write(
         &file,
-        default.replace("max_time = 5000.0", "max_time = 60.0"),
+        edited(&default, "max_time = 5000.0", "max_time = 60.0"),
     )
     .unwrap();
     let file = file.to_str().unwrap().to_string();

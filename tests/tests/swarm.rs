@@ -6,7 +6,9 @@ use std::path::Path;
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 
-use integration_tests::{CONTRACT_KEYS, TempDir, binary, read_json, spawn, swarm, wait_all};
+use integration_tests::{
+    CONTRACT_KEYS, TempDir, binary, edited, read_json, spawn, swarm, wait_all,
+};
 use serde_json::Value;
 
 /// The keys that must agree between a process run and `simulate`: the output contract
@@ -162,7 +164,7 @@ fn a_hand_launched_swarm_runs_to_its_time_cap_with_its_monitor() {
     let scenario = dir.join("short.toml");
     std::fs::write(
         &scenario,
-        default.replace("max_time = 5000.0", "max_time = 30.0"),
+        edited(&default, "max_time = 5000.0", "max_time = 30.0"),
     )
     .unwrap();
     let scenario = scenario.to_str().unwrap();

@@ -26,6 +26,8 @@
 //! | (24) | penalisation `P(Υ)` | [`penalty::penalty`] |
 //! | (25) | actuator model `α(r̂)` | [`PolynomialActuator`] |
 
+#![forbid(unsafe_code)]
+
 pub mod actuator;
 pub mod agent;
 pub mod controller;

@@ -4,9 +4,9 @@
 //!
 //! A robot reads its peers' maps through [`PeerMaps`], "the peers' maps at the start of the
 //! tick", whatever holds them: the simulator's team in one process
-//! ([`crate::team::Team`]), or the samples an agent process reads from shared memory (the
+//! ([`meet_team`]), or the samples an agent process reads from shared memory (the
 //! `protocol` crate's parsed deltas). The rule itself is written once, here
-//! ([`take_newest`]).
+//! ([`choose_newest`], applied by [`crate::MapMemory::take_newest`]).
 
 use nalgebra::Vector2;
 use serde::{Deserialize, Serialize};
@@ -49,7 +49,7 @@ pub struct PeerState {
 /// The peers' collections of maps at the start of a tick, as a robot meeting them reads
 /// them. `peer` is a robot id, `m` the robot whose map is meant.
 ///
-/// A copy is read whole or not at all: [`take_newest`] asks [`PeerMaps::check`] before it
+/// A copy is read whole or not at all: [`choose_newest`] asks [`PeerMaps::check`] before it
 /// writes anything of a peer's.
 pub trait PeerMaps {
     /// The label of `peer`'s copy of robot `m`'s map; 0 when nothing of `peer` can be read.

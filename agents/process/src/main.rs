@@ -320,6 +320,7 @@ impl Robot {
         };
         delta::write(maps, &from, sample.payload_mut());
         // SAFETY: `delta::write` wrote every word of the payload.
+        #[allow(unsafe_code)]
         let sample = unsafe { sample.assume_init() };
         self.writer.published(maps);
         sample

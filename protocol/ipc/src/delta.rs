@@ -219,7 +219,8 @@ pub fn write(maps: &[CoverageMap], from: &[u64], out: &mut [MaybeUninit<u32>]) {
 }
 
 /// The payload of `maps` with `from`, as a vector: for transports other than a loaned
-/// shared-memory sample (which [`write`] fills in place), benchmarks and tests.
+/// shared-memory sample (which [`write()`] fills in place), benchmarks and tests.
+#[allow(unsafe_code)]
 pub fn payload(maps: &[CoverageMap], from: &[u64]) -> Vec<u32> {
     let mut out = vec![MaybeUninit::uninit(); words(maps, from)];
     write(maps, from, &mut out);

@@ -1,5 +1,6 @@
 //! The messages the swarm's processes exchange, as `#[repr(C)]` zero-copy types, and their
-//! validation. Nothing read from shared memory is trusted before [`validate`]-style checks.
+//! validation. Nothing read from shared memory is trusted before it passes its check
+//! ([`check_clock`], [`check_report`], [`check_state`]; a state payload: `delta::Delta::parse`).
 
 use iceoryx2::prelude::ZeroCopySend;
 

@@ -3,7 +3,10 @@
 //! and validated, with the paper's Section IV setup embedded as the default.
 //!
 //! Every process of a swarm reads the same scenario, so this crate is part of the swarm's
-//! shared contract; it has no I/O beyond parsing a string.
+//! shared contract. Its only I/O is reading the scenario file ([`Scenario::load`]); the
+//! fault plans of a run are in [`faults`].
+
+#![forbid(unsafe_code)]
 
 use coverage::hierarchy::{self, MAX_LEVELS};
 use coverage::{

@@ -5,6 +5,8 @@
 //!
 //! No physics and no IPC: the simulator, the monitor and the figures all depend on it.
 
+#![forbid(unsafe_code)]
+
 mod stats;
 mod summary;
 mod tally;

@@ -11,6 +11,8 @@
 //!
 //! Every robot has the same colour in every figure ([`robot_colour`]).
 
+#![forbid(unsafe_code)]
+
 pub mod exchange;
 pub mod experiment;
 pub mod maps;
@@ -37,7 +39,7 @@ impl<E: std::error::Error + Send + Sync> From<DrawingAreaErrorKind<E>> for PlotE
 }
 
 /// Where a sans-serif TrueType font may be (Debian's fonts-dejavu-core first).
-const FONT_PATHS: [&str; 4] = [
+pub const FONT_PATHS: [&str; 4] = [
     "/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf",
     "/usr/share/fonts/TTF/DejaVuSans.ttf",
     "/usr/share/fonts/dejavu/DejaVuSans.ttf",

@@ -144,6 +144,7 @@ fn fig7_from_an_experiment() {
     let result = exp.run(&|_| {}).unwrap();
     outcome::write_runs_csv(&dir.join("runs.csv"), &result.runs).unwrap();
     let files = figures::experiment::path_and_time(&dir.join("runs.csv"), &dir).unwrap();
+    assert_eq!(files.len(), 2, "Fig. 7's path and time: {files:?}");
     for f in files {
         check_png(&f, 1000, 720);
     }

@@ -10,6 +10,8 @@
 //! 4. every robot integrates its own coverage (1) along the way, and the team's true
 //!    coverage and the domain error (4) are updated.
 
+#![forbid(unsafe_code)]
+
 //!
 //! What a run gives (its summary, trace and statistics) is the `outcome` crate's, shared
 //! with the swarm's monitor and the figures.

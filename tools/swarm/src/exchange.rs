@@ -266,6 +266,7 @@ pub fn bench(w: &Workload, progress: &dyn Fn(&str)) -> Result<ExchangeResult> {
     })
 }
 
+#[allow(unsafe_code)]
 fn cpu_seconds() -> f64 {
     // SAFETY: getrusage only writes the struct it is given.
     let mut u: libc::rusage = unsafe { std::mem::zeroed() };
@@ -747,6 +748,7 @@ pub fn worker(args: &WorkerArgs) -> Result<()> {
     }
 }
 
+#[allow(unsafe_code)] // the loaned sample's `assume_init`
 fn iceoryx_worker(args: &WorkerArgs, agent: &mut ExchangeAgent) -> Result<()> {
     let id = SwarmId::new(&args.rendezvous).map_err(|e| anyhow!(e))?;
     let _cleanup = protocol::LastOneOut(id.clone());

@@ -86,6 +86,13 @@ fn spawn(
 
 /// Launches the swarm for `scenario` (written to `out/scenario.toml` for the children) and
 /// waits for every process. The namespace is removed once all have exited.
+/// Sends SIGINT to `child` (the world: it ends the run and writes what it has).
+#[allow(unsafe_code)]
+fn interrupt(child: &std::process::Child) {
+    // SAFETY: kill(2) on the pid of a child we have not reaped yet.
+    unsafe { libc::kill(child.id() as libc::pid_t, libc::SIGINT) };
+}
+
 pub fn launch(scenario: &Scenario, id: &SwarmId, out: &Path, plan: &Plan) -> Result<Outcome> {
     let file = out.join("scenario.toml");
     std::fs::write(&file, scenario.to_toml())
@@ -203,8 +210,7 @@ pub fn launch(scenario: &Scenario, id: &SwarmId, out: &Path, plan: &Plan) -> Res
                     .iter()
                     .find(|m| m.role == "world" && m.status.is_none())
                 {
-                    // SAFETY: kill(2) on the pid of a child we have not reaped yet.
-                    unsafe { libc::kill(world.child.id() as libc::pid_t, libc::SIGINT) };
+                    interrupt(&world.child);
                 }
                 Instant::now()
             });

@@ -1,8 +1,11 @@
 //! `swarm`: the command line of the dynamic-coverage swarm.
 //!
-//! `swarm simulate` runs one team in one process, `swarm experiment` the Monte-Carlo study
-//! of the paper's Section IV, `swarm bench` measures, and `swarm scenario` prints or checks
-//! scenario files.
+//! `swarm run` launches the swarm as processes (a `world`, one `agent` per robot and a
+//! referee monitor, `launch.rs`), `swarm monitor` attaches to a running one
+//! (`monitor.rs`), `swarm simulate` runs the same team in one process, `swarm experiment`
+//! the Monte-Carlo study of the paper's Section IV, `swarm bench` measures (`exchange.rs`:
+//! the map exchange over iceoryx2, Unix sockets and memcpy), `swarm plot` draws the paper's
+//! figures, and `swarm scenario` prints or checks scenario files.
 
 use std::io::Write;
 use std::path::{Path, PathBuf};

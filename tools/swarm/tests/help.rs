@@ -15,8 +15,31 @@ fn swarm(args: &[&str]) -> std::process::Output {
 #[test]
 fn every_command_has_help() {
     let top = String::from_utf8(swarm(&["--help"]).stdout).unwrap();
-    for command in ["simulate", "experiment", "bench", "scenario"] {
-        assert!(top.contains(command), "{command} missing from:\n{top}");
+    // The `Commands:` section lists one command a line, each of which has its own help.
+    let listed: Vec<&str> = top
+        .lines()
+        .skip_while(|l| !l.starts_with("Commands:"))
+        .skip(1)
+        .take_while(|l| l.starts_with("  "))
+        .filter_map(|l| l.split_whitespace().next())
+        .filter(|c| *c != "help")
+        .collect();
+    for command in [
+        "simulate",
+        "run",
+        "monitor",
+        "experiment",
+        "bench",
+        "plot",
+        "scenario",
+    ] {
+        assert!(listed.contains(&command), "{command} missing from:\n{top}");
+    }
+    for command in listed {
+        let out = swarm(&[command, "--help"]);
+        assert!(out.status.success(), "swarm {command} --help failed");
+        let text = String::from_utf8(out.stdout).unwrap();
+        assert!(text.contains(&format!("Usage: swarm {command}")), "{text}");
     }
     for (command, flags) in [
         (
@@ -51,8 +74,9 @@ fn bad_flags_are_usage_errors() {
     let out = swarm(&["simulate", "--strategy", "random"]);
     assert_eq!(out.status.code(), Some(2));
     let err = String::from_utf8(out.stderr).unwrap();
+    // The error names the possible values, not just the value given.
     assert!(
-        err.contains("random") && err.contains("hierarchical"),
+        err.contains("hierarchical") && err.contains("nearest"),
         "{err}"
     );
     let out = swarm(&["experiment"]);

@@ -14,6 +14,8 @@
 //! (Section II, eq. (18)) hold exactly while a robot is free; contacts with walls or other
 //! robots are what make the realised motion differ from the command.
 
+#![forbid(unsafe_code)]
+
 mod physics_world;
 
 pub use physics_world::{Rect, Robot, World, WorldConfig, WorldError};
