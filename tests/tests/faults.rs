@@ -346,22 +346,20 @@ fn hostile_messages_are_dropped_and_counted_and_change_nothing() {
             tick: 3,
             robot: 999,
             kind: 2,
-            vx: 0.0,
-            vy: 0.0,
+            ..Report::default()
         });
         let _ = reports.send_copy(Report {
             tick: 3,
             robot: 1,
             kind: 77,
-            vx: 0.0,
-            vy: 0.0,
+            ..Report::default()
         });
         let _ = reports.send_copy(Report {
             tick: 3,
             robot: 1,
             kind: 2,
-            vx: f64::NAN,
-            vy: 0.0,
+            velocity: [f64::NAN, 0.0],
+            ..Report::default()
         });
         for (len, x, team) in [(words, f64::NAN, 4), (10, 1.0, 4), (words, 1.0, 9)] {
             if let Ok(mut s) = states.loan_slice_uninit(len) {

@@ -136,7 +136,7 @@ fn run(args: &Args) -> Result<(), String> {
     loop {
         // A report sent before the world subscribed is lost: say hello until it answers.
         if robot.agent.is_none() && hello.due() {
-            ports.report(args.id, report::HELLO, 0, Vector2::zeros())?;
+            ports.report(Report::new(args.id as u32, report::HELLO, 0))?;
         }
         let wait = Hello::wait(robot.agent.is_some(), Duration::from_millis(100));
         ports
@@ -197,15 +197,9 @@ fn run(args: &Args) -> Result<(), String> {
 }
 
 impl Ports {
-    fn report(&self, me: usize, kind: u32, tick: u64, v: Vector2<f64>) -> Result<(), String> {
+    fn report(&self, report: Report) -> Result<(), String> {
         self.reports
-            .send_copy(Report {
-                tick,
-                robot: me as u32,
-                kind,
-                vx: v.x,
-                vy: v.y,
-            })
+            .send_copy(report)
             .map_err(|e| format!("reporting to the world: {e:?}"))?;
         self.wake_world
             .notify()
@@ -326,7 +320,7 @@ impl Robot {
         sample
             .send()
             .map_err(|e| format!("publishing the state: {e:?}"))?;
-        ports.report(self.me, report::STATE, tick, Vector2::zeros())
+        ports.report(Report::new(self.me as u32, report::STATE, tick))
     }
 
     /// Phase 2 of tick `k`: meet the peers in range from their states of `k`, act, command.
@@ -418,6 +412,10 @@ impl Robot {
         }
         let action = agent.act(&self.domain);
         self.last_action = Some(action);
-        ports.report(self.me, report::COMMAND, tick, action.velocity)
+        ports.report(Report::command(
+            self.me as u32,
+            tick,
+            [action.velocity.x, action.velocity.y],
+        ))
     }
 }

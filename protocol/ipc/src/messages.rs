@@ -54,12 +54,12 @@ pub mod report {
     pub const HELLO: u32 = 0;
     /// Its state of `tick` is published.
     pub const STATE: u32 = 1;
-    /// Its velocity command for `tick` (agents) or its verdict (monitor, `vx` = error,
-    /// `vy` = 1 when coverage is complete).
+    /// Its velocity command for `tick` (agents: `velocity`) or its verdict (monitor:
+    /// `error`, `complete`).
     pub const COMMAND: u32 = 2;
-    /// The launcher killed agent `vx` as asked by the `KILL` phase of `tick`.
+    /// The launcher killed agent `agent` as asked by the `KILL` phase of `tick`.
     pub const KILLED: u32 = 3;
-    /// The launcher saw agent `vx`'s process end (at any time, even before it connected).
+    /// The launcher saw agent `agent`'s process end (at any time, even before it connected).
     pub const GONE: u32 = 4;
     /// A monitor asks for the agents' whole collections in their states of `tick` (or the
     /// next tick, if `tick` has passed).
@@ -71,16 +71,64 @@ pub const MONITOR: u32 = u32::MAX;
 /// The robot id the launcher reports under.
 pub const LAUNCHER: u32 = u32::MAX - 1;
 
-/// A report to the world: hello, state published, or velocity command.
+/// A report to the world: hello, state published, velocity command or verdict, a fault
+/// seen by the launcher. Each kind fills its own fields (see [`report`]); the others are 0.
 #[derive(Debug, Clone, Copy, Default, ZeroCopySend, PartialEq)]
 #[type_name("SwarmReport")]
 #[repr(C)]
 pub struct Report {
     pub tick: u64,
+    /// Who reports: an agent's robot id, [`MONITOR`] or [`LAUNCHER`].
     pub robot: u32,
     pub kind: u32,
-    pub vx: f64,
-    pub vy: f64,
+    /// An agent's `COMMAND`: its velocity `u_i` (11).
+    pub velocity: [f64; 2],
+    /// The monitor's `COMMAND`: `e_{D_x}` (4) after the tick, and 1 when coverage is
+    /// complete.
+    pub error: f64,
+    pub complete: u32,
+    /// The launcher's `KILLED` and `GONE`: the agent.
+    pub agent: u32,
+    /// A measurement of the exchange benchmark's workers: bytes written (`STATE`), maps
+    /// updated (`COMMAND`), CPU seconds (`GONE`).
+    pub amount: f64,
+}
+
+impl Report {
+    /// A report of kind `kind` about `tick` from `robot`, with no fields of its own.
+    pub fn new(robot: u32, kind: u32, tick: u64) -> Report {
+        Report {
+            tick,
+            robot,
+            kind,
+            ..Report::default()
+        }
+    }
+
+    /// Agent `robot`'s velocity command for `tick`.
+    pub fn command(robot: u32, tick: u64, velocity: [f64; 2]) -> Report {
+        Report {
+            velocity,
+            ..Report::new(robot, report::COMMAND, tick)
+        }
+    }
+
+    /// The referee monitor's verdict on `tick`.
+    pub fn verdict(tick: u64, error: f64, complete: bool) -> Report {
+        Report {
+            error,
+            complete: u32::from(complete),
+            ..Report::new(MONITOR, report::COMMAND, tick)
+        }
+    }
+
+    /// The launcher's word on agent `agent` (`KILLED` or `GONE`).
+    pub fn fault(kind: u32, tick: u64, agent: usize) -> Report {
+        Report {
+            agent: u32::try_from(agent).unwrap_or(u32::MAX),
+            ..Report::new(LAUNCHER, kind, tick)
+        }
+    }
 }
 
 /// Header of an agent's state sample. Its payload (`[u32]`) is the agent's collection of
@@ -179,8 +227,14 @@ pub fn check_report(r: &Report, team: usize) -> Result<(), Invalid> {
     ) {
         return Err(Invalid::UnknownKind(r.kind));
     }
-    if !(r.vx.is_finite() && r.vy.is_finite()) {
-        return Err(Invalid::NonFinite("command velocity"));
+    if !(r.velocity.iter().all(|v| v.is_finite()) && r.error.is_finite() && r.amount.is_finite()) {
+        return Err(Invalid::NonFinite("report"));
+    }
+    if r.robot == LAUNCHER
+        && matches!(r.kind, report::KILLED | report::GONE)
+        && r.agent as usize >= team
+    {
+        return Err(Invalid::RobotOutOfRange(r.agent));
     }
     Ok(())
 }

@@ -538,7 +538,7 @@ impl IceoryxLockStep {
                     && r.tick == tick
                     && (r.robot as usize) < c.team
                 {
-                    got[r.robot as usize] = Some(r.vx);
+                    got[r.robot as usize] = Some(r.amount);
                 }
             }
             if got.iter().all(Option::is_some) {
@@ -761,14 +761,11 @@ fn iceoryx_worker(args: &WorkerArgs, agent: &mut ExchangeAgent) -> Result<()> {
     let reports = swarm.report_publisher()?;
     let wake = swarm.to_world_notifier()?;
     let listener = swarm.from_world_listener()?;
-    let report = |kind: u32, tick: u64, vx: f64| -> Result<()> {
+    let report = |kind: u32, tick: u64, amount: f64| -> Result<()> {
         reports
             .send_copy(Report {
-                tick,
-                robot: args.id as u32,
-                kind,
-                vx,
-                vy: 0.0,
+                amount,
+                ..Report::new(args.id as u32, kind, tick)
             })
             .map_err(|e| anyhow!("{e:?}"))?;
         wake.notify().map_err(|e| anyhow!("{e:?}"))?;

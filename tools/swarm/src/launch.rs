@@ -10,7 +10,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
 use anyhow::{Context, Result, bail};
-use protocol::messages::{LAUNCHER, check_clock};
+use protocol::messages::check_clock;
 use protocol::services::Hello;
 use protocol::{Report, Swarm, SwarmId, phase, report};
 use scenario::{Death, Scenario};
@@ -326,13 +326,7 @@ impl FaultPorts {
     }
 
     fn report(&self, kind: u32, tick: u64, agent: usize) {
-        let _ = self.reports.send_copy(Report {
-            tick,
-            robot: LAUNCHER,
-            kind,
-            vx: agent as f64,
-            vy: 0.0,
-        });
+        let _ = self.reports.send_copy(Report::fault(kind, tick, agent));
         let _ = self.wake_world.notify();
     }
 }

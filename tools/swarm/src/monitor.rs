@@ -81,15 +81,9 @@ pub fn monitor(
     let reporter = {
         let publisher = swarm.report_publisher()?;
         let notifier = swarm.to_world_notifier()?;
-        move |kind: u32, tick: u64, error: f64, complete: bool| -> Result<()> {
+        move |report: Report| -> Result<()> {
             publisher
-                .send_copy(Report {
-                    tick,
-                    robot: MONITOR,
-                    kind,
-                    vx: error,
-                    vy: if complete { 1.0 } else { 0.0 },
-                })
+                .send_copy(report)
                 .map_err(|e| anyhow!("reporting to the world: {e:?}"))?;
             notifier
                 .notify()
@@ -117,7 +111,7 @@ pub fn monitor(
     loop {
         // A report sent before the world subscribed is lost: say hello until it answers.
         if referee && !clock_seen && hello.due() {
-            reporter(report::HELLO, 0, 1.0, false)?;
+            reporter(Report::new(MONITOR, report::HELLO, 0))?;
         }
         swarm.wait(
             &listener,
@@ -188,7 +182,7 @@ pub fn monitor(
                     // Whole collections when maps are recorded next, or to catch up.
                     let wants_next = recorder.as_ref().is_some_and(|r| r.wants_maps(h.tick + 1));
                     if wants_next || std::mem::take(&mut agg.behind) {
-                        reporter(report::SYNC, h.tick + 1, 0.0, false)?;
+                        reporter(Report::new(MONITOR, report::SYNC, h.tick + 1))?;
                     }
                     let (error, complete) = agg.tick(&domain, h.tick, &poses);
                     if let Some(rec) = recorder.as_mut() {
@@ -220,7 +214,7 @@ pub fn monitor(
                         previous = Some((here, error));
                     }
                     if referee {
-                        reporter(report::COMMAND, h.tick, error, complete)?;
+                        reporter(Report::verdict(h.tick, error, complete))?;
                     }
                     if h.tick % 50 == 0 {
                         bar.set_position(h.tick);

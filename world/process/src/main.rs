@@ -428,18 +428,17 @@ fn drain(reports: &ReportSubscriber, agents: &mut Agents, team: usize) {
         }
         match (r.robot, r.kind) {
             (MONITOR, report::HELLO) => agents.monitor_hello = true,
-            (MONITOR, report::COMMAND) => agents.verdict = Some((r.tick, r.vy != 0.0)),
+            (MONITOR, report::COMMAND) => agents.verdict = Some((r.tick, r.complete != 0)),
             // Bounded: a flood of requests cannot grow the world's memory.
             (MONITOR, report::SYNC) if agents.sync.len() < 1024 => {
                 agents.sync.insert(r.tick);
             }
             (MONITOR, _) => agents.dropped += 1,
             (LAUNCHER, report::HELLO) => agents.launcher_hello = true,
-            (LAUNCHER, report::KILLED) if r.vx >= 0.0 && (r.vx as usize) < team => {
-                agents.killed.push((r.tick, r.vx as usize))
-            }
-            (LAUNCHER, report::GONE) if r.vx >= 0.0 && (r.vx as usize) < team => {
-                let i = r.vx as usize;
+            // `check_report` keeps `agent` within the team.
+            (LAUNCHER, report::KILLED) => agents.killed.push((r.tick, r.agent as usize)),
+            (LAUNCHER, report::GONE) => {
+                let i = r.agent as usize;
                 // A process that ended before connecting: nobody waits for it.
                 agents.hello[i] = true;
                 agents.gone[i] = true;
@@ -458,7 +457,10 @@ fn drain(reports: &ReportSubscriber, agents: &mut Agents, team: usize) {
                 }
             }
             (i, report::STATE) => agents.state_tick[i as usize] = Some(r.tick),
-            (i, _) => agents.command[i as usize] = Some((r.tick, Vector2::new(r.vx, r.vy))),
+            (i, _) => {
+                let [x, y] = r.velocity;
+                agents.command[i as usize] = Some((r.tick, Vector2::new(x, y)));
+            }
         }
     }
 }
