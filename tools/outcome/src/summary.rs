@@ -5,12 +5,12 @@ use std::path::Path;
 
 use coverage::StrategyKind;
 use scenario::Death;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 /// The summary of one run, written as `summary.json`. The keys are a contract that other
 /// tools and tests read: `completed`, `t_complete`, `t_e1e-2`, `t_e1e-3`, `path_total`,
 /// `path_per_robot`, `ticks`, `seed`, `strategy` (more may be added, none removed).
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct RunSummary {
     /// Whether the completion criterion was met before the time cap.
     pub completed: bool,
@@ -42,7 +42,7 @@ pub struct RunSummary {
 }
 
 /// One agent's part of a run.
-#[derive(Clone, Debug, PartialEq, Serialize, serde::Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct AgentStats {
     pub alive: bool,
     pub ticks_alive: u64,

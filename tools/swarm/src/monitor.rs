@@ -6,7 +6,7 @@
 use std::path::Path;
 use std::time::{Duration, Instant};
 
-use anyhow::{Result, anyhow, bail};
+use anyhow::{Context, Result, anyhow, bail};
 use coverage::{CoverageMap, Domain, TeamCoverage};
 use indicatif::{ProgressBar, ProgressStyle};
 use nalgebra::Vector2;
@@ -344,7 +344,29 @@ impl Aggregate {
     }
 }
 
-/// Writes `summary.json` (the `simulate` contract plus the swarm's own keys) and `error.csv`.
+/// A swarm's `summary.json`: the `simulate` contract plus the swarm's own keys.
+#[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
+pub struct SwarmSummary {
+    #[serde(flatten)]
+    pub run: RunSummary,
+    pub wall_seconds: f64,
+    pub lockstep_ticks_per_second: f64,
+    pub swarm: String,
+    pub agents_alive_at_end: Vec<bool>,
+    pub invalid_messages_dropped: u64,
+    pub scenario: Scenario,
+}
+
+impl SwarmSummary {
+    /// Reads the `summary.json` a monitor wrote.
+    pub fn read(path: &Path) -> Result<SwarmSummary> {
+        let text =
+            std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+        serde_json::from_str(&text).with_context(|| format!("reading {}", path.display()))
+    }
+}
+
+/// Writes `summary.json` ([`SwarmSummary`]) and `error.csv`, and the trace if recorded.
 pub fn write_outputs(
     out: &Path,
     observed: &Observed,
@@ -352,29 +374,16 @@ pub fn write_outputs(
     wall: f64,
     swarm: &SwarmId,
 ) -> Result<()> {
-    #[derive(serde::Serialize)]
-    struct Output<'a> {
-        #[serde(flatten)]
-        run: &'a RunSummary,
-        wall_seconds: f64,
-        lockstep_ticks_per_second: f64,
-        swarm: &'a str,
-        agents_alive_at_end: &'a [bool],
-        invalid_messages_dropped: u64,
-        scenario: &'a Scenario,
-    }
-    outcome::write_json(
-        &out.join("summary.json"),
-        &Output {
-            run: &observed.summary,
-            wall_seconds: wall,
-            lockstep_ticks_per_second: observed.ticks_per_second,
-            swarm: swarm.as_str(),
-            agents_alive_at_end: &observed.alive,
-            invalid_messages_dropped: observed.dropped,
-            scenario,
-        },
-    )?;
+    let summary = SwarmSummary {
+        run: observed.summary.clone(),
+        wall_seconds: wall,
+        lockstep_ticks_per_second: observed.ticks_per_second,
+        swarm: swarm.as_str().to_string(),
+        agents_alive_at_end: observed.alive.clone(),
+        invalid_messages_dropped: observed.dropped,
+        scenario: scenario.clone(),
+    };
+    outcome::write_json(&out.join("summary.json"), &summary)?;
     outcome::write_error_csv(&out.join("error.csv"), &observed.errors)?;
     if let Some(trace) = &observed.trace {
         trace.save(&out.join("trace.postcard"))?;

@@ -1,0 +1,38 @@
+//! One module per command; each has a `run` (or, under `bench`, one function per
+//! benchmark) taking its arguments from [`crate::flags`].
+
+pub mod bench;
+pub mod experiment;
+pub mod monitor;
+pub mod plot;
+pub mod run;
+pub mod scenario;
+pub mod simulate;
+
+use indicatif::{ProgressBar, ProgressStyle};
+
+pub(crate) fn progress_bar(len: u64) -> ProgressBar {
+    ProgressBar::new(len).with_style(
+        ProgressStyle::with_template("{elapsed_precise} [{bar:30}] {pos}/{len} runs, eta {eta}")
+            .expect("a valid template")
+            .progress_chars("=> "),
+    )
+}
+
+/// Dispatches a parsed command line.
+pub fn dispatch(command: &crate::flags::Command) -> anyhow::Result<()> {
+    use crate::flags::{BenchCommand, Command};
+    match command {
+        Command::Simulate(args) => simulate::run(args),
+        Command::Run(args) => run::run(args),
+        Command::Monitor(args) => monitor::run(args),
+        Command::Experiment(args) => experiment::run(args),
+        Command::Bench { bench } => match bench {
+            BenchCommand::Run(args) => bench::run(args),
+            BenchCommand::Exchange(args) => bench::exchange(args),
+            BenchCommand::Experiment(args) => bench::experiment(args),
+        },
+        Command::Plot(args) => plot::run(args),
+        Command::Scenario(args) => scenario::run(args),
+    }
+}

@@ -1,0 +1,117 @@
+//! `swarm run`: the swarm as processes (the launcher is `crate::launch`).
+
+use std::io::Write;
+use std::time::Instant;
+
+use anyhow::{Result, bail};
+
+use crate::flags::RunArgs;
+use crate::monitor::SwarmSummary;
+use crate::{launch, say};
+
+/// `swarm run`.
+pub fn run(args: &RunArgs) -> Result<()> {
+    let RunArgs {
+        agents,
+        realtime,
+        faults,
+        restart,
+        record,
+        ..
+    } = args;
+    let (agents, realtime, restart) = (*agents, *realtime, *restart);
+    record.options()?;
+    let mut scenario = args.scenario.load()?;
+    args.strategy.apply(&mut scenario);
+    if let Some(n) = agents {
+        if scenario.team.starts.is_some() && n != scenario.team.robots {
+            bail!(
+                "--agents {n}: the scenario fixes {} start positions",
+                scenario.team.robots
+            );
+        }
+        scenario.team.robots = n;
+        scenario
+            .validate()
+            .map_err(|e| anyhow::anyhow!("--agents {n}: {e}"))?;
+    }
+    if let Some(x) = realtime
+        && !(x.is_finite() && x > 0.0)
+    {
+        bail!("--realtime must be a positive number, got {x}");
+    }
+    let seed = args.seed.or_scenario(&scenario);
+    scenario
+        .start_positions(seed)
+        .map_err(|e| anyhow::anyhow!("{e}"))?;
+    let kills = faults.plan(scenario.team.robots, seed)?;
+    let out = &args.out.create("run")?;
+    let _ = std::fs::remove_file(out.join("summary.json"));
+    let id = protocol::SwarmId::fresh();
+    let started = Instant::now();
+    let plan = launch::Plan {
+        seed,
+        realtime,
+        monitor_args: record.monitor_args(),
+        kills,
+        restart,
+    };
+    let outcome = launch::launch(&scenario, &id, out, &plan)?;
+    let wall = started.elapsed().as_secs_f64();
+    for (role, status) in &outcome.failures {
+        eprintln!("swarm: {role} ended with {status}");
+    }
+    let summary = out.join("summary.json");
+    if !summary.exists() {
+        bail!("the swarm ended without a summary (see the messages above)");
+    }
+    let mut written = SwarmSummary::read(&summary)?;
+    // Restarts are the launcher's doing: the monitor cannot know them.
+    if outcome.restarts.iter().any(|r| *r > 0) {
+        for (agent, r) in written.run.agents.iter_mut().zip(&outcome.restarts) {
+            agent.restarts = *r;
+        }
+        outcome::write_json(&summary, &written)?;
+    }
+    for d in &outcome.deaths {
+        eprintln!("swarm: killed agent {} at tick {}", d.agent, d.tick);
+    }
+    let completed = written.run.completed;
+    say!(
+        "{} agent processes, {}: {} at t = {}, total path {:.1}, {wall:.2} s (swarm {})",
+        scenario.team.robots,
+        scenario.strategy.kind,
+        if completed { "covered" } else { "NOT covered" },
+        written
+            .run
+            .t_complete
+            .map_or("-".into(), |t| format!("{t:.1}")),
+        written.run.path_total,
+        id.as_str()
+    );
+    say!("wrote {}/summary.json and error.csv", out.display());
+    if outcome.interrupted {
+        bail!("interrupted");
+    }
+    // Agents may die (that is what the swarm is built to survive); the world and the
+    // monitor may not.
+    let fatal: Vec<&(String, String)> = outcome
+        .failures
+        .iter()
+        .filter(|(role, _)| !role.starts_with("agent"))
+        .collect();
+    if !fatal.is_empty() {
+        bail!(
+            "the swarm's {} failed",
+            fatal
+                .iter()
+                .map(|(r, _)| r.as_str())
+                .collect::<Vec<_>>()
+                .join(" and ")
+        );
+    }
+    if !completed {
+        bail!("coverage did not complete");
+    }
+    Ok(())
+}

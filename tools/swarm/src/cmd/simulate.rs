@@ -1,0 +1,90 @@
+//! `swarm simulate`: one run in one process.
+
+use std::io::Write;
+use std::time::Instant;
+
+use anyhow::Result;
+use indicatif::{ProgressBar, ProgressStyle};
+use outcome::{RunSummary, write_error_csv, write_json};
+use scenario::Scenario;
+use serde::Serialize;
+use simulator::Simulation;
+
+use crate::flags::SimulateArgs;
+use crate::say;
+
+#[derive(Serialize)]
+struct SimulateOutput<'a> {
+    #[serde(flatten)]
+    run: &'a RunSummary,
+    wall_seconds: f64,
+    scenario: &'a Scenario,
+}
+
+/// `swarm simulate`.
+pub fn run(args: &SimulateArgs) -> Result<()> {
+    let mut scenario = args.scenario.load()?;
+    args.strategy.apply(&mut scenario);
+    let seed = args.seed.or_scenario(&scenario);
+    let options = args.record.options()?;
+    let kills = args.faults.plan(scenario.team.robots, seed)?;
+    let out = &args.out.create("simulate")?;
+    let mut sim = Simulation::new(&scenario, seed)?
+        .report_error_every_tick()
+        .with_kills(&kills)?;
+    if let Some(options) = options {
+        sim = sim.record(options);
+    }
+    let bar = ProgressBar::new(scenario.max_ticks()).with_style(
+        ProgressStyle::with_template("{elapsed_precise} tick {pos}/{len} {msg}")
+            .expect("a valid template"),
+    );
+    let started = Instant::now();
+    let mut rows = Vec::new();
+    let summary = sim.run(|tick| {
+        let error = tick.error.unwrap_or(f64::NAN);
+        rows.push((tick.time, error));
+        if tick.tick % 100 == 0 {
+            bar.set_position(tick.tick);
+            bar.set_message(format!("e_Dx {error:.5}"));
+        }
+    });
+    bar.finish_and_clear();
+    let wall = started.elapsed().as_secs_f64();
+    write_json(
+        &out.join("summary.json"),
+        &SimulateOutput {
+            run: &summary,
+            wall_seconds: wall,
+            scenario: &scenario,
+        },
+    )?;
+    write_error_csv(&out.join("error.csv"), &rows)?;
+    if let Some(trace) = sim.take_trace() {
+        trace.save(&out.join("trace.postcard"))?;
+        say!(
+            "recorded {}/trace.postcard: draw it with `swarm plot {}`",
+            out.display(),
+            out.display()
+        );
+    }
+    match summary.t_complete {
+        Some(t) => say!(
+            "{} robots, {}: covered at t = {t:.1} ({} ticks), total path {:.1}, {wall:.2} s",
+            summary.robots,
+            summary.strategy,
+            summary.ticks,
+            summary.path_total
+        ),
+        None => say!(
+            "{} robots, {}: NOT covered by the time cap t = {:.1}, e_Dx = {:.2e}, total path {:.1}",
+            summary.robots,
+            summary.strategy,
+            summary.ticks as f64 * scenario.time.dt,
+            summary.final_error,
+            summary.path_total
+        ),
+    }
+    say!("wrote {}/summary.json and error.csv", out.display());
+    Ok(())
+}

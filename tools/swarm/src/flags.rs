@@ -1,0 +1,441 @@
+//! Every flag of the `swarm` command line, defined once: the commands' argument structs,
+//! built from the shared pieces below (`#[command(flatten)]`), and the checks a flag's
+//! value needs before a command runs.
+
+use std::path::PathBuf;
+
+use anyhow::{Context, Result, bail};
+use clap::{Parser, Subcommand, ValueEnum};
+use coverage::StrategyKind;
+use scenario::Scenario;
+
+#[derive(Parser)]
+#[command(
+    name = "swarm",
+    version,
+    about = "Multi-robot dynamic coverage with the hierarchical grid strategy of Franco et al.",
+    long_about = "Multi-robot dynamic coverage with the hierarchical grid strategy of Franco et al., \
+                  \"Hierarchical strategy for dynamic coverage\".\n\n\
+                  Every command takes an optional SCENARIO file (TOML); without one it uses the \
+                  paper's Section IV setup (print it with `swarm scenario`)."
+)]
+pub struct Cli {
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+#[derive(Subcommand)]
+pub enum Command {
+    /// Run one team in one process and write summary.json and error.csv.
+    Simulate(SimulateArgs),
+    /// Run the swarm as processes: one world, N agents and a monitor, over iceoryx2; writes
+    /// the same summary.json and error.csv as `simulate`. Exit status 0 when coverage
+    /// completed.
+    Run(RunArgs),
+    /// Attach to a running swarm and aggregate the global coverage error e_Dx live from the
+    /// agents' own maps.
+    Monitor(MonitorArgs),
+    /// Monte-Carlo study: M random starts per strategy, in parallel (the paper's Fig. 7).
+    Experiment(ExperimentArgs),
+    /// Benchmarks that print their figures.
+    Bench {
+        #[command(subcommand)]
+        bench: BenchCommand,
+    },
+    /// Draw the paper's figures: Figs. 3-6 and an animated GIF from a trace (`--record`),
+    /// or Fig. 7 from an experiment directory.
+    Plot(PlotArgs),
+    /// Print the default scenario, or check a scenario file and print it in full.
+    Scenario(ScenarioArgs),
+}
+
+#[derive(Subcommand)]
+pub enum BenchCommand {
+    /// Lock-step ticks per second of a swarm of agent processes (`swarm run` for a fixed
+    /// number of ticks), for each team size given.
+    Run(BenchRunArgs),
+    /// Map exchange throughput, every agent within r_c of every other: this project's
+    /// iceoryx2 delta exchange between agent processes, the same deltas as postcard
+    /// messages over Unix domain sockets, and memcpy in one process (the ceiling), side by
+    /// side. Several --agents and --resolution values give a sweep (every combination).
+    Exchange(BenchExchangeArgs),
+    /// Runs per second of `experiment` on this machine, and the projected time of the
+    /// paper's full study (2000 runs of each strategy).
+    Experiment(BenchExperimentArgs),
+}
+
+// ---- the commands ----
+
+#[derive(clap::Args)]
+pub struct SimulateArgs {
+    #[command(flatten)]
+    pub scenario: ScenarioArg,
+    #[command(flatten)]
+    pub seed: SeedArg,
+    #[command(flatten)]
+    pub strategy: StrategyArg,
+    #[command(flatten)]
+    pub out: OutArg,
+    #[command(flatten)]
+    pub faults: FaultArgs,
+    #[command(flatten)]
+    pub record: RecordArgs,
+}
+
+#[derive(clap::Args)]
+pub struct RunArgs {
+    #[command(flatten)]
+    pub scenario: ScenarioArg,
+    /// Number of agent processes (default: the scenario's team.robots).
+    #[arg(long)]
+    pub agents: Option<usize>,
+    #[command(flatten)]
+    pub seed: SeedArg,
+    #[command(flatten)]
+    pub strategy: StrategyArg,
+    #[command(flatten)]
+    pub out: OutArg,
+    /// Pace simulated time at this many times wall-clock.
+    #[arg(long)]
+    pub realtime: Option<f64>,
+    #[command(flatten)]
+    pub faults: FaultArgs,
+    /// Restart every killed agent at once (a new process takes over the robot and
+    /// recovers its maps from the peers it meets).
+    #[arg(long)]
+    pub restart: bool,
+    #[command(flatten)]
+    pub record: RecordArgs,
+}
+
+#[derive(clap::Args)]
+pub struct MonitorArgs {
+    #[command(flatten)]
+    pub scenario: ScenarioArg,
+    /// Swarm id.
+    #[arg(long)]
+    pub swarm: String,
+    /// Take part in the lock step: the world waits for this monitor's verdict every tick
+    /// and stops at completion (one per swarm; `swarm run` starts it).
+    #[arg(long)]
+    pub referee: bool,
+    #[command(flatten)]
+    pub seed: SeedArg,
+    /// Write summary.json and error.csv here at the end of the run.
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
+    #[command(flatten)]
+    pub record: RecordArgs,
+}
+
+#[derive(clap::Args)]
+pub struct ExperimentArgs {
+    #[command(flatten)]
+    pub scenario: ScenarioArg,
+    /// Random starts per strategy.
+    #[arg(long)]
+    pub runs: u64,
+    #[command(flatten)]
+    pub seed: SeedArg,
+    /// Which strategies to run.
+    #[arg(long, value_enum, default_value = "both")]
+    pub strategy: StrategyChoice,
+    #[command(flatten)]
+    pub out: OutArg,
+    #[command(flatten)]
+    pub jobs: JobsArg,
+}
+
+#[derive(clap::Args)]
+pub struct BenchRunArgs {
+    #[command(flatten)]
+    pub scenario: ScenarioArg,
+    /// Team sizes to measure, e.g. `--agents 4,16,64`.
+    #[arg(long, value_delimiter = ',', default_value = "4")]
+    pub agents: Vec<usize>,
+    /// Ticks to run each swarm for.
+    #[arg(long, default_value_t = 2000)]
+    pub ticks: u64,
+    #[command(flatten)]
+    pub json: JsonArg,
+}
+
+#[derive(clap::Args)]
+pub struct BenchExchangeArgs {
+    /// Team sizes, e.g. `--agents 4,16,64`.
+    #[arg(long, value_delimiter = ',', default_value = "4")]
+    pub agents: Vec<usize>,
+    /// Grid cell edges, e.g. `--resolution 1,0.25` (100x100 and 400x400 cells).
+    #[arg(long, value_delimiter = ',', default_value = "1")]
+    pub resolution: Vec<f64>,
+    /// Timed ticks per transport (after 5 ticks of warm-up).
+    #[arg(long, default_value_t = 200)]
+    pub ticks: u64,
+    /// Also write the figures as JSON to this file (one object; an array for a sweep).
+    #[arg(long)]
+    pub json: Option<PathBuf>,
+    /// Also draw tick time against team size, per transport and grid, to this PNG.
+    #[arg(long)]
+    pub plot: Option<PathBuf>,
+}
+
+#[derive(clap::Args)]
+pub struct BenchExperimentArgs {
+    #[command(flatten)]
+    pub scenario: ScenarioArg,
+    /// Runs per strategy to time.
+    #[arg(long, default_value_t = 20)]
+    pub runs: u64,
+    #[command(flatten)]
+    pub jobs: JobsArg,
+    #[command(flatten)]
+    pub json: JsonArg,
+}
+
+#[derive(clap::Args)]
+pub struct PlotArgs {
+    /// A trace file (trace.postcard), a directory holding one, or an experiment
+    /// directory (runs.csv).
+    pub input: PathBuf,
+    /// Output directory (default: the input's directory).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Frames per second of the animation.
+    #[arg(long, default_value_t = 10)]
+    pub fps: u32,
+    /// At most this many frames in the animation.
+    #[arg(long, default_value_t = 120)]
+    pub frames: usize,
+    /// Width of the animation in pixels.
+    #[arg(long, default_value_t = 480)]
+    pub gif_size: u32,
+    /// Do not draw the animation.
+    #[arg(long)]
+    pub no_gif: bool,
+}
+
+#[derive(clap::Args)]
+pub struct ScenarioArgs {
+    /// A scenario file to check.
+    pub file: Option<PathBuf>,
+}
+
+// ---- the shared pieces ----
+
+/// The scenario a command runs.
+#[derive(clap::Args)]
+pub struct ScenarioArg {
+    /// Scenario file (TOML); default: the paper's Section IV setup. Every process of a
+    /// swarm must use the same.
+    #[arg(value_name = "SCENARIO")]
+    pub scenario: Option<PathBuf>,
+}
+
+impl ScenarioArg {
+    /// Reads and validates the scenario file, or gives the default.
+    pub fn load(&self) -> Result<Scenario> {
+        Scenario::load(self.scenario.as_deref()).map_err(anyhow::Error::msg)
+    }
+}
+
+#[derive(clap::Args)]
+pub struct SeedArg {
+    /// Seed of the random start positions (default: the scenario's team.seed). Run r of an
+    /// experiment starts from seed + r, so `simulate --seed <seed + r>` replays it.
+    #[arg(long)]
+    pub seed: Option<u64>,
+}
+
+impl SeedArg {
+    /// The seed given, or the scenario's.
+    pub fn or_scenario(&self, scenario: &Scenario) -> u64 {
+        self.seed.unwrap_or(scenario.team.seed)
+    }
+}
+
+#[derive(clap::Args)]
+pub struct StrategyArg {
+    /// Global-objective strategy (default: the scenario's strategy.kind).
+    #[arg(long, value_enum)]
+    pub strategy: Option<Strategy>,
+}
+
+impl StrategyArg {
+    /// Sets the scenario's strategy, if one was given.
+    pub fn apply(&self, scenario: &mut Scenario) {
+        if let Some(s) = self.strategy {
+            scenario.strategy.kind = s.into();
+        }
+    }
+}
+
+/// Where a command writes its files.
+#[derive(clap::Args)]
+pub struct OutArg {
+    /// Output directory, created if missing (default: swarm-out/<command>).
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
+}
+
+impl OutArg {
+    /// The directory given, or `swarm-out/<command>`; created.
+    pub fn create(&self, command: &str) -> Result<PathBuf> {
+        let out = self
+            .out
+            .clone()
+            .unwrap_or_else(|| PathBuf::from("swarm-out").join(command));
+        create_dir(&out)?;
+        Ok(out)
+    }
+}
+
+/// Creates an output directory, naming it in the error.
+pub fn create_dir(out: &std::path::Path) -> Result<()> {
+    std::fs::create_dir_all(out)
+        .with_context(|| format!("cannot create output directory {}", out.display()))
+}
+
+#[derive(clap::Args)]
+pub struct JsonArg {
+    /// Also write the figures as JSON to this file.
+    #[arg(long)]
+    pub json: Option<PathBuf>,
+}
+
+#[derive(clap::Args)]
+pub struct JobsArg {
+    /// Worker threads (default: one per core).
+    #[arg(long)]
+    pub jobs: Option<usize>,
+}
+
+impl JobsArg {
+    /// The threads to use.
+    pub fn count(&self) -> Result<usize> {
+        match self.jobs {
+            Some(0) => bail!("--jobs must be at least 1"),
+            Some(j) => Ok(j),
+            None => Ok(std::thread::available_parallelism().map_or(1, |n| n.get())),
+        }
+    }
+}
+
+/// Fault injection: agents killed at given ticks.
+#[derive(clap::Args, Clone)]
+pub struct FaultArgs {
+    /// Kill agent AGENT at tick TICK (SIGKILL of its process in `swarm run`; repeatable).
+    #[arg(long = "kill", value_name = "AGENT@TICK", value_parser = parse_death)]
+    pub kills: Vec<scenario::Death>,
+    /// Kill K distinct agents at random ticks in 1..=--kill-before, drawn from the seed.
+    #[arg(long, value_name = "K", default_value_t = 0)]
+    pub kill_random: usize,
+    /// Latest tick of a random kill.
+    #[arg(long, value_name = "TICK", default_value_t = 2000)]
+    pub kill_before: u64,
+}
+
+fn parse_death(s: &str) -> std::result::Result<scenario::Death, String> {
+    s.parse()
+}
+
+impl FaultArgs {
+    /// The kills of a run of `team` agents with seed `seed`, in tick order.
+    pub fn plan(&self, team: usize, seed: u64) -> Result<Vec<scenario::Death>> {
+        scenario::faults::plan(&self.kills, self.kill_random, self.kill_before, team, seed)
+            .map_err(anyhow::Error::msg)
+    }
+}
+
+/// Recording a trace of a run, for `swarm plot`.
+#[derive(clap::Args, Clone)]
+pub struct RecordArgs {
+    /// Record a trace of the run into OUT/trace.postcard (for `swarm plot`).
+    #[arg(long)]
+    pub record: bool,
+    /// Record the robots every K ticks.
+    #[arg(long, default_value_t = 1, value_name = "K")]
+    pub record_every: u64,
+    /// Times at which full maps are recorded (Figs. 5 and 6).
+    #[arg(
+        long,
+        value_delimiter = ',',
+        default_value = "1,200,600",
+        value_name = "T,..."
+    )]
+    pub snapshots: Vec<f64>,
+    /// Time between frames of the animation.
+    #[arg(long, default_value_t = 10.0, value_name = "T")]
+    pub frame_every: f64,
+}
+
+impl RecordArgs {
+    /// The same options as `swarm monitor` flags.
+    pub fn monitor_args(&self) -> Vec<String> {
+        if !self.record {
+            return Vec::new();
+        }
+        let times: Vec<String> = self.snapshots.iter().map(|t| t.to_string()).collect();
+        vec![
+            "--record".into(),
+            "--record-every".into(),
+            self.record_every.to_string(),
+            "--snapshots".into(),
+            times.join(","),
+            "--frame-every".into(),
+            self.frame_every.to_string(),
+        ]
+    }
+
+    /// What to record, checked; `None` without `--record`.
+    pub fn options(&self) -> Result<Option<outcome::RecordOptions>> {
+        if !self.record {
+            return Ok(None);
+        }
+        if self.record_every == 0 {
+            bail!("--record-every must be at least 1");
+        }
+        if !(self.frame_every.is_finite() && self.frame_every > 0.0) {
+            bail!("--frame-every must be a positive number");
+        }
+        if self.snapshots.iter().any(|t| !(t.is_finite() && *t >= 0.0)) {
+            bail!("--snapshots must be times >= 0");
+        }
+        Ok(Some(outcome::RecordOptions {
+            every: self.record_every,
+            snapshot_times: self.snapshots.clone(),
+            frame_every: self.frame_every,
+        }))
+    }
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+pub enum Strategy {
+    Hierarchical,
+    Nearest,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+pub enum StrategyChoice {
+    Hierarchical,
+    Nearest,
+    Both,
+}
+
+impl From<Strategy> for StrategyKind {
+    fn from(s: Strategy) -> StrategyKind {
+        match s {
+            Strategy::Hierarchical => StrategyKind::Hierarchical,
+            Strategy::Nearest => StrategyKind::Nearest,
+        }
+    }
+}
+
+impl StrategyChoice {
+    pub fn kinds(self) -> Vec<StrategyKind> {
+        match self {
+            StrategyChoice::Hierarchical => vec![StrategyKind::Hierarchical],
+            StrategyChoice::Nearest => vec![StrategyKind::Nearest],
+            StrategyChoice::Both => vec![StrategyKind::Hierarchical, StrategyKind::Nearest],
+        }
+    }
+}
