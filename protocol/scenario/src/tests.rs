@@ -1,4 +1,5 @@
 use super::*;
+use coverage::{Actuator, ActuatorModel};
 use proptest::prelude::*;
 
 /// The default scenario with one line replaced (`key = value` inside `[section]`).

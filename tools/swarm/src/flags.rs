@@ -272,7 +272,7 @@ impl StrategyArg {
 /// Where a command writes its files.
 #[derive(clap::Args)]
 pub struct OutArg {
-    /// Output directory, created if missing (default: swarm-out/<command>).
+    /// Output directory, created if missing (default: `swarm-out/<command>`).
     #[arg(long, value_name = "DIR")]
     pub out: Option<PathBuf>,
 }

@@ -1,0 +1,315 @@
+use super::*;
+use crate::grid::Grid;
+use crate::hierarchy::CellId;
+use crate::test_support::{ACT, domain};
+use proptest::prelude::*;
+
+/// Robot `id` rests at `p` for `ticks` ticks of 1 s, from label `start`.
+fn dwell(memory: &mut MapMemory, d: &Domain, p: Vector2<f64>, ticks: u64, start: u64) {
+    for k in start..start + ticks {
+        memory.integrate_own(d, &ACT, p, p, 1.0, 1, k + 1);
+    }
+}
+
+#[test]
+fn newest_copy_wins_and_merged_is_the_sum() {
+    let d = domain();
+    let mut a = MapMemory::new(&d, 3, 0, LackSource::Memory);
+    let mut b = MapMemory::new(&d, 3, 1, LackSource::Memory);
+    dwell(&mut a, &d, Vector2::new(20.0, 20.0), 4, 0);
+    dwell(&mut b, &d, Vector2::new(24.0, 20.0), 6, 0);
+    assert_eq!(a.merge(b.maps()), 1);
+    assert_eq!(b.merge(a.maps()), 1);
+    a.flush(&d);
+    b.flush(&d);
+    let i = d.grid().index(22, 20);
+    assert_eq!(a.coverage(i), a.maps()[0].value(i) + a.maps()[1].value(i));
+    assert_eq!(
+        a.coverage(i),
+        b.coverage(i),
+        "after an exchange both see the same"
+    );
+    assert!(
+        (a.coverage(i) - 50.0).abs() < 1e-4,
+        "4 s + 6 s at full action 5"
+    );
+
+    // An older copy never replaces a newer one.
+    let stale = b.maps().to_vec();
+    dwell(&mut b, &d, Vector2::new(24.0, 20.0), 2, 6);
+    assert_eq!(a.merge(b.maps()), 1);
+    a.flush(&d);
+    let before = a.coverage(i);
+    assert_eq!(a.merge(&stale), 0);
+    a.flush(&d);
+    assert_eq!(a.coverage(i), before);
+    assert_eq!(a.maps()[1].label(), 8);
+}
+
+#[test]
+fn maps_of_third_robots_are_relayed() {
+    let d = domain();
+    let mut a = MapMemory::new(&d, 3, 0, LackSource::Memory);
+    let mut b = MapMemory::new(&d, 3, 1, LackSource::Memory);
+    let mut c = MapMemory::new(&d, 3, 2, LackSource::Memory);
+    dwell(&mut c, &d, Vector2::new(80.0, 80.0), 5, 0);
+    b.merge(c.maps()); // b meets c
+    a.merge(b.maps()); // later a meets b, never c
+    a.flush(&d);
+    assert_eq!(a.maps()[2], *c.own(), "c's map reached a through b");
+    let i = d.grid().index(80, 80);
+    assert!((a.coverage(i) - 25.0).abs() < 1e-4);
+}
+
+#[test]
+fn a_restarted_robot_recovers_its_own_map_from_a_peer() {
+    let d = domain();
+    let mut a = MapMemory::new(&d, 2, 0, LackSource::Own);
+    let mut b = MapMemory::new(&d, 2, 1, LackSource::Own);
+    dwell(&mut a, &d, Vector2::new(50.0, 50.0), 3, 0);
+    b.merge(a.maps());
+    let mut restarted = MapMemory::new(&d, 2, 0, LackSource::Own);
+    restarted.merge(b.maps());
+    restarted.flush(&d);
+    assert_eq!(restarted.own(), a.own());
+    let i = d.grid().index(50, 50);
+    assert_eq!(restarted.coverage(i), a.coverage(i));
+}
+
+#[test]
+fn own_source_ignores_peers_maps_for_the_lack() {
+    let d = domain();
+    let mut a = MapMemory::new(&d, 2, 0, LackSource::Own);
+    let mut b = MapMemory::new(&d, 2, 1, LackSource::Own);
+    dwell(&mut b, &d, Vector2::new(50.0, 50.0), 30, 0);
+    a.merge(b.maps());
+    let i = d.grid().index(50, 50);
+    assert_eq!(a.coverage(i), 0.0);
+    assert_eq!(a.maps()[1].value(i), b.coverage(i), "but the map is kept");
+}
+
+/// A peer whose copy of map `m` is newer in one tile only, as read from shared memory.
+struct OneTile {
+    m: usize,
+    t: usize,
+    label: u64,
+    values: [f32; TILE_CELLS],
+}
+
+impl PeerMaps for OneTile {
+    fn label(&self, _: usize, m: usize) -> u64 {
+        if m == self.m { self.label } else { 0 }
+    }
+    fn copy_into(
+        &self,
+        _: usize,
+        _: usize,
+        into: &mut CoverageMap,
+        changed: &mut dyn FnMut(usize),
+    ) {
+        into.write_tile(self.t, self.label, &self.values);
+        into.set_label(self.label);
+        changed(self.t);
+    }
+}
+
+/// The sum of the maps memory acts on at `i`, in robot order, from scratch.
+fn scratch(m: &MapMemory, i: usize) -> f32 {
+    let maps: Vec<&CoverageMap> = match m.source {
+        LackSource::Memory => m.maps().iter().collect(),
+        LackSource::Own => vec![m.own()],
+    };
+    maps.iter().fold(0.0f32, |s, map| s + map.value(i))
+}
+
+/// Memory acts on the sum of its maps in robot order (or its own map), as from scratch:
+/// the counts of every level-1 cell (which settle it), then every cell's coverage.
+fn check_against_scratch(d: &Domain, m: &mut MapMemory) -> Result<(), TestCaseError> {
+    let grid = d.grid();
+    let h = d.hierarchy();
+    let mut counts = vec![0u32; h.count_at(1)];
+    for (ix, iy) in grid.all().cells() {
+        let i = grid.index(ix, iy);
+        if !d.is_covered(i, scratch(m, i)) {
+            counts[h.cell_of(i, 1)] += 1;
+        }
+    }
+    for cell in h.cells_at(1) {
+        prop_assert_eq!(m.noncovered(d, cell).count, counts[cell.linear()]);
+    }
+    for (ix, iy) in grid.all().cells() {
+        let i = grid.index(ix, iy);
+        prop_assert_eq!(m.coverage(i), scratch(m, i), "cell ({}, {})", ix, iy);
+    }
+    Ok(())
+}
+
+#[derive(Clone, Debug)]
+enum Step {
+    /// Robot `0` of memory `.0` moves by `.1` from where it is, covering.
+    Cover(usize, (f64, f64)),
+    /// Memory `.0` merges memory `.1`'s collection.
+    Merge(usize, usize),
+    /// Memory `.0` takes a newer copy of map `.1`'s tile `.2`, as from shared memory.
+    Write(usize, usize, usize, f32),
+    /// Memory `.0` reads the cells around `.1` (settling them only).
+    Look(usize, (usize, usize)),
+    /// Every memory is read whole.
+    Check,
+}
+
+fn step() -> impl Strategy<Value = Step> {
+    prop_oneof![
+        (0..3usize, (-3.0..3.0f64, -3.0..3.0f64)).prop_map(|(a, v)| Step::Cover(a, v)),
+        (0..3usize, 0..3usize).prop_map(|(a, b)| Step::Merge(a, b)),
+        (0..3usize, 0..3usize, 0..20usize, 0.0..40.0f32)
+            .prop_map(|(a, m, t, v)| Step::Write(a, m, t, v)),
+        (0..3usize, (0..37usize, 0..29usize)).prop_map(|(a, c)| Step::Look(a, c)),
+        Just(Step::Check),
+    ]
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(24))]
+    /// The merged coverage and the hierarchy's counts, brought up to date tile by tile
+    /// when read, equal what the maps give from scratch wherever read, on a grid with
+    /// partial edge tiles.
+    #[test]
+    fn merged_coverage_is_always_the_sum_of_the_maps(
+        steps in proptest::collection::vec(step(), 1..40),
+        own in any::<bool>(),
+    ) {
+        let d = Domain::new(Grid::new(Vector2::new(37.0, 29.0), 1.0), 2, |_| 30.0, |_| 1.0, 0.0);
+        let source = if own { LackSource::Own } else { LackSource::Memory };
+        let mut memories: Vec<MapMemory> =
+            (0..3).map(|i| MapMemory::new(&d, 3, i, source)).collect();
+        let mut at = [Vector2::new(5.0, 5.0), Vector2::new(18.0, 14.0), Vector2::new(30.0, 20.0)];
+        for (k, s) in steps.into_iter().enumerate() {
+            let label = k as u64 + 1;
+            match s {
+                Step::Cover(a, (dx, dy)) => {
+                    let to = (at[a] + Vector2::new(dx, dy)).map(|c| c.clamp(0.0, 28.0));
+                    memories[a].integrate_own(&d, &ACT, at[a], to, 2.0, 2, label);
+                    at[a] = to;
+                }
+                Step::Merge(a, b) => {
+                    let theirs = memories[b].maps().to_vec();
+                    memories[a].merge(&theirs);
+                }
+                Step::Write(a, m, t, v) => {
+                    let t = t % d.grid().tile_count();
+                    let mut values = *memories[a].maps()[m].tile(t);
+                    for (c, x) in values.iter_mut().enumerate() {
+                        *x += v * (c % 3) as f32;
+                    }
+                    memories[a].take_newest(&OneTile { m, t, label, values }, &[9]);
+                }
+                Step::Look(a, (x, y)) => {
+                    let rect = CellRect { x0: x, x1: (x + 9).min(37), y0: y, y1: (y + 5).min(29) };
+                    memories[a].settle(&d, &rect);
+                    for (ix, iy) in rect.cells() {
+                        let i = d.grid().index(ix, iy);
+                        prop_assert_eq!(memories[a].coverage(i), scratch(&memories[a], i));
+                    }
+                }
+                Step::Check => {
+                    for m in &mut memories {
+                        check_against_scratch(&d, m)?;
+                    }
+                }
+            }
+        }
+        for m in &mut memories {
+            check_against_scratch(&d, m)?;
+        }
+    }
+}
+
+/// Eq. (21) from scratch, over the grid cells of `cell`.
+fn brute_cell_error(d: &Domain, m: &MapMemory, cell: CellId) -> f64 {
+    let (mut num, mut den) = (0.0, 0.0);
+    for (ix, iy) in d.hierarchy().grid_cells(d.grid(), cell).cells() {
+        let i = d.grid().index(ix, iy);
+        num += crate::penalty::penalty(d.lack(i, m.coverage(i))) * d.priority(i);
+        den += d.priority(i);
+    }
+    num / den
+}
+
+#[test]
+fn cell_errors_follow_eq_21_through_own_updates_and_merges() {
+    let d = Domain::new(
+        Grid::new(Vector2::new(100.0, 100.0), 1.0),
+        3,
+        |_| 100.0,
+        |x| if x.x < 50.0 { 1.0 } else { 0.3 },
+        0.0,
+    );
+    let mut a = MapMemory::new(&d, 2, 0, LackSource::Memory);
+    let mut b = MapMemory::new(&d, 2, 1, LackSource::Memory);
+    let mut label = 0;
+    for round in 0..6 {
+        for k in 0..5 {
+            label += 1;
+            let p = Vector2::new(10.0 + 12.0 * round as f64, 20.0 + 3.0 * k as f64);
+            a.integrate_own(&d, &ACT, p, p + Vector2::new(1.0, 0.0), 2.0, 1, label);
+            let q = Vector2::new(80.0 - 10.0 * round as f64, 70.0);
+            b.integrate_own(&d, &ACT, q, q, 2.0, 1, label);
+        }
+        if round % 2 == 1 {
+            a.merge(b.maps()); // settled cell by cell by `cell_error`
+        }
+        for level in 1..=3 {
+            for cell in d.hierarchy().cells_at(level) {
+                let cached = a.cell_error(&d, cell);
+                let brute = brute_cell_error(&d, &a, cell);
+                assert!(
+                    (cached - brute).abs() < 1e-12,
+                    "{cell:?}: {cached} vs {brute}"
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn counts_and_centroids_track_covered_points() {
+    let d = domain();
+    let mut a = MapMemory::new(&d, 1, 0, LackSource::Memory);
+    let top = CellId {
+        level: 1,
+        ix: 0,
+        iy: 0,
+    };
+    assert_eq!(a.noncovered(&d, top).count, 2500);
+    assert_eq!(a.noncovered_total(&d), 10_000);
+    let c = a.centroid(&d, top).unwrap();
+    assert!((c - Vector2::new(25.0, 25.0)).norm() < 1e-12);
+    assert_eq!(a.cell_error(&d, top), 1.0);
+    // 20 s at full action covers (Λ = 100) the disc of radius 5 around (10, 10).
+    dwell(&mut a, &d, Vector2::new(10.0, 10.0), 20, 0);
+    let covered_now = 10_000 - a.noncovered_total(&d);
+    let brute = d
+        .grid()
+        .all()
+        .cells()
+        .filter(|(ix, iy)| {
+            d.is_covered(
+                d.grid().index(*ix, *iy),
+                a.coverage(d.grid().index(*ix, *iy)),
+            )
+        })
+        .count();
+    assert_eq!(covered_now, brute);
+    assert!(
+        covered_now >= 78,
+        "at least the disc r_m R = 5: {covered_now}"
+    );
+    let c = a.centroid(&d, top).unwrap();
+    assert!(
+        c.x > 25.0 && c.y > 25.0,
+        "the centroid moves away from the covered corner"
+    );
+    let e = a.cell_error(&d, top);
+    assert!(e < 1.0 && e > 0.9);
+}

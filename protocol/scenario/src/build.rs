@@ -1,0 +1,99 @@
+//! What a scenario builds: the coverage domain, each robot's parameters, the walls.
+
+use coverage::hierarchy::{self, MAX_LEVELS};
+use coverage::{
+    Actuator, ActuatorModel, AgentParams, ControlGains, Domain, Grid, Rect, StrategyKind,
+};
+use nalgebra::Vector2;
+
+use crate::{Box2, Region, RobotOverride, Scenario};
+
+impl Scenario {
+    /// Domain size as a vector.
+    pub fn size(&self) -> Vector2<f64> {
+        Vector2::new(self.domain.size[0], self.domain.size[1])
+    }
+
+    /// Number of ticks in the time cap.
+    pub fn max_ticks(&self) -> u64 {
+        (self.time.max_time / self.time.dt).round() as u64
+    }
+
+    /// The actuator of robot `id` (the team's, with its override applied).
+    pub fn actuator_of(&self, id: usize) -> ActuatorModel {
+        let ActuatorModel::Polynomial(mut a) = self.actuator;
+        if let Some(r) = self.override_of(id).and_then(|o| o.range) {
+            a.range = r;
+        }
+        ActuatorModel::Polynomial(a)
+    }
+
+    fn override_of(&self, id: usize) -> Option<&RobotOverride> {
+        self.team.overrides.iter().rev().find(|o| o.id == id)
+    }
+
+    /// The domain with its grid, maps and hierarchy. `J` of (20) is computed from the
+    /// smallest actuator range in the team, so that every robot can cover a last-level
+    /// cell from its centroid.
+    pub fn build_domain(&self) -> Domain {
+        let grid = Grid::new(self.size(), self.domain.resolution);
+        let min_range = (0..self.team.robots)
+            .map(|i| self.actuator_of(i).range())
+            .fold(f64::INFINITY, f64::min);
+        let levels = hierarchy::levels_for(self.size(), min_range).min(MAX_LEVELS);
+        let c = &self.coverage;
+        let lookup = |regions: &[Region], base: f64, x: Vector2<f64>| {
+            regions
+                .iter()
+                .rev()
+                .find(|r| x.x >= r.min[0] && x.x < r.max[0] && x.y >= r.min[1] && x.y < r.max[1])
+                .map_or(base, |r| r.value)
+        };
+        Domain::new(
+            grid,
+            levels,
+            |x| lookup(&c.target_regions, c.target, x),
+            |x| lookup(&c.priority_regions, c.priority, x),
+            c.covered_lack,
+        )
+    }
+
+    /// `β` of the scenario's strategy.
+    pub fn beta(&self) -> f64 {
+        match self.strategy.kind {
+            StrategyKind::Hierarchical => self.strategy.hierarchical.beta,
+            StrategyKind::Nearest => self.strategy.nearest.beta,
+        }
+    }
+
+    /// `r_max` of (22): given, or the domain diagonal.
+    pub fn r_max(&self) -> f64 {
+        self.strategy.r_max.unwrap_or_else(|| self.size().norm())
+    }
+
+    /// The parameters of robot `id`'s decision making.
+    pub fn agent_params(&self, id: usize) -> AgentParams {
+        let max_speed = self
+            .override_of(id)
+            .and_then(|o| o.max_speed)
+            .unwrap_or(self.team.max_speed);
+        AgentParams {
+            actuator: self.actuator_of(id),
+            gains: ControlGains {
+                beta: self.beta(),
+                max_speed,
+            },
+            strategy: self.strategy.kind,
+            exclusion: self.strategy.conflict_exclusion,
+            r_max: self.r_max(),
+            lack_source: self.coverage.lack_source,
+            comm_radius: self.team.comm_radius,
+            meeting: self.team.meeting,
+        }
+    }
+
+    /// The walls as boxes `(min, max)`.
+    pub fn wall_boxes(&self) -> Vec<Rect> {
+        self.walls.iter().map(Box2::rect).collect()
+    }
+}

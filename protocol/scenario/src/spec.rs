@@ -1,0 +1,133 @@
+//! What a scenario file holds: one struct per table of the TOML file.
+
+use coverage::{ActuatorModel, ConflictExclusion, LackSource, Meeting, Rect, StrategyKind};
+use serde::{Deserialize, Serialize};
+
+/// A complete scenario. See `default.toml` for every field with its meaning.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Scenario {
+    pub domain: DomainSpec,
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub walls: Vec<Box2>,
+    pub coverage: CoverageSpec,
+    pub actuator: ActuatorModel,
+    pub team: TeamSpec,
+    pub strategy: StrategySpec,
+    pub time: TimeSpec,
+    pub completion: CompletionSpec,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DomainSpec {
+    pub size: [f64; 2],
+    pub resolution: f64,
+}
+
+/// An axis-aligned box `[min, max]`.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Box2 {
+    pub min: [f64; 2],
+    pub max: [f64; 2],
+}
+
+impl Box2 {
+    /// The box as plane geometry.
+    pub fn rect(&self) -> Rect {
+        Rect::new(self.min[0], self.min[1], self.max[0], self.max[1])
+    }
+}
+
+/// A box with a value, overriding a uniform map inside it.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Region {
+    pub min: [f64; 2],
+    pub max: [f64; 2],
+    pub value: f64,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CoverageSpec {
+    /// `Λ*(x)` outside every target region.
+    pub target: f64,
+    /// `Φ(x)` outside every priority region.
+    pub priority: f64,
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub target_regions: Vec<Region>,
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub priority_regions: Vec<Region>,
+    #[serde(default)]
+    pub covered_lack: f64,
+    #[serde(default)]
+    pub lack_source: LackSource,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TeamSpec {
+    pub robots: usize,
+    pub radius: f64,
+    pub max_speed: f64,
+    pub comm_radius: f64,
+    #[serde(default)]
+    pub meeting: Meeting,
+    #[serde(default)]
+    pub seed: u64,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub starts: Option<Vec<[f64; 2]>>,
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub overrides: Vec<RobotOverride>,
+}
+
+/// Per-robot differences from the team's values (`k_i` and `R` may differ per robot).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RobotOverride {
+    pub id: usize,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub max_speed: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub range: Option<f64>,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct StrategySpec {
+    pub kind: StrategyKind,
+    #[serde(default)]
+    pub conflict_exclusion: ConflictExclusion,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub r_max: Option<f64>,
+    pub hierarchical: StrategyParams,
+    pub nearest: StrategyParams,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct StrategyParams {
+    pub beta: f64,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TimeSpec {
+    pub dt: f64,
+    pub substeps: u32,
+    #[serde(default = "one")]
+    pub coverage_samples: u32,
+    pub max_time: f64,
+}
+
+fn one() -> u32 {
+    1
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CompletionSpec {
+    pub max_error: f64,
+}

@@ -1,0 +1,196 @@
+//! The checks a scenario passes before anything runs: each fault names its field.
+
+use coverage::ActuatorModel;
+use nalgebra::Vector2;
+
+use crate::{MAX_CELLS, MAX_ROBOTS, MAX_TICKS, Scenario, ScenarioError, err};
+
+impl Scenario {
+    /// Checks every field; the first fault found is returned.
+    pub fn validate(&self) -> Result<(), ScenarioError> {
+        let [lx, ly] = self.domain.size;
+        positive("domain.size[0]", lx)?;
+        positive("domain.size[1]", ly)?;
+        positive("domain.resolution", self.domain.resolution)?;
+        if self.domain.resolution > lx.min(ly) {
+            return Err(err("domain.resolution", "larger than the domain"));
+        }
+        let cells = (lx / self.domain.resolution).ceil() * (ly / self.domain.resolution).ceil();
+        if cells > MAX_CELLS as f64 {
+            return Err(err(
+                "domain.resolution",
+                format!("{cells} cells is more than the {MAX_CELLS} supported"),
+            ));
+        }
+        for (i, w) in self.walls.iter().enumerate() {
+            check_box(&format!("walls[{i}]"), w.min, w.max)?;
+        }
+
+        let c = &self.coverage;
+        positive("coverage.target", c.target)?;
+        unit_interval("coverage.priority", c.priority)?;
+        for (i, r) in c.target_regions.iter().enumerate() {
+            check_box(&format!("coverage.target_regions[{i}]"), r.min, r.max)?;
+            positive(&format!("coverage.target_regions[{i}].value"), r.value)?;
+        }
+        for (i, r) in c.priority_regions.iter().enumerate() {
+            check_box(&format!("coverage.priority_regions[{i}]"), r.min, r.max)?;
+            unit_interval(&format!("coverage.priority_regions[{i}].value"), r.value)?;
+        }
+        if !(c.covered_lack.is_finite() && (0.0..1.0).contains(&c.covered_lack)) {
+            return Err(err("coverage.covered_lack", "must be in [0, 1)"));
+        }
+
+        let ActuatorModel::Polynomial(a) = &self.actuator;
+        positive("actuator.max_action", a.max_action)?;
+        if !(a.full_action_fraction.is_finite() && (0.0..1.0).contains(&a.full_action_fraction)) {
+            return Err(err("actuator.full_action_fraction", "must be in [0, 1)"));
+        }
+        self.check_range("actuator.range", a.range)?;
+
+        let t = &self.team;
+        if t.robots == 0 || t.robots > MAX_ROBOTS {
+            return Err(err(
+                "team.robots",
+                format!("must be between 1 and {MAX_ROBOTS}"),
+            ));
+        }
+        positive("team.radius", t.radius)?;
+        if 2.0 * t.radius >= lx.min(ly) {
+            return Err(err("team.radius", "a robot does not fit in the domain"));
+        }
+        positive("team.max_speed", t.max_speed)?;
+        if !(t.comm_radius.is_finite() && t.comm_radius >= 0.0) {
+            return Err(err("team.comm_radius", "must be a finite number >= 0"));
+        }
+        if let Some(starts) = &t.starts {
+            if starts.len() != t.robots {
+                return Err(err(
+                    "team.starts",
+                    format!("{} positions for {} robots", starts.len(), t.robots),
+                ));
+            }
+            for (i, s) in starts.iter().enumerate() {
+                let p = Vector2::new(s[0], s[1]);
+                if !self.start_is_free(p) {
+                    return Err(err(
+                        format!("team.starts[{i}]"),
+                        "outside the domain, or the robot's disc overlaps a wall",
+                    ));
+                }
+                for (j, q) in starts.iter().enumerate().take(i) {
+                    if (p - Vector2::new(q[0], q[1])).norm() < 2.0 * t.radius {
+                        return Err(err(
+                            format!("team.starts[{i}]"),
+                            format!("overlaps the robot of team.starts[{j}]"),
+                        ));
+                    }
+                }
+            }
+        }
+        for (k, o) in t.overrides.iter().enumerate() {
+            if o.id >= t.robots {
+                return Err(err(
+                    format!("team.overrides[{k}].id"),
+                    format!("robot {} does not exist in a team of {}", o.id, t.robots),
+                ));
+            }
+            if let Some(v) = o.max_speed {
+                positive(&format!("team.overrides[{k}].max_speed"), v)?;
+            }
+            if let Some(v) = o.range {
+                self.check_range(&format!("team.overrides[{k}].range"), v)?;
+            }
+        }
+
+        let s = &self.strategy;
+        positive("strategy.hierarchical.beta", s.hierarchical.beta)?;
+        positive("strategy.nearest.beta", s.nearest.beta)?;
+        if let Some(r) = s.r_max {
+            positive("strategy.r_max", r)?;
+        }
+
+        let tm = &self.time;
+        positive("time.dt", tm.dt)?;
+        if !(1..=64).contains(&tm.substeps) {
+            return Err(err("time.substeps", "must be between 1 and 64"));
+        }
+        if !(1..=64).contains(&tm.coverage_samples) {
+            return Err(err("time.coverage_samples", "must be between 1 and 64"));
+        }
+        positive("time.max_time", tm.max_time)?;
+        if tm.max_time < tm.dt {
+            return Err(err("time.max_time", "shorter than one tick (time.dt)"));
+        }
+        if tm.max_time / tm.dt > MAX_TICKS as f64 {
+            return Err(err(
+                "time.max_time",
+                format!("more than {MAX_TICKS} ticks of time.dt"),
+            ));
+        }
+        let e = self.completion.max_error;
+        if !(e.is_finite() && (0.0..1.0).contains(&e)) {
+            return Err(err("completion.max_error", "must be in [0, 1)"));
+        }
+        Ok(())
+    }
+
+    fn check_range(&self, field: &str, range: f64) -> Result<(), ScenarioError> {
+        positive(field, range)?;
+        let [lx, ly] = self.domain.size;
+        if range >= lx.min(ly) {
+            return Err(err(
+                field,
+                "the actuator range R must be smaller than the domain",
+            ));
+        }
+        if range < self.domain.resolution {
+            return Err(err(
+                field,
+                "the actuator range R must be at least one grid cell",
+            ));
+        }
+        Ok(())
+    }
+
+    pub(crate) fn start_is_free(&self, p: Vector2<f64>) -> bool {
+        let r = self.team.radius;
+        let [lx, ly] = self.domain.size;
+        p.x.is_finite()
+            && p.y.is_finite()
+            && p.x >= r
+            && p.y >= r
+            && p.x <= lx - r
+            && p.y <= ly - r
+            && self.walls.iter().all(|w| w.rect().distance(p) >= r)
+    }
+}
+
+fn positive(field: &str, v: f64) -> Result<(), ScenarioError> {
+    if v.is_finite() && v > 0.0 {
+        Ok(())
+    } else {
+        Err(err(
+            field,
+            format!("must be a positive finite number, got {v}"),
+        ))
+    }
+}
+
+fn unit_interval(field: &str, v: f64) -> Result<(), ScenarioError> {
+    if v.is_finite() && v > 0.0 && v <= 1.0 {
+        Ok(())
+    } else {
+        Err(err(field, format!("must be in (0, 1], got {v}")))
+    }
+}
+
+fn check_box(field: &str, min: [f64; 2], max: [f64; 2]) -> Result<(), ScenarioError> {
+    if min.iter().chain(&max).any(|v| !v.is_finite()) {
+        return Err(err(field, "corners must be finite numbers"));
+    }
+    if min[0] >= max[0] || min[1] >= max[1] {
+        return Err(err(field, "min must be below max on both axes"));
+    }
+    Ok(())
+}
