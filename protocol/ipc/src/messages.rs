@@ -194,6 +194,8 @@ impl std::fmt::Display for Invalid {
     }
 }
 
+impl std::error::Error for Invalid {}
+
 /// Checks a clock sample against the team size.
 pub fn check_clock(header: &ClockHeader, poses: &[RobotPose], team: usize) -> Result<(), Invalid> {
     if header.robots as usize != team || poses.len() != team {
