@@ -161,10 +161,13 @@ impl Simulation {
         self.step_with(Simulation::meet)
     }
 
+    /// One tick, top to bottom: the same four stages as a swarm's lock-step tick.
     fn step_with(&mut self, meet: fn(&mut Simulation)) -> TickReport {
         let dt = self.scenario.time.dt;
         self.record_maps();
+        // 1. Meet: maps shared and the conflict rule applied, from the start of the tick.
         meet(self);
+        // 2. Act: every live robot chooses its objective (22) and its action (5)-(11).
         let still = Action {
             velocity: Vector2::zeros(),
             local: Vector2::zeros(),
@@ -179,11 +182,14 @@ impl Simulation {
             .collect();
         self.tally.acted();
         self.record_robots(&actions);
+        // 3. Move: the world integrates the commands, eq. (18), with contacts.
         let commands: Vec<Vector2<f64>> = actions.iter().map(|a| a.velocity).collect();
         self.world.step(&commands);
         self.tick += 1;
         // An agent killed at this tick dies before it integrates the way to it.
         self.apply_kills(self.tick);
+        // 4. Cover: each live robot integrates (1) along its way; the team's coverage, the
+        // error (4) and the run's tally follow.
         let label = self.tick;
         let samples = self.scenario.time.coverage_samples;
         let positions = self.world.positions();
