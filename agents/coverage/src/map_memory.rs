@@ -7,7 +7,7 @@ use serde::{Deserialize, Serialize};
 use crate::actuator::Actuator;
 use crate::coverage_map::CoverageMap;
 use crate::domain::Domain;
-use crate::grid::{CellRect, TILE_CELLS};
+use crate::grid::{CellRect, Grid, TILE_CELLS};
 use crate::meeting::{self, HeldMaps, PeerMaps, Taken};
 use settle::mark;
 
@@ -186,6 +186,52 @@ impl MapMemory {
         let team = self.maps.len();
         self.take_newest(&HeldMaps::one(team, 0, peer), &[0]).maps
     }
+}
+
+/// The coverage robot `owner` acts on over tile `t` of its collection `maps` (see
+/// [`LackSource`]): its own map, or the sum of every map in robot order. The one sum of
+/// maps in the system: the settle cache and a monitor's record of what a robot sees both
+/// use it, so they agree to the bit.
+pub fn acted_on_tile(
+    maps: &[CoverageMap],
+    source: LackSource,
+    owner: usize,
+    t: usize,
+    sum: &mut [f32; TILE_CELLS],
+) {
+    match source {
+        LackSource::Own => sum.copy_from_slice(maps[owner].tile(t)),
+        LackSource::Memory => {
+            sum.fill(0.0);
+            // A tile at version 0 was never covered: adding its zeros changes no sum (of
+            // non-negative values), so the sum is the same without it.
+            for m in maps.iter().filter(|m| m.tile_version(t) != 0) {
+                for (s, v) in sum.iter_mut().zip(m.tile(t)) {
+                    *s += *v;
+                }
+            }
+        }
+    }
+}
+
+/// What robot `owner` with collection `maps` acts on, everywhere, row-major over the grid
+/// (cell `(ix, iy)` at `iy * nx + ix`).
+pub fn acted_on_row_major(
+    grid: &Grid,
+    maps: &[CoverageMap],
+    source: LackSource,
+    owner: usize,
+) -> Vec<f32> {
+    let mut by_storage = vec![0f32; grid.storage_len()];
+    let mut sum = [0f32; TILE_CELLS];
+    for t in 0..grid.tile_count() {
+        acted_on_tile(maps, source, owner, t, &mut sum);
+        by_storage[t * TILE_CELLS..(t + 1) * TILE_CELLS].copy_from_slice(&sum);
+    }
+    grid.all()
+        .cells()
+        .map(|(ix, iy)| by_storage[grid.index(ix, iy)])
+        .collect()
 }
 
 #[cfg(test)]

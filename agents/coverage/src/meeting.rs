@@ -32,6 +32,13 @@ pub enum Meeting {
 /// (Section II: "two robots meet if their distance is lower than ... `r_c`"). The one range
 /// test of the system: the meeting, the delta writer's readers and an agent process's
 /// choice of samples all use it.
+///
+/// ```
+/// use nalgebra::Vector2;
+/// let (a, b) = (Vector2::new(0.0, 0.0), Vector2::new(12.0, 16.0)); // 20 apart
+/// assert!(coverage::within_range(a, b, 20.0));
+/// assert!(!coverage::within_range(a, b, 19.9));
+/// ```
 #[inline]
 pub fn within_range(a: Vector2<f64>, b: Vector2<f64>, comm_radius: f64) -> bool {
     (b - a).norm_squared() <= comm_radius * comm_radius

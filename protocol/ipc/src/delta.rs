@@ -476,37 +476,26 @@ pub fn own_map_into(
     Ok(tiles.iter().map(|(t, _, _)| *t).collect())
 }
 
-/// The merged coverage a robot acts on, from a sample that carries its whole collection
-/// (see [`MapDelta::is_whole`]), row-major over the grid: the sum of all its maps in robot
-/// order (as `MapMemory` sums them), or only map `own` when the scenario's lack is computed
-/// from the own map. An error if the sample is not whole.
-pub fn merged_row_major(
+/// The collection of maps a sample carries whole (see [`MapDelta::is_whole`]), values
+/// checked; an error if the sample is not whole. What the robot acts on is then the core's
+/// sum of it (`coverage::map_memory::acted_on_row_major`).
+pub fn whole_collection(
     delta: &Delta<'_>,
     grid: &coverage::Grid,
-    own: Option<usize>,
-) -> Result<Vec<f32>, Invalid> {
-    let maps: Vec<usize> = match own {
-        Some(m) => vec![m],
-        None => (0..delta.maps.len()).collect(),
-    };
-    let mut by_storage = vec![0f32; grid.storage_len()];
-    for m in maps {
-        let d = delta.map(m);
-        if !d.is_whole() {
-            return Err(Invalid::Shape("a sample without the whole collection"));
-        }
-        // Tiles not in a whole sample have version 0: still zero.
-        for t in d.tiles() {
-            let values = t.values()?;
-            let base = t.index * TILE_CELLS;
-            for (s, v) in by_storage[base..base + TILE_CELLS].iter_mut().zip(values) {
-                *s += v;
+) -> Result<Vec<CoverageMap>, Invalid> {
+    delta
+        .maps
+        .iter()
+        .map(|d| {
+            if !d.is_whole() {
+                return Err(Invalid::Shape("a sample without the whole collection"));
             }
-        }
-    }
-    Ok(grid
-        .all()
-        .cells()
-        .map(|(ix, iy)| by_storage[grid.index(ix, iy)])
-        .collect())
+            let mut map = CoverageMap::new(grid);
+            for t in d.tiles() {
+                map.write_tile(t.index, t.version, &t.values()?);
+            }
+            map.set_label(d.label);
+            Ok(map)
+        })
+        .collect()
 }

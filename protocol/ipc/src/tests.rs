@@ -86,7 +86,7 @@ proptest! {
             let delta = Delta::parse(&words, 2, 9, tick).unwrap();
             let mut own = CoverageMap::new(d.grid());
             let _ = delta::own_map_into(&mut own, &delta, 1);
-            let _ = delta::merged_row_major(&delta, d.grid(), None);
+            let _ = delta::whole_collection(&delta, d.grid());
         }
     }
 
@@ -203,12 +203,13 @@ fn a_written_delta_merges_back_exactly_and_bad_ones_change_nothing() {
     assert!(Delta::parse(&swapped, 2, 9, 7).is_err());
     // The whole collection gives the merged map a robot acts on.
     let whole = Delta::parse(&full, 2, 9, 7).unwrap();
-    let merged = delta::merged_row_major(&whole, d.grid(), None).unwrap();
+    let maps = delta::whole_collection(&whole, d.grid()).unwrap();
+    let merged = coverage::map_memory::acted_on_row_major(d.grid(), &maps, LackSource::Memory, 0);
     let grid = d.grid();
     for (n, (ix, iy)) in grid.all().cells().enumerate() {
         assert_eq!(merged[n], writer.coverage(grid.index(ix, iy)));
     }
-    assert!(delta::merged_row_major(&delta, d.grid(), None).is_err());
+    assert!(delta::whole_collection(&delta, d.grid()).is_err());
 }
 
 /// Maps of a team of `labels.len()` robots, labelled `labels`, all tiles zero.

@@ -5,6 +5,12 @@ use serde::{Deserialize, Serialize};
 
 /// Fault injection: agent `agent` dies (is killed) at tick `tick`, before it integrates
 /// its coverage up to that tick. Written `AGENT@TICK` on command lines.
+///
+/// ```
+/// use scenario::Death;
+/// assert_eq!("2@500".parse::<Death>(), Ok(Death { agent: 2, tick: 500 }));
+/// assert!("2-500".parse::<Death>().unwrap_err().contains("expected AGENT@TICK"));
+/// ```
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 pub struct Death {
     pub agent: usize,

@@ -103,7 +103,6 @@ pub fn monitor(
     );
     let mut agg = Aggregate::new(&domain, scenario);
     let mut recorder = record.map(|o| Recorder::new(scenario, seed, o));
-    let own_only = scenario.coverage.lack_source == coverage::LackSource::Own;
     let mut previous: Option<(Vec<[f64; 2]>, f64)> = None;
     let mut heard = Instant::now();
     let mut hello = Hello::default();
@@ -168,9 +167,15 @@ pub fn monitor(
                         };
                         agg.take_state(&domain, r, &d, sh.selections, sh.yields);
                         if wants_maps {
-                            match delta::merged_row_major(&d, domain.grid(), own_only.then_some(r))
-                            {
-                                Ok(m) => merged[r] = m,
+                            match delta::whole_collection(&d, domain.grid()) {
+                                Ok(maps) => {
+                                    merged[r] = coverage::map_memory::acted_on_row_major(
+                                        domain.grid(),
+                                        &maps,
+                                        scenario.coverage.lack_source,
+                                        r,
+                                    )
+                                }
                                 Err(e) => bail!(
                                     "agent {r}'s state of tick {} lacks maps to record: {e}",
                                     h.tick

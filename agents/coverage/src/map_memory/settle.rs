@@ -1,7 +1,7 @@
 //! The settle cache: the merged coverage, "covered" flags and per-cell counts are
 //! brought up to date tile by tile where read, not after every write.
 
-use super::{LackSource, MapMemory};
+use super::{MapMemory, acted_on_tile};
 use crate::domain::Domain;
 use crate::grid::{CellRect, Grid, TILE_CELLS};
 
@@ -70,19 +70,7 @@ impl MapMemory {
         } = self;
         let mut sum = [0.0f32; TILE_CELLS];
         for (t, clip) in grid.tile_clips(&rect) {
-            match source {
-                LackSource::Own => sum.copy_from_slice(maps[*owner].tile(t)),
-                LackSource::Memory => {
-                    sum.fill(0.0);
-                    // A tile at version 0 was never covered: adding its zeros changes no
-                    // sum (of non-negative values), so the sum is the same without it.
-                    for m in maps.iter().filter(|m| m.tile_version(t) != 0) {
-                        for (s, v) in sum.iter_mut().zip(m.tile(t)) {
-                            *s += *v;
-                        }
-                    }
-                }
-            }
+            acted_on_tile(maps, *source, *owner, t, &mut sum);
             let base = t * TILE_CELLS;
             for (ix, iy) in clip.cells() {
                 let local = Grid::local_index(ix, iy);
