@@ -4,8 +4,9 @@ use std::time::{Duration, Instant};
 
 use crate::{ExchangeAgent, LockStep, WorkerArgs, cpu_seconds};
 use anyhow::{Result, anyhow, bail};
-use protocol::delta::{self};
+use protocol::delta;
 use protocol::messages::{check_clock, check_report, check_state};
+use protocol::services::Hello;
 use protocol::{Report, StateHeader, Swarm, SwarmId, phase, report};
 
 pub(crate) struct IceoryxCoordinator {
@@ -119,14 +120,14 @@ pub(crate) fn iceoryx_worker(args: &WorkerArgs, agent: &mut ExchangeAgent) -> Re
         Ok(())
     };
     let mut started = false;
-    let mut hello = Instant::now() - Duration::from_secs(1);
+    let mut hello = Hello::default();
     let give_up = Instant::now() + PHASE_DEADLINE;
     loop {
-        if !started && hello.elapsed() > Duration::from_millis(100) {
+        // A report sent before the coordinator subscribed is lost: say hello until it answers.
+        if !started && hello.due() {
             report(report::HELLO, 0, 0.0)?;
-            hello = Instant::now();
         }
-        swarm.wait(&listener, Duration::from_millis(50))?;
+        swarm.wait(&listener, Hello::wait(started, Duration::from_millis(50)))?;
         while let Some(sample) = clock.receive().map_err(|e| anyhow!("{e:?}"))? {
             let h = *sample.user_header();
             if check_clock(&h, sample.payload(), team).is_err() {

@@ -4,7 +4,7 @@ use std::time::Instant;
 
 use crate::{ExchangeAgent, Timings, WARM_UP, Workload, cpu_seconds};
 use anyhow::Result;
-use protocol::delta::{self};
+use protocol::delta;
 
 /// The ceiling, in one process on one core: the team steps as in the process runs; per
 /// tick every reader's buffer receives a copy of every peer's delta. For the naive

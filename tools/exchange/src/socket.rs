@@ -7,7 +7,7 @@ use std::time::{Duration, Instant};
 
 use crate::{ExchangeAgent, LockStep, PHASE_DEADLINE, WorkerArgs, Workers, cpu_seconds};
 use anyhow::{Result, anyhow, bail};
-use protocol::delta::{self};
+use protocol::delta;
 use serde::{Deserialize, Serialize};
 
 /// Control frames between the socket coordinator and its agents: `[kind, tick]` down,
