@@ -1,7 +1,7 @@
 //! `swarm simulate`, `swarm experiment` and `swarm scenario` as a user runs them: real
 //! processes, real files.
 
-use integration_tests::{CONTRACT_KEYS, TempDir, read_json, swarm};
+use integration_tests::{CONTRACT_KEYS, TempDir, edited, read_json, swarm};
 use serde_json::Value;
 
 fn ok(out: &std::process::Output) {
@@ -34,6 +34,10 @@ fn simulate_writes_the_summary_contract_and_the_error_curve() {
     }
     assert_eq!(summary["completed"], true);
     assert_eq!(summary["seed"], 3);
+    assert_eq!(
+        summary["scenario"]["team"]["seed"], 3,
+        "the scenario recorded is the one that ran"
+    );
     assert_eq!(summary["strategy"], "hierarchical");
     let per_robot: f64 = summary["path_per_robot"]
         .as_array()
@@ -151,16 +155,20 @@ fn bad_scenarios_are_rejected_naming_the_file_and_field() {
     let default = String::from_utf8(swarm(&["scenario"]).stdout).unwrap();
     let cases = [
         (
-            default.replace("range = 10.0", "range = nan"),
+            edited(&default, "range = 10.0", "range = nan"),
             "actuator.range",
         ),
-        (default.replace("robots = 4", "robots = 0"), "team.robots"),
+        (edited(&default, "robots = 4", "robots = 0"), "team.robots"),
         (
-            default.replace("comm_radius = 20.0", "comm_radius = 20.0\nspeed = 3"),
+            edited(
+                &default,
+                "comm_radius = 20.0",
+                "comm_radius = 20.0\nspeed = 3",
+            ),
             "unknown field `speed`",
         ),
         (
-            default.replace("size = [100.0, 100.0]", "size = [100.0, -1.0]"),
+            edited(&default, "size = [100.0, 100.0]", "size = [100.0, -1.0]"),
             "domain.size[1]",
         ),
         ("not toml at all [".to_string(), "line 1"),
@@ -193,6 +201,10 @@ fn bad_scenarios_are_rejected_naming_the_file_and_field() {
             "nothing written for a bad scenario"
         );
     }
+    // A file no scenario is as large as is refused, not read without end.
+    let out = swarm(&["scenario", "/dev/zero"]);
+    assert_eq!(out.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("larger than 16 MiB"));
     let out = swarm(&["simulate", "/nonexistent/scenario.toml"]);
     assert_eq!(out.status.code(), Some(1));
     assert!(

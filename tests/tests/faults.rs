@@ -64,6 +64,37 @@ fn kills_at_given_ticks_give_exactly_the_in_process_result() {
     assert_eq!(leftovers(run["swarm"].as_str().unwrap()), 0);
 }
 
+/// With every agent killed the run stops there, as processes and in one process alike,
+/// says so in `ended`, and exits 1 (coverage did not complete).
+#[test]
+fn a_team_killed_whole_ends_the_run_the_same_way_in_one_process_or_many() {
+    let dir = TempDir::new("kill-all");
+    let kills = [
+        "--kill", "0@10", "--kill", "1@10", "--kill", "2@12", "--kill", "3@15", "--seed", "2",
+    ];
+    let (out, run) = run(&dir, &kills);
+    assert_eq!(out.status.code(), Some(1), "{}", stderr(&out));
+    let sim_dir = TempDir::new("kill-all-sim");
+    let mut args = vec!["simulate", "--out", sim_dir.path().to_str().unwrap()];
+    args.extend_from_slice(&kills);
+    let sim_out = swarm(&args);
+    assert_eq!(sim_out.status.code(), Some(1), "{}", stderr(&sim_out));
+    let sim = read_json(&sim_dir.join("summary.json"));
+    assert_eq!(run["ended"], "all_agents_dead");
+    for key in [
+        "ended",
+        "completed",
+        "ticks",
+        "path_total",
+        "agents",
+        "deaths",
+    ] {
+        assert_eq!(run[key], sim[key], "{key}");
+    }
+    assert_eq!(sim["ticks"], 15, "the run stops when the last agent dies");
+    assert_eq!(leftovers(run["swarm"].as_str().unwrap()), 0);
+}
+
 #[test]
 fn one_two_or_three_of_six_agents_killed_at_random_ticks_twenty_trials() {
     let mut completed = 0;
@@ -407,18 +438,16 @@ fn hostile_messages_are_dropped_and_counted_and_change_nothing() {
     let observed = read_json(&out.join("summary.json"));
     assert!(observed["invalid_messages_dropped"].as_u64().unwrap() > 0);
     let sim_dir = TempDir::new("hostile-sim");
-    assert!(
-        swarm(&[
-            "simulate",
-            &file,
-            "--seed",
-            "3",
-            "--out",
-            sim_dir.path().to_str().unwrap()
-        ])
-        .status
-        .success()
-    );
+    let sim_out = swarm(&[
+        "simulate",
+        &file,
+        "--seed",
+        "3",
+        "--out",
+        sim_dir.path().to_str().unwrap(),
+    ]);
+    // 60 time units do not complete coverage: exit 1, as for `run`, with the summary written.
+    assert_eq!(sim_out.status.code(), Some(1), "{}", stderr(&sim_out));
     let sim = read_json(&sim_dir.join("summary.json"));
     for key in ["ticks", "path_total", "final_error", "conflicts", "agents"] {
         assert_eq!(observed[key], sim[key], "{key} changed under attack");

@@ -35,6 +35,11 @@ fn run_args(dir: &Path, agents: usize, seed: u64, strategy: &str) -> Vec<String>
 
 /// `swarm simulate` of the scenario a run used, with the same seed and strategy.
 fn simulate_like(run_dir: &Path, seed: u64, strategy: &str) -> Value {
+    let toml = std::fs::read_to_string(run_dir.join("scenario.toml")).unwrap();
+    assert!(
+        toml.lines().any(|l| l.trim() == format!("seed = {seed}")),
+        "scenario.toml records the seed that ran ({seed}): {toml}"
+    );
     let dir = TempDir::new("sim-ref");
     let out = swarm(&[
         "simulate",
@@ -206,9 +211,14 @@ fn a_hand_launched_swarm_runs_to_its_time_cap_with_its_monitor() {
         "--out",
         sim_dir.path().to_str().unwrap(),
     ]);
-    assert!(o.status.success());
+    // 30 time units do not complete coverage: exit 1, as for `run`, with the summary written.
+    assert_eq!(o.status.code(), Some(1));
     let sim = read_json(&sim_dir.join("summary.json"));
     assert_eq!(observed["ticks"], 150);
+    assert_eq!(
+        (&observed["ended"], &sim["ended"]),
+        (&"time_cap".into(), &"time_cap".into())
+    );
     assert_eq!(observed["completed"], false);
     assert_same_run(&observed, &sim, "hand-launched");
     assert_eq!(

@@ -47,8 +47,9 @@ struct Args {
     /// it has recovered its own map from a peer (the paper's sharing rule).
     #[arg(long)]
     rejoin: bool,
-    /// Seconds without a word from the world before checking whether it is gone.
-    #[arg(long, default_value_t = 1.0)]
+    /// Seconds without a word from the world before checking whether it is gone (at most
+    /// 3600).
+    #[arg(long, default_value_t = 1.0, value_parser = protocol::bounds::seconds)]
     world_timeout_s: f64,
 }
 
@@ -107,9 +108,6 @@ fn run(args: &Args) -> Result<(), String> {
             "--id {} does not exist in a team of {team}",
             args.id
         ));
-    }
-    if !(args.world_timeout_s.is_finite() && args.world_timeout_s > 0.0) {
-        return Err("--world-timeout-s must be a positive number".into());
     }
     let id = SwarmId::new(&args.swarm)?;
     let domain = scenario.build_domain();

@@ -51,6 +51,9 @@ fn err(field: impl Into<String>, message: impl Into<String>) -> ScenarioError {
 pub const MAX_ROBOTS: usize = 1024;
 pub const MAX_CELLS: usize = 4096 * 4096;
 pub const MAX_TICKS: u64 = 100_000_000;
+/// The largest scenario file read (a scenario is a few kilobytes; this bounds a mistake
+/// such as `/dev/zero`).
+pub const MAX_FILE_BYTES: u64 = 16 << 20;
 
 impl Default for Scenario {
     fn default() -> Scenario {
@@ -79,8 +82,20 @@ impl Scenario {
         let Some(path) = path else {
             return Ok(Scenario::default());
         };
-        let text = std::fs::read_to_string(path)
-            .map_err(|e| format!("cannot read scenario file {}: {e}", path.display()))?;
+        use std::io::Read;
+        let cannot =
+            |e: std::io::Error| format!("cannot read scenario file {}: {e}", path.display());
+        let mut text = String::new();
+        std::fs::File::open(path)
+            .and_then(|f| f.take(MAX_FILE_BYTES + 1).read_to_string(&mut text))
+            .map_err(cannot)?;
+        if text.len() as u64 > MAX_FILE_BYTES {
+            return Err(format!(
+                "{}: larger than {} MiB, which no scenario file is",
+                path.display(),
+                MAX_FILE_BYTES >> 20
+            ));
+        }
         Scenario::from_toml(&text).map_err(|e| format!("{}: {e}", path.display()))
     }
 

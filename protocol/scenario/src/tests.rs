@@ -236,3 +236,35 @@ proptest! {
         }
     }
 }
+
+/// Values each valid alone but meaningless together are refused, naming the field.
+#[test]
+fn meaningless_scenarios_are_refused() {
+    let e = rejects(&with("team", "max_speed", "1e300"));
+    assert_eq!(e.field, "team.max_speed");
+    assert!(e.message.contains("farther than the domain"), "{e}");
+    // 100 / 0.2 = 500 a tick is the limit of the 100 x 100 square.
+    assert!(Scenario::from_toml(&with("team", "max_speed", "500.0")).is_ok());
+    assert!(Scenario::from_toml(&with("team", "max_speed", "500.1")).is_err());
+
+    let e = rejects(&with("coverage", "target", "1e308"));
+    assert_eq!(e.field, "coverage.target");
+    assert!(e.message.contains("f32"), "{e}");
+    // α_M dt 2^22 = 5 x 0.2 x 4194304.
+    assert!(Scenario::from_toml(&with("coverage", "target", "4194304.0")).is_ok());
+    assert!(Scenario::from_toml(&with("coverage", "target", "4194305.0")).is_err());
+
+    let twice = with(
+        "team",
+        "comm_radius",
+        "20.0\noverrides = [{ id = 1, max_speed = 0.8 }, { id = 1, range = 8.0 }]",
+    );
+    let e = rejects(&twice);
+    assert_eq!(e.field, "team.overrides[1].id");
+    assert!(e.message.contains("overridden twice"), "{e}");
+
+    let walled = format!("{DEFAULT_TOML}\n[[walls]]\nmin = [0.0, 0.0]\nmax = [100.0, 100.0]\n");
+    let e = rejects(&walled);
+    assert_eq!(e.field, "walls");
+    assert!(e.message.contains("no free place"), "{e}");
+}

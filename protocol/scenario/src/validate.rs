@@ -132,7 +132,95 @@ impl Scenario {
         if !(e.is_finite() && (0.0..1.0).contains(&e)) {
             return Err(err("completion.max_error", "must be in [0, 1)"));
         }
+        self.check_meaningful()
+    }
+
+    /// Values each valid alone that make the run meaningless together: a robot that
+    /// crosses the domain in one tick, a target that coverage accumulated in `f32` can
+    /// never reach, two overrides of one robot, walls that leave no room for a robot.
+    fn check_meaningful(&self) -> Result<(), ScenarioError> {
+        let [lx, ly] = self.domain.size;
+        let dt = self.time.dt;
+        let side = lx.max(ly);
+        let speeds = std::iter::once(("team.max_speed".to_string(), self.team.max_speed)).chain(
+            self.team.overrides.iter().enumerate().filter_map(|(k, o)| {
+                o.max_speed
+                    .map(|v| (format!("team.overrides[{k}].max_speed"), v))
+            }),
+        );
+        for (field, v) in speeds {
+            if v * dt > side {
+                return Err(err(
+                    field,
+                    format!(
+                        "{v} moves a robot {} in one tick (time.dt = {dt}), farther than the \
+                         domain's side {side}",
+                        v * dt
+                    ),
+                ));
+            }
+        }
+        // A cell gains at most `α_M dt` a tick; in `f32` an increment below half an ulp of
+        // the value is lost, so values beyond `α_M dt 2^22` stop growing (with a margin
+        // of 2).
+        let ActuatorModel::Polynomial(a) = &self.actuator;
+        let reachable = a.max_action * dt * f64::from(1u32 << 22);
+        let targets = std::iter::once(("coverage.target".to_string(), self.coverage.target)).chain(
+            self.coverage
+                .target_regions
+                .iter()
+                .enumerate()
+                .map(|(i, r)| (format!("coverage.target_regions[{i}].value"), r.value)),
+        );
+        for (field, v) in targets {
+            if v > reachable {
+                return Err(err(
+                    field,
+                    format!(
+                        "{v:e} cannot be reached: coverage is accumulated in f32, and the \
+                         largest gain of a tick (actuator.max_action x time.dt = {}) is lost \
+                         above {reachable:e}",
+                        a.max_action * dt
+                    ),
+                ));
+            }
+        }
+        let overrides = &self.team.overrides;
+        for (k, o) in overrides.iter().enumerate() {
+            if let Some(j) = overrides[..k].iter().position(|p| p.id == o.id) {
+                return Err(err(
+                    format!("team.overrides[{k}].id"),
+                    format!("robot {} is overridden twice (team.overrides[{j}])", o.id),
+                ));
+            }
+        }
+        if self.team.starts.is_none() && !self.has_room_for_a_robot() {
+            return Err(err(
+                "walls",
+                format!(
+                    "no free place for a robot of radius {} is left: the walls cover the domain",
+                    self.team.radius
+                ),
+            ));
+        }
         Ok(())
+    }
+
+    /// Whether a robot's disc fits somewhere clear of the walls (sought as the starts are).
+    fn has_room_for_a_robot(&self) -> bool {
+        use rand::{RngExt, SeedableRng};
+        if self.walls.is_empty() {
+            return true;
+        }
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(0);
+        let r = self.team.radius;
+        let [lx, ly] = self.domain.size;
+        (0..100_000).any(|_| {
+            self.start_is_free(Vector2::new(
+                rng.random_range(r..=lx - r),
+                rng.random_range(r..=ly - r),
+            ))
+        })
     }
 
     fn check_range(&self, field: &str, range: f64) -> Result<(), ScenarioError> {

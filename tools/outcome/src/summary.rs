@@ -14,6 +14,8 @@ use serde::{Deserialize, Serialize};
 pub struct RunSummary {
     /// Whether the completion criterion was met before the time cap.
     pub completed: bool,
+    /// How the run ended.
+    pub ended: Ending,
     /// Simulated time at completion.
     pub t_complete: Option<f64>,
     /// First time `e_{D_x}` fell below `1e-2`.
@@ -39,6 +41,32 @@ pub struct RunSummary {
     pub agents: Vec<AgentStats>,
     /// Which agents died when (fault injection), in order.
     pub deaths: Vec<Death>,
+}
+
+/// How a run ended, the same in `simulate` and `run`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Ending {
+    /// The completion criterion held.
+    Covered,
+    /// The time cap (`time.max_time`) came first.
+    TimeCap,
+    /// Every agent died before either.
+    AllAgentsDead,
+    /// It was stopped before either (a signal, or a process of the swarm that failed).
+    Interrupted,
+}
+
+impl std::fmt::Display for Ending {
+    /// The name `summary.json` gives it.
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            Ending::Covered => "covered",
+            Ending::TimeCap => "time_cap",
+            Ending::AllAgentsDead => "all_agents_dead",
+            Ending::Interrupted => "interrupted",
+        })
+    }
 }
 
 /// One agent's part of a run.

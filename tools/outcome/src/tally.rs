@@ -6,7 +6,7 @@ use coverage::StrategyKind;
 use nalgebra::Vector2;
 use scenario::{Death, Scenario};
 
-use crate::summary::{AgentStats, RunSummary};
+use crate::summary::{AgentStats, Ending, RunSummary};
 
 /// Error levels whose first crossing is reported (`t_e1e-2`, `t_e1e-3`).
 pub const ERROR_LEVELS: [f64; 2] = [1e-2, 1e-3];
@@ -15,6 +15,7 @@ pub const ERROR_LEVELS: [f64; 2] = [1e-2, 1e-3];
 #[derive(Clone, Debug)]
 pub struct Tally {
     dt: f64,
+    max_ticks: u64,
     /// The completion criterion: `e_{D_x} ≤ max_error`, or every point covered when 0.
     max_error: f64,
     path: Vec<f64>,
@@ -33,6 +34,7 @@ impl Tally {
         let team = scenario.team.robots;
         Tally {
             dt: scenario.time.dt,
+            max_ticks: scenario.max_ticks(),
             max_error: scenario.completion.max_error,
             path: vec![0.0; team],
             last: None,
@@ -128,6 +130,25 @@ impl Tally {
         &self.alive
     }
 
+    /// Whether the run is over: covered, at the time cap, or with every agent dead (the
+    /// world of a swarm stops then too).
+    pub fn is_over(&self) -> bool {
+        self.ending().is_some()
+    }
+
+    /// How the run ended, if it is over.
+    pub fn ending(&self) -> Option<Ending> {
+        if self.completed_at.is_some() {
+            Some(Ending::Covered)
+        } else if self.ticks >= self.max_ticks {
+            Some(Ending::TimeCap)
+        } else if !self.alive.iter().any(|a| *a) {
+            Some(Ending::AllAgentsDead)
+        } else {
+            None
+        }
+    }
+
     /// The run's summary so far. `seed` and `strategy` label it; `final_error` is
     /// `e_{D_x}` now; `selections` and `conflicts` are the team's totals.
     pub fn summary(
@@ -140,6 +161,7 @@ impl Tally {
     ) -> RunSummary {
         RunSummary {
             completed: self.completed_at.is_some(),
+            ended: self.ending().unwrap_or(Ending::Interrupted),
             t_complete: self.completed_at,
             t_e1e2: self.t_below[0],
             t_e1e3: self.t_below[1],
@@ -192,5 +214,28 @@ mod tests {
         assert_eq!(r.deaths, vec![Death { agent: 1, tick: 2 }]);
         assert_eq!((r.agents[0].ticks_alive, r.agents[1].ticks_alive), (2, 1));
         assert_eq!(r.ticks, 3);
+        assert_eq!(r.ended, Ending::Covered);
+    }
+
+    #[test]
+    fn a_run_ends_covered_at_the_time_cap_with_every_agent_dead_or_interrupted() {
+        let mut s = Scenario::default();
+        s.team.robots = 2;
+        s.time.max_time = 3.0 * s.time.dt;
+        let mut t = Tally::new(&s);
+        assert_eq!(t.ending(), None);
+        assert_eq!(
+            t.summary(0, StrategyKind::Nearest, 1.0, 0, 0).ended,
+            Ending::Interrupted
+        );
+        t.covered(1, Some(0.5), 9);
+        t.alive_at(2, &[false, true]);
+        assert_eq!(t.ending(), None, "one agent still alive");
+        t.alive_at(2, &[false, false]);
+        assert_eq!(t.ending(), Some(Ending::AllAgentsDead));
+        let mut t = Tally::new(&s);
+        t.covered(3, Some(0.5), 9);
+        assert_eq!(t.ending(), Some(Ending::TimeCap));
+        assert!(t.is_over());
     }
 }

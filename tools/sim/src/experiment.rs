@@ -61,7 +61,7 @@ impl Experiment {
                 .collect::<Result<Vec<RunSummary>, SimError>>()
         };
         let runs = rayon::ThreadPoolBuilder::new()
-            .num_threads(self.jobs)
+            .num_threads(self.jobs.min(pairs.len()).max(1))
             .build()
             .map_err(|e| {
                 SimError::Scenario(scenario::ScenarioError {

@@ -49,7 +49,6 @@ pub struct Simulation {
     agents: Vec<Agent>,
     team: TeamCoverage,
     tick: u64,
-    max_ticks: u64,
     /// Path lengths, crossings, completion, deaths (the same tally as a swarm's monitor).
     tally: Tally,
     error_every_tick: bool,
@@ -92,7 +91,6 @@ impl Simulation {
             world,
             agents,
             tick: 0,
-            max_ticks: scenario.max_ticks(),
             tally,
             error_every_tick: false,
             recorder: None,
@@ -151,9 +149,10 @@ impl Simulation {
         self.tally.completed_at().is_some()
     }
 
-    /// Whether the run is over: complete, or at the time cap.
+    /// Whether the run is over: complete, at the time cap, or with every agent dead (as a
+    /// swarm's world stops then).
     pub fn is_over(&self) -> bool {
-        self.is_complete() || self.tick >= self.max_ticks
+        self.tally.is_over()
     }
 
     /// One tick (see the crate documentation for its four phases).

@@ -95,8 +95,8 @@ pub struct RunArgs {
     pub strategy: StrategyArg,
     #[command(flatten)]
     pub out: OutArg,
-    /// Pace simulated time at this many times wall-clock.
-    #[arg(long)]
+    /// Pace simulated time at this many times wall-clock, 0.001 to 1e6.
+    #[arg(long, value_parser = protocol::bounds::realtime)]
     pub realtime: Option<f64>,
     #[command(flatten)]
     pub faults: FaultArgs,
@@ -200,14 +200,14 @@ pub struct PlotArgs {
     /// Output directory (default: the input's directory).
     #[arg(long)]
     pub out: Option<PathBuf>,
-    /// Frames per second of the animation.
-    #[arg(long, default_value_t = 10)]
+    /// Frames per second of the animation (1 to 100).
+    #[arg(long, default_value_t = 10, value_parser = clap::value_parser!(u32).range(1..=100))]
     pub fps: u32,
-    /// At most this many frames in the animation.
-    #[arg(long, default_value_t = 120)]
+    /// At most this many frames in the animation (1 to 10000).
+    #[arg(long, default_value_t = 120, value_parser = parse_frames)]
     pub frames: usize,
-    /// Width of the animation in pixels.
-    #[arg(long, default_value_t = 480)]
+    /// Width of the animation in pixels (16 to 4096).
+    #[arg(long, default_value_t = 480, value_parser = clap::value_parser!(u32).range(16..=4096))]
     pub gif_size: u32,
     /// Do not draw the animation.
     #[arg(long)]
@@ -304,19 +304,18 @@ pub struct JsonArg {
 
 #[derive(clap::Args)]
 pub struct JobsArg {
-    /// Worker threads (default: one per core).
-    #[arg(long)]
-    pub jobs: Option<usize>,
+    /// Worker threads, at most 1024 (default: one per core; never more than the runs).
+    #[arg(long, value_parser = clap::value_parser!(u16).range(1..=1024))]
+    pub jobs: Option<u16>,
 }
 
 impl JobsArg {
     /// The threads to use.
     pub fn count(&self) -> Result<usize> {
-        match self.jobs {
-            Some(0) => bail!("--jobs must be at least 1"),
-            Some(j) => Ok(j),
-            None => Ok(std::thread::available_parallelism().map_or(1, |n| n.get())),
-        }
+        Ok(match self.jobs {
+            Some(j) => usize::from(j),
+            None => std::thread::available_parallelism().map_or(1, |n| n.get()),
+        })
     }
 }
 
@@ -332,6 +331,13 @@ pub struct FaultArgs {
     /// Latest tick of a random kill.
     #[arg(long, value_name = "TICK", default_value_t = 2000)]
     pub kill_before: u64,
+}
+
+fn parse_frames(s: &str) -> std::result::Result<usize, String> {
+    match s.parse::<usize>() {
+        Ok(n) if (1..=10_000).contains(&n) => Ok(n),
+        _ => Err(format!("must be a whole number from 1 to 10000, got {s}")),
+    }
 }
 
 fn parse_death(s: &str) -> std::result::Result<scenario::Death, String> {
@@ -386,16 +392,20 @@ impl RecordArgs {
         ]
     }
 
-    /// What to record, checked; `None` without `--record`.
-    pub fn options(&self) -> Result<Option<outcome::RecordOptions>> {
+    /// What to record of a run of `scenario`, checked; `None` without `--record`.
+    pub fn options(&self, scenario: &Scenario) -> Result<Option<outcome::RecordOptions>> {
         if !self.record {
             return Ok(None);
         }
         if self.record_every == 0 {
             bail!("--record-every must be at least 1");
         }
-        if !(self.frame_every.is_finite() && self.frame_every > 0.0) {
-            bail!("--frame-every must be a positive number");
+        let dt = scenario.time.dt;
+        if !(self.frame_every.is_finite() && self.frame_every >= dt) {
+            bail!(
+                "--frame-every must be at least one tick of the scenario (time.dt = {dt}), got {}",
+                self.frame_every
+            );
         }
         if self.snapshots.iter().any(|t| !(t.is_finite() && *t >= 0.0)) {
             bail!("--snapshots must be times >= 0");

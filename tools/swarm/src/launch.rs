@@ -84,8 +84,6 @@ fn spawn(
     Ok(())
 }
 
-/// Launches the swarm for `scenario` (written to `out/scenario.toml` for the children) and
-/// waits for every process. The namespace is removed once all have exited.
 /// Sends SIGINT to `child` (the world: it ends the run and writes what it has).
 #[allow(unsafe_code)]
 fn interrupt(child: &std::process::Child) {
@@ -93,6 +91,8 @@ fn interrupt(child: &std::process::Child) {
     unsafe { libc::kill(child.id() as libc::pid_t, libc::SIGINT) };
 }
 
+/// Launches the swarm for `scenario` (written to `out/scenario.toml` for the children) and
+/// waits for every process. The namespace is removed once all have exited.
 pub fn launch(scenario: &Scenario, id: &SwarmId, out: &Path, plan: &Plan) -> Result<Outcome> {
     let file = out.join("scenario.toml");
     std::fs::write(&file, scenario.to_toml())

@@ -84,3 +84,40 @@ fn bad_flags_are_usage_errors() {
     let out = swarm(&["simulate", "--seed", "-3"]);
     assert_eq!(out.status.code(), Some(2));
 }
+
+/// Values without bound (a pace that overflows a Duration, a 4 GB animation, thousands of
+/// threads, frames finer than a tick) are refused by name before anything runs.
+#[test]
+fn unbounded_values_are_refused_before_anything_runs() {
+    for (args, code, named) in [
+        (vec!["run", "--realtime", "1e-30"], 2, "--realtime"),
+        (vec!["run", "--realtime", "nan"], 2, "--realtime"),
+        (vec!["plot", "x", "--gif-size", "100000"], 2, "--gif-size"),
+        (vec!["plot", "x", "--frames", "0"], 2, "--frames"),
+        (
+            vec!["experiment", "--runs", "6", "--jobs", "5000"],
+            2,
+            "--jobs",
+        ),
+        (
+            vec![
+                "simulate",
+                "--record",
+                "--frame-every",
+                "1e-9",
+                "--out",
+                "/nonexistent/x",
+            ],
+            1,
+            "--frame-every must be at least one tick",
+        ),
+    ] {
+        let out = swarm(&args);
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(code), "{args:?}: {err}");
+        assert!(
+            err.contains(named) && !err.contains("panicked"),
+            "{args:?}: {err}"
+        );
+    }
+}

@@ -34,14 +34,16 @@ struct Args {
     /// Wait for a referee monitor's verdict every tick and stop at completion.
     #[arg(long)]
     referee: bool,
-    /// Pace simulated time at this many times wall-clock (default: as fast as agents allow).
-    #[arg(long)]
+    /// Pace simulated time at this many times wall-clock, 0.001 to 1e6 (default: as fast
+    /// as agents allow).
+    #[arg(long, value_parser = protocol::bounds::realtime)]
     realtime: Option<f64>,
-    /// Milliseconds an agent may take for one phase before it is declared dead.
-    #[arg(long, default_value_t = 2000)]
+    /// Milliseconds an agent may take for one phase before it is declared dead (1 to
+    /// 3600000).
+    #[arg(long, default_value_t = 2000, value_parser = clap::value_parser!(u64).range(1..=3_600_000))]
     deadline_ms: u64,
-    /// Seconds to wait for every process to connect before tick 0.
-    #[arg(long, default_value_t = 30)]
+    /// Seconds to wait for every process to connect before tick 0 (1 to 3600).
+    #[arg(long, default_value_t = 30, value_parser = clap::value_parser!(u64).range(1..=3600))]
     startup_s: u64,
     /// A launcher (`swarm run`) takes part: wait for it at start-up, and believe it when it
     /// reports an agent's process gone.
@@ -103,11 +105,6 @@ struct Ports {
 }
 
 fn run(args: &Args) -> Result<(), String> {
-    if let Some(x) = args.realtime
-        && !(x.is_finite() && x > 0.0)
-    {
-        return Err(format!("--realtime must be a positive number, got {x}"));
-    }
     let scenario = Scenario::load(args.scenario.as_deref())?;
     let id = SwarmId::new(&args.swarm)?;
     let seed = args.seed.unwrap_or(scenario.team.seed);
@@ -277,9 +274,12 @@ fn run(args: &Args) -> Result<(), String> {
         world.step(&commands);
         tick += 1;
         if let Some(x) = args.realtime {
-            let due = started + Duration::from_secs_f64(tick as f64 * scenario.time.dt / x);
-            if let Some(wait) = due.checked_duration_since(Instant::now()) {
-                std::thread::sleep(wait);
+            // Bounded flags keep this finite; a time beyond what an Instant holds is never due.
+            let due = Duration::try_from_secs_f64(tick as f64 * scenario.time.dt / x)
+                .ok()
+                .and_then(|d| started.checked_add(d));
+            if let Some(wait) = due.and_then(|due| due.checked_duration_since(Instant::now())) {
+                std::thread::sleep(wait.min(Duration::from_secs(3600)));
             }
         }
     };

@@ -33,9 +33,22 @@ fn bad_input_is_refused_with_a_message() {
     let out = world(&["--swarm", "a/b"]);
     assert_eq!(out.status.code(), Some(1));
     assert!(String::from_utf8_lossy(&out.stderr).contains("swarm id"));
-    let out = world(&["--swarm", "ok1", "--realtime=-2"]);
-    assert_eq!(out.status.code(), Some(1));
-    assert!(String::from_utf8_lossy(&out.stderr).contains("--realtime"));
+    // Float flags that would overflow a Duration are usage errors, never a panic.
+    for bad in [
+        "--realtime=-2",
+        "--realtime=1e-30",
+        "--realtime=nan",
+        "--startup-s=0",
+        "--deadline-ms=99999999999",
+    ] {
+        let out = world(&["--swarm", "ok1", bad]);
+        assert_eq!(out.status.code(), Some(2), "{bad}");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(
+            err.contains(bad.split('=').next().unwrap()) && !err.contains("panicked"),
+            "{err}"
+        );
+    }
     let out = world(&["/nonexistent.toml", "--swarm", "ok2"]);
     assert_eq!(out.status.code(), Some(1));
     assert!(String::from_utf8_lossy(&out.stderr).contains("cannot read scenario file"));

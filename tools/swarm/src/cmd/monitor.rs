@@ -18,7 +18,7 @@ pub fn run(args: &MonitorArgs) -> Result<()> {
     } = args;
     let (out, referee) = (args.out.as_deref(), *referee);
     let scenario = args.scenario.load()?;
-    let options = record.options()?;
+    let options = record.options(&scenario)?;
     if options.is_some() && out.is_none() {
         bail!("--record needs --out (the trace is written there)");
     }

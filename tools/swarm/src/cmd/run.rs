@@ -20,7 +20,6 @@ pub fn run(args: &RunArgs) -> Result<()> {
         ..
     } = args;
     let (agents, realtime, restart) = (*agents, *realtime, *restart);
-    record.options()?;
     let mut scenario = args.scenario.load()?;
     args.strategy.apply(&mut scenario);
     if let Some(n) = agents {
@@ -35,12 +34,10 @@ pub fn run(args: &RunArgs) -> Result<()> {
             .validate()
             .map_err(|e| anyhow::anyhow!("--agents {n}: {e}"))?;
     }
-    if let Some(x) = realtime
-        && !(x.is_finite() && x > 0.0)
-    {
-        bail!("--realtime must be a positive number, got {x}");
-    }
+    record.options(&scenario)?;
     let seed = args.seed.or_scenario(&scenario);
+    // OUT/scenario.toml and the summary's scenario say which seed ran.
+    scenario.team.seed = seed;
     scenario
         .start_positions(seed)
         .map_err(|e| anyhow::anyhow!("{e}"))?;

@@ -3,7 +3,7 @@
 use std::io::Write;
 use std::time::Instant;
 
-use anyhow::Result;
+use anyhow::{Result, bail};
 use indicatif::{ProgressBar, ProgressStyle};
 use outcome::{RunSummary, write_error_csv, write_json};
 use scenario::Scenario;
@@ -26,7 +26,9 @@ pub fn run(args: &SimulateArgs) -> Result<()> {
     let mut scenario = args.scenario.load()?;
     args.strategy.apply(&mut scenario);
     let seed = args.seed.or_scenario(&scenario);
-    let options = args.record.options()?;
+    // The summary's scenario says which seed ran.
+    scenario.team.seed = seed;
+    let options = args.record.options(&scenario)?;
     let kills = args.faults.plan(scenario.team.robots, seed)?;
     let out = &args.out.create("simulate")?;
     let mut sim = Simulation::new(&scenario, seed)?
@@ -77,14 +79,19 @@ pub fn run(args: &SimulateArgs) -> Result<()> {
             summary.path_total
         ),
         None => say!(
-            "{} robots, {}: NOT covered by the time cap t = {:.1}, e_Dx = {:.2e}, total path {:.1}",
+            "{} robots, {}: NOT covered ({}) at t = {:.1}, e_Dx = {:.2e}, total path {:.1}",
             summary.robots,
             summary.strategy,
+            summary.ended,
             summary.ticks as f64 * scenario.time.dt,
             summary.final_error,
             summary.path_total
         ),
     }
     say!("wrote {}/summary.json and error.csv", out.display());
+    // As `swarm run`: exit status 0 only when coverage completed.
+    if !summary.completed {
+        bail!("coverage did not complete");
+    }
     Ok(())
 }
