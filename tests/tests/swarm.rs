@@ -353,3 +353,80 @@ fn the_exchange_benchmark_moves_the_same_deltas_over_every_transport() {
     assert!(!bad.status.success());
     assert!(String::from_utf8_lossy(&bad.stderr).contains("at least 2 agents"));
 }
+
+/// Waits for every child at most `secs` seconds (then kills it); returns each one's exit
+/// code and stderr.
+fn wait_bounded(children: Vec<Child>, secs: u64) -> Vec<(Option<i32>, String)> {
+    let until = Instant::now() + Duration::from_secs(secs);
+    children
+        .into_iter()
+        .map(|mut c| {
+            while c.try_wait().unwrap().is_none() && Instant::now() < until {
+                std::thread::sleep(Duration::from_millis(20));
+            }
+            if c.try_wait().unwrap().is_none() {
+                let _ = c.kill();
+            }
+            let out = c.wait_with_output().unwrap();
+            (
+                out.status.code(),
+                String::from_utf8_lossy(&out.stderr).to_string(),
+            )
+        })
+        .collect()
+}
+
+/// Every process of a swarm proves it runs the world's scenario (a digest in its hello),
+/// and one robot runs in one process: agents on another scenario, or a second agent with
+/// an `--id` already running, are refused by name at start-up, and nothing is left behind.
+#[test]
+fn another_scenario_or_a_second_process_for_one_robot_is_refused_by_name() {
+    let dir = TempDir::new("refused");
+    let default = String::from_utf8(swarm(&["scenario"]).stdout).unwrap();
+    let small = dir.join("small.toml");
+    std::fs::write(
+        &small,
+        edited(&default, "size = [100.0, 100.0]", "size = [60.0, 60.0]"),
+    )
+    .unwrap();
+    let small = small.to_str().unwrap().to_string();
+    for (case, agents) in [
+        (
+            "scen",
+            vec![
+                (small.as_str(), "0"),
+                (&small, "1"),
+                (&small, "2"),
+                (&small, "3"),
+            ],
+        ),
+        (
+            "twice",
+            vec![("", "0"), ("", "1"), ("", "0"), ("", "2"), ("", "3")],
+        ),
+    ] {
+        let id = format!("{case}{}", std::process::id() % 100_000);
+        let world = spawn("world", &["--swarm", &id, "--startup-s", "20"]);
+        let mut children = vec![world];
+        for (scenario, robot) in agents {
+            let mut args = vec!["--swarm", id.as_str(), "--id", robot];
+            if !scenario.is_empty() {
+                args.insert(0, scenario);
+            }
+            children.push(spawn("agent", &args));
+        }
+        let ended = wait_bounded(children, 40);
+        let (code, err) = &ended[0];
+        assert_eq!(*code, Some(1), "{case}: the world refuses: {err}");
+        let expected = match case {
+            "scen" => "runs another scenario than the world's",
+            _ => "two agent processes claim robot 0",
+        };
+        assert!(err.contains(expected), "{case}: {err}");
+        assert!(!err.contains("panicked"), "{err}");
+        for (code, err) in &ended[1..] {
+            assert!(code.is_some(), "{case}: an agent had to be killed: {err}");
+        }
+        assert_eq!(leftovers(&id), Vec::<String>::new(), "{case}");
+    }
+}

@@ -110,6 +110,7 @@ fn run(args: &Args) -> Result<(), String> {
         ));
     }
     let id = SwarmId::new(&args.swarm)?;
+    let digest = scenario.digest();
     let domain = scenario.build_domain();
     let tiles = domain.grid().tile_count();
     let _cleanup = protocol::LastOneOut(id.clone());
@@ -134,7 +135,7 @@ fn run(args: &Args) -> Result<(), String> {
     loop {
         // A report sent before the world subscribed is lost: say hello until it answers.
         if robot.agent.is_none() && hello.due() {
-            ports.report(Report::new(args.id as u32, report::HELLO, 0))?;
+            ports.report(Report::hello(args.id as u32, digest))?;
         }
         let wait = Hello::wait(robot.agent.is_some(), Duration::from_millis(100));
         ports

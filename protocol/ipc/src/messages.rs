@@ -92,6 +92,12 @@ pub struct Report {
     /// A measurement of the exchange benchmark's workers: bytes written (`STATE`), maps
     /// updated (`COMMAND`), CPU seconds (`GONE`).
     pub amount: f64,
+    /// `HELLO`: the digest of the sender's scenario (`scenario::Scenario::digest`), which
+    /// must be the world's, and the sender's process id (two processes must not claim one
+    /// robot).
+    pub digest: u64,
+    pub pid: u32,
+    pub _reserved: u32,
 }
 
 impl Report {
@@ -102,6 +108,15 @@ impl Report {
             robot,
             kind,
             ..Report::default()
+        }
+    }
+
+    /// `robot`'s hello, for a swarm whose scenario has digest `digest`.
+    pub fn hello(robot: u32, digest: u64) -> Report {
+        Report {
+            digest,
+            pid: std::process::id(),
+            ..Report::new(robot, report::HELLO, 0)
         }
     }
 

@@ -99,6 +99,15 @@ impl Scenario {
         Scenario::from_toml(&text).map_err(|e| format!("{}: {e}", path.display()))
     }
 
+    /// A digest of the scenario (64-bit FNV-1a of its canonical TOML): every process of a
+    /// swarm says it in its hello, and the world refuses one whose digest differs from its
+    /// own. Equal scenarios have equal digests whatever their files' layout.
+    pub fn digest(&self) -> u64 {
+        self.to_toml().bytes().fold(0xcbf2_9ce4_8422_2325, |h, b| {
+            (h ^ u64::from(b)).wrapping_mul(0x0000_0100_0000_01b3)
+        })
+    }
+
     /// The scenario as TOML text (parses back to an equal scenario).
     pub fn to_toml(&self) -> String {
         toml::to_string(self).expect("a scenario always serialises")

@@ -10,7 +10,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
 use anyhow::{Context, Result, bail};
-use protocol::messages::check_clock;
+use protocol::messages::{LAUNCHER, check_clock};
 use protocol::services::Hello;
 use protocol::{Report, Swarm, SwarmId, phase, report};
 use scenario::{Death, Scenario};
@@ -227,7 +227,7 @@ pub fn launch(scenario: &Scenario, id: &SwarmId, out: &Path, plan: &Plan) -> Res
         if !clock_seen && hello.due() {
             // Until the world answers, what it is told may be lost: say it again, with the
             // agents that already ended (so that the world does not wait for them).
-            ports.report(report::HELLO, 0, 0);
+            ports.send(Report::hello(LAUNCHER, scenario.digest()));
             for agent in members
                 .iter()
                 .filter(|m| m.status.is_some())
@@ -326,7 +326,11 @@ impl FaultPorts {
     }
 
     fn report(&self, kind: u32, tick: u64, agent: usize) {
-        let _ = self.reports.send_copy(Report::fault(kind, tick, agent));
+        self.send(Report::fault(kind, tick, agent));
+    }
+
+    fn send(&self, report: Report) {
+        let _ = self.reports.send_copy(report);
         let _ = self.wake_world.notify();
     }
 }

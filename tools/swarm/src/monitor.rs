@@ -110,7 +110,7 @@ pub fn monitor(
     loop {
         // A report sent before the world subscribed is lost: say hello until it answers.
         if referee && !clock_seen && hello.due() {
-            reporter(Report::new(MONITOR, report::HELLO, 0))?;
+            reporter(Report::hello(MONITOR, scenario.digest()))?;
         }
         swarm.wait(
             &listener,

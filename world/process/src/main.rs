@@ -93,6 +93,22 @@ struct Agents {
     /// Time spent waiting in each lock-step phase (states, commands) after start-up.
     phase_wait: [Duration; 2],
     last_tick: u64,
+    /// The digest of the world's scenario, which every hello must carry.
+    digest: u64,
+    /// The process id each robot's agent said hello from.
+    pid: Vec<Option<u32>>,
+    /// Why a process was refused (another scenario, a second process for one robot): the
+    /// run stops with it.
+    refused: Option<String>,
+}
+
+/// Who reports under `robot`, in words.
+fn who(robot: u32) -> String {
+    match robot {
+        MONITOR => "the monitor".into(),
+        LAUNCHER => "the launcher".into(),
+        i => format!("agent {i}"),
+    }
 }
 
 struct Ports {
@@ -131,6 +147,9 @@ fn run(args: &Args) -> Result<(), String> {
         longest_wait: (Duration::ZERO, 0),
         phase_wait: [Duration::ZERO; 2],
         last_tick: 0,
+        digest: scenario.digest(),
+        pid: vec![None; team],
+        refused: None,
     };
     scenario::faults::check_kills(&args.kills, team)?;
 
@@ -390,6 +409,9 @@ fn wait_loop(
 ) -> Result<(), String> {
     loop {
         drain(&ports.reports, agents, team);
+        if let Some(why) = &agents.refused {
+            return Err(why.clone());
+        }
         if done(agents) {
             return Ok(());
         }
@@ -427,6 +449,16 @@ fn drain(reports: &ReportSubscriber, agents: &mut Agents, team: usize) {
             continue;
         }
         match (r.robot, r.kind) {
+            (_, report::HELLO) if r.digest != agents.digest => {
+                agents.refused.get_or_insert(format!(
+                    "{} (pid {}) runs another scenario than the world's (digest {:016x}, the \
+                     world's {:016x}): every process of a swarm must load the same scenario",
+                    who(r.robot),
+                    r.pid,
+                    r.digest,
+                    agents.digest
+                ));
+            }
             (MONITOR, report::HELLO) => agents.monitor_hello = true,
             (MONITOR, report::COMMAND) => agents.verdict = Some((r.tick, r.complete != 0)),
             // Bounded: a flood of requests cannot grow the world's memory.
@@ -451,6 +483,21 @@ fn drain(reports: &ReportSubscriber, agents: &mut Agents, team: usize) {
             (LAUNCHER, _) => agents.dropped += 1,
             (i, report::HELLO) => {
                 let i = i as usize;
+                // A second process for a robot whose process is alive is refused; a
+                // process that takes over a dead one's robot is not.
+                let dead = agents.gone[i]
+                    || (agents.started
+                        && (!agents.alive[i] || agents.killed.iter().any(|(_, k)| *k == i)));
+                match agents.pid[i] {
+                    Some(p) if p != r.pid && !dead => {
+                        agents.refused.get_or_insert(format!(
+                            "two agent processes claim robot {i} (pids {p} and {}): each \
+                             --id may run once",
+                            r.pid
+                        ));
+                    }
+                    _ => agents.pid[i] = Some(r.pid),
+                }
                 agents.hello[i] = true;
                 if agents.started && !agents.alive[i] {
                     agents.rejoining[i] = true;
