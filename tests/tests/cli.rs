@@ -201,6 +201,10 @@ fn bad_scenarios_are_rejected_naming_the_file_and_field() {
             "nothing written for a bad scenario"
         );
     }
+    // An output folder that cannot be written is named.
+    let out = swarm(&["simulate", "--out", "/sys/kernel"]);
+    assert_eq!(out.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("cannot write into /sys/kernel"));
     // A file no scenario is as large as is refused, not read without end.
     let out = swarm(&["scenario", "/dev/zero"]);
     assert_eq!(out.status.code(), Some(1));

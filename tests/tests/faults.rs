@@ -132,30 +132,80 @@ fn one_two_or_three_of_six_agents_killed_at_random_ticks_twenty_trials() {
     assert_eq!(completed, 20);
 }
 
-/// The pids of the agent processes of the `swarm run` started in `out_dir`.
-fn agent_pids(out_dir: &Path) -> Vec<(usize, u32)> {
-    let scenario = out_dir.join("scenario.toml");
-    let mut pids = Vec::new();
+/// Every process: its pid, parent pid and arguments.
+fn processes() -> Vec<(u32, u32, Vec<String>)> {
+    let mut all = Vec::new();
     for entry in std::fs::read_dir("/proc").unwrap().flatten() {
         let Ok(pid) = entry.file_name().to_string_lossy().parse::<u32>() else {
             continue;
         };
-        let Ok(cmdline) = std::fs::read(entry.path().join("cmdline")) else {
+        let (Ok(cmdline), Ok(stat)) = (
+            std::fs::read(entry.path().join("cmdline")),
+            std::fs::read_to_string(entry.path().join("stat")),
+        ) else {
             continue;
         };
-        let args: Vec<String> = cmdline
+        // `pid (comm) state ppid ...`; comm may hold spaces, so split after its `)`.
+        let Some(ppid) = stat
+            .rsplit_once(')')
+            .and_then(|(_, rest)| rest.split_whitespace().nth(1))
+            .and_then(|p| p.parse().ok())
+        else {
+            continue;
+        };
+        let args = cmdline
             .split(|b| *b == 0)
             .map(|a| String::from_utf8_lossy(a).to_string())
             .collect();
-        let is_agent = args.first().is_some_and(|a| a.ends_with("/agent"));
-        if is_agent
-            && args.iter().any(|a| Path::new(a) == scenario)
-            && let Some(i) = args.iter().position(|a| a == "--id")
-        {
-            pids.push((args[i + 1].parse().unwrap(), pid));
-        }
+        all.push((pid, ppid, args));
     }
-    pids
+    all
+}
+
+fn value_of<'a>(args: &'a [String], flag: &str) -> Option<&'a str> {
+    let i = args.iter().position(|a| a == flag)?;
+    args.get(i + 1).map(String::as_str)
+}
+
+/// The swarm id of the `swarm run` whose launcher is `launcher`, once its children exist.
+fn swarm_of_run(launcher: u32) -> String {
+    let started = Instant::now();
+    loop {
+        if let Some(id) = processes()
+            .into_iter()
+            .filter(|(_, ppid, _)| *ppid == launcher)
+            .find_map(|(_, _, args)| value_of(&args, "--swarm").map(str::to_string))
+        {
+            return id;
+        }
+        assert!(
+            started.elapsed() < Duration::from_secs(10),
+            "the run started no process"
+        );
+        std::thread::sleep(Duration::from_millis(2));
+    }
+}
+
+/// The processes of `program` (`world`, `agent`) in swarm `id`: (robot id or 0, pid).
+fn pids_of(program: &str, id: &str) -> Vec<(usize, u32)> {
+    processes()
+        .into_iter()
+        .filter(|(_, _, args)| {
+            args.first()
+                .is_some_and(|a| a.ends_with(&format!("/{program}")))
+                && value_of(args, "--swarm") == Some(id)
+        })
+        .map(|(pid, _, args)| {
+            (
+                value_of(&args, "--id").map_or(0, |i| i.parse().unwrap()),
+                pid,
+            )
+        })
+        .collect()
+}
+
+fn agent_pids(id: &str) -> Vec<(usize, u32)> {
+    pids_of("agent", id)
 }
 
 fn start_run(dir: &TempDir, args: &[&str]) -> Child {
@@ -190,8 +240,9 @@ fn agents_killed_at_arbitrary_moments_and_while_starting() {
                 "1500",
             ],
         );
+        let id = swarm_of_run(child.id());
         std::thread::sleep(Duration::from_millis(delay_ms));
-        let pids = agent_pids(dir.path());
+        let pids = agent_pids(&id);
         if let Some((_, pid)) = pids.get(trial % pids.len().max(1)) {
             sigkill(*pid);
         }
@@ -213,8 +264,9 @@ fn agents_killed_at_arbitrary_moments_and_while_starting() {
     let dir = TempDir::new("startup-kill");
     let child = start_run(&dir, &["--agents", "4", "--seed", "9"]);
     let started = Instant::now();
+    let id = swarm_of_run(child.id());
     let victim = loop {
-        if let Some(p) = agent_pids(dir.path()).into_iter().find(|(i, _)| *i == 1) {
+        if let Some(p) = agent_pids(&id).into_iter().find(|(i, _)| *i == 1) {
             break p.1;
         }
         assert!(
@@ -238,19 +290,9 @@ fn agents_killed_at_arbitrary_moments_and_while_starting() {
 fn a_killed_world_stops_every_agent_and_the_run_reports_it() {
     let dir = TempDir::new("kill-world");
     let child = start_run(&dir, &["--agents", "4", "--realtime", "300"]);
+    let id = swarm_of_run(child.id());
     std::thread::sleep(Duration::from_millis(1200));
-    let world = std::fs::read_dir("/proc")
-        .unwrap()
-        .flatten()
-        .find_map(|e| {
-            let cmd = std::fs::read(e.path().join("cmdline")).ok()?;
-            let text = String::from_utf8_lossy(&cmd).to_string();
-            (text.starts_with(binary("world").to_str().unwrap())
-                && text.contains(dir.path().to_str().unwrap()))
-            .then(|| e.file_name().to_string_lossy().parse::<u32>().ok())
-            .flatten()
-        })
-        .expect("the world process");
+    let (_, world) = *pids_of("world", &id).first().expect("the world process");
     let killed_at = Instant::now();
     sigkill(world);
     let out = child.wait_with_output().unwrap();
@@ -265,24 +307,25 @@ fn a_killed_world_stops_every_agent_and_the_run_reports_it() {
         err.contains("world process is gone"),
         "agents say why they stop: {err}"
     );
-    let scenario = dir.join("scenario.toml");
-    assert!(
-        agent_pids(dir.path()).is_empty(),
-        "no agent of {} left",
-        scenario.display()
-    );
+    assert!(agent_pids(&id).is_empty(), "no agent of swarm {id} left");
 }
 
 #[test]
 fn a_killed_launcher_leaves_no_process_running_forever() {
     let dir = TempDir::new("kill-launcher");
     let child = start_run(&dir, &["--agents", "4", "--realtime", "1000"]);
+    let id = swarm_of_run(child.id());
     std::thread::sleep(Duration::from_millis(800));
+    assert_eq!(
+        agent_pids(&id).len(),
+        4,
+        "the agents are found while they run"
+    );
     sigkill(child.id());
     let _ = child.wait_with_output();
     // The swarm finishes its run on its own (about 1 s more) and every process exits.
     let started = Instant::now();
-    while !agent_pids(dir.path()).is_empty() {
+    while !agent_pids(&id).is_empty() {
         assert!(
             started.elapsed() < Duration::from_secs(15),
             "agents still running"

@@ -430,3 +430,73 @@ fn another_scenario_or_a_second_process_for_one_robot_is_refused_by_name() {
         assert_eq!(leftovers(&id), Vec::<String>::new(), "{case}");
     }
 }
+
+/// An output folder belongs to one run at a time: a second run into it is refused by name
+/// while the first goes on; deleting the folder mid-run loses nothing (the children read
+/// their scenario from the launcher's own copy, outputs are written whole, the folder
+/// again if need be); and no lock is left behind.
+#[test]
+fn one_run_per_output_folder_and_a_deleted_folder_loses_nothing() {
+    let dir = TempDir::new("out-lock");
+    let default = String::from_utf8(swarm(&["scenario"]).stdout).unwrap();
+    let short = dir.join("short.toml");
+    std::fs::write(
+        &short,
+        edited(&default, "max_time = 5000.0", "max_time = 60.0"),
+    )
+    .unwrap();
+    let out = dir.join("shared");
+    let (short, out_s) = (short.to_str().unwrap(), out.to_str().unwrap());
+    let first = spawn(
+        "swarm",
+        &[
+            "run",
+            short,
+            "--seed",
+            "1",
+            "--realtime",
+            "30",
+            "--out",
+            out_s,
+        ],
+    );
+    let until = Instant::now() + Duration::from_secs(20);
+    while !out.join(".swarm-lock").exists() && Instant::now() < until {
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    for second in [
+        vec![
+            "run",
+            "--seed",
+            "2",
+            "--strategy",
+            "nearest",
+            "--out",
+            out_s,
+        ],
+        vec!["simulate", "--out", out_s],
+    ] {
+        let o = swarm(&second);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(1), "{second:?}: {err}");
+        assert!(err.contains("output folder of another run"), "{err}");
+    }
+    std::fs::remove_dir_all(&out).unwrap();
+    let ended = wait_bounded(vec![first], 60);
+    assert_eq!(
+        ended[0].0,
+        Some(1),
+        "60 time units do not cover: {}",
+        ended[0].1
+    );
+    let summary = read_json(&out.join("summary.json"));
+    assert_eq!(
+        (summary["seed"].as_u64(), summary["ended"].as_str()),
+        (Some(1), Some("time_cap"))
+    );
+    assert_eq!(summary["strategy"], "hierarchical");
+    assert!(
+        !out.join(".swarm-lock").exists(),
+        "the lock is gone with the run"
+    );
+}

@@ -99,14 +99,35 @@ impl Swarm {
         // other while starting); IOX2_LOG_LEVEL turns them back on.
         set_log_level_from_env_or(LogLevel::Error);
         let node_name = try_ipc!(NodeName::new(name), "node name");
-        let node = try_ipc!(
-            NodeBuilder::new()
-                .name(&node_name)
-                .config(&id.config()?)
-                .signal_handling_mode(SignalHandlingMode::HandleTerminationRequests)
-                .create::<ipc::Service>(),
-            "creating the node"
-        );
+        // iceoryx2 says only `InternalError` when it cannot write its files: look first,
+        // and name the folder and the remedy.
+        let root = id.root();
+        std::fs::create_dir_all(&root).map_err(|e| {
+            IpcError(format!(
+                "cannot create the swarm's folder {} ({e}): /tmp/swarm must be a folder this \
+                 user can write (remove or fix it)",
+                root.display()
+            ))
+        })?;
+        let node = NodeBuilder::new()
+            .name(&node_name)
+            .config(&id.config()?)
+            .signal_handling_mode(SignalHandlingMode::HandleTerminationRequests)
+            .create::<ipc::Service>()
+            .map_err(|e| {
+                // Nothing of a swarm that could not start stays behind.
+                if !id.in_use() {
+                    id.remove_leftovers();
+                }
+                IpcError(format!(
+                    "creating the node {name} of swarm {} ({e:?}): its files go to {} and \
+                     /dev/shm/{}*, which must be writable; files left by a crashed swarm of \
+                     that id can be removed",
+                    id.as_str(),
+                    root.display(),
+                    id.prefix()
+                ))
+            })?;
         Ok(Swarm {
             node,
             team,

@@ -13,6 +13,6 @@ mod tally;
 pub mod trace;
 
 pub use stats::{Stats, StrategyStats, write_runs_csv};
-pub use summary::{AgentStats, Ending, RunSummary, write_error_csv, write_json};
+pub use summary::{AgentStats, Ending, RunSummary, write_error_csv, write_json, write_whole};
 pub use tally::{ERROR_LEVELS, Tally};
 pub use trace::{RecordOptions, Recorder, Trace};

@@ -56,7 +56,7 @@ pub struct StrategyStats {
 
 /// Writes `runs.csv`, one row per run.
 pub fn write_runs_csv(path: &Path, runs: &[RunSummary]) -> std::io::Result<()> {
-    let mut out = std::io::BufWriter::new(std::fs::File::create(path)?);
+    let mut out = Vec::new();
     writeln!(
         out,
         "strategy,run,seed,completed,t_complete,t_e1e-2,t_e1e-3,path_total,ticks,final_error,path_per_robot"
@@ -83,7 +83,7 @@ pub fn write_runs_csv(path: &Path, runs: &[RunSummary]) -> std::io::Result<()> {
         )?;
         *run += 1;
     }
-    out.flush()
+    crate::write_whole(path, &out)
 }
 
 #[cfg(test)]

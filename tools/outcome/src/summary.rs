@@ -82,15 +82,60 @@ pub struct AgentStats {
 pub fn write_json(path: &Path, value: &impl Serialize) -> std::io::Result<()> {
     let mut text = serde_json::to_string_pretty(value).map_err(std::io::Error::other)?;
     text.push('\n');
-    std::fs::write(path, text)
+    write_whole(path, text.as_bytes())
+}
+
+/// Writes `bytes` to `path` whole or not at all: into a temporary file beside it, then
+/// renamed over it (a reader never sees half a file, a failed write leaves none). The
+/// folder is created if it went missing meanwhile. Errors name the path.
+pub fn write_whole(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
+    let named =
+        |e: std::io::Error| std::io::Error::new(e.kind(), format!("{}: {e}", path.display()));
+    if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir).map_err(named)?;
+    }
+    let mut partial = path.as_os_str().to_owned();
+    partial.push(format!(".partial-{}", std::process::id()));
+    let partial = std::path::PathBuf::from(partial);
+    let written = std::fs::write(&partial, bytes).and_then(|()| std::fs::rename(&partial, path));
+    if written.is_err() {
+        let _ = std::fs::remove_file(&partial);
+    }
+    written.map_err(named)
 }
 
 /// Writes `error.csv`: a header `t,e_Dx` and one row per tick.
 pub fn write_error_csv(path: &Path, rows: &[(f64, f64)]) -> std::io::Result<()> {
-    let mut out = std::io::BufWriter::new(std::fs::File::create(path)?);
+    let mut out = Vec::with_capacity(24 * (rows.len() + 1));
     writeln!(out, "t,e_Dx")?;
     for (t, e) in rows {
         writeln!(out, "{t},{e}")?;
     }
-    out.flush()
+    write_whole(path, &out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn files_are_written_whole_and_errors_name_the_path() {
+        let dir = std::env::temp_dir().join(format!("outcome-whole-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        let file = dir.join("deeper").join("a.json");
+        write_whole(&file, b"one").unwrap();
+        write_whole(&file, b"two").unwrap();
+        assert_eq!(std::fs::read(&file).unwrap(), b"two");
+        let names: Vec<_> = std::fs::read_dir(file.parent().unwrap()).unwrap().collect();
+        assert_eq!(names.len(), 1, "no partial file is left");
+        // A folder in the way of the file: refused, naming it, and nothing left.
+        let blocked = dir.join("deeper");
+        let err = write_whole(&blocked, b"x").unwrap_err();
+        assert!(
+            err.to_string().contains(&blocked.display().to_string()),
+            "{err}"
+        );
+        assert_eq!(std::fs::read_dir(&blocked).unwrap().count(), 1);
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
 }

@@ -117,7 +117,7 @@ impl std::error::Error for TraceError {}
 impl Trace {
     pub fn save(&self, path: &Path) -> std::io::Result<()> {
         let bytes = postcard::to_allocvec(self).map_err(std::io::Error::other)?;
-        std::fs::write(path, bytes)
+        crate::write_whole(path, &bytes)
     }
 
     pub fn load(path: &Path) -> Result<Trace, TraceError> {

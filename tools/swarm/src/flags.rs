@@ -9,6 +9,8 @@ use clap::{Parser, Subcommand, ValueEnum};
 use coverage::StrategyKind;
 use scenario::Scenario;
 
+use crate::out_dir::OutDir;
+
 #[derive(Parser)]
 #[command(
     name = "swarm",
@@ -278,14 +280,14 @@ pub struct OutArg {
 }
 
 impl OutArg {
-    /// The directory given, or `swarm-out/<command>`; created.
-    pub fn create(&self, command: &str) -> Result<PathBuf> {
+    /// The directory given, or `swarm-out/<command>`: created, locked for this run, and
+    /// cleared of the `outputs` an earlier run left ([`OutDir::claim`]).
+    pub fn claim(&self, command: &str, outputs: &[&str]) -> Result<OutDir> {
         let out = self
             .out
             .clone()
             .unwrap_or_else(|| PathBuf::from("swarm-out").join(command));
-        create_dir(&out)?;
-        Ok(out)
+        OutDir::claim(out, outputs)
     }
 }
 

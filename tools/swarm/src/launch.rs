@@ -91,12 +91,17 @@ fn interrupt(child: &std::process::Child) {
     unsafe { libc::kill(child.id() as libc::pid_t, libc::SIGINT) };
 }
 
-/// Launches the swarm for `scenario` (written to `out/scenario.toml` for the children) and
-/// waits for every process. The namespace is removed once all have exited.
+/// Launches the swarm for `scenario` and waits for every process. The children read the
+/// scenario from the swarm's own folder (nothing in `out` can change it under them, and the
+/// last process of the swarm removes it with the rest, whatever dies); `out/scenario.toml`
+/// records it. The namespace is removed once all have exited.
 pub fn launch(scenario: &Scenario, id: &SwarmId, out: &Path, plan: &Plan) -> Result<Outcome> {
-    let file = out.join("scenario.toml");
-    std::fs::write(&file, scenario.to_toml())
-        .with_context(|| format!("writing {}", file.display()))?;
+    // Whatever returns early, the swarm's folder goes once no process of it is left.
+    let _cleanup = protocol::LastOneOut(id.clone());
+    let text = scenario.to_toml();
+    outcome::write_whole(&out.join("scenario.toml"), text.as_bytes())?;
+    let file = id.root().join("scenario.toml");
+    outcome::write_whole(&file, text.as_bytes())?;
     let file = file.to_string_lossy().to_string();
     let swarm_exe = std::env::current_exe()?;
     let world = sibling_binary("world")?;

@@ -15,6 +15,7 @@ mod cmd;
 mod flags;
 mod launch;
 mod monitor;
+mod out_dir;
 
 /// `println!` that reports a closed stdout as an error instead of panicking.
 #[macro_export]

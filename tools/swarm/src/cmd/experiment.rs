@@ -32,7 +32,10 @@ pub fn run(args: &ExperimentArgs) -> Result<()> {
     let scenario = args.scenario.load()?;
     let seed = args.seed.or_scenario(&scenario);
     let jobs = args.jobs.count()?;
-    let out = &args.out.create("experiment")?;
+    let claimed = args
+        .out
+        .claim("experiment", &["runs.csv", "summary.json"])?;
+    let out = claimed.path();
     let experiment = Experiment {
         scenario: scenario.clone(),
         runs,

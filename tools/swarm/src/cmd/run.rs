@@ -42,8 +42,16 @@ pub fn run(args: &RunArgs) -> Result<()> {
         .start_positions(seed)
         .map_err(|e| anyhow::anyhow!("{e}"))?;
     let kills = faults.plan(scenario.team.robots, seed)?;
-    let out = &args.out.create("run")?;
-    let _ = std::fs::remove_file(out.join("summary.json"));
+    let claimed = args.out.claim(
+        "run",
+        &[
+            "summary.json",
+            "error.csv",
+            "trace.postcard",
+            "scenario.toml",
+        ],
+    )?;
+    let out = claimed.path();
     let id = protocol::SwarmId::fresh();
     let started = Instant::now();
     let plan = launch::Plan {

@@ -30,7 +30,10 @@ pub fn run(args: &SimulateArgs) -> Result<()> {
     scenario.team.seed = seed;
     let options = args.record.options(&scenario)?;
     let kills = args.faults.plan(scenario.team.robots, seed)?;
-    let out = &args.out.create("simulate")?;
+    let claimed = args
+        .out
+        .claim("simulate", &["summary.json", "error.csv", "trace.postcard"])?;
+    let out = claimed.path();
     let mut sim = Simulation::new(&scenario, seed)?
         .report_error_every_tick()
         .with_kills(&kills)?;
