@@ -285,3 +285,25 @@ fn plot_draws_every_figure_from_a_trace_and_fig7_from_an_experiment() {
     let out = swarm(&["simulate", "--record", "--record-every", "0", "--out", d]);
     assert_eq!(out.status.code(), Some(1));
 }
+
+/// A team this machine cannot start is refused at once, naming the limit (here the shared
+/// memory 1000 agents reserve, or the processes or files they need), before anything is
+/// started or written.
+#[test]
+fn a_team_the_machine_cannot_start_is_refused_up_front() {
+    let dir = TempDir::new("too-big");
+    let out = dir.join("out");
+    let started = std::time::Instant::now();
+    let o = swarm(&["run", "--agents", "1000", "--out", out.to_str().unwrap()]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(
+        ["shared memory", "(ulimit -u)", "(ulimit -n)"]
+            .iter()
+            .any(|limit| err.contains(limit)),
+        "{err}"
+    );
+    assert!(err.contains("--agents 1000"), "{err}");
+    assert!(started.elapsed() < std::time::Duration::from_secs(10));
+    assert!(!out.exists(), "nothing was written");
+}

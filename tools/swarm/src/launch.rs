@@ -15,6 +15,61 @@ use protocol::services::Hello;
 use protocol::{Report, Swarm, SwarmId, phase, report};
 use scenario::{Death, Scenario};
 
+/// Refuses up front a team this machine cannot start, naming the limit: the processes the
+/// user may run, the files the world may open (measured: about 47 + 5 per agent; agents
+/// need fewer), and the shared memory the swarm reserves (every agent's pool of state
+/// samples, each sized for a whole collection) against the size of `/dev/shm`.
+pub fn check_capacity(team: usize, tiles: usize) -> Result<()> {
+    let limit = |resource| {
+        let mut l = libc::rlimit {
+            rlim_cur: 0,
+            rlim_max: 0,
+        };
+        // SAFETY: getrlimit only writes the struct it is given.
+        #[allow(unsafe_code)]
+        let ok = unsafe { libc::getrlimit(resource, &mut l) } == 0;
+        (ok && l.rlim_cur != libc::RLIM_INFINITY).then_some(l.rlim_cur)
+    };
+    let processes = team as u64 + 3;
+    if let Some(n) = limit(libc::RLIMIT_NPROC)
+        && n < processes + 64
+    {
+        bail!(
+            "a team of {team} needs {processes} processes; this user may run {n} in all \
+             (ulimit -u)"
+        );
+    }
+    let files = 64 + 6 * team as u64;
+    if let Some(n) = limit(libc::RLIMIT_NOFILE)
+        && n < files
+    {
+        bail!(
+            "a team of {team} needs about {files} open files in the world process; the limit \
+             is {n} (ulimit -n)"
+        );
+    }
+    let reserved = team as u64 * 6 * 4 * protocol::delta::max_words(team, tiles) as u64;
+    let c = std::ffi::CString::new("/dev/shm").expect("no NUL in the path");
+    // SAFETY: statvfs only writes the struct it is given; the path is NUL-terminated.
+    #[allow(unsafe_code)]
+    let shm = unsafe {
+        let mut s: libc::statvfs = std::mem::zeroed();
+        (libc::statvfs(c.as_ptr(), &mut s) == 0).then(|| s.f_blocks as u64 * s.f_frsize as u64)
+    };
+    if let Some(size) = shm
+        && reserved > size
+    {
+        bail!(
+            "a team of {team} reserves about {:.1} GB of shared memory (each agent's state \
+             samples are sized for the whole collection of {team} maps of {tiles} tiles); \
+             /dev/shm holds {:.1} GB",
+            reserved as f64 / 1e9,
+            size as f64 / 1e9
+        );
+    }
+    Ok(())
+}
+
 /// A binary of this workspace, next to the running `swarm`.
 pub fn sibling_binary(name: &str) -> Result<PathBuf> {
     let exe = std::env::current_exe().context("locating the swarm binary")?;
@@ -290,7 +345,13 @@ pub fn launch(scenario: &Scenario, id: &SwarmId, out: &Path, plan: &Plan) -> Res
             faults = None;
         }
     }
-    drop(faults);
+    // Every process has been reaped: the swarm's files are removed below whatever state
+    // they are in. Dropping the node here would first clean up the dead nodes of the
+    // swarm, which iceoryx2 does without a bound in time (seen hanging for good after a
+    // team of 1000 failed to start); the files it would tidy go with the rest.
+    if let Some(ports) = faults {
+        std::mem::forget(ports);
+    }
     id.remove_leftovers();
     result?;
     let failures = members

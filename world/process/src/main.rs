@@ -165,8 +165,17 @@ fn run(args: &Args) -> Result<(), String> {
         .map(|i| agents.hello[i] && !agents.gone[i])
         .collect();
     agents.started = true;
+    let unheard = agents.hello.iter().filter(|h| !**h).count();
     if launcher && !agents.launcher_hello {
-        return Err("--kill needs the launcher (swarm run), which did not connect".into());
+        return Err(format!(
+            "the launcher (swarm run) did not connect within {} s{}",
+            args.startup_s,
+            if unheard > 0 {
+                format!(", nor did {unheard} of {team} agents")
+            } else {
+                String::new()
+            }
+        ));
     }
     if args.referee && !agents.monitor_hello {
         return Err(format!(

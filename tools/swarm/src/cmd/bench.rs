@@ -39,6 +39,8 @@ pub fn run(args: &BenchRunArgs) -> Result<()> {
         scenario
             .validate()
             .map_err(|e| anyhow::anyhow!("--agents {n}: {e}"))?;
+        launch::check_capacity(n, scenario.build_domain().grid().tile_count())
+            .map_err(|e| anyhow::anyhow!("--agents {n}: {e}"))?;
         let dir = std::env::temp_dir().join(format!("swarm-bench-{}-{n}", std::process::id()));
         create_dir(&dir)?;
         let id = protocol::SwarmId::fresh();

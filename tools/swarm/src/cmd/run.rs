@@ -42,6 +42,9 @@ pub fn run(args: &RunArgs) -> Result<()> {
         .start_positions(seed)
         .map_err(|e| anyhow::anyhow!("{e}"))?;
     let kills = faults.plan(scenario.team.robots, seed)?;
+    let tiles = scenario.build_domain().grid().tile_count();
+    launch::check_capacity(scenario.team.robots, tiles)
+        .map_err(|e| anyhow::anyhow!("--agents {}: {e}", scenario.team.robots))?;
     let claimed = args.out.claim(
         "run",
         &[
