@@ -25,6 +25,15 @@ pub fn edited(text: &str, from: &str, to: &str) -> String {
     text.replace(from, to)
 }
 
+/// Writes `dir/name`: the default scenario (as `swarm scenario` prints it) with `from`
+/// replaced by `to` ([`edited`]). Returns the file's path.
+pub fn edited_default(dir: &TempDir, name: &str, from: &str, to: &str) -> PathBuf {
+    let default = String::from_utf8(swarm(&["scenario"]).stdout).expect("UTF-8 TOML");
+    let file = dir.join(name);
+    std::fs::write(&file, edited(&default, from, to)).expect("writing a scenario file");
+    file
+}
+
 /// The directory the workspace's binaries are built into, next to this test executable
 /// (`target/<profile>/deps/<test>` → `target/<profile>`).
 pub fn bin_dir() -> PathBuf {
