@@ -6,7 +6,7 @@ use std::path::Path;
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 
-use integration_tests::{TempDir, binary, edited, read_json, spawn, swarm, wait_all};
+use integration_tests::{TempDir, binary, edited_default, read_json, spawn, swarm, wait_all};
 use serde_json::Value;
 
 fn leftovers(id: &str) -> usize {
@@ -363,13 +363,7 @@ fn a_restarted_agent_rejoins_and_the_run_completes() {
 fn hostile_messages_are_dropped_and_counted_and_change_nothing() {
     use protocol::{ClockHeader, Report, RobotPose, StateHeader, Swarm, SwarmId};
     let dir = TempDir::new("hostile");
-    let default = String::from_utf8(swarm(&["scenario"]).stdout).unwrap();
-    let file = dir.join("short.toml");
-    std::fs::write(
-        &file,
-        edited(&default, "max_time = 5000.0", "max_time = 60.0"),
-    )
-    .unwrap();
+    let file = edited_default(&dir, "short.toml", "max_time = 5000.0", "max_time = 60.0");
     let file = file.to_str().unwrap().to_string();
     let id = format!("rogue{}", std::process::id());
     let out = dir.join("out");
@@ -496,5 +490,49 @@ fn hostile_messages_are_dropped_and_counted_and_change_nothing() {
         assert_eq!(observed[key], sim[key], "{key} changed under attack");
     }
     std::thread::sleep(Duration::from_millis(200));
+    assert_eq!(leftovers(&id), 0);
+}
+
+/// A referee monitor frozen for seconds (SIGSTOP, then SIGCONT) is waited for: the run
+/// goes on when it resumes and gives exactly the in-process result.
+#[test]
+fn a_referee_stopped_for_seconds_is_waited_for_and_the_run_completes() {
+    let dir = TempDir::new("stop-monitor");
+    let child = start_run(&dir, &["--agents", "4", "--seed", "3", "--realtime", "400"]);
+    let id = swarm_of_run(child.id());
+    std::thread::sleep(Duration::from_millis(800));
+    let monitor = processes()
+        .into_iter()
+        .find(|(_, ppid, args)| {
+            *ppid == child.id()
+                && args.iter().any(|a| a == "monitor")
+                && value_of(args, "--swarm") == Some(id.as_str())
+        })
+        .map(|(pid, _, _)| pid)
+        .expect("the referee monitor");
+    let signal = |name: &str| {
+        let _ = Command::new("kill")
+            .args([name, &monitor.to_string()])
+            .status();
+    };
+    signal("-STOP");
+    std::thread::sleep(Duration::from_secs(3));
+    signal("-CONT");
+    let out = child.wait_with_output().unwrap();
+    assert!(out.status.success(), "{}", stderr(&out));
+    let run = read_json(&dir.join("summary.json"));
+    let sim_dir = TempDir::new("stop-monitor-sim");
+    let sim = swarm(&[
+        "simulate",
+        "--seed",
+        "3",
+        "--out",
+        sim_dir.path().to_str().unwrap(),
+    ]);
+    assert!(sim.status.success());
+    let sim = read_json(&sim_dir.join("summary.json"));
+    for key in ["completed", "ended", "t_complete", "ticks", "path_total"] {
+        assert_eq!(run[key], sim[key], "{key}");
+    }
     assert_eq!(leftovers(&id), 0);
 }

@@ -7,7 +7,7 @@ use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 
 use integration_tests::{
-    CONTRACT_KEYS, TempDir, binary, edited, read_json, spawn, swarm, wait_all,
+    CONTRACT_KEYS, TempDir, binary, edited_default, read_json, spawn, swarm, wait_all,
 };
 use serde_json::Value;
 
@@ -165,13 +165,7 @@ fn four_swarms_at_once_each_get_their_own_result() {
 #[test]
 fn a_hand_launched_swarm_runs_to_its_time_cap_with_its_monitor() {
     let dir = TempDir::new("by-hand");
-    let default = String::from_utf8(swarm(&["scenario"]).stdout).unwrap();
-    let scenario = dir.join("short.toml");
-    std::fs::write(
-        &scenario,
-        edited(&default, "max_time = 5000.0", "max_time = 30.0"),
-    )
-    .unwrap();
+    let scenario = edited_default(&dir, "short.toml", "max_time = 5000.0", "max_time = 30.0");
     let scenario = scenario.to_str().unwrap();
     let id = format!("hand{}", std::process::id());
     let out = dir.join("out");
@@ -382,13 +376,12 @@ fn wait_bounded(children: Vec<Child>, secs: u64) -> Vec<(Option<i32>, String)> {
 #[test]
 fn another_scenario_or_a_second_process_for_one_robot_is_refused_by_name() {
     let dir = TempDir::new("refused");
-    let default = String::from_utf8(swarm(&["scenario"]).stdout).unwrap();
-    let small = dir.join("small.toml");
-    std::fs::write(
-        &small,
-        edited(&default, "size = [100.0, 100.0]", "size = [60.0, 60.0]"),
-    )
-    .unwrap();
+    let small = edited_default(
+        &dir,
+        "small.toml",
+        "size = [100.0, 100.0]",
+        "size = [60.0, 60.0]",
+    );
     let small = small.to_str().unwrap().to_string();
     for (case, agents) in [
         (
@@ -438,13 +431,7 @@ fn another_scenario_or_a_second_process_for_one_robot_is_refused_by_name() {
 #[test]
 fn one_run_per_output_folder_and_a_deleted_folder_loses_nothing() {
     let dir = TempDir::new("out-lock");
-    let default = String::from_utf8(swarm(&["scenario"]).stdout).unwrap();
-    let short = dir.join("short.toml");
-    std::fs::write(
-        &short,
-        edited(&default, "max_time = 5000.0", "max_time = 60.0"),
-    )
-    .unwrap();
+    let short = edited_default(&dir, "short.toml", "max_time = 5000.0", "max_time = 60.0");
     let out = dir.join("shared");
     let (short, out_s) = (short.to_str().unwrap(), out.to_str().unwrap());
     let first = spawn(

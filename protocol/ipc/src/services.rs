@@ -358,6 +358,9 @@ impl Swarm {
         match listener.timed_wait(|_| {}, timeout) {
             Ok(_) => Ok(()),
             Err(_) if self.termination_requested() => Ok(()),
+            // Another signal (a SIGCONT after a SIGSTOP, say) only cut the wait short:
+            // callers wait in loops that look again.
+            Err(iceoryx2::port::listener::ListenerWaitError::InterruptSignal) => Ok(()),
             Err(e) => Err(IpcError(format!("waiting for an event: {e:?}"))),
         }
     }

@@ -66,6 +66,9 @@ fn main() -> ExitCode {
     }
 }
 
+/// How long the world waits for a live referee monitor's verdict past the phase deadline.
+const REFEREE_PATIENCE: Duration = Duration::from_secs(60);
+
 /// How long a wait goes before the world asks iceoryx2 which agents' processes are alive.
 const NODE_CHECK_EVERY: Duration = Duration::from_millis(200);
 
@@ -281,8 +284,32 @@ fn run(args: &Args) -> Result<(), String> {
         ) {
             break Ok("terminated by signal");
         }
+        // A referee that is alive but late (stopped, swapped out, descheduled) is waited
+        // for, up to REFEREE_PATIENCE; only a dead one, or one later than that, ends the run.
+        let late_since = Instant::now();
+        while args.referee
+            && agents.verdict.is_none_or(|v| v.0 != tick)
+            && late_since.elapsed() < REFEREE_PATIENCE
+            && ports.swarm.node_alive("monitor")
+            && !ports.swarm.termination_requested()
+        {
+            wait_until(
+                &ports,
+                &mut agents,
+                team,
+                Instant::now() + NODE_CHECK_EVERY,
+                |a| a.verdict.is_some_and(|v| v.0 == tick),
+            )?;
+        }
         if args.referee && agents.verdict.is_none_or(|v| v.0 != tick) {
-            break Err("the referee monitor missed its deadline".to_string());
+            break Err(if ports.swarm.node_alive("monitor") {
+                format!(
+                    "the referee monitor gave no verdict on tick {tick} within {} s",
+                    REFEREE_PATIENCE.as_secs()
+                )
+            } else {
+                format!("the referee monitor died before its verdict on tick {tick}")
+            });
         }
         if agents.verdict.is_some_and(|v| v.0 == tick && v.1) {
             break Ok("coverage complete");
