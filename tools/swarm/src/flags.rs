@@ -134,8 +134,8 @@ pub struct MonitorArgs {
 pub struct ExperimentArgs {
     #[command(flatten)]
     pub scenario: ScenarioArg,
-    /// Random starts per strategy.
-    #[arg(long)]
+    /// Random starts per strategy (1 to 1000000; the paper made 2000).
+    #[arg(long, value_parser = clap::value_parser!(u64).range(1..=MAX_RUNS))]
     pub runs: u64,
     #[command(flatten)]
     pub seed: SeedArg,
@@ -185,8 +185,8 @@ pub struct BenchExchangeArgs {
 pub struct BenchExperimentArgs {
     #[command(flatten)]
     pub scenario: ScenarioArg,
-    /// Runs per strategy to time.
-    #[arg(long, default_value_t = 20)]
+    /// Runs per strategy to time (1 to 1000000).
+    #[arg(long, default_value_t = 20, value_parser = clap::value_parser!(u64).range(1..=MAX_RUNS))]
     pub runs: u64,
     #[command(flatten)]
     pub jobs: JobsArg,
@@ -221,6 +221,9 @@ pub struct ScenarioArgs {
     /// A scenario file to check.
     pub file: Option<PathBuf>,
 }
+
+/// The most runs per strategy an experiment takes (each run's summary is kept in memory).
+const MAX_RUNS: u64 = 1_000_000;
 
 // ---- the shared pieces ----
 

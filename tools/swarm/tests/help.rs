@@ -100,6 +100,12 @@ fn unbounded_values_are_refused_before_anything_runs() {
             "--jobs",
         ),
         (
+            vec!["experiment", "--runs", "18446744073709551615"],
+            2,
+            "--runs",
+        ),
+        (vec!["bench", "experiment", "--runs", "0"], 2, "--runs"),
+        (
             vec![
                 "simulate",
                 "--record",

@@ -194,9 +194,6 @@ struct BenchOutput {
 /// `swarm bench experiment`.
 pub fn experiment(args: &BenchExperimentArgs) -> Result<()> {
     let (runs, json) = (args.runs, args.json.json.as_deref());
-    if runs == 0 {
-        bail!("--runs must be at least 1");
-    }
     let scenario = args.scenario.load()?;
     let jobs = args.jobs.count()?;
     let experiment = Experiment {

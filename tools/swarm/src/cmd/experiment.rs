@@ -3,7 +3,7 @@
 use std::io::Write;
 use std::time::Instant;
 
-use anyhow::{Result, bail};
+use anyhow::Result;
 use coverage::StrategyKind;
 use outcome::{write_json, write_runs_csv};
 use scenario::Scenario;
@@ -26,9 +26,6 @@ struct ExperimentOutput<'a> {
 /// `swarm experiment`.
 pub fn run(args: &ExperimentArgs) -> Result<()> {
     let runs = args.runs;
-    if runs == 0 {
-        bail!("--runs must be at least 1");
-    }
     let scenario = args.scenario.load()?;
     let seed = args.seed.or_scenario(&scenario);
     let jobs = args.jobs.count()?;
