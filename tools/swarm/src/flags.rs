@@ -350,8 +350,18 @@ fn parse_death(s: &str) -> std::result::Result<scenario::Death, String> {
 }
 
 impl FaultArgs {
-    /// The kills of a run of `team` agents with seed `seed`, in tick order.
-    pub fn plan(&self, team: usize, seed: u64) -> Result<Vec<scenario::Death>> {
+    /// The kills of a run of `scenario` with seed `seed`, in tick order. A kill after the
+    /// run's last tick, which could never happen, is refused.
+    pub fn plan(&self, scenario: &Scenario, seed: u64) -> Result<Vec<scenario::Death>> {
+        let last = scenario.max_ticks();
+        if let Some(k) = self.kills.iter().find(|k| k.tick > last) {
+            bail!(
+                "--kill {}@{}: the run's last tick is {last} (time.max_time / time.dt)",
+                k.agent,
+                k.tick
+            );
+        }
+        let team = scenario.team.robots;
         scenario::faults::plan(&self.kills, self.kill_random, self.kill_before, team, seed)
             .map_err(anyhow::Error::msg)
     }

@@ -106,6 +106,11 @@ fn unbounded_values_are_refused_before_anything_runs() {
         ),
         (vec!["bench", "experiment", "--runs", "0"], 2, "--runs"),
         (
+            vec!["simulate", "--kill", "0@25001", "--out", "/nonexistent/x"],
+            1,
+            "the run's last tick is 25000",
+        ),
+        (
             vec![
                 "simulate",
                 "--record",

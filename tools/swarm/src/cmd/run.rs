@@ -41,7 +41,7 @@ pub fn run(args: &RunArgs) -> Result<()> {
     scenario
         .start_positions(seed)
         .map_err(|e| anyhow::anyhow!("{e}"))?;
-    let kills = faults.plan(scenario.team.robots, seed)?;
+    let kills = faults.plan(&scenario, seed)?;
     let tiles = scenario.build_domain().grid().tile_count();
     launch::check_capacity(scenario.team.robots, tiles)
         .map_err(|e| anyhow::anyhow!("--agents {}: {e}", scenario.team.robots))?;

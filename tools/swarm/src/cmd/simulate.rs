@@ -29,7 +29,7 @@ pub fn run(args: &SimulateArgs) -> Result<()> {
     // The summary's scenario says which seed ran.
     scenario.team.seed = seed;
     let options = args.record.options(&scenario)?;
-    let kills = args.faults.plan(scenario.team.robots, seed)?;
+    let kills = args.faults.plan(&scenario, seed)?;
     let claimed = args
         .out
         .claim("simulate", &["summary.json", "error.csv", "trace.postcard"])?;
