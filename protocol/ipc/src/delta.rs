@@ -280,11 +280,6 @@ impl TileDelta<'_> {
         }
         tile
     }
-
-    /// The tile's values, checked.
-    pub fn values(&self) -> Result<[f32; TILE_CELLS], Invalid> {
-        self.check().map(|()| self.unchecked_values())
-    }
 }
 
 impl<'a> MapDelta<'a> {
@@ -304,6 +299,25 @@ impl<'a> MapDelta<'a> {
     /// Whether every tile of the map is here (what a map with label 0 needs none of).
     pub fn is_whole(&self) -> bool {
         self.from == 0 || self.label == 0
+    }
+
+    /// Checks the values of the tiles newer than `held` (what a copy labelled `held` would
+    /// take), before anything of them is written.
+    pub fn check_newer(&self, held: u64) -> Result<(), Invalid> {
+        self.tiles()
+            .filter(|t| t.version > held)
+            .try_for_each(|t| t.check())
+    }
+
+    /// Brings `map` up to this copy: writes the tiles newer than its label (checked with
+    /// [`MapDelta::check_newer`] first) and the label; calls `changed` with each tile.
+    fn write_newer(&self, map: &mut CoverageMap, changed: &mut dyn FnMut(usize)) {
+        let held = map.label();
+        for t in self.tiles().filter(|t| t.version > held) {
+            map.write_tile(t.index, t.version, &t.unchecked_values());
+            changed(t.index);
+        }
+        map.set_label(self.label);
     }
 }
 
@@ -423,11 +437,8 @@ impl PeerMaps for PeerDeltas<'_> {
     }
 
     fn check(&self, peer: usize, m: usize, held: u64) -> bool {
-        self.map(peer, m).is_some_and(|d| {
-            d.tiles()
-                .filter(|t| t.version > held)
-                .all(|t| t.check().is_ok())
-        })
+        self.map(peer, m)
+            .is_some_and(|d| d.check_newer(held).is_ok())
     }
 
     fn copy_into(
@@ -437,13 +448,10 @@ impl PeerMaps for PeerDeltas<'_> {
         into: &mut CoverageMap,
         changed: &mut dyn FnMut(usize),
     ) {
-        let Some(d) = self.map(peer, m) else { return };
-        let held = into.label();
-        for t in d.tiles().filter(|t| t.version > held) {
-            into.write_tile(t.index, t.version, &t.unchecked_values());
-            changed(t.index);
+        // `check` passed: the core asks it before it copies.
+        if let Some(d) = self.map(peer, m) {
+            d.write_newer(into, changed);
         }
-        into.set_label(d.label);
     }
 }
 
@@ -465,15 +473,10 @@ pub fn own_map_into(
             from: d.from,
         });
     }
+    d.check_newer(map.label())?;
     let mut tiles = Vec::new();
-    for t in d.tiles().filter(|t| t.version > map.label()) {
-        tiles.push((t.index, t.version, t.values()?));
-    }
-    for (t, version, values) in &tiles {
-        map.write_tile(*t, *version, values);
-    }
-    map.set_label(d.label);
-    Ok(tiles.iter().map(|(t, _, _)| *t).collect())
+    d.write_newer(map, &mut |t| tiles.push(t));
+    Ok(tiles)
 }
 
 /// The collection of maps a sample carries whole (see [`MapDelta::is_whole`]), values
@@ -490,11 +493,9 @@ pub fn whole_collection(
             if !d.is_whole() {
                 return Err(Invalid::Shape("a sample without the whole collection"));
             }
+            d.check_newer(0)?;
             let mut map = CoverageMap::new(grid);
-            for t in d.tiles() {
-                map.write_tile(t.index, t.version, &t.values()?);
-            }
-            map.set_label(d.label);
+            d.write_newer(&mut map, &mut |_| {});
             Ok(map)
         })
         .collect()
