@@ -82,6 +82,10 @@ macro_rules! try_ipc {
     };
 }
 
+/// State samples in an agent's pool: in lock step at most the sample of this tick and of
+/// the last are alive, with room for readers that hold them a little longer.
+pub const STATE_POOL: usize = 6;
+
 /// One process's connection to a swarm: its node, and builders for every port.
 pub struct Swarm {
     node: Node<ipc::Service>,
@@ -273,6 +277,13 @@ impl Swarm {
         ))
     }
 
+    /// The shared memory a swarm of `team` agents with `tiles` tiles per map reserves for
+    /// state samples: every agent's pool of [`STATE_POOL`] samples, each sized for the
+    /// longest delta.
+    pub fn state_reservation_bytes(team: usize, tiles: usize) -> u64 {
+        (team * STATE_POOL * 4 * crate::delta::max_words(team, tiles)) as u64
+    }
+
     /// The longest payload of a state sample, in words: a delta with every tile of every map
     /// (see [`crate::delta::max_words`]).
     pub fn max_state_words(&self) -> usize {
@@ -289,7 +300,7 @@ impl Swarm {
             self.states()?
                 .publisher_builder()
                 .initial_max_slice_len(self.max_state_words())
-                .override_sample_preallocation(|_| 6)
+                .override_sample_preallocation(|_| STATE_POOL)
                 .create(),
             "creating the state publisher"
         ))

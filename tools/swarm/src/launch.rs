@@ -48,7 +48,7 @@ pub fn check_capacity(team: usize, tiles: usize) -> Result<()> {
              is {n} (ulimit -n)"
         );
     }
-    let reserved = team as u64 * 6 * 4 * protocol::delta::max_words(team, tiles) as u64;
+    let reserved = Swarm::state_reservation_bytes(team, tiles);
     let c = std::ffi::CString::new("/dev/shm").expect("no NUL in the path");
     // SAFETY: statvfs only writes the struct it is given; the path is NUL-terminated.
     #[allow(unsafe_code)]
