@@ -15,20 +15,14 @@ impl Scenario {
         }
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
         let r = self.team.radius;
-        let [lx, ly] = self.domain.size;
         let mut starts: Vec<Vector2<f64>> = Vec::with_capacity(self.team.robots);
         for i in 0..self.team.robots {
-            let mut placed = false;
-            for _ in 0..100_000 {
-                let p = Vector2::new(rng.random_range(r..=lx - r), rng.random_range(r..=ly - r));
-                if self.start_is_free(p) && starts.iter().all(|q| (p - q).norm() >= 2.0 * r + 1e-6)
-                {
-                    starts.push(p);
-                    placed = true;
-                    break;
-                }
-            }
-            if !placed {
+            let free = self.draw_free_place(&mut rng, |p| {
+                starts.iter().all(|q| (p - q).norm() >= 2.0 * r + 1e-6)
+            });
+            if let Some(p) = free {
+                starts.push(p);
+            } else {
                 return Err(err(
                     "team.robots",
                     format!(
@@ -38,5 +32,19 @@ impl Scenario {
             }
         }
         Ok(starts)
+    }
+
+    /// A place drawn uniformly (up to 100,000 tries) where a robot's disc fits clear of the
+    /// walls and where `also` holds.
+    pub(crate) fn draw_free_place(
+        &self,
+        rng: &mut ChaCha8Rng,
+        also: impl Fn(Vector2<f64>) -> bool,
+    ) -> Option<Vector2<f64>> {
+        let r = self.team.radius;
+        let [lx, ly] = self.domain.size;
+        (0..100_000)
+            .map(|_| Vector2::new(rng.random_range(r..=lx - r), rng.random_range(r..=ly - r)))
+            .find(|p| self.start_is_free(*p) && also(*p))
     }
 }

@@ -208,19 +208,11 @@ impl Scenario {
 
     /// Whether a robot's disc fits somewhere clear of the walls (sought as the starts are).
     fn has_room_for_a_robot(&self) -> bool {
-        use rand::{RngExt, SeedableRng};
-        if self.walls.is_empty() {
-            return true;
-        }
-        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(0);
-        let r = self.team.radius;
-        let [lx, ly] = self.domain.size;
-        (0..100_000).any(|_| {
-            self.start_is_free(Vector2::new(
-                rng.random_range(r..=lx - r),
-                rng.random_range(r..=ly - r),
-            ))
-        })
+        use rand::SeedableRng;
+        self.walls.is_empty()
+            || self
+                .draw_free_place(&mut rand_chacha::ChaCha8Rng::seed_from_u64(0), |_| true)
+                .is_some()
     }
 
     fn check_range(&self, field: &str, range: f64) -> Result<(), ScenarioError> {
