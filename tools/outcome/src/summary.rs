@@ -118,6 +118,19 @@ pub fn write_error_csv(path: &Path, rows: &[(f64, f64)]) -> std::io::Result<()> 
 mod tests {
     use super::*;
 
+    /// What `simulate` prints of an ending is what `summary.json` says.
+    #[test]
+    fn an_ending_prints_as_its_json_name() {
+        for e in [
+            Ending::Covered,
+            Ending::TimeCap,
+            Ending::AllAgentsDead,
+            Ending::Interrupted,
+        ] {
+            assert_eq!(serde_json::to_string(&e).unwrap(), format!("\"{e}\""));
+        }
+    }
+
     #[test]
     fn files_are_written_whole_and_errors_name_the_path() {
         let dir = std::env::temp_dir().join(format!("outcome-whole-{}", std::process::id()));
