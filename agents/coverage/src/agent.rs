@@ -11,6 +11,7 @@ use crate::domain::Domain;
 use crate::grid::CellRect;
 use crate::map_memory::{LackSource, MapMemory};
 use crate::meeting::{Meeting, MeetingReport, PeerMaps, PeerState, within_range};
+use crate::navigation::Navigator;
 use crate::objective::{ConflictExclusion, Objective, ObjectiveSelector, StrategyKind, yields_to};
 
 /// The actuator models a scenario can name; each implements [`Actuator`].
@@ -64,6 +65,7 @@ pub struct Agent {
     position: Vector2<f64>,
     objective: Option<Objective>,
     in_range: Vec<bool>,
+    navigator: Navigator,
 }
 
 impl Agent {
@@ -83,6 +85,7 @@ impl Agent {
             position: start,
             objective: None,
             in_range: vec![false; team],
+            navigator: Navigator::new(),
         }
     }
 
@@ -176,9 +179,14 @@ impl Agent {
             return false;
         };
         let centre = domain.hierarchy().centre(cell);
+        let nav = &mut self.navigator;
+        let mine = nav.distance(domain, self.position, centre);
         let yielded = met.iter().map(|&k| &peers[k]).any(|peer| {
             peer.objective_cell == Some(cell)
-                && yields_to((self.id, self.position), (peer.id, peer.position), centre)
+                && yields_to(
+                    (self.id, mine),
+                    (peer.id, nav.distance(domain, peer.position, centre)),
+                )
         });
         if yielded {
             self.selector.yield_cell();
@@ -198,15 +206,17 @@ impl Agent {
             self.params.actuator.range(),
         );
         self.memory.settle(domain, &near);
-        self.objective = self
-            .selector
-            .objective(domain, &mut self.memory, self.position);
+        self.objective =
+            self.selector
+                .objective(domain, &mut self.memory, &mut self.navigator, self.position);
         let terms = local_terms(domain, &self.memory, &self.params.actuator, self.position);
+        let heading =
+            self.navigator
+                .heading(domain, self.position, self.objective.map(|o| o.point));
         control(
             &self.params.gains,
             &terms,
-            self.position,
-            self.objective.map(|o| o.point),
+            heading,
             self.params.actuator.range(),
         )
     }

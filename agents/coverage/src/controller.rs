@@ -5,6 +5,7 @@ use nalgebra::Vector2;
 
 use crate::actuator::Actuator;
 use crate::domain::Domain;
+use crate::free_space::blocked;
 use crate::map_memory::MapMemory;
 
 /// The gains of one robot's control law.
@@ -45,7 +46,8 @@ pub struct Action {
 /// Relative size under which the local gradient counts as null.
 const NULL_GRADIENT: f64 = 1e-9;
 
-/// Measures `e_{Ω_i}` (5) and `u_i^L` (6) for a robot at `p`:
+/// Measures `e_{Ω_i}` (5) and `u_i^L` (6) for a robot at `p` (among walls with line of
+/// sight, `Ω_i` is the part of the actuator disc the robot sees):
 ///
 /// `e_{Ω_i} = ∫_{Ω_i} P(Υ_i) Φ dx / ∫_{Ω_i} Φ dx`,
 /// `u_i^L = ∫_{Ω_i} P(Υ_i) Φ (∂α/∂r) (p_i − x) dx`.
@@ -67,6 +69,8 @@ pub fn local_terms(
     let r2 = range * range;
     let w = grid.cell_size();
     let rect = grid.rect_around_segment(p, p, range);
+    // With line of sight, `Ω_i` is the part of the disc the robot sees.
+    let occluders = domain.free_space().occluders(p, p, range);
     for iy in rect.y0..rect.y1 {
         let dy = p.y - (iy as f64 + 0.5) * w.y;
         if dy * dy > r2 {
@@ -76,6 +80,9 @@ pub fn local_terms(
             let dx = p.x - (ix as f64 + 0.5) * w.x;
             let d2 = dx * dx + dy * dy;
             if d2 > r2 {
+                continue;
+            }
+            if !occluders.is_empty() && blocked(&occluders, p, p - Vector2::new(dx, dy)) {
                 continue;
             }
             let i = grid.index(ix, iy);
@@ -137,17 +144,18 @@ pub fn local_direction(terms: &LocalTerms) -> Vector2<f64> {
 }
 
 /// The control law: (10) `û_i = W^L û^L + k^G(d) W^G û^G`, then (11)
-/// `u_i = k_i (1 − e_{Ω_i}) û_i`.
+/// `u_i = k_i (1 − e_{Ω_i}) û_i`. `heading` is the global law (7): `û_i^G` and the
+/// distance `d_i^obj` ([`global_direction`] in the open,
+/// [`crate::Navigator::heading`] among walls).
 pub fn control(
     gains: &ControlGains,
     terms: &LocalTerms,
-    p: Vector2<f64>,
-    objective: Option<Vector2<f64>>,
+    heading: (Vector2<f64>, f64),
     range: f64,
 ) -> Action {
     let e = terms.error.clamp(0.0, 1.0);
     let (w_local, w_global) = weights(e, gains.beta);
-    let (u_global, distance) = global_direction(p, objective);
+    let (u_global, distance) = heading;
     let k_global = global_gain(distance, range);
     let speed = gains.max_speed * (1.0 - e);
     let local = local_direction(terms) * (w_local * speed);
@@ -215,7 +223,12 @@ mod tests {
         let p = Vector2::new(50.0, 50.0);
         let terms = local_terms(&d, &m, &ACT, p);
         assert_eq!(terms.error, 1.0);
-        let a = control(&GAINS, &terms, p, Some(Vector2::new(80.0, 50.0)), 10.0);
+        let a = control(
+            &GAINS,
+            &terms,
+            global_direction(p, Some(Vector2::new(80.0, 50.0))),
+            10.0,
+        );
         assert_eq!(a.velocity, Vector2::zeros(), "(11): speed k_i (1 - e) = 0");
     }
 
@@ -240,7 +253,7 @@ mod tests {
         assert!(terms.error < 1.0 && terms.error > 0.0);
         let u = local_direction(&terms);
         assert!(u.x > 0.99, "towards the uncovered side: {u:?}");
-        let a = control(&GAINS, &terms, p, None, 10.0);
+        let a = control(&GAINS, &terms, global_direction(p, None), 10.0);
         let (wl, _) = weights(terms.error, GAINS.beta);
         assert!(
             (a.velocity.norm() - wl * (1.0 - terms.error)).abs() < 1e-12,
@@ -265,7 +278,7 @@ mod tests {
             "null by symmetry"
         );
         let obj = Vector2::new(50.5, 80.5);
-        let a = control(&GAINS, &terms, p, Some(obj), 10.0);
+        let a = control(&GAINS, &terms, global_direction(p, Some(obj)), 10.0);
         let (_, wg) = weights(terms.error, 0.5);
         let expected = (1.0 - terms.error) * wg * global_gain(30.0, 10.0);
         assert!((a.velocity - Vector2::new(0.0, expected)).norm() < 1e-12);
@@ -279,7 +292,12 @@ mod tests {
         let mut p = Vector2::new(30.0, 30.0);
         for k in 0..300 {
             let terms = local_terms(&d, &m, &ACT, p);
-            let a = control(&GAINS, &terms, p, Some(Vector2::new(70.0, 70.0)), 10.0);
+            let a = control(
+                &GAINS,
+                &terms,
+                global_direction(p, Some(Vector2::new(70.0, 70.0))),
+                10.0,
+            );
             assert!(a.velocity.norm() <= GAINS.max_speed + 1e-12);
             let q = p + a.velocity;
             m.integrate_own(&d, &ACT, p, q, 1.0, 1, k + 1);

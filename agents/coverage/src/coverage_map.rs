@@ -5,6 +5,8 @@ use std::sync::Arc;
 use nalgebra::Vector2;
 
 use crate::actuator::Actuator;
+use crate::free_space::blocked;
+use crate::geometry::Rect;
 use crate::grid::{CellRect, Grid, TILE_CELLS};
 
 /// The values of one tile of a map.
@@ -76,13 +78,16 @@ impl CoverageMap {
 
     /// Integrates eq. (1) over one tick: the robot moved from `from` to `to` during `dt`,
     /// and every cell receives `∫ α(||x − p(t)||) dt`, evaluated with the midpoint rule on
-    /// `samples` equal sub-intervals of the (straight) segment. The map takes the label
-    /// `label`. Returns the rectangle of cells that may have changed.
+    /// `samples` equal sub-intervals of the (straight) segment. A point hidden from a
+    /// sample position by one of `occluders` (the walls, with line of sight on) receives
+    /// nothing from it: `α = 0` through walls. The map takes the label `label`. Returns the
+    /// rectangle of cells that may have changed.
     #[allow(clippy::too_many_arguments)]
     pub fn integrate_step(
         &mut self,
         grid: &Grid,
         actuator: &dyn Actuator,
+        occluders: &[Rect],
         from: Vector2<f64>,
         to: Vector2<f64>,
         dt: f64,
@@ -104,7 +109,7 @@ impl CoverageMap {
                 let mut action = 0.0;
                 for p in &points {
                     let d2 = (c - p).norm_squared();
-                    if d2 <= r2 {
+                    if d2 <= r2 && (occluders.is_empty() || !blocked(occluders, *p, c)) {
                         action += actuator.action(d2.sqrt());
                     }
                 }
@@ -173,7 +178,7 @@ mod tests {
         let mut m = CoverageMap::new(&g);
         let p = Vector2::new(50.0, 50.0);
         for k in 1..=10 {
-            m.integrate_step(&g, &ACT, p, p, 0.1, 1, k);
+            m.integrate_step(&g, &ACT, &[], p, p, 0.1, 1, k);
         }
         // Cell (50, 50) has its centre at (50.5, 50.5): inside r_m R, full action 5 for 1 s.
         assert!((m.value(g.index(50, 50)) - 5.0).abs() < 1e-5);
@@ -194,9 +199,9 @@ mod tests {
         let g = grid();
         let (a, b) = (Vector2::new(20.0, 20.5), Vector2::new(21.0, 20.5));
         let mut coarse = CoverageMap::new(&g);
-        coarse.integrate_step(&g, &ACT, a, b, 1.0, 1, 1);
+        coarse.integrate_step(&g, &ACT, &[], a, b, 1.0, 1, 1);
         let mut fine = CoverageMap::new(&g);
-        fine.integrate_step(&g, &ACT, a, b, 1.0, 64, 1);
+        fine.integrate_step(&g, &ACT, &[], a, b, 1.0, 64, 1);
         // At the edge of the footprint the integral depends on the path, the midpoint
         // value is close to it.
         let i = g.index(29, 20); // centre (29.5, 20.5): r from 9.5 down to 8.5
@@ -220,7 +225,7 @@ mod tests {
         let mut p = Vector2::new(5.0, 5.0);
         for k in 1..=40 {
             let q = p + Vector2::new(1.0, 0.7);
-            owner.integrate_step(&g, &ACT, p, q, 1.0, 2, k);
+            owner.integrate_step(&g, &ACT, &[], p, q, 1.0, 2, k);
             p = q;
             if k == 20 {
                 assert!(!copy.update_from(&owner).is_empty());
@@ -246,10 +251,10 @@ mod tests {
         let g = grid();
         let mut owner = CoverageMap::new(&g);
         let p = Vector2::new(50.0, 50.0);
-        owner.integrate_step(&g, &ACT, p, p, 1.0, 1, 1);
+        owner.integrate_step(&g, &ACT, &[], p, p, 1.0, 1, 1);
         let mut copy = CoverageMap::new(&g);
         copy.update_from(&owner);
-        owner.integrate_step(&g, &ACT, p, p, 1.0, 1, 2);
+        owner.integrate_step(&g, &ACT, &[], p, p, 1.0, 1, 2);
         assert!(
             (copy.value(g.index(50, 50)) - 5.0).abs() < 1e-6,
             "copy keeps label 1"

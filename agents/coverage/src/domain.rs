@@ -2,16 +2,19 @@
 
 use nalgebra::Vector2;
 
+use crate::free_space::FreeSpace;
 use crate::grid::Grid;
 use crate::hierarchy::HierarchicalGrid;
 use crate::penalty::penalty;
 
 /// Everything about `D_x` that every robot shares and nobody changes: the grid, the target
 /// map `Λ*(x) > 0`, the priority map `Φ(x) ∈ (0, 1]` (Section II), the hierarchical grid of
-/// Section III and the rule for when a point counts as covered.
+/// Section III and the rule for when a point counts as covered; among interior walls, its
+/// free space ([`FreeSpace`]): `D_x` is the free cells only.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Domain {
     grid: Grid,
+    free: FreeSpace,
     hierarchy: HierarchicalGrid,
     target: Vec<f64>,
     /// `1 / Λ*(x)`, so that the lack is a multiplication.
@@ -43,19 +46,11 @@ impl Domain {
         }
         let cover_level = t.iter().map(|t| t * (1.0 - covered_lack)).collect();
         let hierarchy = HierarchicalGrid::new(&grid, levels);
-        let leaf_priority = hierarchy
-            .cells_at(hierarchy.levels())
-            .map(|leaf| {
-                hierarchy
-                    .grid_cells(&grid, leaf)
-                    .cells()
-                    .map(|(ix, iy)| p[grid.index(ix, iy)])
-                    .sum()
-            })
-            .collect();
+        let leaf_priority = leaf_priorities(&grid, &hierarchy, &p);
         Domain {
             inverse_target: t.iter().map(|t| 1.0 / t).collect(),
             hierarchy,
+            free: FreeSpace::open(&grid),
             grid,
             target: t,
             priority: p,
@@ -64,8 +59,30 @@ impl Domain {
         }
     }
 
+    /// The domain among interior walls: the cells that are not free leave `D_x`, so they
+    /// need no coverage (counted covered from the start, `Λ* (1 − covered_lack)` set to 0)
+    /// and weigh nothing in the errors (4), (5), (21) (`Φ = 0`); a hierarchy cell with no
+    /// free cell is covered from the start.
+    pub fn among(mut self, free: FreeSpace) -> Domain {
+        for (ix, iy) in self.grid.all().cells() {
+            let i = self.grid.index(ix, iy);
+            if !free.is_free(i) {
+                self.priority[i] = 0.0;
+                self.cover_level[i] = 0.0;
+            }
+        }
+        self.leaf_priority = leaf_priorities(&self.grid, &self.hierarchy, &self.priority);
+        self.free = free;
+        self
+    }
+
     pub fn grid(&self) -> &Grid {
         &self.grid
+    }
+
+    /// The free space: walls, free and passable cells, line of sight.
+    pub fn free_space(&self) -> &FreeSpace {
+        &self.free
     }
     pub fn hierarchy(&self) -> &HierarchicalGrid {
         &self.hierarchy
@@ -116,4 +133,18 @@ impl Domain {
             .map(|(ix, iy)| self.priority[self.grid.index(ix, iy)])
             .sum()
     }
+}
+
+/// `∫ Φ dx` over each last-level cell of the hierarchy.
+fn leaf_priorities(grid: &Grid, hierarchy: &HierarchicalGrid, priority: &[f64]) -> Vec<f64> {
+    hierarchy
+        .cells_at(hierarchy.levels())
+        .map(|leaf| {
+            hierarchy
+                .grid_cells(grid, leaf)
+                .cells()
+                .map(|(ix, iy)| priority[grid.index(ix, iy)])
+                .sum()
+        })
+        .collect()
 }

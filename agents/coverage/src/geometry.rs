@@ -18,6 +18,19 @@ impl Rect {
         }
     }
 
+    /// Whether `p` lies in the rectangle (its border included).
+    pub fn contains(&self, p: Vector2<f64>) -> bool {
+        p.x >= self.min.x && p.x <= self.max.x && p.y >= self.min.y && p.y <= self.max.y
+    }
+
+    /// The rectangle grown by `margin` on every side.
+    pub fn grown(&self, margin: f64) -> Rect {
+        Rect {
+            min: self.min.add_scalar(-margin),
+            max: self.max.add_scalar(margin),
+        }
+    }
+
     /// Distance from `p` to the rectangle (0 inside).
     pub fn distance(&self, p: Vector2<f64>) -> f64 {
         let dx = (self.min.x - p.x).max(p.x - self.max.x).max(0.0);

@@ -119,6 +119,15 @@ impl Grid {
         )
     }
 
+    /// The cell holding point `p` (clamped to the grid).
+    pub fn cell_at(&self, p: Vector2<f64>) -> (usize, usize) {
+        let clamp = |v: f64, n: usize| (v.max(0.0) as usize).min(n - 1);
+        (
+            clamp(p.x / self.cell.x, self.nx),
+            clamp(p.y / self.cell.y, self.ny),
+        )
+    }
+
     /// The cells of tile `t`, as a rectangle of cell coordinates (clipped to the grid).
     pub fn tile_rect(&self, t: usize) -> CellRect {
         let (tx, ty) = (t % self.tiles_x, t / self.tiles_x);

@@ -33,11 +33,13 @@ pub mod agent;
 pub mod controller;
 pub mod coverage_map;
 pub mod domain;
+pub mod free_space;
 pub mod geometry;
 pub mod grid;
 pub mod hierarchy;
 pub mod map_memory;
 pub mod meeting;
+pub mod navigation;
 pub mod objective;
 pub mod penalty;
 pub mod team_coverage;
@@ -49,6 +51,7 @@ pub use agent::{ActuatorModel, Agent, AgentParams};
 pub use controller::{Action, ControlGains};
 pub use coverage_map::CoverageMap;
 pub use domain::Domain;
+pub use free_space::FreeSpace;
 pub use geometry::Rect;
 pub use grid::{CellRect, Grid};
 pub use hierarchy::{CellId, HierarchicalGrid};
@@ -56,5 +59,6 @@ pub use map_memory::{LackSource, MapMemory};
 pub use meeting::{
     HeldMaps, Meeting, MeetingReport, PeerMaps, PeerState, Taken, meet_team, within_range,
 };
+pub use navigation::{DistanceField, Navigator};
 pub use objective::{ConflictExclusion, Objective, ObjectiveSelector, StrategyKind};
 pub use team_coverage::TeamCoverage;

@@ -118,7 +118,8 @@ impl MapMemory {
         self.merged[index]
     }
 
-    /// Integrates the owner's own coverage over one tick (eq. (1)) and takes label `label`.
+    /// Integrates the owner's own coverage over one tick (eq. (1)), not through walls when
+    /// the domain's line of sight is on, and takes label `label`.
     #[allow(clippy::too_many_arguments)]
     pub fn integrate_own(
         &mut self,
@@ -130,9 +131,14 @@ impl MapMemory {
         samples: u32,
         label: u64,
     ) -> CellRect {
+        let occluders =
+            domain
+                .free_space()
+                .occluders(from.inf(&to), from.sup(&to), actuator.range());
         let rect = self.maps[self.owner].integrate_step(
             domain.grid(),
             actuator,
+            &occluders,
             from,
             to,
             dt,

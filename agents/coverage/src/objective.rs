@@ -7,6 +7,7 @@ use serde::{Deserialize, Serialize};
 use crate::domain::Domain;
 use crate::hierarchy::CellId;
 use crate::map_memory::MapMemory;
+use crate::navigation::Navigator;
 
 /// Which global-objective strategy a robot follows.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize, PartialOrd, Ord)]
@@ -52,20 +53,18 @@ pub struct Objective {
 }
 
 /// The selection criterion of eq. (22) for one candidate cell:
-/// `1 − ||p_i − π_ijl|| / r_max + e_{iψ_jl}`; the candidate with the largest value wins.
-pub fn selection_score(p: Vector2<f64>, centroid: Vector2<f64>, r_max: f64, error: f64) -> f64 {
-    1.0 - (p - centroid).norm() / r_max + error
+/// `1 − ||p_i − π_ijl|| / r_max + e_{iψ_jl}`, with `distance` = `||p_i − π_ijl||` (the
+/// geodesic one among walls, [`Navigator::distance`]); the candidate with the largest
+/// value wins.
+pub fn selection_score(distance: f64, r_max: f64, error: f64) -> f64 {
+    1.0 - distance / r_max + error
 }
 
-/// Whether a robot at `me` yields a shared objective cell to a robot at `other`: the farther
-/// one from the cell's centre yields (Section IV); at equal distance the higher id yields.
-pub fn yields_to(
-    me: (usize, Vector2<f64>),
-    other: (usize, Vector2<f64>),
-    centre: Vector2<f64>,
-) -> bool {
-    let (d_me, d_other) = ((me.1 - centre).norm(), (other.1 - centre).norm());
-    d_me > d_other || (d_me == d_other && me.0 > other.0)
+/// Whether robot `me.0` yields a shared objective cell to robot `other.0`, each given with
+/// its distance to the cell's centre (geodesic among walls): the farther one yields
+/// (Section IV); at equal distance the higher id yields.
+pub fn yields_to(me: (usize, f64), other: (usize, f64)) -> bool {
+    me.1 > other.1 || (me.1 == other.1 && me.0 > other.0)
 }
 
 /// A robot's objective selector: either strategy, with its state.
@@ -136,21 +135,23 @@ impl ObjectiveSelector {
     }
 
     /// The objective for a robot at `p` with memory `memory`, selecting new cells where the
-    /// current one is covered. `None` when the robot believes the whole domain covered.
+    /// current one is covered; distances are measured by `nav` (straight in the open,
+    /// geodesic among walls). `None` when the robot believes the whole domain covered.
     pub fn objective(
         &mut self,
         domain: &Domain,
         memory: &mut MapMemory,
+        nav: &mut Navigator,
         p: Vector2<f64>,
     ) -> Option<Objective> {
         match self.kind {
-            StrategyKind::Hierarchical => self.hierarchical(domain, memory, p),
-            StrategyKind::Nearest => self.nearest(domain, memory, p),
+            StrategyKind::Hierarchical => self.hierarchical(domain, memory, nav, p),
+            StrategyKind::Nearest => self.nearest(domain, memory, nav, p),
         }?;
         let cell = self.current_cell()?;
         Some(Objective {
             cell,
-            point: memory.centroid(domain, cell)?,
+            point: memory.objective_point(domain, cell)?,
         })
     }
 
@@ -162,6 +163,7 @@ impl ObjectiveSelector {
         &mut self,
         domain: &Domain,
         memory: &mut MapMemory,
+        nav: &mut Navigator,
         p: Vector2<f64>,
     ) -> Option<()> {
         let levels = domain.hierarchy().levels() as usize;
@@ -177,7 +179,7 @@ impl ObjectiveSelector {
                 None => domain.hierarchy().top_cells().to_vec(),
                 Some(parent) => parent.children().to_vec(),
             };
-            let chosen = self.best_by_score(domain, memory, p, &candidates)?;
+            let chosen = self.best_by_score(domain, memory, nav, p, &candidates)?;
             self.path.push(chosen);
             self.selections += 1;
         }
@@ -191,6 +193,7 @@ impl ObjectiveSelector {
         &self,
         domain: &Domain,
         memory: &mut MapMemory,
+        nav: &mut Navigator,
         p: Vector2<f64>,
         candidates: &[CellId],
     ) -> Option<CellId> {
@@ -203,8 +206,9 @@ impl ObjectiveSelector {
                 if !allow_excluded && Some(*c) == self.excluded {
                     continue;
                 }
-                let centroid = memory.centroid(domain, *c)?;
-                let score = selection_score(p, centroid, self.r_max, memory.cell_error(domain, *c));
+                let centroid = memory.objective_point(domain, *c)?;
+                let distance = nav.distance(domain, centroid, p);
+                let score = selection_score(distance, self.r_max, memory.cell_error(domain, *c));
                 if best.is_none_or(|(s, _)| score > s) {
                     best = Some((score, *c));
                 }
@@ -215,8 +219,15 @@ impl ObjectiveSelector {
     }
 
     /// Section IV's baseline: keep the current cell until it is covered, then take the
-    /// last-level cell whose non-covered centroid is nearest (ties: the first in order).
-    fn nearest(&mut self, domain: &Domain, memory: &mut MapMemory, p: Vector2<f64>) -> Option<()> {
+    /// last-level cell whose non-covered centroid is nearest (ties: the first in order;
+    /// geodesic distance among walls).
+    fn nearest(
+        &mut self,
+        domain: &Domain,
+        memory: &mut MapMemory,
+        nav: &mut Navigator,
+        p: Vector2<f64>,
+    ) -> Option<()> {
         if self
             .path
             .last()
@@ -232,7 +243,7 @@ impl ObjectiveSelector {
                 if memory.is_covered(domain, c) || (!allow_excluded && Some(c) == self.excluded) {
                     continue;
                 }
-                let d = (memory.centroid(domain, c)? - p).norm_squared();
+                let d = nav.distance(domain, memory.objective_point(domain, c)?, p);
                 if best.is_none_or(|(b, _)| d < b) {
                     best = Some((d, c));
                 }
@@ -273,9 +284,8 @@ mod tests {
 
     #[test]
     fn eq_22_trades_distance_against_error() {
-        let p = Vector2::new(0.0, 0.0);
-        let near_low = selection_score(p, Vector2::new(10.0, 0.0), 100.0, 0.2);
-        let far_high = selection_score(p, Vector2::new(50.0, 0.0), 100.0, 0.9);
+        let near_low = selection_score(10.0, 100.0, 0.2);
+        let far_high = selection_score(50.0, 100.0, 0.9);
         assert!((near_low - 1.1).abs() < 1e-12 && (far_high - 1.4).abs() < 1e-12);
         assert!(far_high > near_low);
     }
@@ -286,7 +296,9 @@ mod tests {
         let mut m = MapMemory::new(&d, 1, 0, LackSource::Memory);
         let mut s =
             ObjectiveSelector::new(StrategyKind::Hierarchical, ConflictExclusion::Cell, 141.4);
-        let o = s.objective(&d, &mut m, Vector2::new(30.0, 70.0)).unwrap();
+        let o = s
+            .objective(&d, &mut m, &mut Navigator::new(), Vector2::new(30.0, 70.0))
+            .unwrap();
         // Level 1: (0, 1); level 2: (1, 2); level 3: (2, 5) holds (30, 70) (cells of 12.5).
         assert_eq!(
             s.path(),
@@ -323,7 +335,7 @@ mod tests {
         let mut visited = Vec::new();
         // Follow the objectives, covering each cell when it is selected, for 20 leaves.
         for _ in 0..20 {
-            let o = s.objective(&d, &mut m, p).unwrap();
+            let o = s.objective(&d, &mut m, &mut Navigator::new(), p).unwrap();
             visited.push(o.cell);
             p = o.point;
             cover(&mut m, &d, o.cell, &mut label);
@@ -362,10 +374,16 @@ mod tests {
         let mut s =
             ObjectiveSelector::new(StrategyKind::Hierarchical, ConflictExclusion::Cell, 141.4);
         let p = Vector2::new(30.0, 70.0);
-        let first = s.objective(&d, &mut m, p).unwrap().cell;
+        let first = s
+            .objective(&d, &mut m, &mut Navigator::new(), p)
+            .unwrap()
+            .cell;
         s.yield_cell();
         assert!(s.path().is_empty(), "selection starts again from level 1");
-        let second = s.objective(&d, &mut m, p).unwrap().cell;
+        let second = s
+            .objective(&d, &mut m, &mut Navigator::new(), p)
+            .unwrap()
+            .cell;
         assert_ne!(first, second);
         assert_eq!(
             second.ancestor(2),
@@ -375,9 +393,15 @@ mod tests {
 
         let mut b =
             ObjectiveSelector::new(StrategyKind::Hierarchical, ConflictExclusion::Branch, 141.4);
-        let first = b.objective(&d, &mut m, p).unwrap().cell;
+        let first = b
+            .objective(&d, &mut m, &mut Navigator::new(), p)
+            .unwrap()
+            .cell;
         b.yield_cell();
-        let second = b.objective(&d, &mut m, p).unwrap().cell;
+        let second = b
+            .objective(&d, &mut m, &mut Navigator::new(), p)
+            .unwrap()
+            .cell;
         assert_ne!(
             first.ancestor(1),
             second.ancestor(1),
@@ -388,17 +412,16 @@ mod tests {
 
     #[test]
     fn the_farther_robot_yields() {
-        let centre = Vector2::new(10.0, 10.0);
-        let near = (3, Vector2::new(11.0, 10.0));
-        let far = (1, Vector2::new(20.0, 10.0));
-        assert!(yields_to(far, near, centre));
-        assert!(!yields_to(near, far, centre));
-        let twin = (0, Vector2::new(9.0, 10.0));
+        let near = (3, 1.0);
+        let far = (1, 10.0);
+        assert!(yields_to(far, near));
+        assert!(!yields_to(near, far));
+        let twin = (0, 1.0);
         assert!(
-            yields_to(near, twin, centre),
+            yields_to(near, twin),
             "equal distance: the higher id yields"
         );
-        assert!(!yields_to(twin, near, centre));
+        assert!(!yields_to(twin, near));
     }
 
     #[test]
@@ -407,7 +430,9 @@ mod tests {
         let mut m = MapMemory::new(&d, 1, 0, LackSource::Memory);
         let mut s = ObjectiveSelector::new(StrategyKind::Nearest, ConflictExclusion::Cell, 141.4);
         let mut label = 0;
-        let o = s.objective(&d, &mut m, Vector2::new(51.0, 3.0)).unwrap();
+        let o = s
+            .objective(&d, &mut m, &mut Navigator::new(), Vector2::new(51.0, 3.0))
+            .unwrap();
         assert_eq!(
             o.cell,
             CellId {
@@ -417,13 +442,19 @@ mod tests {
             }
         );
         // It keeps its cell even when another becomes nearer.
-        let o2 = s.objective(&d, &mut m, Vector2::new(90.0, 90.0)).unwrap();
+        let o2 = s
+            .objective(&d, &mut m, &mut Navigator::new(), Vector2::new(90.0, 90.0))
+            .unwrap();
         assert_eq!(o2.cell, o.cell);
         cover(&mut m, &d, o.cell, &mut label);
-        let o3 = s.objective(&d, &mut m, Vector2::new(55.0, 6.0)).unwrap();
+        let o3 = s
+            .objective(&d, &mut m, &mut Navigator::new(), Vector2::new(55.0, 6.0))
+            .unwrap();
         assert_ne!(o3.cell, o.cell);
         s.yield_cell();
-        let o4 = s.objective(&d, &mut m, Vector2::new(55.0, 6.0)).unwrap();
+        let o4 = s
+            .objective(&d, &mut m, &mut Navigator::new(), Vector2::new(55.0, 6.0))
+            .unwrap();
         assert_ne!(o4.cell, o3.cell);
     }
 
@@ -443,7 +474,10 @@ mod tests {
         }
         for kind in [StrategyKind::Hierarchical, StrategyKind::Nearest] {
             let mut s = ObjectiveSelector::new(kind, ConflictExclusion::Cell, 28.0);
-            assert_eq!(s.objective(&d, &mut m, Vector2::new(3.0, 3.0)), None);
+            assert_eq!(
+                s.objective(&d, &mut m, &mut Navigator::new(), Vector2::new(3.0, 3.0)),
+                None
+            );
         }
     }
 }

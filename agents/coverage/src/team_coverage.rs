@@ -153,7 +153,7 @@ mod tests {
         for k in 1..=60 {
             for r in 0..2 {
                 let q = p[r] + Vector2::new(0.4, 0.3 - 0.6 * r as f64);
-                let rect = maps[r].integrate_step(d.grid(), &act, p[r], q, 1.0, 2, k);
+                let rect = maps[r].integrate_step(d.grid(), &act, &[], p[r], q, 1.0, 2, k);
                 p[r] = q;
                 let before = team.error(&d);
                 team.update(&d, maps.iter(), rect);

@@ -382,6 +382,68 @@ mod tests {
         assert_eq!(summary.conflicts, 0);
     }
 
+    /// Rooms and walls (free space, line of sight, geodesic distances) change nothing in
+    /// the paper's open square: these summaries were recorded from the build before the
+    /// core knew walls (`swarm simulate --seed S --strategy K`, commit fbefdb0) and must
+    /// stay equal to the last digit.
+    #[test]
+    fn the_open_square_gives_the_results_recorded_before_walls_to_the_last_digit() {
+        let recorded = [
+            (
+                StrategyKind::Hierarchical,
+                1,
+                888.2,
+                1975.1825152738147,
+                4441,
+                1085,
+                332,
+            ),
+            (
+                StrategyKind::Hierarchical,
+                2,
+                851.2,
+                1738.5680592485578,
+                4256,
+                130,
+                13,
+            ),
+            (
+                StrategyKind::Nearest,
+                1,
+                921.8000000000001,
+                2258.345881389931,
+                4609,
+                128,
+                88,
+            ),
+            (
+                StrategyKind::Nearest,
+                3,
+                964.4000000000001,
+                2311.5181213431197,
+                4822,
+                431,
+                389,
+            ),
+        ];
+        for (kind, seed, t, path, ticks, selections, conflicts) in recorded {
+            let mut s = scenario();
+            s.strategy.kind = kind;
+            let r = Simulation::new(&s, seed).unwrap().run(|_| {});
+            assert_eq!(
+                (
+                    r.t_complete,
+                    r.path_total,
+                    r.ticks,
+                    r.selections,
+                    r.conflicts
+                ),
+                (Some(t), path, ticks, selections, conflicts),
+                "{kind}, seed {seed}"
+            );
+        }
+    }
+
     #[test]
     fn robots_never_enter_walls() {
         let mut s = scenario();

@@ -1,0 +1,366 @@
+//! Geodesic distances and headings among walls: the global law (7), the distance term of
+//! (22), the conflict rule of Section IV and `r_max`, measured along the free space.
+//!
+//! In the paper's open square every one of these is the straight line, and so it stays
+//! here wherever a robot's disc can move straight from one point to the other
+//! ([`FreeSpace::clear_path`]): without interior walls nothing changes. Otherwise a
+//! [`DistanceField`] (Dijkstra on the passable cells, 16 moves, no corner cutting)
+//! gives the geodesic distance to its source, and the heading is towards the farthest
+//! point of the field's descent path that the robot still sees in a straight line
+//! ("string pulling", as any-angle planners such as Theta* smooth grid paths): a robot
+//! heads for the corner it must go round or the door it must go through, never into a
+//! wall.
+
+use std::cmp::Reverse;
+use std::collections::BinaryHeap;
+use std::sync::Arc;
+
+use nalgebra::Vector2;
+
+use crate::controller::global_direction;
+use crate::domain::Domain;
+use crate::free_space::FreeSpace;
+use crate::grid::Grid;
+
+/// Geodesic distances from one source over the passable cells, with each cell's next step
+/// towards the source. Cells are indexed row-major (`iy * nx + ix`).
+#[derive(Clone, Debug, PartialEq)]
+pub struct DistanceField {
+    nx: usize,
+    distance: Vec<f32>,
+    /// The neighbour one step nearer the source (`u32::MAX`: none, source or unreached).
+    next: Vec<u32>,
+}
+
+/// The 16 moves of the field: the 8 neighbours and the 8 knight's moves, so that straight
+/// lines in 16 directions are exact and no distance is more than about 3 % too long.
+const STEPS: [(isize, isize); 16] = [
+    (1, 0),
+    (-1, 0),
+    (0, 1),
+    (0, -1),
+    (1, 1),
+    (-1, 1),
+    (1, -1),
+    (-1, -1),
+    (2, 1),
+    (-2, 1),
+    (2, -1),
+    (-2, -1),
+    (1, 2),
+    (-1, 2),
+    (1, -2),
+    (-1, -2),
+];
+
+/// Steps of a descent path looked along for the farthest visible point.
+const PULL_STEPS: usize = 96;
+/// Fields a navigator keeps (most recently used first).
+const CACHED_FIELDS: usize = 8;
+
+impl DistanceField {
+    /// The field of the passable cells nearest to `source` (the cell holding it if that
+    /// cell is passable, else the passable cells of the first ring around it that has
+    /// any, each at its straight distance from the source cell's centre).
+    pub fn towards(grid: &Grid, free: &FreeSpace, source: Vector2<f64>) -> DistanceField {
+        let (sx, sy) = grid.cell_at(source);
+        let n = grid.nx() * grid.ny();
+        let mut field = DistanceField {
+            nx: grid.nx(),
+            distance: vec![f32::INFINITY; n],
+            next: vec![u32::MAX; n],
+        };
+        let mut heap = BinaryHeap::new();
+        let centre = grid.centre(sx, sy);
+        let widest = grid.nx().max(grid.ny()) as isize;
+        for ring in 0..=widest {
+            for (x, y) in ring_cells(grid, sx as isize, sy as isize, ring) {
+                if free.is_passable(grid.index(x, y)) {
+                    let d = (grid.centre(x, y) - centre).norm() as f32;
+                    let r = y * grid.nx() + x;
+                    field.distance[r] = d;
+                    heap.push(Reverse((d.to_bits(), r as u32)));
+                }
+            }
+            if !heap.is_empty() {
+                break;
+            }
+        }
+        let w = grid.cell_size();
+        let passable = |x: isize, y: isize| {
+            x >= 0
+                && y >= 0
+                && x < grid.nx() as isize
+                && y < grid.ny() as isize
+                && free.is_passable(grid.index(x as usize, y as usize))
+        };
+        while let Some(Reverse((bits, r))) = heap.pop() {
+            let d = f32::from_bits(bits);
+            let r = r as usize;
+            if d > field.distance[r] {
+                continue;
+            }
+            let (x, y) = ((r % grid.nx()) as isize, (r / grid.nx()) as isize);
+            for (dx, dy) in STEPS {
+                let (nx, ny) = (x + dx, y + dy);
+                // The cells the step passes over must be passable too: no corner cutting.
+                let over = |ox: isize, oy: isize| passable(x + ox, y + oy);
+                let clear = match (dx.abs(), dy.abs()) {
+                    (1, 1) => over(dx, 0) && over(0, dy),
+                    (2, 1) => over(dx / 2, 0) && over(dx / 2, dy),
+                    (1, 2) => over(0, dy / 2) && over(dx, dy / 2),
+                    _ => true,
+                };
+                if !clear || !passable(nx, ny) {
+                    continue;
+                }
+                let step = Vector2::new(dx as f64 * w.x, dy as f64 * w.y).norm() as f32;
+                let m = ny as usize * grid.nx() + nx as usize;
+                let nd = d + step;
+                if nd < field.distance[m] {
+                    field.distance[m] = nd;
+                    field.next[m] = r as u32;
+                    heap.push(Reverse((nd.to_bits(), m as u32)));
+                }
+            }
+        }
+        field
+    }
+
+    /// The geodesic distance from cell `(ix, iy)` to the source (infinite if unreached).
+    pub fn at(&self, ix: usize, iy: usize) -> f64 {
+        f64::from(self.distance[iy * self.nx + ix])
+    }
+
+    /// The largest finite distance and the cell where it is.
+    fn farthest(&self) -> Option<(f64, usize, usize)> {
+        let mut best: Option<(f32, usize)> = None;
+        for (r, d) in self.distance.iter().enumerate() {
+            if d.is_finite() && best.is_none_or(|(b, _)| *d > b) {
+                best = Some((*d, r));
+            }
+        }
+        best.map(|(d, r)| (f64::from(d), r % self.nx, r / self.nx))
+    }
+
+    /// The point `p` enters the field through the passable cell near it that it sees
+    /// (straight path clear) with the least `|p − c| + D(c)`: that cell and that sum.
+    fn entry(&self, grid: &Grid, free: &FreeSpace, p: Vector2<f64>) -> Option<(usize, f64)> {
+        let (px, py) = grid.cell_at(p);
+        for ring in 1..=4isize {
+            let mut best: Option<(f64, usize)> = None;
+            for dy in -ring..=ring {
+                for dx in -ring..=ring {
+                    let (x, y) = (px as isize + dx, py as isize + dy);
+                    if x < 0 || y < 0 || x >= grid.nx() as isize || y >= grid.ny() as isize {
+                        continue;
+                    }
+                    let (x, y) = (x as usize, y as usize);
+                    let d = self.at(x, y);
+                    if !d.is_finite() {
+                        continue;
+                    }
+                    let c = grid.centre(x, y);
+                    if !free.clear_path(p, c) {
+                        continue;
+                    }
+                    let total = (c - p).norm() + d;
+                    if best.is_none_or(|(b, _)| total < b) {
+                        best = Some((total, y * self.nx + x));
+                    }
+                }
+            }
+            if let Some((total, r)) = best {
+                return Some((r, total));
+            }
+        }
+        None
+    }
+}
+
+/// The cells at Chebyshev distance `ring` from `(x, y)`, inside the grid, in a fixed order.
+fn ring_cells(grid: &Grid, x: isize, y: isize, ring: isize) -> Vec<(usize, usize)> {
+    let mut out = Vec::new();
+    for dy in -ring..=ring {
+        for dx in -ring..=ring {
+            if dx.abs().max(dy.abs()) != ring {
+                continue;
+            }
+            let (cx, cy) = (x + dx, y + dy);
+            if cx >= 0 && cy >= 0 && cx < grid.nx() as isize && cy < grid.ny() as isize {
+                out.push((cx as usize, cy as usize));
+            }
+        }
+    }
+    out
+}
+
+/// The largest geodesic distance between two passable cells, found by farthest-point
+/// sweeps (from a corner's nearest passable cell to the cell farthest from it, and on,
+/// until the distance stops growing): the `r_max` of (22) among walls.
+pub fn geodesic_diameter(grid: &Grid, free: &FreeSpace) -> f64 {
+    let mut field = DistanceField::towards(grid, free, Vector2::zeros());
+    let mut best = 0.0;
+    for _ in 0..4 {
+        let Some((d, x, y)) = field.farthest() else {
+            break;
+        };
+        if d <= best && best > 0.0 {
+            break;
+        }
+        best = d;
+        field = DistanceField::towards(grid, free, grid.centre(x, y));
+    }
+    best.max(field.farthest().map_or(0.0, |f| f.0))
+}
+
+/// One robot's geodesic measurements, with a small cache of distance fields keyed by the
+/// grid cell of their source (a field depends on that cell alone, so caching changes no
+/// result).
+#[derive(Clone, Debug, Default)]
+pub struct Navigator {
+    fields: Vec<(usize, Arc<DistanceField>)>,
+    built: u64,
+}
+
+impl Navigator {
+    pub fn new() -> Navigator {
+        Navigator::default()
+    }
+
+    /// Distance fields computed so far (cache misses), for reports and benchmarks.
+    pub fn fields_built(&self) -> u64 {
+        self.built
+    }
+
+    fn field(&mut self, domain: &Domain, source: Vector2<f64>) -> Arc<DistanceField> {
+        let grid = domain.grid();
+        let (x, y) = grid.cell_at(source);
+        let key = y * grid.nx() + x;
+        if let Some(k) = self.fields.iter().position(|(c, _)| *c == key) {
+            let hit = self.fields.remove(k);
+            self.fields.insert(0, hit);
+            return Arc::clone(&self.fields[0].1);
+        }
+        let field = Arc::new(DistanceField::towards(
+            grid,
+            domain.free_space(),
+            grid.centre(x, y),
+        ));
+        self.built += 1;
+        self.fields.insert(0, (key, Arc::clone(&field)));
+        self.fields.truncate(CACHED_FIELDS);
+        field
+    }
+
+    /// The geodesic distance from `from` to `to`: the straight one where a robot can move
+    /// straight, else along the field of `to`'s cell.
+    pub fn distance(&mut self, domain: &Domain, from: Vector2<f64>, to: Vector2<f64>) -> f64 {
+        let free = domain.free_space();
+        if free.is_open() || free.clear_path(from, to) {
+            return (to - from).norm();
+        }
+        let field = self.field(domain, to);
+        match field.entry(domain.grid(), free, from) {
+            Some((_, d)) => d,
+            None => (to - from).norm(),
+        }
+    }
+
+    /// The global law (7) among walls: the direction `û_i^G` from `p` towards `target` and
+    /// the geodesic distance `d_i^obj` to it. Where the robot can move straight this is
+    /// [`global_direction`] (the paper's `f(v) = −v`); otherwise the heading is the
+    /// farthest visible point of the descent path of `target`'s distance field.
+    pub fn heading(
+        &mut self,
+        domain: &Domain,
+        p: Vector2<f64>,
+        target: Option<Vector2<f64>>,
+    ) -> (Vector2<f64>, f64) {
+        let free = domain.free_space();
+        let Some(t) = target else {
+            return global_direction(p, None);
+        };
+        if free.is_open() || free.clear_path(p, t) {
+            return global_direction(p, target);
+        }
+        let grid = domain.grid();
+        let field = self.field(domain, t);
+        let Some((mut r, _)) = field.entry(grid, free, p) else {
+            return global_direction(p, target);
+        };
+        let centre = |r: usize| grid.centre(r % grid.nx(), r / grid.nx());
+        for _ in 0..PULL_STEPS {
+            let next = field.next[r];
+            if next == u32::MAX || !free.clear_path(p, centre(next as usize)) {
+                break;
+            }
+            r = next as usize;
+        }
+        let waypoint = centre(r);
+        let (direction, to_waypoint) = global_direction(p, Some(waypoint));
+        let rest = field.at(r % grid.nx(), r / grid.nx());
+        (direction, to_waypoint + rest)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::geometry::Rect;
+
+    /// 40 x 20, a wall at x in [19, 21] from y = 0 to 16: a door 4 wide at the top.
+    fn rooms() -> Domain {
+        let grid = Grid::new(Vector2::new(40.0, 20.0), 1.0);
+        let free = FreeSpace::new(&grid, vec![Rect::new(19.0, 0.0, 21.0, 16.0)], 0.5, true);
+        Domain::new(grid, 2, |_| 100.0, |_| 1.0, 0.0).among(free)
+    }
+
+    #[test]
+    fn the_field_goes_round_the_wall_and_is_euclidean_in_the_open() {
+        let d = rooms();
+        let f = DistanceField::towards(d.grid(), d.free_space(), Vector2::new(30.5, 2.5));
+        // Beside the source, straight.
+        assert!((f.at(33, 2) - 3.0).abs() < 1e-6);
+        // Across the wall: up to the door's corners (18.5, 16.5) and (21.5, 16.5), over
+        // and down: hypot(8, 14) + 3 + hypot(9, 14) = 35.7, where straight it is 20.
+        let across = f.at(10, 2);
+        assert!(across > 35.5 && across < 36.5, "{across}");
+        assert!(f.at(19, 5).is_infinite(), "inside the wall");
+    }
+
+    #[test]
+    fn a_robot_behind_the_wall_heads_for_the_door() {
+        let d = rooms();
+        let mut nav = Navigator::new();
+        let (u, dist) = nav.heading(&d, Vector2::new(10.5, 2.5), Some(Vector2::new(30.5, 2.5)));
+        assert!(u.y > 0.5, "up towards the door first: {u:?}");
+        assert!(dist > 35.0 && dist < 37.0, "{dist}");
+        // In the open part, the straight line as in the paper.
+        let (u, dist) = nav.heading(&d, Vector2::new(10.5, 18.0), Some(Vector2::new(15.5, 18.0)));
+        assert_eq!((u, dist), (Vector2::new(1.0, 0.0), 5.0));
+        // The distance agrees with the heading's.
+        let g = nav.distance(&d, Vector2::new(10.5, 2.5), Vector2::new(30.5, 2.5));
+        assert!(g > 35.0 && g < 37.0, "{g}");
+        assert_eq!(nav.fields_built(), 1, "one field, cached");
+    }
+
+    #[test]
+    fn the_diameter_is_the_longest_way_round() {
+        let d = rooms();
+        let r = geodesic_diameter(d.grid(), d.free_space());
+        // From a bottom corner of one room to the other's, round the wall's top:
+        // about 2 x hypot(18, 16) + 3 = 51.
+        assert!(r > 50.0 && r < 53.0, "{r}");
+        let open = Domain::new(
+            Grid::new(Vector2::new(40.0, 20.0), 1.0),
+            2,
+            |_| 1.0,
+            |_| 1.0,
+            0.0,
+        );
+        let r = geodesic_diameter(open.grid(), open.free_space());
+        // The diagonal between the corner cells' centres is hypot(39, 19) = 43.4.
+        assert!((43.3..44.0).contains(&r), "about the diagonal: {r}");
+    }
+}
