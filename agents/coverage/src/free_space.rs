@@ -20,6 +20,7 @@ use nalgebra::Vector2;
 
 use crate::geometry::Rect;
 use crate::grid::{CellRect, Grid};
+use crate::navigation::geodesic_diameter;
 
 /// Which cells of a grid are free, which are passable, and the walls that occlude.
 #[derive(Clone, Debug, PartialEq)]
@@ -32,6 +33,8 @@ pub struct FreeSpace {
     /// Per storage index: a robot's centre may be at the cell's centre (its disc of radius
     /// `clearance` clears every wall and the domain's border).
     passable: Vec<bool>,
+    /// The largest geodesic distance between passable cells; `None` without interior walls.
+    diameter: Option<f64>,
 }
 
 /// Whether the segment `a → b` passes through the interior of `wall` (touching its border
@@ -90,13 +93,24 @@ impl FreeSpace {
             passable[i] =
                 free[i] && border >= clearance && walls.iter().all(|w| w.distance(c) >= clearance);
         }
-        FreeSpace {
+        let mut space = FreeSpace {
             walls,
             line_of_sight,
             clearance,
             free,
             passable,
+            diameter: None,
+        };
+        if !space.is_open() {
+            space.diameter = Some(geodesic_diameter(grid, &space));
         }
+        space
+    }
+
+    /// The largest geodesic distance between two places of the free space (`r_max` of (22)
+    /// among walls); `None` without interior walls, where it is the domain's diagonal.
+    pub fn diameter(&self) -> Option<f64> {
+        self.diameter
     }
 
     /// The open domain of the paper: no interior wall, every cell free.

@@ -252,7 +252,7 @@ impl Robot {
                     self.team,
                     self.me,
                     here,
-                    self.scenario.agent_params(self.me),
+                    self.scenario.agent_params(self.me, &self.domain),
                 ));
             }
             (Some(agent), Some(last)) if tick == last + 1 => {

@@ -46,7 +46,7 @@ impl Team {
         let domain = s.build_domain();
         let starts = s.start_positions(1).expect("the default domain has room");
         let agents = (0..robots)
-            .map(|i| Agent::new(&domain, robots, i, starts[i], s.agent_params(i)))
+            .map(|i| Agent::new(&domain, robots, i, starts[i], s.agent_params(i, &domain)))
             .collect();
         Team {
             domain,

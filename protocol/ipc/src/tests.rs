@@ -304,7 +304,7 @@ fn the_delta_exchange_gives_exactly_the_whole_collection_exchange() {
         let team = starts.len();
         let new_team = || -> Vec<Agent> {
             (0..team)
-                .map(|i| Agent::new(&d, team, i, starts[i], s.agent_params(i)))
+                .map(|i| Agent::new(&d, team, i, starts[i], s.agent_params(i, &d)))
                 .collect()
         };
         let (mut whole, mut deltas) = (new_team(), new_team());

@@ -2,7 +2,7 @@
 
 use coverage::hierarchy::{self, MAX_LEVELS};
 use coverage::{
-    Actuator, ActuatorModel, AgentParams, ControlGains, Domain, Grid, Rect, StrategyKind,
+    Actuator, ActuatorModel, AgentParams, ControlGains, Domain, FreeSpace, Grid, Rect, StrategyKind,
 };
 use nalgebra::Vector2;
 
@@ -21,7 +21,7 @@ impl Scenario {
 
     /// The actuator of robot `id` (the team's, with its override applied).
     pub fn actuator_of(&self, id: usize) -> ActuatorModel {
-        let ActuatorModel::Polynomial(mut a) = self.actuator;
+        let ActuatorModel::Polynomial(mut a) = self.actuator.model;
         if let Some(r) = self.override_of(id).and_then(|o| o.range) {
             a.range = r;
         }
@@ -49,13 +49,35 @@ impl Scenario {
                 .find(|r| x.x >= r.min[0] && x.x < r.max[0] && x.y >= r.min[1] && x.y < r.max[1])
                 .map_or(base, |r| r.value)
         };
-        Domain::new(
-            grid,
+        let domain = Domain::new(
+            grid.clone(),
             levels,
             |x| lookup(&c.target_regions, c.target, x),
             |x| lookup(&c.priority_regions, c.priority, x),
             c.covered_lack,
+        );
+        if self.walls.is_empty() {
+            return domain;
+        }
+        domain.among(self.free_space(&grid))
+    }
+
+    /// The free space among the walls, for robots of the team's radius.
+    pub fn free_space(&self, grid: &Grid) -> FreeSpace {
+        FreeSpace::new(
+            grid,
+            self.wall_boxes(),
+            self.team.radius,
+            self.line_of_sight(),
         )
+    }
+
+    /// Whether walls block the actuator: `actuator.line_of_sight`, by default on when there
+    /// are interior walls.
+    pub fn line_of_sight(&self) -> bool {
+        self.actuator
+            .line_of_sight
+            .unwrap_or(!self.walls.is_empty())
     }
 
     /// `β` of the scenario's strategy.
@@ -66,13 +88,19 @@ impl Scenario {
         }
     }
 
-    /// `r_max` of (22): given, or the domain diagonal.
-    pub fn r_max(&self) -> f64 {
-        self.strategy.r_max.unwrap_or_else(|| self.size().norm())
+    /// `r_max` of (22): given, or the largest distance in the domain: its diagonal in the
+    /// open, the largest geodesic distance among walls (`domain` is this scenario's).
+    pub fn r_max(&self, domain: &Domain) -> f64 {
+        self.strategy.r_max.unwrap_or_else(|| {
+            domain
+                .free_space()
+                .diameter()
+                .unwrap_or_else(|| self.size().norm())
+        })
     }
 
-    /// The parameters of robot `id`'s decision making.
-    pub fn agent_params(&self, id: usize) -> AgentParams {
+    /// The parameters of robot `id`'s decision making in this scenario's `domain`.
+    pub fn agent_params(&self, id: usize, domain: &Domain) -> AgentParams {
         let max_speed = self
             .override_of(id)
             .and_then(|o| o.max_speed)
@@ -85,7 +113,7 @@ impl Scenario {
             },
             strategy: self.strategy.kind,
             exclusion: self.strategy.conflict_exclusion,
-            r_max: self.r_max(),
+            r_max: self.r_max(domain),
             lack_source: self.coverage.lack_source,
             comm_radius: self.team.comm_radius,
             meeting: self.team.meeting,

@@ -11,7 +11,7 @@ pub struct Scenario {
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub walls: Vec<Box2>,
     pub coverage: CoverageSpec,
-    pub actuator: ActuatorModel,
+    pub actuator: ActuatorSpec,
     pub team: TeamSpec,
     pub strategy: StrategySpec,
     pub time: TimeSpec,
@@ -64,6 +64,18 @@ pub struct CoverageSpec {
     pub covered_lack: f64,
     #[serde(default)]
     pub lack_source: LackSource,
+}
+
+/// The `[actuator]` table: the model of (25) and whether walls block it. (Unknown keys are
+/// refused by the model's own fields.)
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ActuatorSpec {
+    #[serde(flatten)]
+    pub model: ActuatorModel,
+    /// Whether the actuator acts through walls (`false`) or only where the segment from the
+    /// robot to the point crosses none (`true`); unset: true when there are interior walls.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub line_of_sight: Option<bool>,
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]

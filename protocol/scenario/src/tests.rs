@@ -38,13 +38,13 @@ fn the_default_is_the_papers_section_iv() {
     assert_eq!(s.team.comm_radius, 20.0);
     assert_eq!(s.strategy.hierarchical.beta, 0.5);
     assert_eq!(s.strategy.nearest.beta, 0.1);
-    let ActuatorModel::Polynomial(a) = s.actuator;
+    let ActuatorModel::Polynomial(a) = s.actuator.model;
     assert_eq!(
         (a.max_action, a.full_action_fraction, a.range),
         (5.0, 0.5, 10.0)
     );
     assert_eq!(s.build_domain().hierarchy().levels(), 3);
-    assert_eq!(s.r_max(), s.size().norm());
+    assert_eq!(s.r_max(&s.build_domain()), s.size().norm());
 }
 
 /// The scenario files the docs give commands for load, and say what they claim.
@@ -196,8 +196,8 @@ fn regions_and_overrides_shape_the_maps_and_the_team() {
     assert_eq!(d.target(g.index(70, 70)), 100.0);
     assert_eq!(d.priority(g.index(70, 10)), 0.5);
     assert_eq!(d.priority(g.index(70, 70)), 1.0);
-    assert_eq!(s.agent_params(2).gains.max_speed, 0.5);
-    assert_eq!(s.agent_params(1).gains.max_speed, 1.0);
+    assert_eq!(s.agent_params(2, &d).gains.max_speed, 0.5);
+    assert_eq!(s.agent_params(1, &d).gains.max_speed, 1.0);
     assert_eq!(s.actuator_of(2).range(), 5.0);
     assert_eq!(d.hierarchy().levels(), 4, "J from the smallest range (20)");
 }

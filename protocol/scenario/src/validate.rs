@@ -1,6 +1,6 @@
 //! The checks a scenario passes before anything runs: each fault names its field.
 
-use coverage::ActuatorModel;
+use coverage::{Actuator, ActuatorModel, Grid};
 use nalgebra::Vector2;
 
 use crate::{MAX_CELLS, MAX_ROBOTS, MAX_TICKS, Scenario, ScenarioError, err};
@@ -24,6 +24,16 @@ impl Scenario {
         }
         for (i, w) in self.walls.iter().enumerate() {
             check_box(&format!("walls[{i}]"), w.min, w.max)?;
+            if w.min[0] < 0.0 || w.min[1] < 0.0 || w.max[0] > lx || w.max[1] > ly {
+                return Err(err(
+                    format!("walls[{i}]"),
+                    format!(
+                        "reaches outside the domain [0, {lx}] x [0, {ly}] (min = {:?}, max = {:?}); \
+                         the domain is walled around already",
+                        w.min, w.max
+                    ),
+                ));
+            }
         }
 
         let c = &self.coverage;
@@ -41,7 +51,7 @@ impl Scenario {
             return Err(err("coverage.covered_lack", "must be in [0, 1)"));
         }
 
-        let ActuatorModel::Polynomial(a) = &self.actuator;
+        let ActuatorModel::Polynomial(a) = &self.actuator.model;
         positive("actuator.max_action", a.max_action)?;
         if !(a.full_action_fraction.is_finite() && (0.0..1.0).contains(&a.full_action_fraction)) {
             return Err(err("actuator.full_action_fraction", "must be in [0, 1)"));
@@ -163,7 +173,7 @@ impl Scenario {
         // A cell gains at most `α_M dt` a tick; in `f32` an increment below half an ulp of
         // the value is lost, so values beyond `α_M dt 2^22` stop growing (with a margin
         // of 2).
-        let ActuatorModel::Polynomial(a) = &self.actuator;
+        let ActuatorModel::Polynomial(a) = &self.actuator.model;
         let reachable = a.max_action * dt * f64::from(1u32 << 22);
         let targets = std::iter::once(("coverage.target".to_string(), self.coverage.target)).chain(
             self.coverage
@@ -203,7 +213,43 @@ impl Scenario {
                 ),
             ));
         }
-        Ok(())
+        self.check_reachable()
+    }
+
+    /// Every free cell can be covered: the places a robot can stand form one region, and
+    /// every free cell is seen, within the smallest actuator range, from that region.
+    /// Refuses an enclosed room (or one whose doors no robot passes) naming its box.
+    fn check_reachable(&self) -> Result<(), ScenarioError> {
+        if self.walls.is_empty() {
+            return Ok(());
+        }
+        let grid = Grid::new(self.size(), self.domain.resolution);
+        let range = (0..self.team.robots)
+            .map(|i| self.actuator_of(i).range())
+            .fold(f64::INFINITY, f64::min);
+        let lost = self.free_space(&grid).unreachable(&grid, range);
+        let Some(first) = lost.first() else {
+            return Ok(());
+        };
+        Err(err(
+            "walls",
+            format!(
+                "the free region of {} cells in [{}, {}] x [{}, {}] cannot be reached or \
+                 covered from the rest of the domain (no door there that a robot of radius {} \
+                 passes, and no place within the actuator range R = {range} that sees it){}; \
+                 open a door or fill the region with a wall",
+                first.cells,
+                first.min.x,
+                first.max.x,
+                first.min.y,
+                first.max.y,
+                self.team.radius,
+                match lost.len() {
+                    1 => String::new(),
+                    n => format!(", and {} more such regions", n - 1),
+                }
+            ),
+        ))
     }
 
     /// Whether a robot's disc fits somewhere clear of the walls (sought as the starts are).

@@ -42,7 +42,7 @@ impl ExchangeAgent {
     pub fn new(workload: &Workload, me: usize) -> Result<ExchangeAgent> {
         let s = workload.scenario()?;
         let domain = s.build_domain();
-        let params = s.agent_params(me);
+        let params = s.agent_params(me, &domain);
         Ok(ExchangeAgent {
             me,
             team: workload.agents,

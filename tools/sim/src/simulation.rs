@@ -79,7 +79,7 @@ impl Simulation {
                     team,
                     i,
                     world.robot(i).position,
-                    scenario.agent_params(i),
+                    scenario.agent_params(i, &domain),
                 )
             })
             .collect();
