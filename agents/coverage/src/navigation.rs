@@ -6,7 +6,7 @@
 //! ([`FreeSpace::clear_path`]): without interior walls nothing changes. Otherwise a
 //! [`DistanceField`] (Dijkstra on the passable cells, 16 moves, no corner cutting)
 //! gives the geodesic distance to its source, and the heading is towards the farthest
-//! point of the field's descent path that the robot still sees in a straight line
+//! point of the field's next steps of descent that the robot can reach in a straight line
 //! ("string pulling", as any-angle planners such as Theta* smooth grid paths): a robot
 //! heads for the corner it must go round or the door it must go through, never into a
 //! wall.
@@ -103,15 +103,11 @@ impl DistanceField {
             let (x, y) = ((r % grid.nx()) as isize, (r / grid.nx()) as isize);
             for (dx, dy) in STEPS {
                 let (nx, ny) = (x + dx, y + dy);
-                // The cells the step passes over must be passable too: no corner cutting.
-                let over = |ox: isize, oy: isize| passable(x + ox, y + oy);
-                let clear = match (dx.abs(), dy.abs()) {
-                    (1, 1) => over(dx, 0) && over(0, dy),
-                    (2, 1) => over(dx / 2, 0) && over(dx / 2, dy),
-                    (1, 2) => over(0, dy / 2) && over(dx, dy / 2),
-                    _ => true,
-                };
-                if !clear || !passable(nx, ny) {
+                // Every cell of the step's bounding box must be passable too: no corner
+                // cutting (a knight's move beside a wall's end would graze it).
+                let clear = (dy.min(0)..=dy.max(0))
+                    .all(|oy| (dx.min(0)..=dx.max(0)).all(|ox| passable(x + ox, y + oy)));
+                if !clear {
                     continue;
                 }
                 let step = Vector2::new(dx as f64 * w.x, dy as f64 * w.y).norm() as f32;
@@ -290,12 +286,19 @@ impl Navigator {
             return global_direction(p, target);
         };
         let centre = |r: usize| grid.centre(r % grid.nx(), r / grid.nx());
+        // The farthest of the next steps of the descent path that the robot can move to
+        // straight (not only up to the first it cannot: right beside a wall's end the
+        // path's next cell may be hidden while a later one, round the end, is not).
+        let mut step = r;
         for _ in 0..PULL_STEPS {
-            let next = field.next[r];
-            if next == u32::MAX || !free.clear_path(p, centre(next as usize)) {
+            let next = field.next[step];
+            if next == u32::MAX {
                 break;
             }
-            r = next as usize;
+            step = next as usize;
+            if free.clear_path(p, centre(step)) {
+                r = step;
+            }
         }
         let waypoint = centre(r);
         let (direction, to_waypoint) = global_direction(p, Some(waypoint));

@@ -2,8 +2,8 @@
 
 use std::path::Path;
 
-use coverage::Domain;
 use coverage::penalty::penalty;
+use coverage::{Domain, Rect};
 use outcome::Trace;
 use outcome::trace::RobotRecord;
 use plotters::coord::types::RangedCoordf64;
@@ -37,12 +37,21 @@ fn colour_of(v: f64) -> RGBColor {
     ViridisRGB.get_color(v.clamp(0.0, 1.0) as f32)
 }
 
-/// Draws `value(ix, iy)` in `[0, 1]` over the domain as coloured cells.
+/// The interior walls of a trace's scenario.
+fn walls_of(trace: &Trace) -> Result<Vec<Rect>, PlotError> {
+    let scenario = Scenario::from_toml(&trace.scenario)
+        .map_err(|e| PlotError(format!("the trace's scenario: {e}")))?;
+    Ok(scenario.wall_boxes())
+}
+
+/// Draws `value(ix, iy)` in `[0, 1]` over the domain as coloured cells, and the walls
+/// over them (grey, outlined).
 fn draw_cells(
     chart: &mut Chart,
     trace: &Trace,
     value: &dyn Fn(usize, usize) -> f64,
 ) -> Result<(), PlotError> {
+    let walls = walls_of(trace)?;
     let (wx, wy) = (
         trace.size[0] / trace.nx as f64,
         trace.size[1] / trace.ny as f64,
@@ -56,6 +65,15 @@ fn draw_cells(
             )
         })
     }))?;
+    let wall = |w: &Rect, style: ShapeStyle| {
+        Rectangle::new([(w.min.x, w.min.y), (w.max.x, w.max.y)], style)
+    };
+    chart.draw_series(
+        walls
+            .iter()
+            .map(|w| wall(w, RGBColor(110, 110, 110).filled())),
+    )?;
+    chart.draw_series(walls.iter().map(|w| wall(w, BLACK.stroke_width(1))))?;
     Ok(())
 }
 
