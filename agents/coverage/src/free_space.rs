@@ -20,7 +20,7 @@ use nalgebra::Vector2;
 
 use crate::geometry::Rect;
 use crate::grid::{CellRect, Grid};
-use crate::navigation::geodesic_diameter;
+use crate::navigation::{allowed_moves, geodesic_diameter};
 
 /// Which cells of a grid are free, which are passable, and the walls that occlude.
 #[derive(Clone, Debug, PartialEq)]
@@ -33,6 +33,8 @@ pub struct FreeSpace {
     /// Per storage index: a robot's centre may be at the cell's centre (its disc of radius
     /// `clearance` clears every wall and the domain's border).
     passable: Vec<bool>,
+    /// Per cell (row-major): the moves of a distance field allowed from it.
+    moves: Vec<u16>,
     /// The largest geodesic distance between passable cells; `None` without interior walls.
     diameter: Option<f64>,
 }
@@ -42,6 +44,14 @@ pub struct FreeSpace {
 /// the box: the segment is inside over the parameter interval `(t0, t1)`.
 #[inline]
 pub fn crosses(wall: &Rect, a: Vector2<f64>, b: Vector2<f64>) -> bool {
+    // Most segments miss the box's span on one axis: no division for them.
+    if a.x.max(b.x) <= wall.min.x
+        || a.x.min(b.x) >= wall.max.x
+        || a.y.max(b.y) <= wall.min.y
+        || a.y.min(b.y) >= wall.max.y
+    {
+        return false;
+    }
     let (mut t0, mut t1) = (0.0f64, 1.0f64);
     for axis in 0..2 {
         let (lo, hi, from, d) = (wall.min[axis], wall.max[axis], a[axis], b[axis] - a[axis]);
@@ -94,6 +104,7 @@ impl FreeSpace {
                 free[i] && border >= clearance && walls.iter().all(|w| w.distance(c) >= clearance);
         }
         let mut space = FreeSpace {
+            moves: allowed_moves(grid, &passable),
             walls,
             line_of_sight,
             clearance,
@@ -147,6 +158,12 @@ impl FreeSpace {
     #[inline]
     pub fn is_passable(&self, index: usize) -> bool {
         self.passable[index]
+    }
+
+    /// The moves of a distance field allowed from each cell (row-major; see
+    /// [`crate::navigation`]).
+    pub(crate) fn moves(&self) -> &[u16] {
+        &self.moves
     }
 
     /// Number of free cells.

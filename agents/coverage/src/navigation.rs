@@ -11,8 +11,6 @@
 //! heads for the corner it must go round or the door it must go through, never into a
 //! wall.
 
-use std::cmp::Reverse;
-use std::collections::BinaryHeap;
 use std::sync::Arc;
 
 use nalgebra::Vector2;
@@ -30,6 +28,34 @@ pub struct DistanceField {
     distance: Vec<f32>,
     /// The neighbour one step nearer the source (`u32::MAX`: none, source or unreached).
     next: Vec<u32>,
+}
+
+/// The moves of [`STEPS`] allowed from each cell (row-major, bit `k` for `STEPS[k]`): the
+/// target and every cell of the step's bounding box passable, so no move cuts a corner (a
+/// knight's move beside a wall's end would graze it).
+pub(crate) fn allowed_moves(grid: &Grid, passable: &[bool]) -> Vec<u16> {
+    let ok = |x: isize, y: isize| {
+        x >= 0
+            && y >= 0
+            && x < grid.nx() as isize
+            && y < grid.ny() as isize
+            && passable[grid.index(x as usize, y as usize)]
+    };
+    let mut moves = vec![0u16; grid.nx() * grid.ny()];
+    for (ix, iy) in grid.all().cells() {
+        let (x, y) = (ix as isize, iy as isize);
+        if !ok(x, y) {
+            continue;
+        }
+        for (k, &(dx, dy)) in STEPS.iter().enumerate() {
+            let clear = (dy.min(0)..=dy.max(0))
+                .all(|oy| (dx.min(0)..=dx.max(0)).all(|ox| ok(x + ox, y + oy)));
+            if clear {
+                moves[iy * grid.nx() + ix] |= 1 << k;
+            }
+        }
+    }
+    moves
 }
 
 /// The 16 moves of the field: the 8 neighbours and the 8 knight's moves, so that straight
@@ -70,55 +96,62 @@ impl DistanceField {
             distance: vec![f32::INFINITY; n],
             next: vec![u32::MAX; n],
         };
-        let mut heap = BinaryHeap::new();
+        // Dial's algorithm: buckets of width `delta`, no wider than the shortest move, so
+        // a cell's distance is final when its bucket comes up (a move from bucket k lands
+        // in bucket k + 1 or later); cells of one bucket are taken in the order they came.
+        let w = grid.cell_size();
+        let delta = w.x.min(w.y) as f32;
+        let mut buckets: Vec<Vec<u32>> = Vec::new();
+        let put = |buckets: &mut Vec<Vec<u32>>, b: usize, r: usize| {
+            if buckets.len() <= b {
+                buckets.resize_with(b + 1, Vec::new);
+            }
+            buckets[b].push(r as u32);
+        };
         let centre = grid.centre(sx, sy);
         let widest = grid.nx().max(grid.ny()) as isize;
         for ring in 0..=widest {
+            let mut seeded = false;
             for (x, y) in ring_cells(grid, sx as isize, sy as isize, ring) {
                 if free.is_passable(grid.index(x, y)) {
                     let d = (grid.centre(x, y) - centre).norm() as f32;
                     let r = y * grid.nx() + x;
                     field.distance[r] = d;
-                    heap.push(Reverse((d.to_bits(), r as u32)));
+                    put(&mut buckets, (d / delta) as usize, r);
+                    seeded = true;
                 }
             }
-            if !heap.is_empty() {
+            if seeded {
                 break;
             }
         }
-        let w = grid.cell_size();
-        let passable = |x: isize, y: isize| {
-            x >= 0
-                && y >= 0
-                && x < grid.nx() as isize
-                && y < grid.ny() as isize
-                && free.is_passable(grid.index(x as usize, y as usize))
-        };
-        while let Some(Reverse((bits, r))) = heap.pop() {
-            let d = f32::from_bits(bits);
-            let r = r as usize;
-            if d > field.distance[r] {
-                continue;
-            }
-            let (x, y) = ((r % grid.nx()) as isize, (r / grid.nx()) as isize);
-            for (dx, dy) in STEPS {
-                let (nx, ny) = (x + dx, y + dy);
-                // Every cell of the step's bounding box must be passable too: no corner
-                // cutting (a knight's move beside a wall's end would graze it).
-                let clear = (dy.min(0)..=dy.max(0))
-                    .all(|oy| (dx.min(0)..=dx.max(0)).all(|ox| passable(x + ox, y + oy)));
-                if !clear {
-                    continue;
+        let lengths =
+            STEPS.map(|(dx, dy)| Vector2::new(dx as f64 * w.x, dy as f64 * w.y).norm() as f32);
+        let offsets = STEPS.map(|(dx, dy)| dy * grid.nx() as isize + dx);
+        let moves = free.moves();
+        let mut b = 0;
+        while b < buckets.len() {
+            let bucket = std::mem::take(&mut buckets[b]);
+            for &r in &bucket {
+                let r = r as usize;
+                let d = field.distance[r];
+                if (d / delta) as usize > b {
+                    continue; // improved since, and queued in a later bucket
                 }
-                let step = Vector2::new(dx as f64 * w.x, dy as f64 * w.y).norm() as f32;
-                let m = ny as usize * grid.nx() + nx as usize;
-                let nd = d + step;
-                if nd < field.distance[m] {
-                    field.distance[m] = nd;
-                    field.next[m] = r as u32;
-                    heap.push(Reverse((nd.to_bits(), m as u32)));
+                let mut allowed = moves[r];
+                while allowed != 0 {
+                    let k = allowed.trailing_zeros() as usize;
+                    allowed &= allowed - 1;
+                    let m = (r as isize + offsets[k]) as usize;
+                    let nd = d + lengths[k];
+                    if nd < field.distance[m] {
+                        field.distance[m] = nd;
+                        field.next[m] = r as u32;
+                        put(&mut buckets, ((nd / delta) as usize).max(b + 1), m);
+                    }
                 }
             }
+            b += 1;
         }
         field
     }

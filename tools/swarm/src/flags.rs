@@ -241,6 +241,16 @@ impl ScenarioArg {
     pub fn load(&self) -> Result<Scenario> {
         Scenario::load(self.scenario.as_deref()).map_err(anyhow::Error::msg)
     }
+
+    /// The scenario's file name, or "the default scenario".
+    pub fn describe(&self) -> String {
+        self.scenario
+            .as_deref()
+            .and_then(|p| p.file_name())
+            .map_or("the default scenario".into(), |f| {
+                f.to_string_lossy().into_owned()
+            })
+    }
 }
 
 #[derive(clap::Args)]

@@ -189,13 +189,24 @@ struct BenchOutput {
     runs_per_second: f64,
     ticks_per_second: f64,
     projected_full_study_seconds: f64,
+    /// With interior walls: the same scenario without them, timed in the same run.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    open_square: Option<Timing>,
+    /// `runs_per_second` over the open square's.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    runs_per_second_vs_open: Option<f64>,
 }
 
-/// `swarm bench experiment`.
-pub fn experiment(args: &BenchExperimentArgs) -> Result<()> {
-    let (runs, json) = (args.runs, args.json.json.as_deref());
-    let scenario = args.scenario.load()?;
-    let jobs = args.jobs.count()?;
+#[derive(Serialize)]
+struct Timing {
+    runs: usize,
+    wall_seconds: f64,
+    runs_per_second: f64,
+    ticks_per_second: f64,
+}
+
+/// Times `runs` runs of each strategy of `scenario`.
+fn time_experiment(scenario: &scenario::Scenario, runs: u64, jobs: usize) -> Result<Timing> {
     let experiment = Experiment {
         scenario: scenario.clone(),
         runs,
@@ -209,22 +220,67 @@ pub fn experiment(args: &BenchExperimentArgs) -> Result<()> {
     bar.finish_and_clear();
     let wall = started.elapsed().as_secs_f64();
     let ticks: u64 = result.runs.iter().map(|r| r.ticks).sum();
-    let figures = BenchOutput {
+    Ok(Timing {
         runs: result.runs.len(),
-        jobs,
         wall_seconds: wall,
         runs_per_second: result.runs.len() as f64 / wall,
         ticks_per_second: ticks as f64 / wall,
-        projected_full_study_seconds: 4000.0 * wall / result.runs.len() as f64,
+    })
+}
+
+/// `swarm bench experiment`. A scenario with interior walls is timed beside the same
+/// scenario without them (the open square first, then the walls), in one table.
+pub fn experiment(args: &BenchExperimentArgs) -> Result<()> {
+    let (runs, json) = (args.runs, args.json.json.as_deref());
+    let scenario = args.scenario.load()?;
+    let jobs = args.jobs.count()?;
+    let open = (!scenario.walls.is_empty()).then(|| {
+        let mut open = scenario.clone();
+        open.walls.clear();
+        open.actuator.line_of_sight = None;
+        open
+    });
+    let open_timing = open
+        .as_ref()
+        .map(|o| time_experiment(o, runs, jobs))
+        .transpose()?;
+    let t = time_experiment(&scenario, runs, jobs)?;
+    let figures = BenchOutput {
+        runs: t.runs,
+        jobs,
+        wall_seconds: t.wall_seconds,
+        runs_per_second: t.runs_per_second,
+        ticks_per_second: t.ticks_per_second,
+        projected_full_study_seconds: 4000.0 * t.wall_seconds / t.runs as f64,
+        runs_per_second_vs_open: open_timing
+            .as_ref()
+            .map(|o| t.runs_per_second / o.runs_per_second),
+        open_square: open_timing,
     };
+    let name = args.scenario.describe();
+    say!("| scenario | runs (both strategies) | wall s | runs/s | ticks/s |");
+    say!("|---|---:|---:|---:|---:|");
+    if let Some(o) = &figures.open_square {
+        say!(
+            "| the same without walls | {} | {:.2} | {:.2} | {:.0} |",
+            o.runs,
+            o.wall_seconds,
+            o.runs_per_second,
+            o.ticks_per_second
+        );
+    }
     say!(
-        "experiment: {} runs (both strategies) in {wall:.2} s on {jobs} threads: {:.2} runs/s, {:.0} ticks/s",
+        "| {name} | {} | {:.2} | {:.2} | {:.0} |",
         figures.runs,
+        figures.wall_seconds,
         figures.runs_per_second,
         figures.ticks_per_second
     );
+    if let Some(ratio) = figures.runs_per_second_vs_open {
+        say!("runs/s with walls / without: {ratio:.2} (goal: at least 0.7)");
+    }
     say!(
-        "projected paper study (2000 runs of each strategy): {:.0} s ({:.1} min; goal: under 10 min)",
+        "experiment on {jobs} threads; projected paper study (2000 runs of each strategy): {:.0} s ({:.1} min; goal: under 10 min)",
         figures.projected_full_study_seconds,
         figures.projected_full_study_seconds / 60.0
     );
