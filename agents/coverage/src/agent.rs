@@ -193,7 +193,7 @@ impl Agent {
                 )
         });
         if yielded {
-            self.selector.yield_cell();
+            self.selector.yield_cell(domain);
         }
         yielded
     }

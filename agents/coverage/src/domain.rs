@@ -62,7 +62,8 @@ impl Domain {
     /// The domain among interior walls: the cells that are not free leave `D_x`, so they
     /// need no coverage (counted covered from the start, `Λ* (1 − covered_lack)` set to 0)
     /// and weigh nothing in the errors (4), (5), (21) (`Φ = 0`); a hierarchy cell with no
-    /// free cell is covered from the start.
+    /// free cell is covered from the start. A square of the hierarchy that walls cut in
+    /// pieces is as many cells of it, one per piece ([`HierarchicalGrid::among`]).
     pub fn among(mut self, free: FreeSpace) -> Domain {
         for (ix, iy) in self.grid.all().cells() {
             let i = self.grid.index(ix, iy);
@@ -71,6 +72,8 @@ impl Domain {
                 self.cover_level[i] = 0.0;
             }
         }
+        self.hierarchy =
+            HierarchicalGrid::among(&self.grid, self.hierarchy.levels(), |i| free.is_free(i));
         self.leaf_priority = leaf_priorities(&self.grid, &self.hierarchy, &self.priority);
         self.free = free;
         self
@@ -135,16 +138,13 @@ impl Domain {
     }
 }
 
-/// `∫ Φ dx` over each last-level cell of the hierarchy.
+/// `∫ Φ dx` over each last-level cell of the hierarchy (its grid cells taken row by row).
 fn leaf_priorities(grid: &Grid, hierarchy: &HierarchicalGrid, priority: &[f64]) -> Vec<f64> {
-    hierarchy
-        .cells_at(hierarchy.levels())
-        .map(|leaf| {
-            hierarchy
-                .grid_cells(grid, leaf)
-                .cells()
-                .map(|(ix, iy)| priority[grid.index(ix, iy)])
-                .sum()
-        })
-        .collect()
+    let levels = hierarchy.levels();
+    let mut sums = vec![0.0; hierarchy.count_at(levels)];
+    for (ix, iy) in grid.all().cells() {
+        let i = grid.index(ix, iy);
+        sums[hierarchy.cell_of(i, levels)] += priority[i];
+    }
+    sums
 }

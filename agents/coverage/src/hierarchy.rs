@@ -5,26 +5,41 @@ use nalgebra::Vector2;
 use crate::grid::{CellRect, Grid};
 
 /// A cell `ψ_jl` of the hierarchical grid: level `j ∈ 1..=J` splits each axis into `2^j`
-/// equal parts, and `(ix, iy)` places the cell among them.
+/// equal parts, and `(ix, iy)` places the cell among them. Among walls a cell whose free
+/// points fall apart in pieces that do not touch inside it (a wall runs across it) is as
+/// many cells, one per piece, told apart by `part` (0 in the open square).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub struct CellId {
     pub level: u8,
     pub ix: u32,
     pub iy: u32,
+    pub part: u16,
 }
 
 /// Largest number of levels accepted: `(2^n)^J` cells at the last level must stay countable.
 pub const MAX_LEVELS: u8 = 10;
 
-/// The `J`-level quadtree over a rectangular domain (`n = 2`, so each cell has `2^n = 4`
+/// The `J`-level quadtree over a rectangular domain (`n = 2`, so each square has `2^n = 4`
 /// children), with the mapping from grid cells to the cells of every level.
 #[derive(Clone, Debug, PartialEq)]
 pub struct HierarchicalGrid {
     size: Vector2<f64>,
     levels: u8,
-    /// For every storage index of the [`Grid`]: its cell's linear index at each level,
+    /// For every storage index of the [`Grid`]: its cell's index at each level,
     /// `[level - 1]`, or `u32::MAX` on padding slots.
     cell_of: Vec<Vec<u32>>,
+    /// `[level - 1]`: the cells of the level, ordered by square (row-major) then part, so
+    /// that in the open square a cell's index is its square's linear index.
+    cells: Vec<Vec<CellId>>,
+    /// `[level - 1][square]`: the index of the square's first part.
+    first_part: Vec<Vec<u32>>,
+    /// `[level - 1][cell]`: its children at the next level, in the order of the squares
+    /// of Fig. 1 (then by part); empty at the last level.
+    children: Vec<Vec<Vec<CellId>>>,
+    /// `[level - 1][cell]`: its parent's index at the level above (level 1: 0).
+    parent: Vec<Vec<u32>>,
+    /// `[level - 1][cell]`: the last-level cells inside it, in index order.
+    leaves: Vec<Vec<Vec<u32>>>,
 }
 
 /// Number of levels `J` of eq. (20): the first `j` at which the diagonal of a level-`j`
@@ -45,73 +60,136 @@ pub fn diagonal_at(size: Vector2<f64>, level: u8) -> f64 {
 }
 
 impl CellId {
-    /// The cell's four children `ψ_{j+1}` (Fig. 1).
-    pub fn children(&self) -> [CellId; 4] {
-        let (x, y, level) = (self.ix * 2, self.iy * 2, self.level + 1);
-        [
-            CellId {
-                level,
-                ix: x,
-                iy: y,
-            },
-            CellId {
-                level,
-                ix: x + 1,
-                iy: y,
-            },
-            CellId {
-                level,
-                ix: x,
-                iy: y + 1,
-            },
-            CellId {
-                level,
-                ix: x + 1,
-                iy: y + 1,
-            },
-        ]
-    }
-
-    /// The ancestor at `level` (itself when `level` is its own).
-    pub fn ancestor(&self, level: u8) -> CellId {
-        let shift = self.level - level;
-        CellId {
-            level,
-            ix: self.ix >> shift,
-            iy: self.iy >> shift,
-        }
-    }
-
-    /// Cells per axis at this cell's level.
+    /// Squares per axis at this cell's level.
     fn side(&self) -> u32 {
         1 << self.level
     }
 
-    /// Linear index among the cells of its level.
-    pub fn linear(&self) -> usize {
+    /// Linear index of its square among the squares of its level.
+    pub fn square(&self) -> usize {
         (self.iy * self.side() + self.ix) as usize
     }
 }
 
 impl HierarchicalGrid {
-    /// The decomposition of `grid`'s domain into `levels` levels.
+    /// The decomposition of `grid`'s domain into `levels` levels, one cell per square.
     pub fn new(grid: &Grid, levels: u8) -> HierarchicalGrid {
+        HierarchicalGrid::build(grid, levels, |_| true)
+    }
+
+    /// The decomposition among walls: every square is cut into the pieces of its free grid
+    /// cells (`free(index)`) that touch (side by side) inside it; the grid cells that are
+    /// not free go with the square's first piece (they are covered from the start and
+    /// weigh nothing, so where they go changes no count or error).
+    pub fn among(grid: &Grid, levels: u8, free: impl Fn(usize) -> bool) -> HierarchicalGrid {
+        HierarchicalGrid::build(grid, levels, free)
+    }
+
+    fn build(grid: &Grid, levels: u8, free: impl Fn(usize) -> bool) -> HierarchicalGrid {
         let levels = levels.clamp(1, MAX_LEVELS);
-        let mut cell_of = vec![vec![u32::MAX; grid.storage_len()]; levels as usize];
         let mut h = HierarchicalGrid {
             size: grid.size(),
             levels,
-            cell_of: Vec::new(),
+            cell_of: vec![vec![u32::MAX; grid.storage_len()]; levels as usize],
+            cells: Vec::new(),
+            first_part: Vec::new(),
+            children: Vec::new(),
+            parent: Vec::new(),
+            leaves: Vec::new(),
         };
         for level in 1..=levels {
-            for cell in h.cells_at(level) {
-                for (ix, iy) in h.grid_cells(grid, cell).cells() {
-                    cell_of[level as usize - 1][grid.index(ix, iy)] = cell.linear() as u32;
+            let side = 1u32 << level;
+            let mut cells = Vec::new();
+            let mut first = Vec::new();
+            for square in 0..side * side {
+                let (ix, iy) = (square % side, square / side);
+                first.push(cells.len() as u32);
+                let rect = h.square_cells(grid, level, ix, iy);
+                let parts = pieces(grid, &rect, &free);
+                for (part, members) in parts.iter().enumerate() {
+                    for &i in members {
+                        h.cell_of[level as usize - 1][i] = cells.len() as u32;
+                    }
+                    cells.push(CellId {
+                        level,
+                        ix,
+                        iy,
+                        part: part as u16,
+                    });
                 }
             }
+            h.cells.push(cells);
+            h.first_part.push(first);
         }
-        h.cell_of = cell_of;
+        // Parents and children: a piece lies inside one piece of its parent square (its
+        // cells touch inside the child square, so inside the parent too).
+        for level in 1..=levels {
+            let l = level as usize - 1;
+            let mut parent = vec![0u32; h.cells[l].len()];
+            if level > 1 {
+                for (k, cell) in h.cells[l].iter().enumerate() {
+                    // A free member decides (the walled ones join any first piece).
+                    let rect = h.square_cells(grid, level, cell.ix, cell.iy);
+                    let members = || {
+                        rect.cells()
+                            .map(|(x, y)| grid.index(x, y))
+                            .filter(|&i| h.cell_of[l][i] == k as u32)
+                    };
+                    let mine = members().find(|&i| free(i)).or_else(|| members().next());
+                    parent[k] = mine.map_or(0, |i| h.cell_of[l - 1][i]);
+                }
+            }
+            h.parent.push(parent);
+        }
+        for level in 1..=levels {
+            let l = level as usize - 1;
+            let mut children = vec![Vec::new(); h.cells[l].len()];
+            if level < levels {
+                // In the order of the squares of Fig. 1, then by part.
+                for (k, cell) in h.cells[l].iter().enumerate() {
+                    let (x, y) = (cell.ix * 2, cell.iy * 2);
+                    for (cx, cy) in [(x, y), (x + 1, y), (x, y + 1), (x + 1, y + 1)] {
+                        let side = 1u32 << (level + 1);
+                        let s = (cy * side + cx) as usize;
+                        let from = h.first_part[l + 1][s] as usize;
+                        let to = h.first_part[l + 1]
+                            .get(s + 1)
+                            .map_or(h.cells[l + 1].len(), |&n| n as usize);
+                        for c in from..to {
+                            if h.parent[l + 1][c] == k as u32 {
+                                children[k].push(h.cells[l + 1][c]);
+                            }
+                        }
+                    }
+                }
+            }
+            h.children.push(children);
+        }
+        let last = levels as usize - 1;
+        let mut leaves: Vec<Vec<Vec<u32>>> =
+            h.cells.iter().map(|c| vec![Vec::new(); c.len()]).collect();
+        for leaf in 0..h.cells[last].len() {
+            let mut k = leaf;
+            for l in (0..=last).rev() {
+                leaves[l][k].push(leaf as u32);
+                k = h.parent[l][k] as usize;
+            }
+        }
+        h.leaves = leaves;
         h
+    }
+
+    /// The grid cells whose centres lie in square `(ix, iy)` of `level`.
+    fn square_cells(&self, grid: &Grid, level: u8, ix: u32, iy: u32) -> CellRect {
+        self.grid_cells(
+            grid,
+            CellId {
+                level,
+                ix,
+                iy,
+                part: 0,
+            },
+        )
     }
 
     /// `J`, the number of levels.
@@ -119,32 +197,64 @@ impl HierarchicalGrid {
         self.levels
     }
 
-    /// The four cells of level 1.
-    pub fn top_cells(&self) -> [CellId; 4] {
-        CellId {
-            level: 0,
-            ix: 0,
-            iy: 0,
+    /// The cells of level 1.
+    pub fn top_cells(&self) -> &[CellId] {
+        &self.cells[0]
+    }
+
+    /// A cell's children at the next level (Fig. 1): the pieces of its four sub-squares
+    /// that lie in it. Empty at the last level.
+    pub fn children(&self, cell: CellId) -> &[CellId] {
+        self.index(cell)
+            .map_or(&[], |k| &self.children[cell.level as usize - 1][k])
+    }
+
+    /// The ancestor of `cell` at `level` (itself when `level` is its own).
+    pub fn ancestor(&self, cell: CellId, level: u8) -> CellId {
+        let mut k = self.index(cell).unwrap_or(0);
+        for l in (level..cell.level).rev() {
+            k = self.parent[l as usize][k] as usize;
         }
-        .children()
+        self.cells[level as usize - 1][k]
     }
 
-    /// All cells of `level`, `Ψ_j`, in linear order.
-    pub fn cells_at(&self, level: u8) -> impl Iterator<Item = CellId> + use<> {
-        let side = 1u32 << level;
-        (0..side * side).map(move |i| CellId {
-            level,
-            ix: i % side,
-            iy: i / side,
-        })
+    /// All cells of `level`, `Ψ_j`, in index order.
+    pub fn cells_at(&self, level: u8) -> &[CellId] {
+        &self.cells[level as usize - 1]
     }
 
-    /// Number of cells at `level`: `(2^n)^j`.
+    /// Number of cells at `level`: `(2^n)^j` in the open square.
     pub fn count_at(&self, level: u8) -> usize {
-        1usize << (2 * level as u32)
+        self.cells[level as usize - 1].len()
     }
 
-    /// The lower and upper corner of a cell in domain coordinates.
+    /// The index of `cell` among the cells of its level (`None` if there is no such cell,
+    /// e.g. one read from a hostile message).
+    pub fn index(&self, cell: CellId) -> Option<usize> {
+        if cell.level == 0
+            || cell.level > self.levels
+            || cell.ix >= cell.side()
+            || cell.iy >= cell.side()
+        {
+            return None;
+        }
+        let l = cell.level as usize - 1;
+        let square = cell.square();
+        let first = self.first_part[l][square] as usize;
+        let end = self.first_part[l]
+            .get(square + 1)
+            .map_or(self.cells[l].len(), |&n| n as usize);
+        let k = first + usize::from(cell.part);
+        (k < end).then_some(k)
+    }
+
+    /// The last-level cells inside `cell`, as indices, in index order.
+    pub fn leaves_of(&self, cell: CellId) -> &[u32] {
+        self.index(cell)
+            .map_or(&[], |k| &self.leaves[cell.level as usize - 1][k])
+    }
+
+    /// The lower and upper corner of a cell's square in domain coordinates.
     pub fn bounds(&self, cell: CellId) -> (Vector2<f64>, Vector2<f64>) {
         let side = f64::from(cell.side());
         let w = Vector2::new(self.size.x / side, self.size.y / side);
@@ -152,23 +262,76 @@ impl HierarchicalGrid {
         (lo, lo + w)
     }
 
-    /// The geometric centre of a cell.
+    /// The geometric centre of a cell's square.
     pub fn centre(&self, cell: CellId) -> Vector2<f64> {
         let (lo, hi) = self.bounds(cell);
         (lo + hi) / 2.0
     }
 
-    /// The grid cells whose centres lie in `cell`.
+    /// The grid cells whose centres lie in a cell's square (a piece among walls holds
+    /// some of them).
     pub fn grid_cells(&self, grid: &Grid, cell: CellId) -> CellRect {
         let (lo, hi) = self.bounds(cell);
         grid.rect_between(lo, hi)
     }
 
-    /// Linear index at `level` of the cell holding grid storage index `index`.
+    /// Index at `level` of the cell holding grid storage index `index`.
     #[inline]
     pub fn cell_of(&self, index: usize, level: u8) -> usize {
         self.cell_of[level as usize - 1][index] as usize
     }
+}
+
+/// The pieces of the free grid cells of `rect` that touch side by side, in the order of
+/// their first cell (row by row): each a list of storage indices; the cells that are not
+/// free join the first piece (or make the only one when none is free).
+fn pieces(grid: &Grid, rect: &CellRect, free: &impl Fn(usize) -> bool) -> Vec<Vec<usize>> {
+    let width = rect.x1 - rect.x0;
+    let local = |x: usize, y: usize| (y - rect.y0) * width + (x - rect.x0);
+    let mut label = vec![u32::MAX; width * (rect.y1 - rect.y0)];
+    let mut parts: Vec<Vec<usize>> = Vec::new();
+    let mut walled = Vec::new();
+    for (x, y) in rect.cells() {
+        let i = grid.index(x, y);
+        if !free(i) {
+            walled.push(i);
+            continue;
+        }
+        if label[local(x, y)] != u32::MAX {
+            continue;
+        }
+        let id = parts.len() as u32;
+        let mut members = Vec::new();
+        let mut stack = vec![(x, y)];
+        label[local(x, y)] = id;
+        while let Some((cx, cy)) = stack.pop() {
+            members.push(grid.index(cx, cy));
+            let mut visit = |nx: usize, ny: usize| {
+                if label[local(nx, ny)] == u32::MAX && free(grid.index(nx, ny)) {
+                    label[local(nx, ny)] = id;
+                    stack.push((nx, ny));
+                }
+            };
+            if cx > rect.x0 {
+                visit(cx - 1, cy);
+            }
+            if cx + 1 < rect.x1 {
+                visit(cx + 1, cy);
+            }
+            if cy > rect.y0 {
+                visit(cx, cy - 1);
+            }
+            if cy + 1 < rect.y1 {
+                visit(cx, cy + 1);
+            }
+        }
+        parts.push(members);
+    }
+    match parts.first_mut() {
+        Some(first) => first.extend(walled),
+        None => parts.push(walled),
+    }
+    parts
 }
 
 #[cfg(test)]
@@ -194,12 +357,17 @@ mod tests {
         for (ix, iy) in grid.all().cells() {
             let i = grid.index(ix, iy);
             let leaf_linear = h.cell_of(i, 3);
-            let leaf = h.cells_at(3).nth(leaf_linear).unwrap();
+            let leaf = h.cells_at(3)[leaf_linear];
+            assert_eq!(
+                leaf.square(),
+                leaf_linear,
+                "open square: one cell per square"
+            );
             let (lo, hi) = h.bounds(leaf);
             let c = grid.centre(ix, iy);
             assert!(c.x >= lo.x && c.x < hi.x && c.y >= lo.y && c.y < hi.y);
             for level in 1..3 {
-                assert_eq!(h.cell_of(i, level), leaf.ancestor(level).linear());
+                assert_eq!(h.cell_of(i, level), h.ancestor(leaf, level).square());
             }
         }
     }
@@ -212,12 +380,18 @@ mod tests {
             level: 1,
             ix: 1,
             iy: 0,
+            part: 0,
         };
-        let total: usize = parent
-            .children()
+        let children = h.children(parent);
+        assert_eq!(
+            children.iter().map(|c| (c.ix, c.iy)).collect::<Vec<_>>(),
+            vec![(2, 0), (3, 0), (2, 1), (3, 1)],
+            "in the order of Fig. 1"
+        );
+        let total: usize = children
             .iter()
             .map(|c| {
-                assert_eq!(c.ancestor(1), parent);
+                assert_eq!(h.ancestor(*c, 1), parent);
                 let r = h.grid_cells(&grid, *c);
                 (r.x1 - r.x0) * (r.y1 - r.y0)
             })
@@ -225,5 +399,54 @@ mod tests {
         let r = h.grid_cells(&grid, parent);
         assert_eq!(total, (r.x1 - r.x0) * (r.y1 - r.y0));
         assert_eq!(h.centre(parent), Vector2::new(75.0, 25.0));
+    }
+
+    #[test]
+    fn a_wall_across_a_square_makes_two_cells_and_the_tree_follows_it() {
+        // 40 x 40, two levels; a wall x in [4, 6] from y = 0 to 20 cuts square (0, 0)
+        // of level 1 (20 x 20) in two pieces, and squares (0, 0), (0, 1) of level 2 too.
+        let grid = Grid::new(Vector2::new(40.0, 40.0), 1.0);
+        let free = |i: usize| {
+            let c = (0..grid.ny())
+                .flat_map(|y| (0..grid.nx()).map(move |x| (x, y)))
+                .find(|&(x, y)| grid.index(x, y) == i)
+                .map(|(x, y)| grid.centre(x, y))
+                .unwrap();
+            !(c.x > 4.0 && c.x < 6.0 && c.y < 20.0)
+        };
+        let h = HierarchicalGrid::among(&grid, 2, free);
+        assert_eq!(h.count_at(1), 5, "square (0, 0) is two cells");
+        assert_eq!(h.count_at(2), 18);
+        let left = CellId {
+            level: 1,
+            ix: 0,
+            iy: 0,
+            part: 0,
+        };
+        let right = CellId { part: 1, ..left };
+        // The left piece's children: the left pieces of the two level-2 squares the wall
+        // cuts; the right piece's: their right pieces and the two squares beside them.
+        let kids: Vec<_> = h
+            .children(left)
+            .iter()
+            .map(|c| (c.ix, c.iy, c.part))
+            .collect();
+        assert_eq!(kids, vec![(0, 0, 0), (0, 1, 0)]);
+        let kids: Vec<_> = h
+            .children(right)
+            .iter()
+            .map(|c| (c.ix, c.iy, c.part))
+            .collect();
+        assert_eq!(kids, vec![(0, 0, 1), (1, 0, 0), (0, 1, 1), (1, 1, 0)]);
+        for c in h.children(right) {
+            assert_eq!(h.ancestor(*c, 1), right);
+        }
+        let leaves: usize = h.top_cells().iter().map(|c| h.leaves_of(*c).len()).sum();
+        assert_eq!(
+            leaves,
+            h.count_at(2),
+            "the leaves of the top cells are every leaf once"
+        );
+        assert_eq!(h.index(CellId { part: 2, ..left }), None, "no third piece");
     }
 }

@@ -113,10 +113,12 @@ impl ObjectiveSelector {
 
     /// The conflict rule: this robot yields its objective cell. Selection starts again from
     /// level 1 (hierarchical) or from all cells (nearest), without the cell given up.
-    pub fn yield_cell(&mut self) {
+    pub fn yield_cell(&mut self, domain: &Domain) {
         if let Some(cell) = self.current_cell() {
             self.excluded = Some(match (self.kind, self.exclusion) {
-                (StrategyKind::Hierarchical, ConflictExclusion::Branch) => cell.ancestor(1),
+                (StrategyKind::Hierarchical, ConflictExclusion::Branch) => {
+                    domain.hierarchy().ancestor(cell, 1)
+                }
                 _ => cell,
             });
             self.path.clear();
@@ -177,7 +179,7 @@ impl ObjectiveSelector {
         while self.path.len() < levels {
             let candidates: Vec<CellId> = match self.path.last() {
                 None => domain.hierarchy().top_cells().to_vec(),
-                Some(parent) => parent.children().to_vec(),
+                Some(parent) => domain.hierarchy().children(*parent).to_vec(),
             };
             let chosen = self.best_by_score(domain, memory, nav, p, &candidates)?;
             self.path.push(chosen);
@@ -239,7 +241,7 @@ impl ObjectiveSelector {
         let h = domain.hierarchy();
         let mut pick = |allow_excluded: bool| {
             let mut best: Option<(f64, CellId)> = None;
-            for c in h.cells_at(h.levels()) {
+            for &c in h.cells_at(h.levels()) {
                 if memory.is_covered(domain, c) || (!allow_excluded && Some(c) == self.excluded) {
                     continue;
                 }
@@ -306,17 +308,20 @@ mod tests {
                 CellId {
                     level: 1,
                     ix: 0,
-                    iy: 1
+                    iy: 1,
+                    part: 0
                 },
                 CellId {
                     level: 2,
                     ix: 1,
-                    iy: 2
+                    iy: 2,
+                    part: 0
                 },
                 CellId {
                     level: 3,
                     ix: 2,
-                    iy: 5
+                    iy: 5,
+                    part: 0
                 },
             ]
         );
@@ -342,7 +347,10 @@ mod tests {
         }
         // Each level-2 parent's 4 children come consecutively, and so do the 16 leaves
         // of a level-1 cell, unless coverage spilled over (then children are skipped).
-        let parents: Vec<CellId> = visited.iter().map(|c| c.ancestor(2)).collect();
+        let parents: Vec<CellId> = visited
+            .iter()
+            .map(|c| d.hierarchy().ancestor(*c, 2))
+            .collect();
         for w in parents.windows(2) {
             if w[0] != w[1] {
                 assert!(
@@ -352,7 +360,10 @@ mod tests {
                 );
             }
         }
-        let tops: Vec<CellId> = visited.iter().map(|c| c.ancestor(1)).collect();
+        let tops: Vec<CellId> = visited
+            .iter()
+            .map(|c| d.hierarchy().ancestor(*c, 1))
+            .collect();
         let switches = tops.windows(2).filter(|w| w[0] != w[1]).count();
         assert!(switches <= 2, "one level-1 cell at a time: {tops:?}");
         for w in tops.windows(2) {
@@ -378,7 +389,7 @@ mod tests {
             .objective(&d, &mut m, &mut Navigator::new(), p)
             .unwrap()
             .cell;
-        s.yield_cell();
+        s.yield_cell(&d);
         assert!(s.path().is_empty(), "selection starts again from level 1");
         let second = s
             .objective(&d, &mut m, &mut Navigator::new(), p)
@@ -386,8 +397,8 @@ mod tests {
             .cell;
         assert_ne!(first, second);
         assert_eq!(
-            second.ancestor(2),
-            first.ancestor(2),
+            d.hierarchy().ancestor(second, 2),
+            d.hierarchy().ancestor(first, 2),
             "a sibling: the nearest other leaf"
         );
 
@@ -397,14 +408,14 @@ mod tests {
             .objective(&d, &mut m, &mut Navigator::new(), p)
             .unwrap()
             .cell;
-        b.yield_cell();
+        b.yield_cell(&d);
         let second = b
             .objective(&d, &mut m, &mut Navigator::new(), p)
             .unwrap()
             .cell;
         assert_ne!(
-            first.ancestor(1),
-            second.ancestor(1),
+            d.hierarchy().ancestor(first, 1),
+            d.hierarchy().ancestor(second, 1),
             "branch exclusion leaves the quarter"
         );
         assert_eq!(b.excluded, None, "the exclusion lasts one selection");
@@ -438,7 +449,8 @@ mod tests {
             CellId {
                 level: 3,
                 ix: 4,
-                iy: 0
+                iy: 0,
+                part: 0
             }
         );
         // It keeps its cell even when another becomes nearer.
@@ -451,7 +463,7 @@ mod tests {
             .objective(&d, &mut m, &mut Navigator::new(), Vector2::new(55.0, 6.0))
             .unwrap();
         assert_ne!(o3.cell, o.cell);
-        s.yield_cell();
+        s.yield_cell(&d);
         let o4 = s
             .objective(&d, &mut m, &mut Navigator::new(), Vector2::new(55.0, 6.0))
             .unwrap();
@@ -469,7 +481,7 @@ mod tests {
         );
         let mut m = MapMemory::new(&d, 1, 0, LackSource::Memory);
         let mut label = 0;
-        for top in d.hierarchy().top_cells() {
+        for &top in d.hierarchy().top_cells() {
             cover(&mut m, &d, top, &mut label);
         }
         for kind in [StrategyKind::Hierarchical, StrategyKind::Nearest] {

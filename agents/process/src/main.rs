@@ -299,6 +299,7 @@ impl Robot {
             cell_level: cell.map_or(0, |c| u32::from(c.level)),
             cell_ix: cell.map_or(0, |c| c.ix),
             cell_iy: cell.map_or(0, |c| c.iy),
+            cell_part: cell.map_or(0, |c| u32::from(c.part)),
             tiles_per_map: self.tiles as u32,
             selections: agent.selector().selections(),
             yields: agent.selector().yields(),
@@ -373,13 +374,15 @@ impl Robot {
             };
             self.writer.heard(j, tick, labels);
             if std::mem::take(&mut wanted[j]) {
-                if h.cell_level > 0 && h.cell_level <= u32::from(self.domain.hierarchy().levels()) {
-                    cells[j] = Some(CellId {
+                let cell =
+                    (h.cell_level > 0 && h.cell_level <= u32::from(u8::MAX)).then(|| CellId {
                         level: h.cell_level as u8,
                         ix: h.cell_ix,
                         iy: h.cell_iy,
+                        part: h.cell_part.min(u32::from(u16::MAX)) as u16,
                     });
-                }
+                // A cell the hierarchy does not have (hostile or corrupt) is no objective.
+                cells[j] = cell.filter(|c| self.domain.hierarchy().index(*c).is_some());
                 samples.push((j, sample));
             }
         }

@@ -162,6 +162,8 @@ pub struct StateHeader {
     pub cell_level: u32,
     pub cell_ix: u32,
     pub cell_iy: u32,
+    /// Its piece, where walls cut its square (0 in the open).
+    pub cell_part: u32,
     pub tiles_per_map: u32,
     pub selections: u64,
     pub yields: u64,

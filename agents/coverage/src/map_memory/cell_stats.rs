@@ -30,7 +30,13 @@ impl MapMemory {
     /// The non-covered points of a hierarchy cell.
     pub fn noncovered(&mut self, domain: &Domain, cell: CellId) -> NonCovered {
         self.settle_cell(domain, cell);
-        self.noncovered[cell.level as usize - 1][cell.linear()]
+        // A cell that does not exist holds nothing to cover.
+        domain
+            .hierarchy()
+            .index(cell)
+            .map_or(NonCovered::default(), |k| {
+                self.noncovered[cell.level as usize - 1][k]
+            })
     }
 
     /// Whether every point of a hierarchy cell is covered (in this robot's belief).
@@ -130,31 +136,22 @@ impl MapMemory {
         let h = domain.hierarchy();
         let grid = domain.grid();
         let levels = h.levels();
-        let shift = levels - cell.level;
-        let side = 1u32 << levels;
         let (mut num, mut den) = (0.0, 0.0);
-        for iy in (cell.iy << shift)..((cell.iy + 1) << shift) {
-            for ix in (cell.ix << shift)..((cell.ix + 1) << shift) {
-                let leaf = (iy * side + ix) as usize;
-                if self.leaf_dirty[leaf] {
-                    let id = CellId {
-                        level: levels,
-                        ix,
-                        iy,
-                    };
-                    self.leaf_penalty[leaf] = h
-                        .grid_cells(grid, id)
-                        .cells()
-                        .map(|(gx, gy)| {
-                            let i = grid.index(gx, gy);
-                            domain.weighted_penalty(i, self.merged[i])
-                        })
-                        .sum();
-                    self.leaf_dirty[leaf] = false;
-                }
-                num += self.leaf_penalty[leaf];
-                den += domain.leaf_priority(leaf);
+        for &leaf in h.leaves_of(cell) {
+            let leaf = leaf as usize;
+            if self.leaf_dirty[leaf] {
+                let id = h.cells_at(levels)[leaf];
+                self.leaf_penalty[leaf] = h
+                    .grid_cells(grid, id)
+                    .cells()
+                    .map(|(gx, gy)| grid.index(gx, gy))
+                    .filter(|&i| h.cell_of(i, levels) == leaf)
+                    .map(|i| domain.weighted_penalty(i, self.merged[i]))
+                    .sum();
+                self.leaf_dirty[leaf] = false;
             }
+            num += self.leaf_penalty[leaf];
+            den += domain.leaf_priority(leaf);
         }
         if den > 0.0 { num / den } else { 0.0 }
     }

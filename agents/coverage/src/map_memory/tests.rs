@@ -134,8 +134,8 @@ fn check_against_scratch(d: &Domain, m: &mut MapMemory) -> Result<(), TestCaseEr
             counts[h.cell_of(i, 1)] += 1;
         }
     }
-    for cell in h.cells_at(1) {
-        prop_assert_eq!(m.noncovered(d, cell).count, counts[cell.linear()]);
+    for (k, &cell) in h.cells_at(1).iter().enumerate() {
+        prop_assert_eq!(m.noncovered(d, cell).count, counts[k]);
     }
     for (ix, iy) in grid.all().cells() {
         let i = grid.index(ix, iy);
@@ -260,7 +260,7 @@ fn cell_errors_follow_eq_21_through_own_updates_and_merges() {
             a.merge(b.maps()); // settled cell by cell by `cell_error`
         }
         for level in 1..=3 {
-            for cell in d.hierarchy().cells_at(level) {
+            for &cell in d.hierarchy().cells_at(level) {
                 let cached = a.cell_error(&d, cell);
                 let brute = brute_cell_error(&d, &a, cell);
                 assert!(
@@ -280,6 +280,7 @@ fn counts_and_centroids_track_covered_points() {
         level: 1,
         ix: 0,
         iy: 0,
+        part: 0,
     };
     assert_eq!(a.noncovered(&d, top).count, 2500);
     assert_eq!(a.noncovered_total(&d), 10_000);
