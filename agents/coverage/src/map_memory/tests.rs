@@ -1,7 +1,7 @@
 use super::*;
 use crate::grid::Grid;
 use crate::hierarchy::CellId;
-use crate::test_support::{ACT, domain};
+use crate::test_support::{ACT, domain, walled};
 use proptest::prelude::*;
 
 /// Robot `id` rests at `p` for `ticks` ticks of 1 s, from label `start`.
@@ -313,4 +313,93 @@ fn counts_and_centroids_track_covered_points() {
     );
     let e = a.cell_error(&d, top);
     assert!(e < 1.0 && e > 0.9);
+}
+
+#[test]
+fn the_actuator_does_not_act_through_a_wall_with_line_of_sight() {
+    let p = Vector2::new(38.0, 30.0); // 2 from the wall's face x = 40
+    let behind = |d: &Domain| d.grid().index(44, 30); // (44.5, 30.5): 6.5 away, behind
+    let beside = |d: &Domain| d.grid().index(35, 30);
+    for (los, expect_behind) in [(true, false), (false, true)] {
+        let d = walled(los);
+        let mut m = MapMemory::new(&d, 1, 0, LackSource::Memory);
+        dwell(&mut m, &d, p, 3, 0);
+        assert!(m.coverage(beside(&d)) > 0.0);
+        assert_eq!(
+            m.coverage(behind(&d)) > 0.0,
+            expect_behind,
+            "line of sight {los}"
+        );
+    }
+    // Over the top of the wall (y > 60) it sees round: a point beyond the wall's end.
+    let d = walled(true);
+    let mut m = MapMemory::new(&d, 1, 0, LackSource::Memory);
+    dwell(&mut m, &d, Vector2::new(38.0, 63.0), 3, 0);
+    assert!(m.coverage(d.grid().index(44, 64)) > 0.0);
+}
+
+#[test]
+fn cells_inside_walls_need_no_coverage_and_weigh_nothing() {
+    let d = walled(true);
+    let m = MapMemory::new(&d, 1, 0, LackSource::Memory);
+    let mut m = m;
+    let inside = d.grid().index(40, 10);
+    assert!(!d.free_space().is_free(inside));
+    assert!(d.is_covered(inside, 0.0), "covered from the start");
+    assert_eq!(d.priority(inside), 0.0);
+    // 120 cells of the wall are not in D_x.
+    assert_eq!(m.noncovered_total(&d), 10_000 - 120);
+    assert_eq!(d.total_priority(), 10_000.0 - 120.0);
+    // The square x in [37.5, 50), y in [0, 12.5) of level 3 is cut in two by the wall:
+    // two cells, with 2.5 x 12.5 and 8 x 12.5 free cells (centres 37.5..39.5; 42.5..49.5).
+    let h = d.hierarchy();
+    let parts: Vec<CellId> = h
+        .cells_at(3)
+        .iter()
+        .copied()
+        .filter(|c| (c.ix, c.iy) == (3, 0))
+        .collect();
+    assert_eq!(parts.len(), 2);
+    assert_eq!(m.noncovered(&d, parts[0]).count, 3 * 12);
+    assert_eq!(m.noncovered(&d, parts[1]).count, 8 * 12);
+}
+
+#[test]
+fn an_objective_no_robot_can_stand_on_moves_to_the_nearest_free_open_cell() {
+    // A wall right through the middle of level-3 square (3, 4) (x in [37.5, 50),
+    // y in [50, 62.5)) with a door above: the square is one piece (round the wall's end,
+    // y > 60), so its centroid lies inside the wall.
+    let grid = Grid::new(Vector2::new(100.0, 100.0), 1.0);
+    let free = crate::FreeSpace::new(
+        &grid,
+        vec![crate::Rect::new(42.0, 0.0, 45.0, 60.0)],
+        0.5,
+        true,
+    );
+    let d = Domain::new(grid, 3, |_| 100.0, |_| 1.0, 0.0).among(free);
+    let mut m = MapMemory::new(&d, 1, 0, LackSource::Memory);
+    let cell = CellId {
+        level: 3,
+        ix: 3,
+        iy: 4,
+        part: 0,
+    };
+    let pi = m.centroid(&d, cell).unwrap();
+    let (px, py) = d.grid().cell_at(pi);
+    assert!(
+        !d.free_space().is_free(d.grid().index(px, py)),
+        "{pi:?} is in the wall"
+    );
+    let o = m.objective_point(&d, cell).unwrap();
+    let (ox, oy) = d.grid().cell_at(o);
+    let i = d.grid().index(ox, oy);
+    assert!(d.free_space().is_passable(i) && !d.is_covered(i, m.coverage(i)));
+    assert!(
+        (o - pi).norm() < 2.5,
+        "the nearest such cell: {o:?} for {pi:?}"
+    );
+    // Once that side is covered, the objective moves to the other side.
+    dwell(&mut m, &d, Vector2::new(40.0, 55.0), 40, 0);
+    let o2 = m.objective_point(&d, cell).unwrap();
+    assert!(o2.x > 45.0, "{o2:?}");
 }
