@@ -121,6 +121,51 @@ fn process_runs_equal_simulate_for_1_4_and_8_agents() {
     check_run(&TempDir::new("run-nearest"), 4, 7, "nearest");
 }
 
+/// Every shipped scenario among walls (`scenarios/`) runs as processes exactly as it
+/// simulates, with an agent killed mid-run, for both strategies, and completes.
+#[test]
+fn every_shipped_scenario_runs_as_processes_as_it_simulates_faults_included() {
+    let scenarios = Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenarios");
+    for (name, strategy) in [
+        ("two_rooms", "hierarchical"),
+        ("office", "nearest"),
+        ("maze", "hierarchical"),
+    ] {
+        let file = scenarios.join(format!("{name}.toml"));
+        let file = file.to_str().unwrap();
+        let flags = ["--seed", "3", "--strategy", strategy, "--kill", "1@1500"];
+        let dir = TempDir::new("run-walls");
+        let d = dir.path().to_str().unwrap();
+        let mut args = vec!["run", file, "--agents", "4", "--out", d];
+        args.extend(flags);
+        let out = swarm(&args);
+        assert!(
+            out.status.success(),
+            "{name}: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let run = read_json(&dir.join("summary.json"));
+        let sim_dir = TempDir::new("sim-walls");
+        let s = sim_dir.path().to_str().unwrap();
+        let mut args = vec!["simulate", file, "--out", s];
+        args.extend(flags);
+        let out = swarm(&args);
+        assert!(
+            out.status.success(),
+            "{name}: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let sim = read_json(&sim_dir.join("summary.json"));
+        assert_eq!(run["completed"], true, "{name}");
+        assert_eq!(
+            run["agents"][1]["alive"], false,
+            "{name}: agent 1 was killed"
+        );
+        assert_same_run(&run, &sim, name);
+        assert_eq!(run["agents"], sim["agents"], "{name}");
+    }
+}
+
 #[test]
 fn four_swarms_at_once_each_get_their_own_result() {
     let dirs: Vec<TempDir> = (0..4).map(|_| TempDir::new("parallel")).collect();

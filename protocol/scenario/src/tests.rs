@@ -268,3 +268,112 @@ fn meaningless_scenarios_are_refused() {
     assert_eq!(e.field, "walls");
     assert!(e.message.contains("no free place"), "{e}");
 }
+
+fn with_walls(walls: &[[f64; 4]]) -> String {
+    let mut text = DEFAULT_TOML.to_string();
+    for w in walls {
+        text += &format!(
+            "\n[[walls]]\nmin = [{}, {}]\nmax = [{}, {}]\n",
+            w[0], w[1], w[2], w[3]
+        );
+    }
+    text
+}
+
+#[test]
+fn bad_walls_are_refused_naming_what_is_wrong() {
+    let e = rejects(&with_walls(&[[90.0, 10.0, 120.0, 20.0]]));
+    assert_eq!(e.field, "walls[0]");
+    assert!(e.message.contains("outside the domain"), "{e}");
+    let e = rejects(&with_walls(&[[10.0, 10.0, 5.0, 20.0]]));
+    assert_eq!(e.field, "walls[0]", "{e}");
+    // A room with no door: walls round [60, 80] x [60, 80].
+    let e = rejects(&with_walls(&[
+        [58.0, 58.0, 82.0, 60.0],
+        [58.0, 80.0, 82.0, 82.0],
+        [58.0, 60.0, 60.0, 80.0],
+        [80.0, 60.0, 82.0, 80.0],
+    ]));
+    assert_eq!(e.field, "walls");
+    assert!(
+        e.message.contains("400 cells in [60, 80] x [60, 80]"),
+        "names the room: {e}"
+    );
+    // A door narrower than a robot (0.8 < 2 x 0.5) is no door.
+    let e = rejects(&with_walls(&[
+        [58.0, 58.0, 82.0, 60.0],
+        [58.0, 80.0, 82.0, 82.0],
+        [58.0, 60.0, 60.0, 80.0],
+        [80.0, 60.0, 82.0, 70.0],
+        [80.0, 70.8, 82.0, 80.0],
+    ]));
+    assert_eq!(e.field, "walls", "{e}");
+    // With a door 4 wide the room can be reached.
+    assert!(
+        Scenario::from_toml(&with_walls(&[
+            [58.0, 58.0, 82.0, 60.0],
+            [58.0, 80.0, 82.0, 82.0],
+            [58.0, 60.0, 60.0, 80.0],
+            [80.0, 60.0, 82.0, 70.0],
+            [80.0, 74.0, 82.0, 80.0],
+        ]))
+        .is_ok()
+    );
+    // A fixed start inside a wall.
+    let e = rejects(&with_walls(&[[5.0, 5.0, 15.0, 15.0]]).replace(
+        "seed = 0 ",
+        "starts = [[10.0, 10.0], [20.0, 20.0], [30.0, 30.0], [40.0, 40.0]]\nseed = 0 ",
+    ));
+    assert_eq!(e.field, "team.starts[0]", "{e}");
+}
+
+#[test]
+fn line_of_sight_defaults_to_on_with_walls_and_can_be_turned_off() {
+    let open = Scenario::default();
+    assert!(!open.line_of_sight());
+    let walled = Scenario::from_toml(&with_walls(&[[40.0, 0.0, 42.0, 60.0]])).unwrap();
+    assert!(walled.line_of_sight());
+    assert!(walled.build_domain().free_space().line_of_sight());
+    let off = with_walls(&[[40.0, 0.0, 42.0, 60.0]])
+        .replace("range = 10.0 ", "line_of_sight = false\nrange = 10.0 ");
+    let off = Scenario::from_toml(&off).unwrap();
+    assert!(!off.line_of_sight() && !off.build_domain().free_space().line_of_sight());
+    assert_eq!(
+        Scenario::from_toml(&off.to_toml()).unwrap(),
+        off,
+        "round trip"
+    );
+    // A typo in the actuator table is still refused.
+    assert!(Scenario::from_toml(&DEFAULT_TOML.replace("range = 10.0 ", "rang = 10.0 ")).is_err());
+    // r_max among walls: the geodesic diameter, longer than the diagonal here.
+    let d = walled.build_domain();
+    assert!(
+        walled.r_max(&d) > open.size().norm(),
+        "{}",
+        walled.r_max(&d)
+    );
+}
+
+/// The shipped scenarios (`scenarios/` at the top of the repository) load, have walls,
+/// and say what their headers claim.
+#[test]
+fn the_shipped_scenarios_load() {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios");
+    let mut names: Vec<String> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    names.sort();
+    assert_eq!(names, ["maze.toml", "office.toml", "two_rooms.toml"]);
+    for name in &names {
+        let s = Scenario::load(Some(&dir.join(name))).unwrap();
+        assert!(!s.walls.is_empty() && s.line_of_sight(), "{name}");
+    }
+    let office = Scenario::load(Some(&dir.join("office.toml"))).unwrap();
+    let ActuatorModel::Polynomial(a) = office.actuator.model;
+    let doors = [(20.0, 28.0), (72.0, 80.0)];
+    assert!(
+        doors.iter().all(|(lo, hi)| hi - lo <= a.range),
+        "doors no wider than R"
+    );
+}
