@@ -5,8 +5,8 @@
 use std::hint::black_box;
 
 use coverage::{
-    ActuatorModel, Agent, AgentParams, ConflictExclusion, ControlGains, Domain, Grid, LackSource,
-    Meeting, PolynomialActuator, StrategyKind,
+    ActuatorModel, Agent, AgentParams, ConflictExclusion, ConflictMemory, ControlGains, Domain,
+    Grid, LackSource, Meeting, PolynomialActuator, StrategyKind,
 };
 use criterion::{BatchSize, Criterion, criterion_group, criterion_main};
 use nalgebra::Vector2;
@@ -38,6 +38,7 @@ fn params() -> AgentParams {
         lack_source: LackSource::Memory,
         comm_radius: 20.0,
         meeting: Meeting::WhileInRange,
+        conflict_memory: ConflictMemory::OneSelection,
     }
 }
 

@@ -9,8 +9,8 @@
 
 use coverage::hierarchy::levels_for;
 use coverage::{
-    ActuatorModel, Agent, AgentParams, ConflictExclusion, ControlGains, Domain, Grid, LackSource,
-    Meeting, PolynomialActuator, StrategyKind, TeamCoverage, meet_team,
+    ActuatorModel, Agent, AgentParams, ConflictExclusion, ConflictMemory, ControlGains, Domain,
+    Grid, LackSource, Meeting, PolynomialActuator, StrategyKind, TeamCoverage, meet_team,
 };
 use nalgebra::Vector2;
 
@@ -41,6 +41,7 @@ fn main() {
         lack_source: LackSource::Memory,
         comm_radius: 20.0,
         meeting: Meeting::WhileInRange,
+        conflict_memory: ConflictMemory::OneSelection,
     };
     let starts = [(5.0, 5.0), (8.0, 5.0), (55.0, 30.0), (30.0, 55.0)];
     let team = starts.len();

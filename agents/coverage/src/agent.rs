@@ -12,7 +12,9 @@ use crate::grid::CellRect;
 use crate::map_memory::{LackSource, MapMemory};
 use crate::meeting::{Meeting, MeetingReport, PeerMaps, PeerState, within_range};
 use crate::navigation::Navigator;
-use crate::objective::{ConflictExclusion, Objective, ObjectiveSelector, StrategyKind, yields_to};
+use crate::objective::{
+    ConflictExclusion, ConflictMemory, Objective, ObjectiveSelector, StrategyKind, yields_to,
+};
 
 /// The actuator models a scenario can name; each implements [`Actuator`].
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -53,6 +55,8 @@ pub struct AgentParams {
     /// `r_c`, the communication radius.
     pub comm_radius: f64,
     pub meeting: Meeting,
+    /// How long a cell yielded in a conflict stays barred.
+    pub conflict_memory: ConflictMemory,
 }
 
 /// One robot: memory, objective selector, control law and position.
@@ -80,7 +84,8 @@ impl Agent {
         Agent {
             id,
             memory: MapMemory::new(domain, team, id, params.lack_source),
-            selector: ObjectiveSelector::new(params.strategy, params.exclusion, params.r_max),
+            selector: ObjectiveSelector::new(params.strategy, params.exclusion, params.r_max)
+                .remembering(params.conflict_memory),
             params,
             position: start,
             objective: None,
@@ -272,6 +277,7 @@ mod tests {
             lack_source: LackSource::Memory,
             comm_radius: 20.0,
             meeting,
+            conflict_memory: ConflictMemory::OneSelection,
         }
     }
 

@@ -60,5 +60,7 @@ pub use meeting::{
     HeldMaps, Meeting, MeetingReport, PeerMaps, PeerState, Taken, meet_team, within_range,
 };
 pub use navigation::{DistanceField, Navigator};
-pub use objective::{ConflictExclusion, Objective, ObjectiveSelector, StrategyKind};
+pub use objective::{
+    ConflictExclusion, ConflictMemory, Objective, ObjectiveSelector, StrategyKind,
+};
 pub use team_coverage::TeamCoverage;

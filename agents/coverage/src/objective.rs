@@ -45,6 +45,19 @@ pub enum ConflictExclusion {
     Branch,
 }
 
+/// How long a robot that yielded a cell keeps it barred (the paper does not say).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum ConflictMemory {
+    /// For its next selection only (the default in the open square).
+    #[default]
+    OneSelection,
+    /// Until the barred cell is covered, or a later conflict bars another (the default
+    /// among walls: there, robots that meet in a room while heading for two cells behind
+    /// a wall can otherwise swap them tick after tick and never set off).
+    UntilCovered,
+}
+
 /// A global objective: the cell it belongs to and the point `p_i^obj = π` to head for.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Objective {
@@ -72,6 +85,7 @@ pub fn yields_to(me: (usize, f64), other: (usize, f64)) -> bool {
 pub struct ObjectiveSelector {
     kind: StrategyKind,
     exclusion: ConflictExclusion,
+    memory: ConflictMemory,
     r_max: f64,
     /// Hierarchical: the selected cell of each level, `path[j - 1]` at level `j`.
     /// Nearest: at most one last-level cell.
@@ -89,6 +103,7 @@ impl ObjectiveSelector {
         ObjectiveSelector {
             kind,
             exclusion,
+            memory: ConflictMemory::OneSelection,
             r_max,
             path: Vec::new(),
             excluded: None,
@@ -97,8 +112,23 @@ impl ObjectiveSelector {
         }
     }
 
+    /// The same selector keeping a yielded cell barred as `memory` says.
+    pub fn remembering(mut self, memory: ConflictMemory) -> ObjectiveSelector {
+        self.memory = memory;
+        self
+    }
+
     pub fn kind(&self) -> StrategyKind {
         self.kind
+    }
+
+    /// The end of a selection: the barred cell is freed after one selection, or once it
+    /// is covered ([`ConflictMemory`]).
+    fn selected(&mut self, domain: &Domain, memory: &mut MapMemory) {
+        self.excluded = match (self.memory, self.excluded) {
+            (ConflictMemory::UntilCovered, Some(c)) if !memory.is_covered(domain, c) => Some(c),
+            _ => None,
+        };
     }
 
     /// The last-level cell of the current objective, if any.
@@ -185,7 +215,7 @@ impl ObjectiveSelector {
             self.path.push(chosen);
             self.selections += 1;
         }
-        self.excluded = None;
+        self.selected(domain, memory);
         Some(())
     }
 
@@ -255,7 +285,7 @@ impl ObjectiveSelector {
         let chosen = pick(false).or_else(|| pick(true))?;
         self.path.push(chosen);
         self.selections += 1;
-        self.excluded = None;
+        self.selected(domain, memory);
         Some(())
     }
 }

@@ -2,7 +2,8 @@
 
 use coverage::hierarchy::{self, MAX_LEVELS};
 use coverage::{
-    Actuator, ActuatorModel, AgentParams, ControlGains, Domain, FreeSpace, Grid, Rect, StrategyKind,
+    Actuator, ActuatorModel, AgentParams, ConflictMemory, ControlGains, Domain, FreeSpace, Grid,
+    Rect, StrategyKind,
 };
 use nalgebra::Vector2;
 
@@ -80,6 +81,18 @@ impl Scenario {
             .unwrap_or(!self.walls.is_empty())
     }
 
+    /// How long a cell yielded in a conflict stays barred: `strategy.conflict_memory`, by
+    /// default for one selection in the open square and until covered among walls.
+    pub fn conflict_memory(&self) -> ConflictMemory {
+        self.strategy
+            .conflict_memory
+            .unwrap_or(if self.walls.is_empty() {
+                ConflictMemory::OneSelection
+            } else {
+                ConflictMemory::UntilCovered
+            })
+    }
+
     /// `β` of the scenario's strategy.
     pub fn beta(&self) -> f64 {
         match self.strategy.kind {
@@ -117,6 +130,7 @@ impl Scenario {
             lack_source: self.coverage.lack_source,
             comm_radius: self.team.comm_radius,
             meeting: self.team.meeting,
+            conflict_memory: self.conflict_memory(),
         }
     }
 

@@ -1,6 +1,8 @@
 //! What a scenario file holds: one struct per table of the TOML file.
 
-use coverage::{ActuatorModel, ConflictExclusion, LackSource, Meeting, Rect, StrategyKind};
+use coverage::{
+    ActuatorModel, ConflictExclusion, ConflictMemory, LackSource, Meeting, Rect, StrategyKind,
+};
 use serde::{Deserialize, Serialize};
 
 /// A complete scenario. See `default.toml` for every field with its meaning.
@@ -112,6 +114,10 @@ pub struct StrategySpec {
     pub kind: StrategyKind,
     #[serde(default)]
     pub conflict_exclusion: ConflictExclusion,
+    /// How long a yielded cell stays barred; unset: `one_selection` in the open square,
+    /// `until_covered` among walls.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub conflict_memory: Option<ConflictMemory>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub r_max: Option<f64>,
     pub hierarchical: StrategyParams,

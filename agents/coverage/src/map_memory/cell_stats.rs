@@ -1,14 +1,10 @@
 //! Per-cell statistics of the hierarchy (Section III): non-covered counts, centroids
 //! `π_{ijl}` and cell errors (21).
 
-use std::cmp::Reverse;
-use std::collections::BinaryHeap;
-
 use nalgebra::Vector2;
 
 use super::MapMemory;
 use crate::domain::Domain;
-use crate::free_space::NEIGHBOURS;
 use crate::hierarchy::CellId;
 
 /// Non-covered grid cells inside one cell of the hierarchy: their number and the sums of
@@ -65,68 +61,37 @@ impl MapMemory {
     }
 
     /// The point a robot heads for to cover `cell`: its centroid `π` (Section III), except
-    /// among walls where no robot can stand at `π` (inside a wall or nearer one than a
-    /// robot's radius): then the free non-covered grid cell of `cell` nearest to `π` along
-    /// the free space, a passable one if there is any (the search leaves a wall by the
-    /// shortest way, then moves through free cells only). `None` if the cell is covered.
+    /// among walls where `π` is not a place of the cell a robot can stand on (inside a wall,
+    /// nearer one than a robot's radius, or in another piece of the square, from where the
+    /// cell's points are behind a wall): then the free non-covered grid cell of `cell`
+    /// nearest to `π`, a passable one if there is any. `None` if the cell is covered.
     pub fn objective_point(&mut self, domain: &Domain, cell: CellId) -> Option<Vector2<f64>> {
         let pi = self.centroid(domain, cell)?;
         let free = domain.free_space();
-        let grid = domain.grid();
-        let (px, py) = grid.cell_at(pi);
-        if free.is_open() || free.is_passable(grid.index(px, py)) {
+        if free.is_open() {
             return Some(pi);
         }
-        let rect = domain.hierarchy().grid_cells(grid, cell);
-        let (px, py) = (
-            px.clamp(rect.x0, rect.x1 - 1),
-            py.clamp(rect.y0, rect.y1 - 1),
-        );
-        let width = rect.x1 - rect.x0;
-        let local = |x: usize, y: usize| (y - rect.y0) * width + (x - rect.x0);
-        let mut distance = vec![f64::INFINITY; width * (rect.y1 - rect.y0)];
-        let mut heap = BinaryHeap::new();
-        distance[local(px, py)] = 0.0;
-        heap.push(Reverse((0u64, local(px, py))));
-        let (mut passable, mut any) = (None::<usize>, None::<usize>);
-        let w = grid.cell_size();
-        while let Some(Reverse((bits, k))) = heap.pop() {
-            let d = f64::from_bits(bits);
-            if d > distance[k] {
+        let grid = domain.grid();
+        let h = domain.hierarchy();
+        let k = h.index(cell)?;
+        let (px, py) = grid.cell_at(pi);
+        let at = grid.index(px, py);
+        if free.is_passable(at) && h.cell_of(at, cell.level) == k {
+            return Some(pi);
+        }
+        let mut best: Option<(bool, f64, Vector2<f64>)> = None;
+        for (x, y) in h.grid_cells(grid, cell).cells() {
+            let i = grid.index(x, y);
+            if h.cell_of(i, cell.level) != k || !free.is_free(i) || self.covered[i] {
                 continue;
             }
-            let (x, y) = (rect.x0 + k % width, rect.y0 + k / width);
-            let i = grid.index(x, y);
-            if free.is_free(i) && !self.covered[i] {
-                any = any.or(Some(k));
-                if free.is_passable(i) {
-                    passable = Some(k);
-                    break;
-                }
-            }
-            for (dx, dy) in NEIGHBOURS {
-                let (nx, ny) = (x as isize + dx, y as isize + dy);
-                if nx < rect.x0 as isize || ny < rect.y0 as isize {
-                    continue;
-                }
-                let (nx, ny) = (nx as usize, ny as usize);
-                if nx >= rect.x1 || ny >= rect.y1 {
-                    continue;
-                }
-                let j = grid.index(nx, ny);
-                if free.is_free(i) && !free.is_free(j) {
-                    continue;
-                }
-                let step = (Vector2::new(dx as f64 * w.x, dy as f64 * w.y)).norm();
-                let m = local(nx, ny);
-                if d + step < distance[m] {
-                    distance[m] = d + step;
-                    heap.push(Reverse(((d + step).to_bits(), m)));
-                }
+            let c = grid.centre(x, y);
+            let key = (!free.is_passable(i), (c - pi).norm_squared());
+            if best.is_none_or(|(b, d, _)| key < (b, d)) {
+                best = Some((key.0, key.1, c));
             }
         }
-        let k = passable.or(any)?;
-        Some(grid.centre(rect.x0 + k % width, rect.y0 + k / width))
+        best.map(|(_, _, c)| c)
     }
 
     /// `e_{iψ_jl}`, the coverage error of a cell for this robot, eq. (21):
