@@ -7,12 +7,12 @@
 //!
 //! | eq. | what | where |
 //! |---|---|---|
-//! | (1) | coverage `Λ_i(t,x) = ∫ α_i dt` | [`CoverageMap::integrate_step`] |
+//! | (1) | coverage `Λ_i(t,x) = ∫ α_i dt` | [`CoverageMap::integrate_step`] (not through walls: [`FreeSpace::occluders`]) |
 //! | (2) (3) | coverage lack `Υ_i`, `Υ` | [`penalty::coverage_lack`], [`Domain::lack`] |
 //! | (4) | domain error `e_{D_x}` | [`TeamCoverage::error`] |
 //! | (5) | actuator-domain error `e_{Ω_i}` | [`controller::local_terms`] |
 //! | (6) | local law `u_i^L` | [`controller::local_terms`] |
-//! | (7) | global law `u_i^G = f(p_i − p_i^obj)` | [`controller::global_direction`] |
+//! | (7) | global law `u_i^G = f(p_i − p_i^obj)` | [`controller::global_direction`]; among walls [`Navigator::heading`] |
 //! | (8) (9) | weights `W^L`, `W^G` | [`controller::weights`] |
 //! | (10) | combination `û_i` | [`controller::control`] |
 //! | (11) | speed law `u_i = k_i (1 − e_{Ω_i}) û_i` | [`controller::control`] |
@@ -21,10 +21,14 @@
 //! | (19) | the law at a blocked instant `t_b` | [`controller::control`] with `e_{Ω_i} = 0` |
 //! | (20) | number of levels `J` | [`hierarchy::levels_for`] |
 //! | (21) | cell error `e_{iψ_jl}` | [`MapMemory::cell_error`] |
-//! | (22) | objective selection | [`objective::selection_score`], [`ObjectiveSelector`] |
+//! | (22) | objective selection | [`objective::selection_score`], [`ObjectiveSelector`]; distances [`Navigator::distance`] |
 //! | (23) | global gain `k_i^G` | [`controller::global_gain`] |
 //! | (24) | penalisation `P(Υ)` | [`penalty::penalty`] |
 //! | (25) | actuator model `α(r̂)` | [`PolynomialActuator`] |
+//!
+//! The paper's domain is empty; interior walls (its free space, line of sight, geodesic
+//! distances, cells cut in pieces) are in [`free_space`], [`navigation`] and
+//! [`HierarchicalGrid::among`], and change nothing in the open square.
 
 #![forbid(unsafe_code)]
 

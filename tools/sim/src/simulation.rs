@@ -444,6 +444,25 @@ mod tests {
         }
     }
 
+    /// In the maze, seed 197 once left four robots in a room swapping two cells they
+    /// could not see (an L-shaped piece's centroid fell in the room, behind a wall) until
+    /// the time cap; the objective now moves into the piece.
+    #[test]
+    fn the_maze_completes_where_robots_once_sat_swapping_cells_behind_a_wall() {
+        let file = concat!(env!("CARGO_MANIFEST_DIR"), "/../../scenarios/maze.toml");
+        let s = Scenario::load(Some(std::path::Path::new(file))).unwrap();
+        for (kind, seed) in [
+            (StrategyKind::Hierarchical, 197),
+            (StrategyKind::Nearest, 165),
+        ] {
+            let mut s = s.clone();
+            s.strategy.kind = kind;
+            let r = Simulation::new(&s, seed).unwrap().run(|_| {});
+            assert!(r.completed, "{kind}, seed {seed}: {r:?}");
+            assert!(r.t_complete.unwrap() < 1500.0, "{kind}: {:?}", r.t_complete);
+        }
+    }
+
     #[test]
     fn robots_never_enter_walls() {
         let mut s = scenario();
