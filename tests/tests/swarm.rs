@@ -134,28 +134,17 @@ fn every_shipped_scenario_runs_as_processes_as_it_simulates_faults_included() {
         let file = scenarios.join(format!("{name}.toml"));
         let file = file.to_str().unwrap();
         let flags = ["--seed", "3", "--strategy", strategy, "--kill", "1@1500"];
-        let dir = TempDir::new("run-walls");
-        let d = dir.path().to_str().unwrap();
-        let mut args = vec!["run", file, "--agents", "4", "--out", d];
-        args.extend(flags);
-        let out = swarm(&args);
-        assert!(
-            out.status.success(),
-            "{name}: {}",
-            String::from_utf8_lossy(&out.stderr)
-        );
-        let run = read_json(&dir.join("summary.json"));
-        let sim_dir = TempDir::new("sim-walls");
-        let s = sim_dir.path().to_str().unwrap();
-        let mut args = vec!["simulate", file, "--out", s];
-        args.extend(flags);
-        let out = swarm(&args);
-        assert!(
-            out.status.success(),
-            "{name}: {}",
-            String::from_utf8_lossy(&out.stderr)
-        );
-        let sim = read_json(&sim_dir.join("summary.json"));
+        // `swarm <command> <file> --out <a new folder> <flags>`: its summary.
+        let summary = |command: &str| {
+            let dir = TempDir::new("walls");
+            let mut args = vec![command, file, "--out", dir.path().to_str().unwrap()];
+            args.extend(flags);
+            let out = swarm(&args);
+            let err = String::from_utf8_lossy(&out.stderr);
+            assert!(out.status.success(), "{name}, {command}: {err}");
+            read_json(&dir.join("summary.json"))
+        };
+        let (run, sim) = (summary("run"), summary("simulate"));
         assert_eq!(run["completed"], true, "{name}");
         assert_eq!(
             run["agents"][1]["alive"], false,

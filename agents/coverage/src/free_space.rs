@@ -20,7 +20,7 @@ use nalgebra::Vector2;
 
 use crate::geometry::Rect;
 use crate::grid::{CellRect, Grid};
-use crate::navigation::{allowed_moves, geodesic_diameter};
+use crate::navigation::{STEPS, allowed_moves, geodesic_diameter};
 
 /// Which cells of a grid are free, which are passable, and the walls that occlude.
 #[derive(Clone, Debug, PartialEq)]
@@ -282,7 +282,8 @@ fn flood(
     label[grid.index(ix, iy)] = id;
     while let Some((x, y)) = queue.pop_front() {
         cells.push(grid.index(x, y));
-        for (dx, dy) in NEIGHBOURS {
+        // The first 8 moves of a distance field are the 8 neighbours.
+        for &(dx, dy) in &STEPS[..8] {
             let (nx, ny) = (x as isize + dx, y as isize + dy);
             if nx < 0 || ny < 0 || nx >= grid.nx() as isize || ny >= grid.ny() as isize {
                 continue;
@@ -297,18 +298,6 @@ fn flood(
     cells.sort_unstable();
     cells
 }
-
-/// The 8 neighbours of a cell.
-pub(crate) const NEIGHBOURS: [(isize, isize); 8] = [
-    (1, 0),
-    (-1, 0),
-    (0, 1),
-    (0, -1),
-    (1, 1),
-    (-1, 1),
-    (1, -1),
-    (-1, -1),
-];
 
 #[cfg(test)]
 mod tests {

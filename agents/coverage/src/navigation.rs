@@ -59,8 +59,9 @@ pub(crate) fn allowed_moves(grid: &Grid, passable: &[bool]) -> Vec<u16> {
 }
 
 /// The 16 moves of the field: the 8 neighbours and the 8 knight's moves, so that straight
-/// lines in 16 directions are exact and no distance is more than about 3 % too long.
-const STEPS: [(isize, isize); 16] = [
+/// lines in 16 directions are exact and no distance is more than about 3 % too long. The
+/// first 8 are the neighbours.
+pub(crate) const STEPS: [(isize, isize); 16] = [
     (1, 0),
     (-1, 0),
     (0, 1),
@@ -81,6 +82,9 @@ const STEPS: [(isize, isize); 16] = [
 
 /// Steps of a descent path looked along for the farthest visible point.
 const PULL_STEPS: usize = 96;
+/// Cells per side of the blocks whose centre cells anchor the fields of
+/// [`Navigator::distance`].
+pub const ANCHOR_BLOCK: usize = 3;
 /// Fields a navigator keeps (most recently used first).
 const CACHED_FIELDS: usize = 8;
 
@@ -129,15 +133,18 @@ impl DistanceField {
             STEPS.map(|(dx, dy)| Vector2::new(dx as f64 * w.x, dy as f64 * w.y).norm() as f32);
         let offsets = STEPS.map(|(dx, dy)| dy * grid.nx() as isize + dx);
         let moves = free.moves();
+        let mut done = vec![false; n];
         let mut b = 0;
         while b < buckets.len() {
             let bucket = std::mem::take(&mut buckets[b]);
             for &r in &bucket {
                 let r = r as usize;
-                let d = field.distance[r];
-                if (d / delta) as usize > b {
-                    continue; // improved since, and queued in a later bucket
+                // A cell queued again after it improved is taken once, at its final
+                // distance.
+                if std::mem::replace(&mut done[r], true) {
+                    continue;
                 }
+                let d = field.distance[r];
                 let mut allowed = moves[r];
                 while allowed != 0 {
                     let k = allowed.trailing_zeros() as usize;
@@ -283,15 +290,32 @@ impl Navigator {
     }
 
     /// The geodesic distance from `from` to `to`: the straight one where a robot can move
-    /// straight, else along the field of `to`'s cell.
+    /// straight, else along a distance field: that of the centre cell of `to`'s block of
+    /// [`ANCHOR_BLOCK`]² cells when `to` can move straight to it (plus that straight
+    /// step), else of `to`'s own cell. Anchoring lets a robot reuse one field while it
+    /// moves (it asks for distances from where it stands, (22)), at an error of at most a
+    /// block's half diagonal.
     pub fn distance(&mut self, domain: &Domain, from: Vector2<f64>, to: Vector2<f64>) -> f64 {
         let free = domain.free_space();
         if free.is_open() || free.clear_path(from, to) {
             return (to - from).norm();
         }
-        let field = self.field(domain, to);
-        match field.entry(domain.grid(), free, from) {
-            Some((_, d)) => d,
+        let grid = domain.grid();
+        let (x, y) = grid.cell_at(to);
+        let anchor = (
+            (x / ANCHOR_BLOCK * ANCHOR_BLOCK + ANCHOR_BLOCK / 2).min(grid.nx() - 1),
+            (y / ANCHOR_BLOCK * ANCHOR_BLOCK + ANCHOR_BLOCK / 2).min(grid.ny() - 1),
+        );
+        let a = grid.centre(anchor.0, anchor.1);
+        let (source, step) =
+            if free.is_passable(grid.index(anchor.0, anchor.1)) && free.clear_path(to, a) {
+                (a, (a - to).norm())
+            } else {
+                (to, 0.0)
+            };
+        let field = self.field(domain, source);
+        match field.entry(grid, free, from) {
+            Some((_, d)) => d + step,
             None => (to - from).norm(),
         }
     }
@@ -376,9 +400,15 @@ mod tests {
         let (u, dist) = nav.heading(&d, Vector2::new(10.5, 18.0), Some(Vector2::new(15.5, 18.0)));
         assert_eq!((u, dist), (Vector2::new(1.0, 0.0), 5.0));
         // The distance agrees with the heading's.
+        // The distance is the heading's, give or take the anchoring: twice a block's half
+        // diagonal.
         let g = nav.distance(&d, Vector2::new(10.5, 2.5), Vector2::new(30.5, 2.5));
-        assert!(g > 35.0 && g < 37.0, "{g}");
-        assert_eq!(nav.fields_built(), 1, "one field, cached");
+        let slack = ANCHOR_BLOCK as f64 * std::f64::consts::SQRT_2;
+        assert!(g > 35.0 && g < 35.7 + slack, "{g}");
+        assert!(
+            nav.fields_built() <= 2,
+            "the target's field, and its anchor's"
+        );
     }
 
     #[test]

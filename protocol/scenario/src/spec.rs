@@ -114,8 +114,7 @@ pub struct StrategySpec {
     pub kind: StrategyKind,
     #[serde(default)]
     pub conflict_exclusion: ConflictExclusion,
-    /// How long a yielded cell stays barred; unset: `one_selection` in the open square,
-    /// `until_covered` among walls.
+    /// How long a yielded cell stays barred; unset: `one_selection`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub conflict_memory: Option<ConflictMemory>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
