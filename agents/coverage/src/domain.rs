@@ -75,7 +75,7 @@ impl Domain {
         self.hierarchy =
             HierarchicalGrid::among(&self.grid, self.hierarchy.levels(), |i| free.is_free(i));
         self.leaf_priority = leaf_priorities(&self.grid, &self.hierarchy, &self.priority);
-        self.free = free;
+        self.free = free.measured(&self.grid);
         self
     }
 

@@ -103,7 +103,7 @@ impl FreeSpace {
             passable[i] =
                 free[i] && border >= clearance && walls.iter().all(|w| w.distance(c) >= clearance);
         }
-        let mut space = FreeSpace {
+        FreeSpace {
             moves: allowed_moves(grid, &passable),
             walls,
             line_of_sight,
@@ -111,15 +111,21 @@ impl FreeSpace {
             free,
             passable,
             diameter: None,
-        };
-        if !space.is_open() {
-            space.diameter = Some(geodesic_diameter(grid, &space));
         }
-        space
+    }
+
+    /// The same free space knowing its geodesic diameter (several distance fields: done
+    /// once, by [`crate::Domain::among`], not by every check of a scenario).
+    pub fn measured(mut self, grid: &Grid) -> FreeSpace {
+        if !self.is_open() {
+            self.diameter = Some(geodesic_diameter(grid, &self));
+        }
+        self
     }
 
     /// The largest geodesic distance between two places of the free space (`r_max` of (22)
-    /// among walls); `None` without interior walls, where it is the domain's diagonal.
+    /// among walls); `None` without interior walls (where it is the domain's diagonal) or
+    /// before [`FreeSpace::measured`].
     pub fn diameter(&self) -> Option<f64> {
         self.diameter
     }

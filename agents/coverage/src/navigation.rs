@@ -415,6 +415,11 @@ mod tests {
     fn the_diameter_is_the_longest_way_round() {
         let d = rooms();
         let r = geodesic_diameter(d.grid(), d.free_space());
+        assert_eq!(
+            d.free_space().diameter(),
+            Some(r),
+            "measured by Domain::among"
+        );
         // From a bottom corner of one room to the other's, round the wall's top:
         // about 2 x hypot(18, 16) + 3 = 51.
         assert!(r > 50.0 && r < 53.0, "{r}");

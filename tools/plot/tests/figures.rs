@@ -152,3 +152,43 @@ fn fig7_from_an_experiment() {
     assert!(figures::experiment::read_runs(&dir.join("bad.csv")).is_err());
     let _ = std::fs::remove_dir_all(dir);
 }
+
+/// Pixels of the walls' grey in a PNG.
+fn grey_pixels(path: &Path) -> usize {
+    let img = image::open(path).unwrap().to_rgb8();
+    img.pixels().filter(|p| p.0 == [110, 110, 110]).count()
+}
+
+#[test]
+fn the_map_figures_draw_the_walls() {
+    figures::init_fonts().unwrap();
+    let mut scenario = scenario::Scenario::default();
+    scenario.time.max_time = 30.0;
+    scenario.walls.push(scenario::Box2 {
+        min: [40.0, 0.0],
+        max: [60.0, 30.0],
+    });
+    let options = RecordOptions {
+        every: 1,
+        snapshot_times: vec![1.0, 20.0],
+        frame_every: 10.0,
+    };
+    let mut sim = Simulation::new(&scenario, 1).unwrap().record(options);
+    sim.run(|_| {});
+    let walled = sim.take_trace().unwrap();
+    let dir = out_dir("walls");
+    figures::maps::global_maps(&walled, &dir.join("walled.png")).unwrap();
+    figures::maps::penalty_maps(&walled, &dir.join("walled5.png")).unwrap();
+    figures::maps::global_maps(&trace(), &dir.join("open.png")).unwrap();
+    assert!(
+        grey_pixels(&dir.join("walled.png")) > 1000,
+        "Fig. 6 draws the wall"
+    );
+    assert!(
+        grey_pixels(&dir.join("walled5.png")) > 1000,
+        "Fig. 5 draws the wall"
+    );
+    // (a few pixels of text or frame may share the grey)
+    assert!(grey_pixels(&dir.join("open.png")) < 100, "no wall, no grey");
+    let _ = std::fs::remove_dir_all(dir);
+}
