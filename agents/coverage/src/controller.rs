@@ -61,6 +61,25 @@ pub fn local_terms(
     actuator: &dyn Actuator,
     p: Vector2<f64>,
 ) -> LocalTerms {
+    // With line of sight, `Ω_i` is the part of the disc the robot sees. Two instances of
+    // the loop: the open square's carries no wall test at all.
+    let occluders = domain.free_space().occluders(p, p, actuator.range());
+    if occluders.is_empty() {
+        terms_over(domain, memory, actuator, p, |_| true)
+    } else {
+        terms_over(domain, memory, actuator, p, |x| !blocked(&occluders, p, x))
+    }
+}
+
+/// [`local_terms`] over the cells of the actuator disc whose centre `x` has `sees(x)`.
+#[inline(always)]
+fn terms_over(
+    domain: &Domain,
+    memory: &MapMemory,
+    actuator: &dyn Actuator,
+    p: Vector2<f64>,
+    sees: impl Fn(Vector2<f64>) -> bool,
+) -> LocalTerms {
     let (mut num, mut den, mut scale) = (0.0, 0.0, 0.0);
     let mut gradient = Vector2::zeros();
     // The cells of `Grid::disc(p, R)`, in its order, written out: this loop is hot.
@@ -69,8 +88,6 @@ pub fn local_terms(
     let r2 = range * range;
     let w = grid.cell_size();
     let rect = grid.rect_around_segment(p, p, range);
-    // With line of sight, `Ω_i` is the part of the disc the robot sees.
-    let occluders = domain.free_space().occluders(p, p, range);
     for iy in rect.y0..rect.y1 {
         let dy = p.y - (iy as f64 + 0.5) * w.y;
         if dy * dy > r2 {
@@ -82,7 +99,7 @@ pub fn local_terms(
             if d2 > r2 {
                 continue;
             }
-            if !occluders.is_empty() && blocked(&occluders, p, p - Vector2::new(dx, dy)) {
+            if !sees(p - Vector2::new(dx, dy)) {
                 continue;
             }
             let i = grid.index(ix, iy);

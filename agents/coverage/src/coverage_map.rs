@@ -28,6 +28,26 @@ pub struct CoverageMap {
     tiles: Vec<Arc<Tile>>,
 }
 
+/// `Σ α(||c − p||)` over the sample positions `points` within the range (`r2` its square)
+/// that `sees(p)`.
+#[inline(always)]
+fn action_at(
+    c: Vector2<f64>,
+    points: &[Vector2<f64>],
+    r2: f64,
+    actuator: &dyn Actuator,
+    sees: impl Fn(&Vector2<f64>) -> bool,
+) -> f64 {
+    let mut action = 0.0;
+    for p in points {
+        let d2 = (c - p).norm_squared();
+        if d2 <= r2 && sees(p) {
+            action += actuator.action(d2.sqrt());
+        }
+    }
+    action
+}
+
 impl CoverageMap {
     /// `Λ_i(0, x) = 0` everywhere, label 0 (Section II: at the start nothing is serviced).
     pub fn new(grid: &Grid) -> CoverageMap {
@@ -102,26 +122,41 @@ impl CoverageMap {
             .collect();
         let weight = dt / samples as f64;
         let r2 = range * range;
-        for (t, clip) in grid.tile_clips(&rect) {
+        // Two instances: the open square's loop carries no wall test at all.
+        if occluders.is_empty() {
+            self.accumulate(grid, &rect, label, |c| {
+                action_at(c, &points, r2, actuator, |_| true) * weight
+            });
+        } else {
+            self.accumulate(grid, &rect, label, |c| {
+                action_at(c, &points, r2, actuator, |p| !blocked(occluders, *p, c)) * weight
+            });
+        }
+        self.label = label;
+        rect
+    }
+
+    /// Adds `gain(centre)` to every cell of `rect` where it is positive, and labels the
+    /// tiles touched `label`.
+    #[inline(always)]
+    fn accumulate(
+        &mut self,
+        grid: &Grid,
+        rect: &CellRect,
+        label: u64,
+        gain: impl Fn(Vector2<f64>) -> f64,
+    ) {
+        for (t, clip) in grid.tile_clips(rect) {
             let tile = &mut Arc::make_mut(&mut self.tiles[t]).0;
             for (ix, iy) in clip.cells() {
-                let c = grid.centre(ix, iy);
-                let mut action = 0.0;
-                for p in &points {
-                    let d2 = (c - p).norm_squared();
-                    if d2 <= r2 && (occluders.is_empty() || !blocked(occluders, *p, c)) {
-                        action += actuator.action(d2.sqrt());
-                    }
-                }
-                if action > 0.0 {
+                let g = gain(grid.centre(ix, iy));
+                if g > 0.0 {
                     let cell = &mut tile[Grid::local_index(ix, iy)];
-                    *cell = (*cell as f64 + action * weight) as f32;
+                    *cell = (*cell as f64 + g) as f32;
                 }
             }
             self.versions[t] = label;
         }
-        self.label = label;
-        rect
     }
 
     /// Brings this copy up to the newer copy `newer` of the same robot's map: takes the

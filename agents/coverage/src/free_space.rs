@@ -104,7 +104,12 @@ impl FreeSpace {
                 free[i] && border >= clearance && walls.iter().all(|w| w.distance(c) >= clearance);
         }
         FreeSpace {
-            moves: allowed_moves(grid, &passable),
+            // No distance field is ever built in the open square.
+            moves: if walls.is_empty() {
+                Vec::new()
+            } else {
+                allowed_moves(grid, &passable)
+            },
             walls,
             line_of_sight,
             clearance,
@@ -168,8 +173,13 @@ impl FreeSpace {
 
     /// The moves of a distance field allowed from each cell (row-major; see
     /// [`crate::navigation`]).
-    pub(crate) fn moves(&self) -> &[u16] {
-        &self.moves
+    pub(crate) fn moves(&self, grid: &Grid) -> std::borrow::Cow<'_, [u16]> {
+        if self.moves.is_empty() {
+            // The open square keeps none (robots there never need a field): made here.
+            std::borrow::Cow::Owned(allowed_moves(grid, &self.passable))
+        } else {
+            std::borrow::Cow::Borrowed(&self.moves)
+        }
     }
 
     /// Number of free cells.

@@ -132,7 +132,7 @@ impl DistanceField {
         let lengths =
             STEPS.map(|(dx, dy)| Vector2::new(dx as f64 * w.x, dy as f64 * w.y).norm() as f32);
         let offsets = STEPS.map(|(dx, dy)| dy * grid.nx() as isize + dx);
-        let moves = free.moves();
+        let moves = free.moves(grid);
         let mut done = vec![false; n];
         let mut b = 0;
         while b < buckets.len() {
