@@ -289,17 +289,13 @@ impl Navigator {
         field
     }
 
-    /// The geodesic distance from `from` to `to`: the straight one where a robot can move
-    /// straight, else along a distance field: that of the centre cell of `to`'s block of
-    /// [`ANCHOR_BLOCK`]² cells when `to` can move straight to it (plus that straight
-    /// step), else of `to`'s own cell. Anchoring lets a robot reuse one field while it
-    /// moves (it asks for distances from where it stands, (22)), at an error of at most a
-    /// block's half diagonal.
-    pub fn distance(&mut self, domain: &Domain, from: Vector2<f64>, to: Vector2<f64>) -> f64 {
+    /// The field that measures distances to `to`: that of the centre cell of `to`'s block
+    /// of [`ANCHOR_BLOCK`]² cells when `to` can move straight to it, else of `to`'s own
+    /// cell; and the straight step from the anchor to `to`. Anchoring lets one field serve
+    /// a robot while it moves (it asks for distances from where it stands, (22)) and while
+    /// its objective's centroid shifts, at an error of at most a block's half diagonal.
+    fn anchored(&mut self, domain: &Domain, to: Vector2<f64>) -> (Arc<DistanceField>, f64) {
         let free = domain.free_space();
-        if free.is_open() || free.clear_path(from, to) {
-            return (to - from).norm();
-        }
         let grid = domain.grid();
         let (x, y) = grid.cell_at(to);
         let anchor = (
@@ -307,14 +303,22 @@ impl Navigator {
             (y / ANCHOR_BLOCK * ANCHOR_BLOCK + ANCHOR_BLOCK / 2).min(grid.ny() - 1),
         );
         let a = grid.centre(anchor.0, anchor.1);
-        let (source, step) =
-            if free.is_passable(grid.index(anchor.0, anchor.1)) && free.clear_path(to, a) {
-                (a, (a - to).norm())
-            } else {
-                (to, 0.0)
-            };
-        let field = self.field(domain, source);
-        match field.entry(grid, free, from) {
+        if free.is_passable(grid.index(anchor.0, anchor.1)) && free.clear_path(to, a) {
+            (self.field(domain, a), (a - to).norm())
+        } else {
+            (self.field(domain, to), 0.0)
+        }
+    }
+
+    /// The geodesic distance from `from` to `to`: the straight one where a robot can move
+    /// straight, else along the [anchored](Navigator::anchored) field of `to`.
+    pub fn distance(&mut self, domain: &Domain, from: Vector2<f64>, to: Vector2<f64>) -> f64 {
+        let free = domain.free_space();
+        if free.is_open() || free.clear_path(from, to) {
+            return (to - from).norm();
+        }
+        let (field, step) = self.anchored(domain, to);
+        match field.entry(domain.grid(), free, from) {
             Some((_, d)) => d + step,
             None => (to - from).norm(),
         }
@@ -323,7 +327,7 @@ impl Navigator {
     /// The global law (7) among walls: the direction `û_i^G` from `p` towards `target` and
     /// the geodesic distance `d_i^obj` to it. Where the robot can move straight this is
     /// [`global_direction`] (the paper's `f(v) = −v`); otherwise the heading is the
-    /// farthest visible point of the descent path of `target`'s distance field.
+    /// farthest visible point of the descent path of `target`'s (anchored) distance field.
     pub fn heading(
         &mut self,
         domain: &Domain,
@@ -338,7 +342,7 @@ impl Navigator {
             return global_direction(p, target);
         }
         let grid = domain.grid();
-        let field = self.field(domain, t);
+        let (field, last_step) = self.anchored(domain, t);
         let Some((mut r, _)) = field.entry(grid, free, p) else {
             return global_direction(p, target);
         };
@@ -360,7 +364,7 @@ impl Navigator {
         let waypoint = centre(r);
         let (direction, to_waypoint) = global_direction(p, Some(waypoint));
         let rest = field.at(r % grid.nx(), r / grid.nx());
-        (direction, to_waypoint + rest)
+        (direction, to_waypoint + rest + last_step)
     }
 }
 
@@ -393,22 +397,19 @@ mod tests {
     fn a_robot_behind_the_wall_heads_for_the_door() {
         let d = rooms();
         let mut nav = Navigator::new();
-        let (u, dist) = nav.heading(&d, Vector2::new(10.5, 2.5), Some(Vector2::new(30.5, 2.5)));
+        let (u, round) = nav.heading(&d, Vector2::new(10.5, 2.5), Some(Vector2::new(30.5, 2.5)));
         assert!(u.y > 0.5, "up towards the door first: {u:?}");
-        assert!(dist > 35.0 && dist < 37.0, "{dist}");
+        // The geodesic 35.7, give or take the anchoring: twice a block's half diagonal.
+        let slack = ANCHOR_BLOCK as f64 * std::f64::consts::SQRT_2;
+        assert!(round > 35.0 && round < 35.7 + slack, "{round}");
         // In the open part, the straight line as in the paper.
         let (u, dist) = nav.heading(&d, Vector2::new(10.5, 18.0), Some(Vector2::new(15.5, 18.0)));
         assert_eq!((u, dist), (Vector2::new(1.0, 0.0), 5.0));
-        // The distance agrees with the heading's.
-        // The distance is the heading's, give or take the anchoring: twice a block's half
-        // diagonal.
+        // The distance is the heading's (from one anchored field; the heading's is
+        // straightened by string pulling, so it may be a little shorter).
         let g = nav.distance(&d, Vector2::new(10.5, 2.5), Vector2::new(30.5, 2.5));
-        let slack = ANCHOR_BLOCK as f64 * std::f64::consts::SQRT_2;
-        assert!(g > 35.0 && g < 35.7 + slack, "{g}");
-        assert!(
-            nav.fields_built() <= 2,
-            "the target's field, and its anchor's"
-        );
+        assert!(g >= round && g - round < 0.5, "{g} vs {round}");
+        assert_eq!(nav.fields_built(), 1, "one field, cached");
     }
 
     #[test]
