@@ -11,8 +11,6 @@
 //! heads for the corner it must go round or the door it must go through, never into a
 //! wall.
 
-use std::sync::Arc;
-
 use nalgebra::Vector2;
 
 use crate::controller::global_direction;
@@ -22,12 +20,24 @@ use crate::grid::Grid;
 
 /// Geodesic distances from one source over the passable cells, with each cell's next step
 /// towards the source. Cells are indexed row-major (`iy * nx + ix`).
+///
+/// The search (Dial's algorithm: buckets of width `delta`, no wider than the shortest move,
+/// so a cell's distance is final when its bucket comes up; cells of one bucket are taken in
+/// the order they came) pauses between buckets and goes on when a query needs farther
+/// cells: a robot near its objective pays for the cells between them only. Where the search
+/// pauses changes no distance and no step.
 #[derive(Clone, Debug, PartialEq)]
 pub struct DistanceField {
     nx: usize,
     distance: Vec<f32>,
     /// The neighbour one step nearer the source (`u32::MAX`: none, source or unreached).
     next: Vec<u32>,
+    /// Cells whose distance is final.
+    done: Vec<bool>,
+    buckets: Vec<Vec<u32>>,
+    /// The next bucket to take.
+    bucket: usize,
+    delta: f32,
 }
 
 /// The moves of [`STEPS`] allowed from each cell (row-major, bit `k` for `STEPS[k]`): the
@@ -91,26 +101,27 @@ const CACHED_FIELDS: usize = 8;
 impl DistanceField {
     /// The field of the passable cells nearest to `source` (the cell holding it if that
     /// cell is passable, else the passable cells of the first ring around it that has
-    /// any, each at its straight distance from the source cell's centre).
+    /// any, each at its straight distance from the source cell's centre), searched to the
+    /// end.
     pub fn towards(grid: &Grid, free: &FreeSpace, source: Vector2<f64>) -> DistanceField {
+        let mut field = DistanceField::seeded(grid, free, source);
+        field.settle(grid, free, f32::INFINITY);
+        field
+    }
+
+    /// The field with its sources queued and nothing searched yet.
+    fn seeded(grid: &Grid, free: &FreeSpace, source: Vector2<f64>) -> DistanceField {
         let (sx, sy) = grid.cell_at(source);
         let n = grid.nx() * grid.ny();
+        let w = grid.cell_size();
         let mut field = DistanceField {
             nx: grid.nx(),
             distance: vec![f32::INFINITY; n],
             next: vec![u32::MAX; n],
-        };
-        // Dial's algorithm: buckets of width `delta`, no wider than the shortest move, so
-        // a cell's distance is final when its bucket comes up (a move from bucket k lands
-        // in bucket k + 1 or later); cells of one bucket are taken in the order they came.
-        let w = grid.cell_size();
-        let delta = w.x.min(w.y) as f32;
-        let mut buckets: Vec<Vec<u32>> = Vec::new();
-        let put = |buckets: &mut Vec<Vec<u32>>, b: usize, r: usize| {
-            if buckets.len() <= b {
-                buckets.resize_with(b + 1, Vec::new);
-            }
-            buckets[b].push(r as u32);
+            done: vec![false; n],
+            buckets: Vec::new(),
+            bucket: 0,
+            delta: w.x.min(w.y) as f32,
         };
         let centre = grid.centre(sx, sy);
         let widest = grid.nx().max(grid.ny()) as isize;
@@ -121,7 +132,7 @@ impl DistanceField {
                     let d = (grid.centre(x, y) - centre).norm() as f32;
                     let r = y * grid.nx() + x;
                     field.distance[r] = d;
-                    put(&mut buckets, (d / delta) as usize, r);
+                    field.put((d / field.delta) as usize, r);
                     seeded = true;
                 }
             }
@@ -129,38 +140,59 @@ impl DistanceField {
                 break;
             }
         }
+        field
+    }
+
+    fn put(&mut self, b: usize, r: usize) {
+        if self.buckets.len() <= b {
+            self.buckets.resize_with(b + 1, Vec::new);
+        }
+        self.buckets[b].push(r as u32);
+    }
+
+    /// Whether the search has reached every cell it can.
+    fn finished(&self) -> bool {
+        self.bucket >= self.buckets.len()
+    }
+
+    /// Goes on with the search until every cell at most `limit` from the source is final
+    /// (a move from bucket k lands in bucket k + 1 or later, so a bucket's cells are final
+    /// when it is taken).
+    fn settle(&mut self, grid: &Grid, free: &FreeSpace, limit: f32) {
+        if self.finished() || (self.bucket as f32) * self.delta > limit {
+            return;
+        }
+        let w = grid.cell_size();
         let lengths =
             STEPS.map(|(dx, dy)| Vector2::new(dx as f64 * w.x, dy as f64 * w.y).norm() as f32);
         let offsets = STEPS.map(|(dx, dy)| dy * grid.nx() as isize + dx);
         let moves = free.moves(grid);
-        let mut done = vec![false; n];
-        let mut b = 0;
-        while b < buckets.len() {
-            let bucket = std::mem::take(&mut buckets[b]);
+        while !self.finished() && (self.bucket as f32) * self.delta <= limit {
+            let b = self.bucket;
+            let bucket = std::mem::take(&mut self.buckets[b]);
             for &r in &bucket {
                 let r = r as usize;
                 // A cell queued again after it improved is taken once, at its final
                 // distance.
-                if std::mem::replace(&mut done[r], true) {
+                if std::mem::replace(&mut self.done[r], true) {
                     continue;
                 }
-                let d = field.distance[r];
+                let d = self.distance[r];
                 let mut allowed = moves[r];
                 while allowed != 0 {
                     let k = allowed.trailing_zeros() as usize;
                     allowed &= allowed - 1;
                     let m = (r as isize + offsets[k]) as usize;
                     let nd = d + lengths[k];
-                    if nd < field.distance[m] {
-                        field.distance[m] = nd;
-                        field.next[m] = r as u32;
-                        put(&mut buckets, ((nd / delta) as usize).max(b + 1), m);
+                    if nd < self.distance[m] {
+                        self.distance[m] = nd;
+                        self.next[m] = r as u32;
+                        self.put(((nd / self.delta) as usize).max(b + 1), m);
                     }
                 }
             }
-            b += 1;
+            self.bucket += 1;
         }
-        field
     }
 
     /// The geodesic distance from cell `(ix, iy)` to the source (infinite if unreached).
@@ -180,33 +212,54 @@ impl DistanceField {
     }
 
     /// The point `p` enters the field through the passable cell near it that it sees
-    /// (straight path clear) with the least `|p − c| + D(c)`: that cell and that sum.
-    fn entry(&self, grid: &Grid, free: &FreeSpace, p: Vector2<f64>) -> Option<(usize, f64)> {
+    /// (straight path clear) with the least `|p − c| + D(c)`: that cell and that sum. The
+    /// search goes on as far as that needs.
+    fn entry(&mut self, grid: &Grid, free: &FreeSpace, p: Vector2<f64>) -> Option<(usize, f64)> {
         let (px, py) = grid.cell_at(p);
         for ring in 1..=4isize {
-            let mut best: Option<(f64, usize)> = None;
-            for dy in -ring..=ring {
-                for dx in -ring..=ring {
-                    let (x, y) = (px as isize + dx, py as isize + dy);
-                    if x < 0 || y < 0 || x >= grid.nx() as isize || y >= grid.ny() as isize {
-                        continue;
-                    }
-                    let (x, y) = (x as usize, y as usize);
-                    let d = self.at(x, y);
-                    if !d.is_finite() {
-                        continue;
-                    }
+            let (x0, x1) = (
+                (px as isize - ring).max(0),
+                (px as isize + ring).min(grid.nx() as isize - 1),
+            );
+            let (y0, y1) = (
+                (py as isize - ring).max(0),
+                (py as isize + ring).min(grid.ny() as isize - 1),
+            );
+            let seen: Vec<(usize, f64)> = (y0..=y1)
+                .flat_map(|y| (x0..=x1).map(move |x| (x as usize, y as usize)))
+                .filter(|&(x, y)| free.is_passable(grid.index(x, y)))
+                .filter_map(|(x, y)| {
                     let c = grid.centre(x, y);
-                    if !free.clear_path(p, c) {
-                        continue;
-                    }
-                    let total = (c - p).norm() + d;
-                    if best.is_none_or(|(b, _)| total < b) {
-                        best = Some((total, y * self.nx + x));
-                    }
-                }
+                    free.clear_path(p, c)
+                        .then(|| (y * self.nx + x, (c - p).norm()))
+                })
+                .collect();
+            if seen.is_empty() {
+                continue;
             }
-            if let Some((total, r)) = best {
+            // Search until one of them is reached, then until every one that could beat
+            // the best found is final.
+            let best = |f: &DistanceField, only_final: bool| {
+                seen.iter()
+                    .filter(|(r, _)| f.distance[*r].is_finite() && (!only_final || f.done[*r]))
+                    .map(|&(r, to)| (to + f64::from(f.distance[r]), r))
+                    .fold(None::<(f64, usize)>, |b, c| {
+                        if b.is_none_or(|b| c.0 < b.0) {
+                            Some(c)
+                        } else {
+                            b
+                        }
+                    })
+            };
+            while best(self, false).is_none() && !self.finished() {
+                let next = (self.bucket as f32 + 1.0) * self.delta;
+                self.settle(grid, free, next);
+            }
+            let Some((tentative, _)) = best(self, false) else {
+                continue;
+            };
+            self.settle(grid, free, tentative as f32);
+            if let Some((total, r)) = best(self, true) {
                 return Some((r, total));
             }
         }
@@ -255,7 +308,7 @@ pub fn geodesic_diameter(grid: &Grid, free: &FreeSpace) -> f64 {
 /// result).
 #[derive(Clone, Debug, Default)]
 pub struct Navigator {
-    fields: Vec<(usize, Arc<DistanceField>)>,
+    fields: Vec<(usize, Box<DistanceField>)>,
     built: u64,
 }
 
@@ -269,24 +322,21 @@ impl Navigator {
         self.built
     }
 
-    fn field(&mut self, domain: &Domain, source: Vector2<f64>) -> Arc<DistanceField> {
+    /// The field of `source`'s cell, searched no further than queries have needed.
+    fn field(&mut self, domain: &Domain, source: Vector2<f64>) -> &mut DistanceField {
         let grid = domain.grid();
         let (x, y) = grid.cell_at(source);
         let key = y * grid.nx() + x;
         if let Some(k) = self.fields.iter().position(|(c, _)| *c == key) {
             let hit = self.fields.remove(k);
             self.fields.insert(0, hit);
-            return Arc::clone(&self.fields[0].1);
+        } else {
+            let field = DistanceField::seeded(grid, domain.free_space(), grid.centre(x, y));
+            self.built += 1;
+            self.fields.insert(0, (key, Box::new(field)));
+            self.fields.truncate(CACHED_FIELDS);
         }
-        let field = Arc::new(DistanceField::towards(
-            grid,
-            domain.free_space(),
-            grid.centre(x, y),
-        ));
-        self.built += 1;
-        self.fields.insert(0, (key, Arc::clone(&field)));
-        self.fields.truncate(CACHED_FIELDS);
-        field
+        &mut self.fields[0].1
     }
 
     /// The field that measures distances to `to`: that of the centre cell of `to`'s block
@@ -294,7 +344,7 @@ impl Navigator {
     /// cell; and the straight step from the anchor to `to`. Anchoring lets one field serve
     /// a robot while it moves (it asks for distances from where it stands, (22)) and while
     /// its objective's centroid shifts, at an error of at most a block's half diagonal.
-    fn anchored(&mut self, domain: &Domain, to: Vector2<f64>) -> (Arc<DistanceField>, f64) {
+    fn anchored(&mut self, domain: &Domain, to: Vector2<f64>) -> (&mut DistanceField, f64) {
         let free = domain.free_space();
         let grid = domain.grid();
         let (x, y) = grid.cell_at(to);
