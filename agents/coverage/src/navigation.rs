@@ -361,7 +361,8 @@ impl Navigator {
     }
 
     /// The geodesic distance from `from` to `to`: the straight one where a robot can move
-    /// straight, else along the [anchored](Navigator::anchored) field of `to`.
+    /// straight, else along the field anchored near `to` (the centre of its block of
+    /// [`ANCHOR_BLOCK`]² cells, when `to` can move straight to it).
     pub fn distance(&mut self, domain: &Domain, from: Vector2<f64>, to: Vector2<f64>) -> f64 {
         let free = domain.free_space();
         if free.is_open() || free.clear_path(from, to) {
