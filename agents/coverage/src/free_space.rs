@@ -19,7 +19,7 @@ use std::collections::VecDeque;
 use nalgebra::Vector2;
 
 use crate::geometry::Rect;
-use crate::grid::{CellRect, Grid};
+use crate::grid::Grid;
 use crate::navigation::{STEPS, allowed_moves, geodesic_diameter};
 
 /// Which cells of a grid are free, which are passable, and the walls that occlude.
@@ -217,7 +217,7 @@ impl FreeSpace {
     pub fn unreachable(&self, grid: &Grid, range: f64) -> Vec<Unreachable> {
         let n = grid.storage_len();
         let mut label = vec![u32::MAX; n];
-        let mut regions: Vec<Vec<usize>> = Vec::new();
+        let mut regions: Vec<Vec<(usize, usize)>> = Vec::new();
         for (ix, iy) in grid.all().cells() {
             let i = grid.index(ix, iy);
             if self.passable[i] && label[i] == u32::MAX {
@@ -228,14 +228,13 @@ impl FreeSpace {
         let main = (0..regions.len()).max_by_key(|&r| (regions[r].len(), usize::MAX - r));
         let mut reached = vec![false; n];
         if let Some(m) = main {
-            for &i in &regions[m] {
-                reached[i] = true;
+            for &(x, y) in &regions[m] {
+                reached[grid.index(x, y)] = true;
             }
         }
         // Free cells the reached region cannot cover: not reached, and no reached cell
         // within `range` sees them.
         let w = grid.cell_size();
-        let (rx, ry) = ((range / w.x).ceil() as isize, (range / w.y).ceil() as isize);
         let mut orphan = vec![false; n];
         for (ix, iy) in grid.all().cells() {
             let i = grid.index(ix, iy);
@@ -243,18 +242,9 @@ impl FreeSpace {
                 continue;
             }
             let c = grid.centre(ix, iy);
-            let near = CellRect {
-                x0: (ix as isize - rx).max(0) as usize,
-                x1: (ix as isize + rx + 1).min(grid.nx() as isize) as usize,
-                y0: (iy as isize - ry).max(0) as usize,
-                y1: (iy as isize + ry + 1).min(grid.ny() as isize) as usize,
-            };
-            let seen = near.cells().any(|(jx, jy)| {
-                let q = grid.centre(jx, jy);
-                reached[grid.index(jx, jy)]
-                    && (q - c).norm() <= range
-                    && !blocked(&self.walls, q, c)
-            });
+            let seen = grid
+                .disc(c, range)
+                .any(|(j, q)| reached[j] && !blocked(&self.walls, q, c));
             orphan[i] = !seen;
         }
         let mut label = vec![u32::MAX; n];
@@ -264,12 +254,10 @@ impl FreeSpace {
             if orphan[i] && label[i] == u32::MAX {
                 let cells = flood(grid, ix, iy, &mut label, 0, |j| orphan[j]);
                 let (mut lo, mut hi) = (Vector2::repeat(f64::INFINITY), Vector2::repeat(0.0f64));
-                for (jx, jy) in grid.all().cells() {
-                    if cells.binary_search(&grid.index(jx, jy)).is_ok() {
-                        let c0 = Vector2::new(jx as f64 * w.x, jy as f64 * w.y);
-                        lo = lo.inf(&c0);
-                        hi = hi.sup(&(c0 + w));
-                    }
+                for &(jx, jy) in &cells {
+                    let c0 = Vector2::new(jx as f64 * w.x, jy as f64 * w.y);
+                    lo = lo.inf(&c0);
+                    hi = hi.sup(&(c0 + w));
                 }
                 out.push(Unreachable {
                     cells: cells.len(),
@@ -284,7 +272,7 @@ impl FreeSpace {
 }
 
 /// The 8-connected region of cells where `inside` holds that holds `(ix, iy)`, labelled
-/// `id`: its storage indices, sorted.
+/// `id`: its cells.
 fn flood(
     grid: &Grid,
     ix: usize,
@@ -292,12 +280,12 @@ fn flood(
     label: &mut [u32],
     id: u32,
     inside: impl Fn(usize) -> bool,
-) -> Vec<usize> {
+) -> Vec<(usize, usize)> {
     let mut cells = Vec::new();
     let mut queue = VecDeque::from([(ix, iy)]);
     label[grid.index(ix, iy)] = id;
     while let Some((x, y)) = queue.pop_front() {
-        cells.push(grid.index(x, y));
+        cells.push((x, y));
         // The first 8 moves of a distance field are the 8 neighbours.
         for &(dx, dy) in &STEPS[..8] {
             let (nx, ny) = (x as isize + dx, y as isize + dy);
@@ -311,7 +299,6 @@ fn flood(
             }
         }
     }
-    cells.sort_unstable();
     cells
 }
 
