@@ -112,10 +112,6 @@ impl Agent {
     pub fn selector(&self) -> &ObjectiveSelector {
         &self.selector
     }
-    /// Its geodesic measurements (fields built, for reports and benchmarks).
-    pub fn navigator(&self) -> &Navigator {
-        &self.navigator
-    }
     /// The objective chosen at the last [`Agent::act`].
     pub fn objective(&self) -> Option<Objective> {
         self.objective
