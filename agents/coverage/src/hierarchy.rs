@@ -151,11 +151,7 @@ impl HierarchicalGrid {
                     for (cx, cy) in [(x, y), (x + 1, y), (x, y + 1), (x + 1, y + 1)] {
                         let side = 1u32 << (level + 1);
                         let s = (cy * side + cx) as usize;
-                        let from = h.first_part[l + 1][s] as usize;
-                        let to = h.first_part[l + 1]
-                            .get(s + 1)
-                            .map_or(h.cells[l + 1].len(), |&n| n as usize);
-                        for c in from..to {
+                        for c in h.parts(l + 1, s) {
                             if h.parent[l + 1][c] == k as u32 {
                                 children[k].push(h.cells[l + 1][c]);
                             }
@@ -240,12 +236,18 @@ impl HierarchicalGrid {
         }
         let l = cell.level as usize - 1;
         let square = cell.square();
+        let parts = self.parts(l, square);
+        let k = parts.start + usize::from(cell.part);
+        parts.contains(&k).then_some(k)
+    }
+
+    /// The indices of the pieces of square `square` at level `l + 1`.
+    fn parts(&self, l: usize, square: usize) -> std::ops::Range<usize> {
         let first = self.first_part[l][square] as usize;
         let end = self.first_part[l]
             .get(square + 1)
             .map_or(self.cells[l].len(), |&n| n as usize);
-        let k = first + usize::from(cell.part);
-        (k < end).then_some(k)
+        first..end
     }
 
     /// The last-level cells inside `cell`, as indices, in index order.
