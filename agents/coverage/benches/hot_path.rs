@@ -6,7 +6,7 @@ use std::hint::black_box;
 
 use coverage::{
     ActuatorModel, Agent, AgentParams, ConflictExclusion, ConflictMemory, ControlGains, Domain,
-    Grid, LackSource, Meeting, PolynomialActuator, StrategyKind,
+    GlobalGain, Grid, LackSource, Meeting, PolynomialActuator, Reselect, StrategyKind,
 };
 use criterion::{BatchSize, Criterion, criterion_group, criterion_main};
 use nalgebra::Vector2;
@@ -31,11 +31,13 @@ fn params() -> AgentParams {
         gains: ControlGains {
             beta: 0.5,
             max_speed: 1.0,
+            global_gain: GlobalGain::Tanh,
         },
         strategy: StrategyKind::Hierarchical,
         exclusion: ConflictExclusion::Cell,
         r_max: 141.42,
-        lack_source: LackSource::Memory,
+        lack_source: LackSource::Memory.into(),
+        nearest_reselect: Reselect::WhenCovered,
         comm_radius: 20.0,
         meeting: Meeting::WhileInRange,
         conflict_memory: ConflictMemory::OneSelection,

@@ -10,7 +10,8 @@
 use coverage::hierarchy::levels_for;
 use coverage::{
     ActuatorModel, Agent, AgentParams, ConflictExclusion, ConflictMemory, ControlGains, Domain,
-    Grid, LackSource, Meeting, PolynomialActuator, StrategyKind, TeamCoverage, meet_team,
+    GlobalGain, Grid, LackSource, Meeting, PolynomialActuator, Reselect, StrategyKind,
+    TeamCoverage, meet_team,
 };
 use nalgebra::Vector2;
 
@@ -34,11 +35,13 @@ fn main() {
         gains: ControlGains {
             beta: 0.5,
             max_speed: 1.0,
+            global_gain: GlobalGain::Tanh,
         },
         strategy: StrategyKind::Hierarchical,
         exclusion: ConflictExclusion::Cell,
         r_max: size.norm(),
-        lack_source: LackSource::Memory,
+        lack_source: LackSource::Memory.into(),
+        nearest_reselect: Reselect::WhenCovered,
         comm_radius: 20.0,
         meeting: Meeting::WhileInRange,
         conflict_memory: ConflictMemory::OneSelection,

@@ -9,11 +9,12 @@ use crate::actuator::{Actuator, PolynomialActuator};
 use crate::controller::{Action, ControlGains, control, local_terms};
 use crate::domain::Domain;
 use crate::grid::CellRect;
-use crate::map_memory::{LackSource, MapMemory};
+use crate::map_memory::{LackSources, MapMemory};
 use crate::meeting::{Meeting, MeetingReport, PeerMaps, PeerState, within_range};
 use crate::navigation::Navigator;
 use crate::objective::{
-    ConflictExclusion, ConflictMemory, Objective, ObjectiveSelector, StrategyKind, yields_to,
+    ConflictExclusion, ConflictMemory, Objective, ObjectiveSelector, Reselect, StrategyKind,
+    yields_to,
 };
 
 /// The actuator models a scenario can name; each implements [`Actuator`].
@@ -51,7 +52,10 @@ pub struct AgentParams {
     pub exclusion: ConflictExclusion,
     /// `r_max` of (22).
     pub r_max: f64,
-    pub lack_source: LackSource,
+    /// Where each term reads `Υ_i` from.
+    pub lack_source: LackSources,
+    /// When the nearest baseline chooses its cell.
+    pub nearest_reselect: Reselect,
     /// `r_c`, the communication radius.
     pub comm_radius: f64,
     pub meeting: Meeting,
@@ -85,7 +89,8 @@ impl Agent {
             id,
             memory: MapMemory::new(domain, team, id, params.lack_source),
             selector: ObjectiveSelector::new(params.strategy, params.exclusion, params.r_max)
-                .remembering(params.conflict_memory),
+                .remembering(params.conflict_memory)
+                .reselecting(params.nearest_reselect),
             params,
             position: start,
             objective: None,
@@ -253,6 +258,8 @@ impl Agent {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::controller::GlobalGain;
+    use crate::map_memory::LackSource;
     use crate::meeting::HeldMaps;
     use crate::test_support::domain;
 
@@ -266,11 +273,13 @@ mod tests {
             gains: ControlGains {
                 beta: 0.5,
                 max_speed: 1.0,
+                global_gain: GlobalGain::Tanh,
             },
             strategy: StrategyKind::Hierarchical,
             exclusion: ConflictExclusion::Cell,
             r_max: 141.4,
-            lack_source: LackSource::Memory,
+            lack_source: LackSource::Memory.into(),
+            nearest_reselect: Reselect::WhenCovered,
             comm_radius: 20.0,
             meeting,
             conflict_memory: ConflictMemory::OneSelection,

@@ -2,11 +2,12 @@
 //! global gain (23), combination (10) and speed law (11).
 
 use nalgebra::Vector2;
+use serde::{Deserialize, Serialize};
 
 use crate::actuator::Actuator;
 use crate::domain::Domain;
 use crate::free_space::blocked;
-use crate::map_memory::MapMemory;
+use crate::map_memory::{LackSource, MapMemory};
 
 /// The gains of one robot's control law.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -15,6 +16,40 @@ pub struct ControlGains {
     pub beta: f64,
     /// `k_i` of (11): the robot's maximum speed.
     pub max_speed: f64,
+    /// The form of `k_i^G` in (10): (23) unless a study says otherwise.
+    pub global_gain: GlobalGain,
+}
+
+/// The form of the global gain `k_i^G(d)` of (10). Section II asks only for `k^G(0) = 0`,
+/// `k^G` in `[0, 1]` and increasing with the distance `d = d_i^obj`; Section IV chooses (23).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum GlobalGain {
+    /// `tanh(2d / R)`, eq. (23).
+    #[default]
+    Tanh,
+    /// `min(1, d / R)`: a linear ramp that saturates at one actuator range.
+    Linear,
+    /// `1` for `d > 0` (and `0` at the objective): the global term at full weight until
+    /// the objective is reached.
+    Step,
+}
+
+impl GlobalGain {
+    /// `k_i^G(d)` for a robot of actuator range `range`.
+    pub fn at(self, distance: f64, range: f64) -> f64 {
+        match self {
+            GlobalGain::Tanh => global_gain(distance, range),
+            GlobalGain::Linear => (distance / range).min(1.0),
+            GlobalGain::Step => {
+                if distance > 0.0 {
+                    1.0
+                } else {
+                    0.0
+                }
+            }
+        }
+    }
 }
 
 /// What the robot measures over its actuator domain `Ω_i`.
@@ -64,21 +99,36 @@ pub fn local_terms(
     // With line of sight, `Ω_i` is the part of the disc the robot sees. Two instances of
     // the loop: the open square's carries no wall test at all.
     let occluders = domain.free_space().occluders(p, p, actuator.range());
-    if occluders.is_empty() {
-        terms_over(domain, memory, actuator, p, |_| true)
+    let sources = memory.sources();
+    if sources.uniform().is_some() {
+        // Every term reads the settled coverage: one penalty per cell.
+        let lack = |i: usize| {
+            let wp = domain.weighted_penalty(i, memory.coverage(i));
+            (wp, wp)
+        };
+        if occluders.is_empty() {
+            terms_over(domain, actuator, p, |_| true, lack)
+        } else {
+            terms_over(domain, actuator, p, |x| !blocked(&occluders, p, x), lack)
+        }
     } else {
-        terms_over(domain, memory, actuator, p, |x| !blocked(&occluders, p, x))
+        let lack = |i: usize| {
+            let of = |s: LackSource| domain.weighted_penalty(i, memory.coverage_from(s, i));
+            (of(sources.local_error), of(sources.gradient))
+        };
+        terms_over(domain, actuator, p, |x| !blocked(&occluders, p, x), lack)
     }
 }
 
-/// [`local_terms`] over the cells of the actuator disc whose centre `x` has `sees(x)`.
+/// [`local_terms`] over the cells of the actuator disc whose centre `x` has `sees(x)`;
+/// `lack(i)` gives cell `i`'s `P(Υ_i) Φ` for the error (5) and for the gradient (6).
 #[inline(always)]
 fn terms_over(
     domain: &Domain,
-    memory: &MapMemory,
     actuator: &dyn Actuator,
     p: Vector2<f64>,
     sees: impl Fn(Vector2<f64>) -> bool,
+    lack: impl Fn(usize) -> (f64, f64),
 ) -> LocalTerms {
     let (mut num, mut den, mut scale) = (0.0, 0.0, 0.0);
     let mut gradient = Vector2::zeros();
@@ -103,8 +153,8 @@ fn terms_over(
                 continue;
             }
             let i = grid.index(ix, iy);
-            let wp = domain.weighted_penalty(i, memory.coverage(i));
-            num += wp;
+            let (wp_error, wp) = lack(i);
+            num += wp_error;
             den += domain.priority(i);
             if wp > 0.0 {
                 let r = d2.sqrt();
@@ -173,7 +223,7 @@ pub fn control(
     let e = terms.error.clamp(0.0, 1.0);
     let (w_local, w_global) = weights(e, gains.beta);
     let (u_global, distance) = heading;
-    let k_global = global_gain(distance, range);
+    let k_global = gains.global_gain.at(distance, range);
     let speed = gains.max_speed * (1.0 - e);
     let local = local_direction(terms) * (w_local * speed);
     let global = u_global * (k_global * w_global * speed);
@@ -194,6 +244,7 @@ mod tests {
     const GAINS: ControlGains = ControlGains {
         beta: 0.5,
         max_speed: 1.0,
+        global_gain: GlobalGain::Tanh,
     };
 
     #[test]
@@ -231,6 +282,91 @@ mod tests {
         assert_eq!(global_gain(0.0, 10.0), 0.0);
         assert!((global_gain(5.0, 10.0) - 1f64.tanh()).abs() < 1e-15);
         assert!(global_gain(6.0, 10.0) > global_gain(5.0, 10.0));
+    }
+
+    #[test]
+    fn every_form_of_the_global_gain_meets_section_ii() {
+        for g in [GlobalGain::Tanh, GlobalGain::Linear, GlobalGain::Step] {
+            assert_eq!(g.at(0.0, 10.0), 0.0, "{g:?}: k^G(0) = 0");
+            let mut last = 0.0;
+            for k in 1..400 {
+                let v = g.at(k as f64 * 0.1, 10.0);
+                assert!(
+                    v >= last && v <= 1.0 && v > 0.0,
+                    "{g:?} at {}",
+                    k as f64 * 0.1
+                );
+                last = v;
+            }
+        }
+        assert_eq!(GlobalGain::Tanh.at(5.0, 10.0), global_gain(5.0, 10.0));
+        assert_eq!(GlobalGain::Linear.at(5.0, 10.0), 0.5);
+        assert_eq!(GlobalGain::Step.at(0.01, 10.0), 1.0);
+    }
+
+    /// Two robots: robot 0 covered a patch on the left, robot 1 one on the right, and
+    /// robot 0 holds both maps. Its memory sum and its own map differ around `p`.
+    fn two_maps(sources: crate::LackSources) -> MapMemory {
+        let d = domain();
+        let mut peer = MapMemory::new(&d, 2, 1, LackSource::Memory);
+        let mut m = MapMemory::new(&d, 2, 0, sources);
+        for k in 0..12 {
+            let left = Vector2::new(44.0, 50.0 + 0.3 * k as f64);
+            m.integrate_own(&d, &ACT, left, left, 1.0, 1, k + 1);
+            let right = Vector2::new(55.0, 49.0);
+            peer.integrate_own(&d, &ACT, right, right, 1.0, 1, k + 1);
+        }
+        m.merge(peer.maps());
+        m.flush(&d);
+        m
+    }
+
+    #[test]
+    fn each_term_reads_the_lack_from_its_own_source() {
+        use crate::LackSources;
+        let d = domain();
+        let p = Vector2::new(50.0, 51.0);
+        let all = |s| local_terms(&d, &two_maps(LackSources::all(s)), &ACT, p);
+        let (memory, own) = (all(LackSource::Memory), all(LackSource::Own));
+        assert!(
+            memory.error < own.error,
+            "the peer's coverage counts in memory"
+        );
+        assert!(
+            memory.gradient.x < 0.1 * own.gradient.x,
+            "the peer's patch on the right turns the gradient: {memory:?} {own:?}"
+        );
+        // Every mixed reading takes its error from one and its gradient from the other,
+        // whatever the objective terms read.
+        for objective in [LackSource::Memory, LackSource::Own] {
+            for (error_from, gradient_from) in [
+                (LackSource::Memory, LackSource::Own),
+                (LackSource::Own, LackSource::Memory),
+            ] {
+                let sources = LackSources {
+                    gradient: gradient_from,
+                    local_error: error_from,
+                    objective,
+                };
+                let m = two_maps(sources);
+                let t = local_terms(&d, &m, &ACT, p);
+                let pick = |s| if s == LackSource::Memory { memory } else { own };
+                assert_eq!(t.error, pick(error_from).error, "{sources:?}");
+                assert_eq!(t.gradient, pick(gradient_from).gradient, "{sources:?}");
+                assert_eq!(t.scale, pick(gradient_from).scale, "{sources:?}");
+                let i = d.grid().index(50, 50);
+                let expected = if objective == LackSource::Memory {
+                    two_maps(LackSources::all(LackSource::Memory)).coverage(i)
+                } else {
+                    m.own().value(i)
+                };
+                assert_eq!(
+                    m.coverage(i),
+                    expected,
+                    "the objective terms read {objective:?}"
+                );
+            }
+        }
     }
 
     #[test]

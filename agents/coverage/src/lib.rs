@@ -20,9 +20,9 @@
 //! | (18) | kinematics `p_i = p_i(0) + ∫ u_i dt` | the `world-physics` crate |
 //! | (19) | the law at a blocked instant `t_b` | [`controller::control`] with `e_{Ω_i} = 0` |
 //! | (20) | number of levels `J` | [`hierarchy::levels_for`] |
-//! | (21) | cell error `e_{iψ_jl}` | [`MapMemory::cell_error`] |
+//! | (21) | cell error `e_{iψ_jl}` | [`MapMemory::cell_error`]; `Υ_i` of each term from [`LackSources`] |
 //! | (22) | objective selection | [`objective::selection_score`], [`ObjectiveSelector`]; distances [`Navigator::distance`] |
-//! | (23) | global gain `k_i^G` | [`controller::global_gain`] |
+//! | (23) | global gain `k_i^G` | [`controller::global_gain`]; other forms [`GlobalGain`] |
 //! | (24) | penalisation `P(Υ)` | [`penalty::penalty`] |
 //! | (25) | actuator model `α(r̂)` | [`PolynomialActuator`] |
 //!
@@ -52,19 +52,19 @@ mod test_support;
 
 pub use actuator::{Actuator, PolynomialActuator};
 pub use agent::{ActuatorModel, Agent, AgentParams};
-pub use controller::{Action, ControlGains};
+pub use controller::{Action, ControlGains, GlobalGain};
 pub use coverage_map::CoverageMap;
 pub use domain::Domain;
 pub use free_space::FreeSpace;
 pub use geometry::Rect;
 pub use grid::{CellRect, Grid};
 pub use hierarchy::{CellId, HierarchicalGrid};
-pub use map_memory::{LackSource, MapMemory};
+pub use map_memory::{LackSource, LackSources, MapMemory};
 pub use meeting::{
     HeldMaps, Meeting, MeetingReport, PeerMaps, PeerState, Taken, meet_team, within_range,
 };
 pub use navigation::{DistanceField, Navigator};
 pub use objective::{
-    ConflictExclusion, ConflictMemory, Objective, ObjectiveSelector, StrategyKind,
+    ConflictExclusion, ConflictMemory, Objective, ObjectiveSelector, Reselect, StrategyKind,
 };
 pub use team_coverage::TeamCoverage;

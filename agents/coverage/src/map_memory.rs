@@ -16,7 +16,7 @@ mod settle;
 
 pub use cell_stats::NonCovered;
 
-/// What a robot's coverage lack `Υ_i` in (5), (6) and (21) is computed from.
+/// What a robot's coverage lack `Υ_i` of one term is computed from.
 ///
 /// The paper writes `Υ_{i_x}` with the robot's own coverage `Λ_i` in (2), but also says that
 /// "each robot computes a coverage action with the merging of information of all the maps
@@ -31,6 +31,108 @@ pub enum LackSource {
     Own,
 }
 
+impl LackSource {
+    pub fn name(self) -> &'static str {
+        match self {
+            LackSource::Memory => "memory",
+            LackSource::Own => "own",
+        }
+    }
+}
+
+/// The source of `Υ_i` for each term that reads it: the gradient (6), the local error
+/// `e_{Ω_i}` (5) that sets the weights (8)(9) and the speed (11), and the objective terms
+/// (21)(22) (cell errors, centroids, which cells are covered).
+///
+/// In a scenario file either one string for all three (`lack_source = "memory"`) or a
+/// table (`lack_source = { gradient = "own", local_error = "memory", objective = "memory" }`,
+/// a missing key meaning `memory`); written back as one string when the three agree.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub struct LackSources {
+    pub gradient: LackSource,
+    pub local_error: LackSource,
+    pub objective: LackSource,
+}
+
+impl LackSources {
+    /// The same source for every term.
+    pub fn all(source: LackSource) -> LackSources {
+        LackSources {
+            gradient: source,
+            local_error: source,
+            objective: source,
+        }
+    }
+
+    /// The one source of every term, if they agree.
+    pub fn uniform(&self) -> Option<LackSource> {
+        (self.gradient == self.local_error && self.local_error == self.objective)
+            .then_some(self.gradient)
+    }
+}
+
+impl From<LackSource> for LackSources {
+    fn from(source: LackSource) -> LackSources {
+        LackSources::all(source)
+    }
+}
+
+#[derive(Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct PerTerm {
+    #[serde(default)]
+    gradient: LackSource,
+    #[serde(default)]
+    local_error: LackSource,
+    #[serde(default)]
+    objective: LackSource,
+}
+
+impl Serialize for LackSources {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        match self.uniform() {
+            Some(one) => one.serialize(s),
+            None => PerTerm {
+                gradient: self.gradient,
+                local_error: self.local_error,
+                objective: self.objective,
+            }
+            .serialize(s),
+        }
+    }
+}
+
+impl<'de> Deserialize<'de> for LackSources {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<LackSources, D::Error> {
+        struct Either;
+        impl<'de> serde::de::Visitor<'de> for Either {
+            type Value = LackSources;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str(
+                    "\"memory\", \"own\", or a table of `gradient`, `local_error` and \
+                     `objective`, each \"memory\" or \"own\"",
+                )
+            }
+            fn visit_str<E: serde::de::Error>(self, v: &str) -> Result<LackSources, E> {
+                LackSource::deserialize(serde::de::value::StrDeserializer::<E>::new(v))
+                    .map(LackSources::all)
+            }
+            fn visit_map<A: serde::de::MapAccess<'de>>(
+                self,
+                map: A,
+            ) -> Result<LackSources, A::Error> {
+                let t = PerTerm::deserialize(serde::de::value::MapAccessDeserializer::new(map))?;
+                Ok(LackSources {
+                    gradient: t.gradient,
+                    local_error: t.local_error,
+                    objective: t.objective,
+                })
+            }
+        }
+        d.deserialize_any(Either)
+    }
+}
+
 /// One robot's memory: a map per robot of the team, each with its time label, the merged
 /// coverage it acts on, and incremental per-cell bookkeeping for the hierarchy.
 ///
@@ -40,7 +142,7 @@ pub enum LackSource {
 #[derive(Clone, Debug)]
 pub struct MapMemory {
     owner: usize,
-    source: LackSource,
+    sources: LackSources,
     maps: Vec<CoverageMap>,
     merged: Vec<f32>,
     covered: Vec<bool>,
@@ -60,13 +162,19 @@ pub struct MapMemory {
 }
 
 impl MapMemory {
-    /// A memory for robot `owner` of a team of `team`, all maps at `Λ = 0`, label 0.
-    pub fn new(domain: &Domain, team: usize, owner: usize, source: LackSource) -> MapMemory {
+    /// A memory for robot `owner` of a team of `team`, all maps at `Λ = 0`, label 0, whose
+    /// terms read `Υ_i` from `sources` (one [`LackSource`] for all, or [`LackSources`]).
+    pub fn new(
+        domain: &Domain,
+        team: usize,
+        owner: usize,
+        sources: impl Into<LackSources>,
+    ) -> MapMemory {
         let grid = domain.grid();
         let h = domain.hierarchy();
         let mut memory = MapMemory {
             owner,
-            source,
+            sources: sources.into(),
             maps: vec![CoverageMap::new(grid); team],
             // NaN differs from every value, so the first refresh below visits every cell.
             merged: vec![f32::NAN; grid.storage_len()],
@@ -107,8 +215,14 @@ impl MapMemory {
         &self.maps[self.owner]
     }
 
-    /// The coverage the robot acts on at `index` (see [`LackSource`]). The cell must have
-    /// been settled ([`MapMemory::settle`] or [`MapMemory::flush`]) since its maps changed.
+    /// Where each term reads `Υ_i` from.
+    pub fn sources(&self) -> LackSources {
+        self.sources
+    }
+
+    /// The coverage the objective terms (21)(22) act on at `index` (see [`LackSources`]).
+    /// The cell must have been settled ([`MapMemory::settle`] or [`MapMemory::flush`])
+    /// since its maps changed.
     #[inline]
     pub fn coverage(&self, index: usize) -> f32 {
         assert!(
@@ -116,6 +230,20 @@ impl MapMemory {
             "MapMemory::coverage read before MapMemory::settle"
         );
         self.merged[index]
+    }
+
+    /// The coverage at `index` as `source` reads it: the settled value when it is the
+    /// objective terms' source ([`MapMemory::coverage`]), else the owner's map or the sum
+    /// of every map in robot order (the sum [`acted_on_tile`] makes, to the bit).
+    #[inline]
+    pub fn coverage_from(&self, source: LackSource, index: usize) -> f32 {
+        if source == self.sources.objective {
+            return self.coverage(index);
+        }
+        match source {
+            LackSource::Own => self.maps[self.owner].value(index),
+            LackSource::Memory => self.maps.iter().fold(0.0, |sum, m| sum + m.value(index)),
+        }
     }
 
     /// Integrates the owner's own coverage over one tick (eq. (1)), not through walls when
@@ -169,7 +297,7 @@ impl MapMemory {
         let held: Vec<u64> = self.maps.iter().map(CoverageMap::label).collect();
         let (chosen, taken) = meeting::choose_newest(peers, met, &held);
         for (m, peer) in chosen {
-            let acts_on = self.source == LackSource::Memory || m == self.owner;
+            let acts_on = self.sources.objective == LackSource::Memory || m == self.owner;
             let MapMemory {
                 maps,
                 pending,
@@ -194,8 +322,8 @@ impl MapMemory {
     }
 }
 
-/// The coverage robot `owner` acts on over tile `t` of its collection `maps` (see
-/// [`LackSource`]): its own map, or the sum of every map in robot order. The one sum of
+/// The coverage robot `owner`'s objective terms act on over tile `t` of its collection `maps`
+/// when they read `source` (see [`LackSources`]): its own map, or the sum of every map in robot order. The one sum of
 /// maps in the system: the settle cache and a monitor's record of what a robot sees both
 /// use it, so they agree to the bit.
 pub fn acted_on_tile(

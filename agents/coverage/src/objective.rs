@@ -58,6 +58,19 @@ pub enum ConflictMemory {
     UntilCovered,
 }
 
+/// When the nearest baseline chooses its cell (Section IV says only "selecting as global
+/// objective the nearest non covered cell").
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum Reselect {
+    /// Keep the chosen cell until it is covered (or yielded), as the hierarchical strategy
+    /// keeps its last-level cell.
+    #[default]
+    WhenCovered,
+    /// Choose the nearest non-covered cell again at every tick.
+    EveryTick,
+}
+
 /// A global objective: the cell it belongs to and the point `p_i^obj = π` to head for.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Objective {
@@ -86,6 +99,7 @@ pub struct ObjectiveSelector {
     kind: StrategyKind,
     exclusion: ConflictExclusion,
     memory: ConflictMemory,
+    reselect: Reselect,
     r_max: f64,
     /// Hierarchical: the selected cell of each level, `path[j - 1]` at level `j`.
     /// Nearest: at most one last-level cell.
@@ -104,6 +118,7 @@ impl ObjectiveSelector {
             kind,
             exclusion,
             memory: ConflictMemory::OneSelection,
+            reselect: Reselect::WhenCovered,
             r_max,
             path: Vec::new(),
             excluded: None,
@@ -115,6 +130,12 @@ impl ObjectiveSelector {
     /// The same selector keeping a yielded cell barred as `memory` says.
     pub fn remembering(mut self, memory: ConflictMemory) -> ObjectiveSelector {
         self.memory = memory;
+        self
+    }
+
+    /// The same selector choosing, if it is the nearest baseline, as `reselect` says.
+    pub fn reselecting(mut self, reselect: Reselect) -> ObjectiveSelector {
+        self.reselect = reselect;
         self
     }
 
@@ -250,9 +271,9 @@ impl ObjectiveSelector {
         pick(false).or_else(|| pick(true))
     }
 
-    /// Section IV's baseline: keep the current cell until it is covered, then take the
-    /// last-level cell whose non-covered centroid is nearest (ties: the first in order;
-    /// geodesic distance among walls).
+    /// Section IV's baseline: keep the current cell until it is covered (or choose again at
+    /// every tick, [`Reselect`]), then take the last-level cell whose non-covered centroid
+    /// is nearest (ties: the first in order; geodesic distance among walls).
     fn nearest(
         &mut self,
         domain: &Domain,
@@ -260,10 +281,9 @@ impl ObjectiveSelector {
         nav: &mut Navigator,
         p: Vector2<f64>,
     ) -> Option<()> {
-        if self
-            .path
-            .last()
-            .is_some_and(|c| !memory.is_covered(domain, *c))
+        let previous = self.path.last().copied();
+        if self.reselect == Reselect::WhenCovered
+            && previous.is_some_and(|c| !memory.is_covered(domain, c))
         {
             return Some(());
         }
@@ -284,7 +304,9 @@ impl ObjectiveSelector {
         };
         let chosen = pick(false).or_else(|| pick(true))?;
         self.path.push(chosen);
-        self.selections += 1;
+        if previous != Some(chosen) {
+            self.selections += 1;
+        }
         self.selected(domain, memory);
         Some(())
     }
@@ -498,6 +520,30 @@ mod tests {
             .objective(&d, &mut m, &mut Navigator::new(), Vector2::new(55.0, 6.0))
             .unwrap();
         assert_ne!(o4.cell, o3.cell);
+    }
+
+    #[test]
+    fn nearest_choosing_again_every_tick_follows_the_robot() {
+        let d = domain();
+        let mut m = MapMemory::new(&d, 1, 0, LackSource::Memory);
+        let mut s = ObjectiveSelector::new(StrategyKind::Nearest, ConflictExclusion::Cell, 141.4)
+            .reselecting(Reselect::EveryTick);
+        let mut nav = Navigator::new();
+        let mut at = |s: &mut ObjectiveSelector, x: f64, y: f64| {
+            s.objective(&d, &mut m, &mut nav, Vector2::new(x, y))
+                .unwrap()
+                .cell
+        };
+        let first = at(&mut s, 51.0, 3.0);
+        let far = at(&mut s, 90.0, 90.0);
+        assert_ne!(far, first, "the nearest cell where the robot is now");
+        assert_eq!((far.ix, far.iy), (7, 7));
+        assert_eq!(at(&mut s, 90.0, 90.0), far);
+        assert_eq!(s.selections(), 2, "a cell chosen again is no new selection");
+        // A yielded cell is barred for the next choice only.
+        s.yield_cell(&d);
+        assert_ne!(at(&mut s, 90.0, 90.0), far);
+        assert_eq!(at(&mut s, 90.0, 90.0), far);
     }
 
     #[test]

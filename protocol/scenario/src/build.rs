@@ -123,11 +123,13 @@ impl Scenario {
             gains: ControlGains {
                 beta: self.beta(),
                 max_speed,
+                global_gain: self.strategy.global_gain,
             },
             strategy: self.strategy.kind,
             exclusion: self.strategy.conflict_exclusion,
             r_max: self.r_max(domain),
             lack_source: self.coverage.lack_source,
+            nearest_reselect: self.strategy.nearest.reselect,
             comm_radius: self.team.comm_radius,
             meeting: self.team.meeting,
             conflict_memory: self.conflict_memory(),

@@ -1,7 +1,8 @@
 //! What a scenario file holds: one struct per table of the TOML file.
 
 use coverage::{
-    ActuatorModel, ConflictExclusion, ConflictMemory, LackSource, Meeting, Rect, StrategyKind,
+    ActuatorModel, ConflictExclusion, ConflictMemory, GlobalGain, LackSources, Meeting, Rect,
+    Reselect, StrategyKind,
 };
 use serde::{Deserialize, Serialize};
 
@@ -64,8 +65,9 @@ pub struct CoverageSpec {
     pub priority_regions: Vec<Region>,
     #[serde(default)]
     pub covered_lack: f64,
+    /// Where `Υ_i` of each term is read from: one source or one per term.
     #[serde(default)]
-    pub lack_source: LackSource,
+    pub lack_source: LackSources,
 }
 
 /// The `[actuator]` table: the model of (25) and whether walls block it. (Unknown keys are
@@ -119,14 +121,30 @@ pub struct StrategySpec {
     pub conflict_memory: Option<ConflictMemory>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub r_max: Option<f64>,
+    /// The form of `k^G` in (10); default (23).
+    #[serde(default, skip_serializing_if = "is_default")]
+    pub global_gain: GlobalGain,
     pub hierarchical: StrategyParams,
-    pub nearest: StrategyParams,
+    pub nearest: NearestParams,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct StrategyParams {
     pub beta: f64,
+}
+
+/// The nearest baseline's `β` and when it chooses its cell.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct NearestParams {
+    pub beta: f64,
+    #[serde(default, skip_serializing_if = "is_default")]
+    pub reselect: Reselect,
+}
+
+fn is_default<T: Default + PartialEq>(value: &T) -> bool {
+    *value == T::default()
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]

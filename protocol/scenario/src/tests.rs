@@ -377,3 +377,91 @@ fn the_shipped_scenarios_load() {
         "doors no wider than R"
     );
 }
+
+#[test]
+fn the_lack_source_is_one_string_or_one_per_term() {
+    use coverage::{LackSource, LackSources};
+    let one = Scenario::from_toml(&with("coverage", "lack_source", "\"own\"")).unwrap();
+    assert_eq!(one.coverage.lack_source, LackSources::all(LackSource::Own));
+    let text = with(
+        "coverage",
+        "lack_source",
+        "{ gradient = \"own\", objective = \"memory\" }",
+    );
+    let per_term = Scenario::from_toml(&text).unwrap();
+    let expected = LackSources {
+        gradient: LackSource::Own,
+        local_error: LackSource::Memory,
+        objective: LackSource::Memory,
+    };
+    assert_eq!(
+        per_term.coverage.lack_source, expected,
+        "a missing key is memory"
+    );
+    assert_eq!(
+        per_term
+            .agent_params(0, &per_term.build_domain())
+            .lack_source,
+        expected
+    );
+    // Written back: a table when the terms differ, one string when they agree.
+    assert_eq!(Scenario::from_toml(&per_term.to_toml()).unwrap(), per_term);
+    assert!(one.to_toml().contains("lack_source = \"own\""));
+    let same = with(
+        "coverage",
+        "lack_source",
+        "{ gradient = \"own\", local_error = \"own\", objective = \"own\" }",
+    );
+    assert_eq!(Scenario::from_toml(&same).unwrap().digest(), one.digest());
+    for bad in [
+        "{ gradient = \"mine\" }",
+        "{ gradeint = \"own\" }",
+        "\"both\"",
+        "3",
+    ] {
+        let e = rejects(&with("coverage", "lack_source", bad));
+        assert!(e.field.starts_with("line "), "{bad}: {e}");
+    }
+    let e = rejects(&with("coverage", "lack_source", "{ gradeint = \"own\" }"));
+    assert!(e.message.contains("gradeint"), "names the key: {e}");
+}
+
+#[test]
+fn the_gain_form_and_the_nearest_choice_are_options_left_out_when_default() {
+    use coverage::{GlobalGain, Reselect};
+    let d = Scenario::default();
+    assert_eq!(d.strategy.global_gain, GlobalGain::Tanh);
+    assert_eq!(d.strategy.nearest.reselect, Reselect::WhenCovered);
+    assert!(!d.to_toml().contains("global_gain") && !d.to_toml().contains("reselect"));
+    let s = Scenario::from_toml(&with(
+        "strategy",
+        "kind",
+        "\"nearest\"\nglobal_gain = \"step\"",
+    ))
+    .unwrap();
+    assert_eq!(s.strategy.global_gain, GlobalGain::Step);
+    assert_eq!(
+        s.agent_params(0, &s.build_domain()).gains.global_gain,
+        GlobalGain::Step
+    );
+    let s = Scenario::from_toml(&with(
+        "strategy.nearest",
+        "beta",
+        "0.1\nreselect = \"every_tick\"",
+    ))
+    .unwrap();
+    assert_eq!(
+        s.agent_params(0, &s.build_domain()).nearest_reselect,
+        Reselect::EveryTick
+    );
+    assert_eq!(Scenario::from_toml(&s.to_toml()).unwrap(), s);
+    let e = rejects(&with(
+        "strategy",
+        "kind",
+        "\"nearest\"\nglobal_gain = \"cubic\"",
+    ));
+    assert!(
+        e.message.contains("cubic") || e.message.contains("variant"),
+        "{e}"
+    );
+}

@@ -172,7 +172,7 @@ pub fn monitor(
                                     merged[r] = coverage::map_memory::acted_on_row_major(
                                         domain.grid(),
                                         &maps,
-                                        scenario.coverage.lack_source,
+                                        scenario.coverage.lack_source.objective,
                                         r,
                                     )
                                 }

@@ -60,7 +60,7 @@ impl MapMemory {
         let h = domain.hierarchy();
         let MapMemory {
             owner,
-            source,
+            sources,
             maps,
             merged,
             covered,
@@ -70,7 +70,7 @@ impl MapMemory {
         } = self;
         let mut sum = [0.0f32; TILE_CELLS];
         for (t, clip) in grid.tile_clips(&rect) {
-            acted_on_tile(maps, *source, *owner, t, &mut sum);
+            acted_on_tile(maps, sources.objective, *owner, t, &mut sum);
             let base = t * TILE_CELLS;
             for (ix, iy) in clip.cells() {
                 let local = Grid::local_index(ix, iy);

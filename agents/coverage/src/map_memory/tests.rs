@@ -115,7 +115,7 @@ impl PeerMaps for OneTile {
 
 /// The sum of the maps memory acts on at `i`, in robot order, from scratch.
 fn scratch(m: &MapMemory, i: usize) -> f32 {
-    let maps: Vec<&CoverageMap> = match m.source {
+    let maps: Vec<&CoverageMap> = match m.sources.objective {
         LackSource::Memory => m.maps().iter().collect(),
         LackSource::Own => vec![m.own()],
     };
