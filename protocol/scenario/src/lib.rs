@@ -17,6 +17,8 @@ mod validate;
 pub use faults::Death;
 pub use spec::*;
 
+use serde::Deserialize;
+
 /// The default scenario's TOML text: the paper's Section IV setup.
 pub const DEFAULT_TOML: &str = include_str!("default.toml");
 
@@ -108,10 +110,70 @@ impl Scenario {
         })
     }
 
+    /// This scenario with the values of `settings` put in, a TOML table of dotted keys
+    /// (`strategy.r_max = 70.7`, `coverage.lack_source = { gradient = "own" }`; a key holding
+    /// dots in quotes is split at them too). A table goes into a table of the scenario key
+    /// by key and replaces any other value; the result is validated like a file, and the
+    /// error names the key at fault.
+    pub fn with_settings(&self, settings: &toml::Table) -> Result<Scenario, ScenarioError> {
+        let mut table: toml::Table =
+            toml::from_str(&self.to_toml()).expect("a scenario's TOML parses back");
+        let mut scenario = self.clone();
+        for (key, value) in dotted(settings) {
+            let path: Vec<&str> = key.split('.').collect();
+            if path.iter().any(|p| p.is_empty()) {
+                return Err(err(key, "is not a dotted scenario key"));
+            }
+            set_path(&mut table, &path, &value);
+            // Read after each key, so that the error names the key at fault.
+            scenario = Scenario::deserialize(toml::Value::Table(table.clone()))
+                .map_err(|e| err(key, e.message().to_string()))?;
+        }
+        scenario.validate()?;
+        Ok(scenario)
+    }
+
     /// The scenario as TOML text (parses back to an equal scenario).
     pub fn to_toml(&self) -> String {
         toml::to_string(self).expect("a scenario always serialises")
     }
+}
+
+/// Every leaf of `table` with its dotted key (`{ a = { b = 1 } }` gives `a.b`).
+fn dotted(table: &toml::Table) -> Vec<(String, toml::Value)> {
+    let mut out = Vec::new();
+    for (k, v) in table {
+        match v {
+            toml::Value::Table(t) if !t.is_empty() => {
+                out.extend(
+                    dotted(t)
+                        .into_iter()
+                        .map(|(k2, v)| (format!("{k}.{k2}"), v)),
+                );
+            }
+            _ => out.push((k.clone(), v.clone())),
+        }
+    }
+    out
+}
+
+/// Puts `value` at the dotted `path` of `table`, making tables on the way (replacing a
+/// value that is not one).
+fn set_path(table: &mut toml::Table, path: &[&str], value: &toml::Value) {
+    let (first, rest) = (path[0], &path[1..]);
+    if !rest.is_empty() {
+        let inner = table
+            .entry(first)
+            .or_insert_with(|| toml::Value::Table(toml::Table::new()));
+        if !inner.is_table() {
+            *inner = toml::Value::Table(toml::Table::new());
+        }
+        if let toml::Value::Table(t) = inner {
+            set_path(t, rest, value);
+        }
+        return;
+    }
+    table.insert(first.to_string(), value.clone());
 }
 
 #[cfg(test)]

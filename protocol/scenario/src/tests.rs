@@ -465,3 +465,46 @@ fn the_gain_form_and_the_nearest_choice_are_options_left_out_when_default() {
         "{e}"
     );
 }
+
+#[test]
+fn settings_put_dotted_keys_into_a_scenario() {
+    use coverage::{LackSource, Meeting};
+    let base = Scenario::default();
+    let set: toml::Table = toml::from_str(
+        "strategy.r_max = 70.71\nteam.meeting = \"on_entry\"\n\
+         \"coverage.lack_source\" = { gradient = \"own\" }\n",
+    )
+    .unwrap();
+    let s = base.with_settings(&set).unwrap();
+    assert_eq!(s.strategy.r_max, Some(70.71));
+    assert_eq!(s.team.meeting, Meeting::OnEntry);
+    assert_eq!(s.coverage.lack_source.gradient, LackSource::Own);
+    assert_eq!(s.coverage.lack_source.objective, LackSource::Memory);
+    let rest = Scenario {
+        strategy: base.strategy.clone(),
+        team: base.team.clone(),
+        coverage: base.coverage.clone(),
+        ..s.clone()
+    };
+    assert_eq!(rest, base, "nothing else changes");
+    assert_eq!(base.with_settings(&toml::Table::new()).unwrap(), base);
+    // Into a table key by key: the rest of the table stays.
+    let set: toml::Table =
+        toml::from_str("strategy = { conflict_exclusion = \"branch\" }").unwrap();
+    let s = base.with_settings(&set).unwrap();
+    assert_eq!(s.strategy.hierarchical, base.strategy.hierarchical);
+    for (bad, names) in [
+        ("strategy.rmax = 3.0", "rmax"),
+        ("strategy.r_max = \"far\"", "strategy.r_max"),
+        ("actuator.range = -1.0", "actuator.range"),
+        ("coverage..target = 1.0", "coverage..target"),
+    ] {
+        let set: toml::Table = toml::from_str(bad).unwrap_or_else(|_| {
+            let mut t = toml::Table::new();
+            t.insert("coverage..target".into(), toml::Value::Float(1.0));
+            t
+        });
+        let e = base.with_settings(&set).expect_err(bad);
+        assert!(e.to_string().contains(names), "{bad}: {e}");
+    }
+}

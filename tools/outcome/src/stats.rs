@@ -1,18 +1,19 @@
-//! Statistics of many runs (Fig. 7) and the file of every run, `runs.csv`.
+//! Statistics of many runs (Fig. 7).
 
 use std::collections::BTreeMap;
-use std::io::Write;
-use std::path::Path;
 
 use coverage::StrategyKind;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
-use crate::summary::RunSummary;
+use crate::runs::RunRow;
 
-/// Mean, median and quartiles of a sample.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+/// Mean (with its standard error), median and quartiles of a sample.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Stats {
     pub mean: f64,
+    /// The standard error of the mean, `s / sqrt(n)` with the sample standard deviation
+    /// `s` (divisor `n - 1`); 0 for a single value.
+    pub std_error: f64,
     pub median: f64,
     pub p25: f64,
     pub p75: f64,
@@ -33,8 +34,16 @@ impl Stats {
             let (lo, hi) = (x.floor() as usize, x.ceil() as usize);
             v[lo] + (v[hi] - v[lo]) * (x - lo as f64)
         };
+        let n = v.len() as f64;
+        let mean = v.iter().sum::<f64>() / n;
+        let std_error = if v.len() > 1 {
+            (v.iter().map(|x| (x - mean) * (x - mean)).sum::<f64>() / (n - 1.0) / n).sqrt()
+        } else {
+            0.0
+        };
         Some(Stats {
-            mean: v.iter().sum::<f64>() / v.len() as f64,
+            mean,
+            std_error,
             median: q(0.5),
             p25: q(0.25),
             p75: q(0.75),
@@ -46,7 +55,7 @@ impl Stats {
 
 /// Per strategy: how many runs, how many did not complete, and the statistics of time to
 /// completion and total path length over the completed runs.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct StrategyStats {
     pub runs: usize,
     pub incomplete: usize,
@@ -54,36 +63,34 @@ pub struct StrategyStats {
     pub path: Option<Stats>,
 }
 
-/// Writes `runs.csv`, one row per run.
-pub fn write_runs_csv(path: &Path, runs: &[RunSummary]) -> std::io::Result<()> {
-    let mut out = Vec::new();
-    writeln!(
-        out,
-        "strategy,run,seed,completed,t_complete,t_e1e-2,t_e1e-3,path_total,ticks,final_error,path_per_robot"
-    )?;
-    let opt = |v: Option<f64>| v.map_or(String::new(), |x| x.to_string());
-    let mut counters: BTreeMap<StrategyKind, u64> = BTreeMap::new();
-    for r in runs {
-        let run = counters.entry(r.strategy).or_default();
-        let per_robot: Vec<String> = r.path_per_robot.iter().map(|p| p.to_string()).collect();
-        writeln!(
-            out,
-            "{},{},{},{},{},{},{},{},{},{},{}",
-            r.strategy,
-            run,
-            r.seed,
-            r.completed,
-            opt(r.t_complete),
-            opt(r.t_e1e2),
-            opt(r.t_e1e3),
-            r.path_total,
-            r.ticks,
-            r.final_error,
-            per_robot.join(" ")
-        )?;
-        *run += 1;
+impl StrategyStats {
+    /// The statistics of `strategy`'s runs among `rows`.
+    pub fn of(rows: &[RunRow], strategy: StrategyKind) -> StrategyStats {
+        let mine: Vec<&RunRow> = rows.iter().filter(|r| r.strategy == strategy).collect();
+        let times: Vec<f64> = mine.iter().filter_map(|r| r.t_complete).collect();
+        let paths: Vec<f64> = mine
+            .iter()
+            .filter(|r| r.completed)
+            .map(|r| r.path_total)
+            .collect();
+        StrategyStats {
+            runs: mine.len(),
+            incomplete: mine.len() - times.len(),
+            time: Stats::of(&times),
+            path: Stats::of(&paths),
+        }
     }
-    crate::write_whole(path, &out)
+
+    /// [`StrategyStats::of`] for every strategy in `strategies`.
+    pub fn by_strategy(
+        rows: &[RunRow],
+        strategies: &[StrategyKind],
+    ) -> BTreeMap<StrategyKind, StrategyStats> {
+        strategies
+            .iter()
+            .map(|s| (*s, StrategyStats::of(rows, *s)))
+            .collect()
+    }
 }
 
 #[cfg(test)]
@@ -100,5 +107,9 @@ mod tests {
         let s = Stats::of(&[1.0, 2.0]).unwrap();
         assert_eq!((s.median, s.p25, s.p75), (1.5, 1.25, 1.75));
         assert_eq!(Stats::of(&[]), None);
+        // s^2 = 2.5 for 1..5, so the standard error is sqrt(2.5 / 5).
+        let s = Stats::of(&[4.0, 1.0, 3.0, 2.0, 5.0]).unwrap();
+        assert!((s.std_error - 0.5f64.sqrt()).abs() < 1e-15);
+        assert_eq!(Stats::of(&[7.0]).unwrap().std_error, 0.0);
     }
 }

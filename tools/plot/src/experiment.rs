@@ -11,37 +11,14 @@ use crate::{PlotError, strategy_colour};
 /// Per strategy, the total path lengths and times to completion of its completed runs.
 pub type Samples = BTreeMap<String, (Vec<f64>, Vec<f64>)>;
 
-/// Reads `runs.csv` as `swarm experiment` writes it.
+/// Reads `runs.csv` as `swarm experiment` writes it ([`outcome::read_runs_csv`]).
 pub fn read_runs(path: &Path) -> Result<Samples, PlotError> {
-    let text = std::fs::read_to_string(path)
-        .map_err(|e| PlotError(format!("cannot read {}: {e}", path.display())))?;
-    let mut lines = text.lines();
-    let header: Vec<&str> = lines.next().unwrap_or("").split(',').collect();
-    let col = |name: &str| {
-        header
-            .iter()
-            .position(|h| *h == name)
-            .ok_or_else(|| PlotError(format!("{}: no column {name}", path.display())))
-    };
-    let (strategy, completed, time, length) = (
-        col("strategy")?,
-        col("completed")?,
-        col("t_complete")?,
-        col("path_total")?,
-    );
+    let rows = outcome::read_runs_csv(path).map_err(PlotError)?;
     let mut samples = Samples::new();
-    for (n, line) in lines.enumerate() {
-        let f: Vec<&str> = line.split(',').collect();
-        let bad = || PlotError(format!("{}: line {}: malformed", path.display(), n + 2));
-        if f.len() < header.len() {
-            return Err(bad());
-        }
-        if f[completed] != "true" {
-            continue;
-        }
-        let entry = samples.entry(f[strategy].to_string()).or_default();
-        entry.0.push(f[length].parse().map_err(|_| bad())?);
-        entry.1.push(f[time].parse().map_err(|_| bad())?);
+    for r in rows.iter().filter(|r| r.completed) {
+        let entry = samples.entry(r.strategy.name().to_string()).or_default();
+        entry.0.push(r.path_total);
+        entry.1.extend(r.t_complete);
     }
     if samples.is_empty() {
         return Err(PlotError(format!("{}: no completed runs", path.display())));

@@ -139,10 +139,10 @@ fn fig7_from_an_experiment() {
             coverage::StrategyKind::Hierarchical,
             coverage::StrategyKind::Nearest,
         ],
+        shard: outcome::Shard::WHOLE,
         jobs: 2,
     };
-    let result = exp.run(&|_| {}).unwrap();
-    outcome::write_runs_csv(&dir.join("runs.csv"), &result.runs).unwrap();
+    exp.run(&|_| {}).unwrap().write(&dir).unwrap();
     let files = figures::experiment::path_and_time(&dir.join("runs.csv"), &dir).unwrap();
     assert_eq!(files.len(), 2, "Fig. 7's path and time: {files:?}");
     for f in files {

@@ -1,51 +1,36 @@
 //! The Monte-Carlo study of Section IV (Fig. 7): many random starts per strategy.
 
-use std::collections::BTreeMap;
-
 use crate::simulation::{SimError, Simulation};
 use coverage::StrategyKind;
-use outcome::{RunSummary, Stats, StrategyStats};
+use outcome::{ExperimentFiles, RunRow, RunSummary, Shard, run_seed};
 use rayon::prelude::*;
 use scenario::Scenario;
-use serde::Serialize;
-
-/// The seed of run `run` of an experiment with base seed `base`: `base + run`, so that
-/// `swarm simulate --seed <base + run>` replays that run alone.
-pub fn run_seed(base: u64, run: u64) -> u64 {
-    base.wrapping_add(run)
-}
 
 /// `runs` random starts for each strategy in `strategies`; run `r` of every strategy starts
-/// from the same positions (paired comparison).
+/// from the same positions (paired comparison), seed `seed + r` ([`run_seed`]).
 #[derive(Clone, Debug)]
 pub struct Experiment {
     pub scenario: Scenario,
     pub runs: u64,
     pub seed: u64,
     pub strategies: Vec<StrategyKind>,
+    /// The share of the runs to make (all: [`Shard::WHOLE`]).
+    pub shard: Shard,
     /// Worker threads (0: one per core).
     pub jobs: usize,
 }
 
-/// Every run's summary (strategy by strategy, run by run) and the statistics.
-#[derive(Clone, Debug, PartialEq, Serialize)]
-pub struct ExperimentResult {
-    pub strategies: BTreeMap<StrategyKind, StrategyStats>,
-    #[serde(skip)]
-    pub runs: Vec<RunSummary>,
-}
-
 impl Experiment {
-    /// Runs every (strategy, run) pair on `jobs` threads; `progress` is called after each
-    /// run. The result does not depend on `jobs` or on the order runs finish in.
+    /// Runs every (strategy, run) pair of the shard on `jobs` threads; `progress` is called
+    /// after each run. The result does not depend on `jobs` or on the order runs finish in.
     pub fn run(
         &self,
         progress: &(dyn Fn(&RunSummary) + Sync),
-    ) -> Result<ExperimentResult, SimError> {
+    ) -> Result<ExperimentFiles, SimError> {
         let pairs: Vec<(StrategyKind, u64)> = self
             .strategies
             .iter()
-            .flat_map(|s| (0..self.runs).map(move |r| (*s, r)))
+            .flat_map(|s| self.shard.range(self.runs).map(move |r| (*s, r)))
             .collect();
         let work = || {
             pairs
@@ -56,11 +41,11 @@ impl Experiment {
                     let mut sim = Simulation::new(&scenario, run_seed(self.seed, *run))?;
                     let summary = sim.run(|_| {});
                     progress(&summary);
-                    Ok(summary)
+                    Ok(RunRow::new(*run, &summary))
                 })
-                .collect::<Result<Vec<RunSummary>, SimError>>()
+                .collect::<Result<Vec<RunRow>, SimError>>()
         };
-        let runs = rayon::ThreadPoolBuilder::new()
+        let rows = rayon::ThreadPoolBuilder::new()
             .num_threads(self.jobs.min(pairs.len()).max(1))
             .build()
             .map_err(|e| {
@@ -70,22 +55,13 @@ impl Experiment {
                 })
             })?
             .install(work)?;
-        let mut strategies = BTreeMap::new();
-        for s in &self.strategies {
-            let mine: Vec<&RunSummary> = runs.iter().filter(|r| r.strategy == *s).collect();
-            let done: Vec<&&RunSummary> = mine.iter().filter(|r| r.completed).collect();
-            let times: Vec<f64> = done.iter().filter_map(|r| r.t_complete).collect();
-            let paths: Vec<f64> = done.iter().map(|r| r.path_total).collect();
-            strategies.insert(
-                *s,
-                StrategyStats {
-                    runs: mine.len(),
-                    incomplete: mine.len() - done.len(),
-                    time: Stats::of(&times),
-                    path: Stats::of(&paths),
-                },
-            );
-        }
-        Ok(ExperimentResult { strategies, runs })
+        Ok(ExperimentFiles::new(
+            rows,
+            &self.strategies,
+            self.runs,
+            self.seed,
+            self.shard,
+            self.scenario.clone(),
+        ))
     }
 }

@@ -19,5 +19,6 @@
 mod experiment;
 mod simulation;
 
-pub use experiment::{Experiment, ExperimentResult, run_seed};
+pub use experiment::Experiment;
+pub use outcome::run_seed;
 pub use simulation::{SimError, Simulation, TickReport};

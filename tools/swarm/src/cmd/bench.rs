@@ -212,6 +212,7 @@ fn time_experiment(scenario: &scenario::Scenario, runs: u64, jobs: usize) -> Res
         runs,
         seed: scenario.team.seed,
         strategies: vec![StrategyKind::Hierarchical, StrategyKind::Nearest],
+        shard: outcome::Shard::WHOLE,
         jobs,
     };
     let bar = super::progress_bar(2 * runs);
@@ -219,11 +220,11 @@ fn time_experiment(scenario: &scenario::Scenario, runs: u64, jobs: usize) -> Res
     let result = experiment.run(&|_| bar.inc(1))?;
     bar.finish_and_clear();
     let wall = started.elapsed().as_secs_f64();
-    let ticks: u64 = result.runs.iter().map(|r| r.ticks).sum();
+    let ticks: u64 = result.rows.iter().map(|r| r.ticks).sum();
     Ok(Timing {
-        runs: result.runs.len(),
+        runs: result.rows.len(),
         wall_seconds: wall,
-        runs_per_second: result.runs.len() as f64 / wall,
+        runs_per_second: result.rows.len() as f64 / wall,
         ticks_per_second: ticks as f64 / wall,
     })
 }

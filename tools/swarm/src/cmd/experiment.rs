@@ -1,89 +1,111 @@
-//! `swarm experiment`: the Monte-Carlo study of Section IV (Fig. 7).
+//! `swarm experiment`: the Monte-Carlo study of Section IV (Fig. 7), whole, in shards, or
+//! merged from shards.
 
 use std::io::Write;
 use std::time::Instant;
 
-use anyhow::Result;
-use coverage::StrategyKind;
-use outcome::{write_json, write_runs_csv};
-use scenario::Scenario;
-use serde::Serialize;
+use anyhow::{Context, Result};
+use outcome::{ExperimentFiles, StrategyStats};
 use simulator::Experiment;
 
-use crate::flags::ExperimentArgs;
+use crate::flags::{ExperimentArgs, MergeArgs, MergeCommand};
+use crate::out_dir::OutDir;
 use crate::say;
 
-#[derive(Serialize)]
-struct ExperimentOutput<'a> {
-    strategies: &'a std::collections::BTreeMap<StrategyKind, outcome::StrategyStats>,
-    runs_per_strategy: u64,
-    seed: u64,
-    wall_seconds: f64,
-    jobs: usize,
-    scenario: &'a Scenario,
-}
+/// The files an experiment writes into its folder.
+pub const FILES: [&str; 2] = ["runs.csv", "summary.json"];
 
 /// `swarm experiment`.
 pub fn run(args: &ExperimentArgs) -> Result<()> {
-    let runs = args.runs;
+    if let Some(MergeCommand::Merge(m)) = &args.merge {
+        return merge(m);
+    }
+    let runs = args.runs.context("--runs is required")?;
     let scenario = args.scenario.load()?;
     let seed = args.seed.or_scenario(&scenario);
     let jobs = args.jobs.count()?;
-    let claimed = args
-        .out
-        .claim("experiment", &["runs.csv", "summary.json"])?;
+    let shard = args.shard.get();
+    let claimed = args.out.claim("experiment", &FILES)?;
     let out = claimed.path();
     let experiment = Experiment {
-        scenario: scenario.clone(),
+        scenario,
         runs,
         seed,
         strategies: args.strategy.kinds(),
+        shard,
         jobs,
     };
-    let bar = super::progress_bar(runs * experiment.strategies.len() as u64);
+    let share = shard.range(runs);
+    let bar = super::progress_bar((share.end - share.start) * experiment.strategies.len() as u64);
     let started = Instant::now();
-    let result = experiment.run(&|_| bar.inc(1))?;
+    let files = experiment.run(&|_| bar.inc(1))?;
     bar.finish_and_clear();
     let wall = started.elapsed().as_secs_f64();
-    write_runs_csv(&out.join("runs.csv"), &result.runs)?;
-    write_json(
-        &out.join("summary.json"),
-        &ExperimentOutput {
-            strategies: &result.strategies,
-            runs_per_strategy: runs,
-            seed,
-            wall_seconds: wall,
-            jobs,
-            scenario: &scenario,
-        },
-    )?;
+    files.write(out)?;
+    print_table(&files.summary.strategies)?;
+    let which = if shard.is_whole() {
+        String::new()
+    } else {
+        format!(
+            " (shard {shard}: runs {} to {})",
+            share.start,
+            share.end.saturating_sub(1)
+        )
+    };
     say!(
-        "{:<13} {:>5} {:>10} {:>9} {:>9} {:>9} {:>9}",
+        "{} runs{which} in {wall:.1} s on {jobs} threads; wrote {}/summary.json and runs.csv",
+        files.rows.len(),
+        out.display()
+    );
+    Ok(())
+}
+
+/// `swarm experiment merge DIR... --out DIR`.
+fn merge(args: &MergeArgs) -> Result<()> {
+    let files = ExperimentFiles::merge(&args.dirs).map_err(anyhow::Error::msg)?;
+    let claimed = OutDir::claim(args.out.clone(), &FILES)?;
+    files.write(claimed.path())?;
+    print_table(&files.summary.strategies)?;
+    say!(
+        "merged {} folders, {} runs; wrote {}/summary.json and runs.csv",
+        args.dirs.len(),
+        files.rows.len(),
+        claimed.path().display()
+    );
+    Ok(())
+}
+
+/// The statistics of each strategy, one line each.
+pub fn print_table(
+    strategies: &std::collections::BTreeMap<coverage::StrategyKind, StrategyStats>,
+) -> Result<()> {
+    say!(
+        "{:<13} {:>5} {:>10} {:>14} {:>9} {:>14} {:>9}",
         "strategy",
         "runs",
         "incomplete",
-        "path mean",
+        "path mean±se",
         "path med",
-        "time mean",
+        "time mean±se",
         "time med"
     );
-    for (kind, s) in &result.strategies {
+    for (kind, s) in strategies {
         let f = |v: Option<f64>| v.map_or("-".to_string(), |x| format!("{x:.0}"));
+        let pm = |v: Option<outcome::Stats>| {
+            v.map_or("-".to_string(), |x| {
+                format!("{:.0}±{:.0}", x.mean, x.std_error)
+            })
+        };
         say!(
-            "{:<13} {:>5} {:>10} {:>9} {:>9} {:>9} {:>9}",
+            "{:<13} {:>5} {:>10} {:>14} {:>9} {:>14} {:>9}",
             kind.name(),
             s.runs,
             s.incomplete,
-            f(s.path.map(|p| p.mean)),
+            pm(s.path),
             f(s.path.map(|p| p.median)),
-            f(s.time.map(|p| p.mean)),
+            pm(s.time),
             f(s.time.map(|p| p.median)),
         );
     }
-    say!(
-        "{} runs in {wall:.1} s on {jobs} threads; wrote {}/summary.json and runs.csv",
-        result.runs.len(),
-        out.display()
-    );
     Ok(())
 }
