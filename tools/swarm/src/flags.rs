@@ -38,7 +38,14 @@ pub enum Command {
     /// agents' own maps.
     Monitor(MonitorArgs),
     /// Monte-Carlo study: M random starts per strategy, in parallel (the paper's Fig. 7).
+    /// Writes runs.csv and summary.json; `--shard K/N` runs a share of the runs, and
+    /// `swarm experiment merge` joins the shards' folders into the whole experiment's files.
     Experiment(ExperimentArgs),
+    /// The Fig. 7 experiment (both strategies, the same seeds) under each named reading of
+    /// the paper in a readings file (`studies/readings.toml`): writes study.md, study.json
+    /// and one experiment folder per reading; `--shard K/N` and `swarm study merge` as for
+    /// `experiment`.
+    Study(StudyArgs),
     /// Benchmarks that print their figures.
     Bench {
         #[command(subcommand)]
@@ -131,21 +138,82 @@ pub struct MonitorArgs {
 }
 
 #[derive(clap::Args)]
+#[command(args_conflicts_with_subcommands = true, subcommand_negates_reqs = true)]
 pub struct ExperimentArgs {
+    #[command(subcommand)]
+    pub merge: Option<MergeCommand>,
     #[command(flatten)]
     pub scenario: ScenarioArg,
     /// Random starts per strategy (1 to 1000000; the paper made 2000).
-    #[arg(long, value_parser = clap::value_parser!(u64).range(1..=MAX_RUNS))]
-    pub runs: u64,
+    #[arg(long, required = true, value_parser = clap::value_parser!(u64).range(1..=MAX_RUNS))]
+    pub runs: Option<u64>,
     #[command(flatten)]
     pub seed: SeedArg,
     /// Which strategies to run.
     #[arg(long, value_enum, default_value = "both")]
     pub strategy: StrategyChoice,
     #[command(flatten)]
+    pub shard: ShardArg,
+    #[command(flatten)]
     pub out: OutArg,
     #[command(flatten)]
     pub jobs: JobsArg,
+}
+
+#[derive(clap::Args)]
+#[command(args_conflicts_with_subcommands = true, subcommand_negates_reqs = true)]
+pub struct StudyArgs {
+    #[command(subcommand)]
+    pub merge: Option<MergeCommand>,
+    /// The readings file (TOML): `[[reading]]` tables, each a `name`, an `about` and a
+    /// `set` table of dotted scenario keys (`studies/readings.toml` has the paper's).
+    #[arg(value_name = "READINGS", required = true)]
+    pub readings: Option<PathBuf>,
+    #[command(flatten)]
+    pub scenario: ScenarioArg,
+    /// Random starts per strategy and reading (1 to 1000000).
+    #[arg(long, required = true, value_parser = clap::value_parser!(u64).range(1..=MAX_RUNS))]
+    pub runs: Option<u64>,
+    #[command(flatten)]
+    pub seed: SeedArg,
+    #[command(flatten)]
+    pub shard: ShardArg,
+    #[command(flatten)]
+    pub out: OutArg,
+    #[command(flatten)]
+    pub jobs: JobsArg,
+}
+
+#[derive(Subcommand)]
+pub enum MergeCommand {
+    /// Join the output folders of every shard (`--shard 1/N` to `N/N`, any order) into
+    /// the files the whole run would have written, byte for byte.
+    Merge(MergeArgs),
+}
+
+#[derive(clap::Args)]
+pub struct MergeArgs {
+    /// The shards' output folders.
+    #[arg(value_name = "DIR", required = true)]
+    pub dirs: Vec<PathBuf>,
+    /// Where to write the merged files.
+    #[arg(long, value_name = "DIR", required = true)]
+    pub out: PathBuf,
+}
+
+/// A share of the runs, for running one study on many machines.
+#[derive(clap::Args)]
+pub struct ShardArg {
+    /// Run only share K of N of the runs (1 <= K <= N): runs floor((K-1) M / N) to
+    /// floor(K M / N) - 1 of every strategy. Merge the N folders with `merge`.
+    #[arg(long, value_name = "K/N")]
+    pub shard: Option<outcome::Shard>,
+}
+
+impl ShardArg {
+    pub fn get(&self) -> outcome::Shard {
+        self.shard.unwrap_or(outcome::Shard::WHOLE)
+    }
 }
 
 #[derive(clap::Args)]

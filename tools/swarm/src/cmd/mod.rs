@@ -8,6 +8,7 @@ pub mod plot;
 pub mod run;
 pub mod scenario;
 pub mod simulate;
+pub mod study;
 
 use indicatif::{ProgressBar, ProgressStyle};
 
@@ -27,6 +28,7 @@ pub fn dispatch(command: &crate::flags::Command) -> anyhow::Result<()> {
         Command::Run(args) => run::run(args),
         Command::Monitor(args) => monitor::run(args),
         Command::Experiment(args) => experiment::run(args),
+        Command::Study(args) => study::run(args),
         Command::Bench { bench } => match bench {
             BenchCommand::Run(args) => bench::run(args),
             BenchCommand::Exchange(args) => bench::exchange(args),
