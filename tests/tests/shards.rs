@@ -1,0 +1,214 @@
+//! `swarm experiment` and `swarm study` run in shards on "many machines" (here: one after
+//! the other) and merged: the merged folder holds the same bytes as the whole run.
+
+use std::path::Path;
+
+use integration_tests::{TempDir, read_json, swarm};
+
+fn ok(out: &std::process::Output) -> String {
+    assert!(
+        out.status.success(),
+        "exit {:?}\nstdout: {}\nstderr: {}",
+        out.status.code(),
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr)
+    );
+    String::from_utf8_lossy(&out.stdout).into_owned()
+}
+
+fn refused(out: &std::process::Output) -> String {
+    assert!(!out.status.success(), "must fail");
+    String::from_utf8_lossy(&out.stderr).into_owned()
+}
+
+fn same_files(a: &Path, b: &Path, names: &[&str]) {
+    for name in names {
+        let (x, y) = (std::fs::read(a.join(name)), std::fs::read(b.join(name)));
+        assert!(x.is_ok(), "{} missing", a.join(name).display());
+        assert!(
+            x.unwrap() == y.unwrap(),
+            "{name} differs between {} and {}",
+            a.display(),
+            b.display()
+        );
+    }
+}
+
+fn path(p: &Path) -> &str {
+    p.to_str().unwrap()
+}
+
+#[test]
+fn an_experiment_in_shards_merges_to_the_bytes_of_the_whole() {
+    let dir = TempDir::new("exp-shards");
+    let whole = dir.join("whole");
+    let args = ["experiment", "--runs", "5", "--seed", "7", "--jobs", "2"];
+    ok(&swarm(&[&args[..], &["--out", path(&whole)]].concat()));
+    let mut shards = Vec::new();
+    for k in ["2/3", "1/3", "3/3"] {
+        let d = dir.join(&format!("shard-{}", &k[..1]));
+        ok(&swarm(
+            &[&args[..], &["--shard", k, "--out", path(&d)]].concat(),
+        ));
+        shards.push(d);
+    }
+    let s1 = read_json(&shards[1].join("summary.json"));
+    assert_eq!(s1["shard"]["index"], 1);
+    assert_eq!(s1["strategies"]["nearest"]["runs"], 1, "runs 0..floor(5/3)");
+    let merged = dir.join("merged");
+    let mut merge = vec!["experiment", "merge"];
+    merge.extend(shards.iter().map(|s| path(s)));
+    merge.extend(["--out", path(&merged)]);
+    ok(&swarm(&merge));
+    same_files(&whole, &merged, &["runs.csv", "summary.json"]);
+    let summary = read_json(&merged.join("summary.json"));
+    assert!(summary.get("shard").is_none());
+    let se = summary["strategies"]["hierarchical"]["path"]["std_error"]
+        .as_f64()
+        .unwrap();
+    assert!(se > 0.0, "the standard error of the mean is given");
+
+    // A shard missing, or given twice, is refused by name.
+    let e = refused(&swarm(&[
+        "experiment",
+        "merge",
+        path(&shards[0]),
+        path(&shards[1]),
+        "--out",
+        path(&dir.join("m2")),
+    ]));
+    assert!(e.contains("shards missing: 3/3"), "{e}");
+    let e = refused(&swarm(&[
+        "experiment",
+        "merge",
+        path(&shards[0]),
+        path(&shards[0]),
+        path(&shards[2]),
+        "--out",
+        path(&dir.join("m2")),
+    ]));
+    assert!(e.contains("both shard 2/3"), "{e}");
+    // A shard of another experiment is refused.
+    let other = dir.join("other");
+    ok(&swarm(&[
+        "experiment",
+        "--runs",
+        "5",
+        "--seed",
+        "8",
+        "--shard",
+        "3/3",
+        "--out",
+        path(&other),
+    ]));
+    let e = refused(&swarm(&[
+        "experiment",
+        "merge",
+        path(&shards[0]),
+        path(&shards[1]),
+        path(&other),
+        "--out",
+        path(&dir.join("m2")),
+    ]));
+    assert!(e.contains("seeds differ"), "{e}");
+    assert!(
+        !dir.join("m2").exists(),
+        "nothing written when the merge is refused"
+    );
+}
+
+const READINGS: &str = r#"
+[[reading]]
+name = "as-is"
+about = "the scenario as given"
+
+[[reading]]
+name = "own"
+about = "every term from the robot's own map"
+set = { coverage.lack_source = "own" }
+"#;
+
+#[test]
+fn a_study_in_shards_merges_to_the_bytes_of_the_whole_and_reports_each_reading() {
+    let dir = TempDir::new("study-shards");
+    let readings = dir.join("readings.toml");
+    std::fs::write(&readings, READINGS).unwrap();
+    let whole = dir.join("whole");
+    let args = ["study", path(&readings), "--runs", "3", "--seed", "11"];
+    let printed = ok(&swarm(&[&args[..], &["--out", path(&whole)]].concat()));
+    assert!(printed.contains("| `own` |"), "{printed}");
+    let (a, b) = (dir.join("a"), dir.join("b"));
+    ok(&swarm(
+        &[&args[..], &["--shard", "1/2", "--out", path(&a)]].concat(),
+    ));
+    ok(&swarm(
+        &[&args[..], &["--shard", "2/2", "--out", path(&b)]].concat(),
+    ));
+    let merged = dir.join("merged");
+    ok(&swarm(&[
+        "study",
+        "merge",
+        path(&b),
+        path(&a),
+        "--out",
+        path(&merged),
+    ]));
+    same_files(
+        &whole,
+        &merged,
+        &["readings.toml", "study.json", "study.md"],
+    );
+    for name in ["as-is", "own"] {
+        same_files(
+            &whole.join(name),
+            &merged.join(name),
+            &["runs.csv", "summary.json"],
+        );
+    }
+
+    let study = read_json(&whole.join("study.json"));
+    let r = &study["readings"];
+    assert_eq!(r[0]["name"], "as-is");
+    assert_eq!(r[1]["name"], "own");
+    assert_eq!(
+        read_json(&whole.join("own/summary.json"))["scenario"]["coverage"]["lack_source"],
+        "own",
+        "the reading's keys are put into the scenario that ran"
+    );
+    for reading in r.as_array().unwrap() {
+        let h = reading["hierarchical"]["time"]["mean"].as_f64().unwrap();
+        let np = reading["nearest"]["path"]["mean"].as_f64().unwrap();
+        let hp = reading["hierarchical"]["path"]["mean"].as_f64().unwrap();
+        let d = &reading["relative_to_paper"];
+        assert!((d["hierarchical_time"].as_f64().unwrap() - (h / 989.0 - 1.0)).abs() < 1e-12);
+        assert!((d["nearest_path"].as_f64().unwrap() - (np / 2838.0 - 1.0)).abs() < 1e-12);
+        assert!((reading["path_ratio"].as_f64().unwrap() - np / hp).abs() < 1e-12);
+        assert_eq!(reading["paired"]["pairs"], 3);
+        let lower = reading["paired"]["hierarchical_path_lower"]
+            .as_f64()
+            .unwrap();
+        assert!((0.0..=1.0).contains(&lower) && (lower * 3.0).fract() == 0.0);
+    }
+    assert_ne!(
+        r[0]["hierarchical"]["path"]["mean"], r[1]["hierarchical"]["path"]["mean"],
+        "the readings ran differently"
+    );
+    let closest = study["closest"].as_str().unwrap();
+    assert!(closest == "as-is" || closest == "own");
+
+    // A reading that sets a key no scenario has is refused, naming the reading and key.
+    std::fs::write(
+        &readings,
+        "[[reading]]\nname = \"typo\"\nset = { strategy.rmax = 3.0 }\n",
+    )
+    .unwrap();
+    let e = refused(&swarm(
+        &[&args[..], &["--out", path(&dir.join("bad"))]].concat(),
+    ));
+    assert!(e.contains("reading \"typo\"") && e.contains("rmax"), "{e}");
+    std::fs::write(&readings, "[[reading]]\nname = \"a/b\"\n").unwrap();
+    let e = refused(&swarm(
+        &[&args[..], &["--out", path(&dir.join("bad"))]].concat(),
+    ));
+    assert!(e.contains("\"a/b\""), "{e}");
+}
