@@ -433,14 +433,20 @@ impl StudyFiles {
     /// besides).
     pub const FILES: [&'static str; 3] = ["readings.toml", "study.json", "study.md"];
 
-    /// Writes `readings.toml`, each reading's experiment into the folder named after it,
-    /// then `study.json` and `study.md` (each file whole or not at all).
+    /// Writes each reading's experiment into the folder named after it, then
+    /// [`StudyFiles::write_study`].
     pub fn write(&self, dir: &Path) -> Result<Study, String> {
+        for (r, e) in self.readings.reading.iter().zip(&self.experiments) {
+            e.write(&dir.join(&r.name)).map_err(|e| e.to_string())?;
+        }
+        self.write_study(dir)
+    }
+
+    /// Writes `readings.toml`, `study.json` and `study.md` (each whole or not at all); the
+    /// readings' folders are written as each reading completes.
+    pub fn write_study(&self, dir: &Path) -> Result<Study, String> {
         let io = |e: std::io::Error| e.to_string();
         write_whole(&dir.join("readings.toml"), self.readings_text.as_bytes()).map_err(io)?;
-        for (r, e) in self.readings.reading.iter().zip(&self.experiments) {
-            e.write(&dir.join(&r.name)).map_err(io)?;
-        }
         let study = Study::of(&self.readings, &self.experiments)?;
         study.write(dir).map_err(io)?;
         Ok(study)

@@ -35,7 +35,7 @@ pub fn run(args: &StudyArgs) -> Result<()> {
     );
     let started = Instant::now();
     let mut experiments = Vec::new();
-    for scenario in scenarios {
+    for (reading, scenario) in readings.reading.iter().zip(scenarios) {
         let experiment = Experiment {
             scenario,
             runs,
@@ -44,7 +44,18 @@ pub fn run(args: &StudyArgs) -> Result<()> {
             shard,
             jobs,
         };
-        experiments.push(experiment.run(&|_| bar.inc(1))?);
+        let files = experiment.run(&|_| bar.inc(1))?;
+        // Each reading's folder as soon as it is done: a long study interrupted keeps them.
+        files.write(&out.path().join(&reading.name))?;
+        bar.suspend(|| {
+            eprintln!(
+                "reading {}: {} runs done at {:.0} s",
+                reading.name,
+                files.rows.len(),
+                started.elapsed().as_secs_f64()
+            )
+        });
+        experiments.push(files);
     }
     bar.finish_and_clear();
     let wall = started.elapsed().as_secs_f64();
@@ -53,7 +64,7 @@ pub fn run(args: &StudyArgs) -> Result<()> {
         readings,
         experiments,
     };
-    let study = files.write(out.path()).map_err(anyhow::Error::msg)?;
+    let study = files.write_study(out.path()).map_err(anyhow::Error::msg)?;
     report(&study, out.path())?;
     say!(
         "{} readings x 2 strategies x {} runs{} in {wall:.0} s on {jobs} threads",
