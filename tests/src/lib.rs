@@ -64,6 +64,18 @@ pub fn swarm(args: &[&str]) -> Output {
         .expect("swarm runs")
 }
 
+/// Asserts that a command succeeded (showing its output if not) and returns its stdout.
+pub fn ok(out: &Output) -> String {
+    assert!(
+        out.status.success(),
+        "exit {:?}\nstdout: {}\nstderr: {}",
+        out.status.code(),
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr)
+    );
+    String::from_utf8_lossy(&out.stdout).into_owned()
+}
+
 /// Starts a workspace binary with `args`, stdout discarded, stderr captured.
 pub fn spawn(program: &str, args: &[&str]) -> std::process::Child {
     Command::new(binary(program))

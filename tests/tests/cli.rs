@@ -1,18 +1,8 @@
 //! `swarm simulate`, `swarm experiment` and `swarm scenario` as a user runs them: real
 //! processes, real files.
 
-use integration_tests::{CONTRACT_KEYS, TempDir, edited, read_json, swarm};
+use integration_tests::{CONTRACT_KEYS, TempDir, edited, ok, read_json, swarm};
 use serde_json::Value;
-
-fn ok(out: &std::process::Output) {
-    assert!(
-        out.status.success(),
-        "exit {:?}\nstdout: {}\nstderr: {}",
-        out.status.code(),
-        String::from_utf8_lossy(&out.stdout),
-        String::from_utf8_lossy(&out.stderr)
-    );
-}
 
 fn simulate(dir: &TempDir, extra: &[&str]) -> Value {
     let out_dir = dir.path().to_str().unwrap().to_string();

@@ -3,18 +3,7 @@
 
 use std::path::Path;
 
-use integration_tests::{TempDir, read_json, swarm};
-
-fn ok(out: &std::process::Output) -> String {
-    assert!(
-        out.status.success(),
-        "exit {:?}\nstdout: {}\nstderr: {}",
-        out.status.code(),
-        String::from_utf8_lossy(&out.stdout),
-        String::from_utf8_lossy(&out.stderr)
-    );
-    String::from_utf8_lossy(&out.stdout).into_owned()
-}
+use integration_tests::{TempDir, ok, read_json, swarm};
 
 fn refused(out: &std::process::Output) -> String {
     assert!(!out.status.success(), "must fail");

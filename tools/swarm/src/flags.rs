@@ -144,20 +144,13 @@ pub struct ExperimentArgs {
     pub merge: Option<MergeCommand>,
     #[command(flatten)]
     pub scenario: ScenarioArg,
-    /// Random starts per strategy (1 to 1000000; the paper made 2000).
-    #[arg(long, required = true, value_parser = clap::value_parser!(u64).range(1..=MAX_RUNS))]
-    pub runs: Option<u64>,
-    #[command(flatten)]
-    pub seed: SeedArg,
     /// Which strategies to run.
     #[arg(long, value_enum, default_value = "both")]
     pub strategy: StrategyChoice,
     #[command(flatten)]
-    pub shard: ShardArg,
+    pub runs: RunsArgs,
     #[command(flatten)]
     pub out: OutArg,
-    #[command(flatten)]
-    pub jobs: JobsArg,
 }
 
 #[derive(clap::Args)]
@@ -171,15 +164,24 @@ pub struct StudyArgs {
     pub readings: Option<PathBuf>,
     #[command(flatten)]
     pub scenario: ScenarioArg,
-    /// Random starts per strategy and reading (1 to 1000000).
+    #[command(flatten)]
+    pub runs: RunsArgs,
+    #[command(flatten)]
+    pub out: OutArg,
+}
+
+/// The runs of an experiment or study: how many, from which seed, which share, on how many
+/// threads.
+#[derive(clap::Args)]
+pub struct RunsArgs {
+    /// Random starts per strategy (and reading, in a study), 1 to 1000000; the paper made
+    /// 2000.
     #[arg(long, required = true, value_parser = clap::value_parser!(u64).range(1..=MAX_RUNS))]
     pub runs: Option<u64>,
     #[command(flatten)]
     pub seed: SeedArg,
     #[command(flatten)]
     pub shard: ShardArg,
-    #[command(flatten)]
-    pub out: OutArg,
     #[command(flatten)]
     pub jobs: JobsArg,
 }

@@ -20,11 +20,11 @@ pub fn run(args: &ExperimentArgs) -> Result<()> {
     if let Some(MergeCommand::Merge(m)) = &args.merge {
         return merge(m);
     }
-    let runs = args.runs.context("--runs is required")?;
+    let runs = args.runs.runs.context("--runs is required")?;
     let scenario = args.scenario.load()?;
-    let seed = args.seed.or_scenario(&scenario);
-    let jobs = args.jobs.count()?;
-    let shard = args.shard.get();
+    let seed = args.runs.seed.or_scenario(&scenario);
+    let jobs = args.runs.jobs.count()?;
+    let shard = args.runs.shard.get();
     let claimed = args.out.claim("experiment", &FILES)?;
     let out = claimed.path();
     let experiment = Experiment {

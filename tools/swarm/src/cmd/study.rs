@@ -19,14 +19,14 @@ pub fn run(args: &StudyArgs) -> Result<()> {
     if let Some(MergeCommand::Merge(m)) = &args.merge {
         return merge(m);
     }
-    let runs = args.runs.context("--runs is required")?;
+    let runs = args.runs.runs.context("--runs is required")?;
     let readings_path = args.readings.as_deref().context("READINGS is required")?;
     let base = args.scenario.load()?;
     let (readings, readings_text) = Readings::load(readings_path).map_err(anyhow::Error::msg)?;
     let scenarios = readings.scenarios(&base).map_err(anyhow::Error::msg)?;
-    let seed = args.seed.or_scenario(&base);
-    let jobs = args.jobs.count()?;
-    let shard = args.shard.get();
+    let seed = args.runs.seed.or_scenario(&base);
+    let jobs = args.runs.jobs.count()?;
+    let shard = args.runs.shard.get();
     let out = claim(args.out.out.clone(), &readings)?;
     let share = shard.range(runs);
     let strategies = vec![StrategyKind::Hierarchical, StrategyKind::Nearest];
