@@ -6,7 +6,8 @@ use std::hint::black_box;
 
 use coverage::{
     ActuatorModel, Agent, AgentParams, ConflictExclusion, ConflictMemory, ControlGains, Domain,
-    GlobalGain, Grid, LackSource, Meeting, PolynomialActuator, Reselect, StrategyKind,
+    GlobalGain, Grid, LackSource, Meeting, NearestTarget, PolynomialActuator, Reselect,
+    StrategyKind,
 };
 use criterion::{BatchSize, Criterion, criterion_group, criterion_main};
 use nalgebra::Vector2;
@@ -38,6 +39,7 @@ fn params() -> AgentParams {
         r_max: 141.42,
         lack_source: LackSource::Memory.into(),
         nearest_reselect: Reselect::WhenCovered,
+        nearest_target: NearestTarget::Cell,
         comm_radius: 20.0,
         meeting: Meeting::WhileInRange,
         conflict_memory: ConflictMemory::OneSelection,

@@ -10,8 +10,8 @@
 use coverage::hierarchy::levels_for;
 use coverage::{
     ActuatorModel, Agent, AgentParams, ConflictExclusion, ConflictMemory, ControlGains, Domain,
-    GlobalGain, Grid, LackSource, Meeting, PolynomialActuator, Reselect, StrategyKind,
-    TeamCoverage, meet_team,
+    GlobalGain, Grid, LackSource, Meeting, NearestTarget, PolynomialActuator, Reselect,
+    StrategyKind, TeamCoverage, meet_team,
 };
 use nalgebra::Vector2;
 
@@ -42,6 +42,7 @@ fn main() {
         r_max: size.norm(),
         lack_source: LackSource::Memory.into(),
         nearest_reselect: Reselect::WhenCovered,
+        nearest_target: NearestTarget::Cell,
         comm_radius: 20.0,
         meeting: Meeting::WhileInRange,
         conflict_memory: ConflictMemory::OneSelection,

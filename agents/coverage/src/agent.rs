@@ -13,8 +13,8 @@ use crate::map_memory::{LackSources, MapMemory};
 use crate::meeting::{Meeting, MeetingReport, PeerMaps, PeerState, within_range};
 use crate::navigation::Navigator;
 use crate::objective::{
-    ConflictExclusion, ConflictMemory, Objective, ObjectiveSelector, Reselect, StrategyKind,
-    yields_to,
+    ConflictExclusion, ConflictMemory, NearestTarget, Objective, ObjectiveSelector, Reselect,
+    StrategyKind, yields_to,
 };
 
 /// The actuator models a scenario can name; each implements [`Actuator`].
@@ -56,6 +56,8 @@ pub struct AgentParams {
     pub lack_source: LackSources,
     /// When the nearest baseline chooses its cell.
     pub nearest_reselect: Reselect,
+    /// What the nearest baseline heads for.
+    pub nearest_target: NearestTarget,
     /// `r_c`, the communication radius.
     pub comm_radius: f64,
     pub meeting: Meeting,
@@ -90,7 +92,8 @@ impl Agent {
             memory: MapMemory::new(domain, team, id, params.lack_source),
             selector: ObjectiveSelector::new(params.strategy, params.exclusion, params.r_max)
                 .remembering(params.conflict_memory)
-                .reselecting(params.nearest_reselect),
+                .reselecting(params.nearest_reselect)
+                .aiming_at(params.nearest_target),
             params,
             position: start,
             objective: None,
@@ -280,6 +283,7 @@ mod tests {
             r_max: 141.4,
             lack_source: LackSource::Memory.into(),
             nearest_reselect: Reselect::WhenCovered,
+            nearest_target: NearestTarget::Cell,
             comm_radius: 20.0,
             meeting,
             conflict_memory: ConflictMemory::OneSelection,

@@ -65,6 +65,7 @@ pub use meeting::{
 };
 pub use navigation::{DistanceField, Navigator};
 pub use objective::{
-    ConflictExclusion, ConflictMemory, Objective, ObjectiveSelector, Reselect, StrategyKind,
+    ConflictExclusion, ConflictMemory, NearestTarget, Objective, ObjectiveSelector, Reselect,
+    StrategyKind,
 };
 pub use team_coverage::TeamCoverage;

@@ -71,6 +71,21 @@ pub enum Reselect {
     EveryTick,
 }
 
+/// What the nearest baseline heads for (Section IV: "the nearest non covered cell", in a
+/// strategy "very similar to [17]", whose perturbation goes to the nearest point not yet
+/// covered).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum NearestTarget {
+    /// The last-level cell of the hierarchy whose non-covered centroid is nearest, and that
+    /// centroid.
+    #[default]
+    Cell,
+    /// The nearest non-covered grid cell (a point of the grid), and its centre; its
+    /// last-level cell is the objective cell of the conflict rule.
+    Point,
+}
+
 /// A global objective: the cell it belongs to and the point `p_i^obj = π` to head for.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Objective {
@@ -100,6 +115,9 @@ pub struct ObjectiveSelector {
     exclusion: ConflictExclusion,
     memory: ConflictMemory,
     reselect: Reselect,
+    target: NearestTarget,
+    /// Nearest baseline aiming at a point: that grid cell.
+    point: Option<(usize, usize)>,
     r_max: f64,
     /// Hierarchical: the selected cell of each level, `path[j - 1]` at level `j`.
     /// Nearest: at most one last-level cell.
@@ -119,6 +137,8 @@ impl ObjectiveSelector {
             exclusion,
             memory: ConflictMemory::OneSelection,
             reselect: Reselect::WhenCovered,
+            target: NearestTarget::Cell,
+            point: None,
             r_max,
             path: Vec::new(),
             excluded: None,
@@ -136,6 +156,12 @@ impl ObjectiveSelector {
     /// The same selector choosing, if it is the nearest baseline, as `reselect` says.
     pub fn reselecting(mut self, reselect: Reselect) -> ObjectiveSelector {
         self.reselect = reselect;
+        self
+    }
+
+    /// The same selector aiming, if it is the nearest baseline, at `target`.
+    pub fn aiming_at(mut self, target: NearestTarget) -> ObjectiveSelector {
+        self.target = target;
         self
     }
 
@@ -197,9 +223,16 @@ impl ObjectiveSelector {
         nav: &mut Navigator,
         p: Vector2<f64>,
     ) -> Option<Objective> {
-        match self.kind {
-            StrategyKind::Hierarchical => self.hierarchical(domain, memory, nav, p),
-            StrategyKind::Nearest => self.nearest(domain, memory, nav, p),
+        match (self.kind, self.target) {
+            (StrategyKind::Hierarchical, _) => self.hierarchical(domain, memory, nav, p),
+            (StrategyKind::Nearest, NearestTarget::Cell) => self.nearest(domain, memory, nav, p),
+            (StrategyKind::Nearest, NearestTarget::Point) => {
+                let (x, y) = self.nearest_point(domain, memory, nav, p)?;
+                return Some(Objective {
+                    cell: self.current_cell()?,
+                    point: domain.grid().centre(x, y),
+                });
+            }
         }?;
         let cell = self.current_cell()?;
         Some(Objective {
@@ -269,6 +302,66 @@ impl ObjectiveSelector {
             best.map(|(_, c)| c)
         };
         pick(false).or_else(|| pick(true))
+    }
+
+    /// Section IV's baseline aiming at points ([`NearestTarget::Point`]): keep the current
+    /// point until it is covered (or choose again at every tick), then take the free
+    /// non-covered grid cell nearest to the robot (ties: the first in the order of the
+    /// last-level cells, then row order; not in the barred cell unless nothing else is
+    /// left). Returns the point's grid cell; the path holds its last-level cell.
+    fn nearest_point(
+        &mut self,
+        domain: &Domain,
+        memory: &mut MapMemory,
+        nav: &mut Navigator,
+        p: Vector2<f64>,
+    ) -> Option<(usize, usize)> {
+        let h = domain.hierarchy();
+        let grid = domain.grid();
+        let leaves = h.cells_at(h.levels());
+        if let (Reselect::WhenCovered, Some((x, y)), Some(leaf)) =
+            (self.reselect, self.point, self.current_cell())
+        {
+            if !memory.is_covered(domain, leaf) && !memory.is_grid_cell_covered(grid.index(x, y)) {
+                return Some((x, y));
+            }
+        }
+        let previous = self.point;
+        self.path.clear();
+        self.point = None;
+        let free = domain.free_space();
+        let mut pick = |allow_excluded: bool| {
+            let mut best: Option<(f64, CellId, (usize, usize))> = None;
+            for (k, &leaf) in leaves.iter().enumerate() {
+                if memory.is_covered(domain, leaf)
+                    || (!allow_excluded && Some(leaf) == self.excluded)
+                {
+                    continue;
+                }
+                for (x, y) in h.grid_cells(grid, leaf).cells() {
+                    let i = grid.index(x, y);
+                    if h.cell_of(i, h.levels()) != k
+                        || !free.is_free(i)
+                        || memory.is_grid_cell_covered(i)
+                    {
+                        continue;
+                    }
+                    let d = nav.distance(domain, grid.centre(x, y), p);
+                    if best.is_none_or(|(b, _, _)| d < b) {
+                        best = Some((d, leaf, (x, y)));
+                    }
+                }
+            }
+            best
+        };
+        let (_, leaf, at) = pick(false).or_else(|| pick(true))?;
+        self.path.push(leaf);
+        self.point = Some(at);
+        if previous != Some(at) {
+            self.selections += 1;
+        }
+        self.selected(domain, memory);
+        Some(at)
     }
 
     /// Section IV's baseline: keep the current cell until it is covered (or choose again at
@@ -520,6 +613,49 @@ mod tests {
             .objective(&d, &mut m, &mut Navigator::new(), Vector2::new(55.0, 6.0))
             .unwrap();
         assert_ne!(o4.cell, o3.cell);
+    }
+
+    #[test]
+    fn nearest_aiming_at_points_takes_the_nearest_open_grid_cell() {
+        let d = domain();
+        let mut m = MapMemory::new(&d, 1, 0, LackSource::Memory);
+        let mut s = ObjectiveSelector::new(StrategyKind::Nearest, ConflictExclusion::Cell, 141.4)
+            .aiming_at(NearestTarget::Point);
+        let mut nav = Navigator::new();
+        let o = s
+            .objective(&d, &mut m, &mut nav, Vector2::new(51.2, 3.7))
+            .unwrap();
+        assert_eq!(
+            o.point,
+            Vector2::new(51.5, 3.5),
+            "the grid cell it stands in"
+        );
+        assert_eq!((o.cell.ix, o.cell.iy), (4, 0), "and its last-level cell");
+        let mut label = 0;
+        cover(&mut m, &d, o.cell, &mut label);
+        let p = Vector2::new(55.0, 6.0);
+        let o = s.objective(&d, &mut m, &mut nav, p).unwrap();
+        // No open grid cell is nearer than the one chosen.
+        let grid = d.grid();
+        m.flush(&d);
+        let nearest = grid
+            .all()
+            .cells()
+            .filter(|&(x, y)| !m.is_grid_cell_covered(grid.index(x, y)))
+            .map(|(x, y)| (grid.centre(x, y) - p).norm())
+            .fold(f64::INFINITY, f64::min);
+        assert_eq!((o.point - p).norm(), nearest);
+        assert!(!m.is_grid_cell_covered(grid.index(o.point.x as usize, o.point.y as usize)));
+        assert_eq!(
+            d.hierarchy()
+                .cell_of(grid.index(o.point.x as usize, o.point.y as usize), 3),
+            d.hierarchy().index(o.cell).unwrap()
+        );
+        // Kept until covered, wherever the robot goes.
+        let kept = s
+            .objective(&d, &mut m, &mut nav, Vector2::new(90.0, 90.0))
+            .unwrap();
+        assert_eq!(kept.point, o.point);
     }
 
     #[test]

@@ -130,6 +130,7 @@ impl Scenario {
             r_max: self.r_max(domain),
             lack_source: self.coverage.lack_source,
             nearest_reselect: self.strategy.nearest.reselect,
+            nearest_target: self.strategy.nearest.target,
             comm_radius: self.team.comm_radius,
             meeting: self.team.meeting,
             conflict_memory: self.conflict_memory(),

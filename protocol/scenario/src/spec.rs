@@ -1,8 +1,8 @@
 //! What a scenario file holds: one struct per table of the TOML file.
 
 use coverage::{
-    ActuatorModel, ConflictExclusion, ConflictMemory, GlobalGain, LackSources, Meeting, Rect,
-    Reselect, StrategyKind,
+    ActuatorModel, ConflictExclusion, ConflictMemory, GlobalGain, LackSources, Meeting,
+    NearestTarget, Rect, Reselect, StrategyKind,
 };
 use serde::{Deserialize, Serialize};
 
@@ -141,6 +141,8 @@ pub struct NearestParams {
     pub beta: f64,
     #[serde(default, skip_serializing_if = "is_default")]
     pub reselect: Reselect,
+    #[serde(default, skip_serializing_if = "is_default")]
+    pub target: NearestTarget,
 }
 
 fn is_default<T: Default + PartialEq>(value: &T) -> bool {

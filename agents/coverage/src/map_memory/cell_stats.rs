@@ -40,6 +40,17 @@ impl MapMemory {
         self.noncovered(domain, cell).count == 0
     }
 
+    /// Whether grid cell `index` is covered in this robot's belief (its objective terms'
+    /// source). Its hierarchy cell must have been settled since its maps changed (as
+    /// [`MapMemory::is_covered`] of it does).
+    pub fn is_grid_cell_covered(&self, index: usize) -> bool {
+        assert!(
+            !self.is_pending[index / crate::grid::TILE_CELLS],
+            "MapMemory::is_grid_cell_covered read before MapMemory::settle"
+        );
+        self.covered[index]
+    }
+
     /// Number of non-covered grid cells in the whole domain.
     pub fn noncovered_total(&mut self, domain: &Domain) -> usize {
         self.flush(domain);
