@@ -321,10 +321,10 @@ impl ObjectiveSelector {
         let leaves = h.cells_at(h.levels());
         if let (Reselect::WhenCovered, Some((x, y)), Some(leaf)) =
             (self.reselect, self.point, self.current_cell())
+            && !memory.is_covered(domain, leaf)
+            && !memory.is_grid_cell_covered(grid.index(x, y))
         {
-            if !memory.is_covered(domain, leaf) && !memory.is_grid_cell_covered(grid.index(x, y)) {
-                return Some((x, y));
-            }
+            return Some((x, y));
         }
         let previous = self.point;
         self.path.clear();
