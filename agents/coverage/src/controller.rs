@@ -99,36 +99,64 @@ pub fn local_terms(
     // With line of sight, `Ω_i` is the part of the disc the robot sees. Two instances of
     // the loop: the open square's carries no wall test at all.
     let occluders = domain.free_space().occluders(p, p, actuator.range());
-    let sources = memory.sources();
-    if sources.uniform().is_some() {
-        // Every term reads the settled coverage: one penalty per cell.
-        let lack = |i: usize| {
-            let wp = domain.weighted_penalty(i, memory.coverage(i));
-            (wp, wp)
-        };
+    if memory.sources().uniform().is_some() {
+        let lack = Settled { domain, memory };
         if occluders.is_empty() {
             terms_over(domain, actuator, p, |_| true, lack)
         } else {
             terms_over(domain, actuator, p, |x| !blocked(&occluders, p, x), lack)
         }
     } else {
-        let lack = |i: usize| {
-            let of = |s: LackSource| domain.weighted_penalty(i, memory.coverage_from(s, i));
-            (of(sources.local_error), of(sources.gradient))
-        };
+        let lack = PerTerm { domain, memory };
         terms_over(domain, actuator, p, |x| !blocked(&occluders, p, x), lack)
     }
 }
 
+/// What a grid cell weighs in (5) and (6): `P(Υ_i) Φ` for the error and for the gradient.
+trait LackWeights {
+    fn at(&self, index: usize) -> (f64, f64);
+}
+
+/// Every term reads the settled coverage: one penalty per cell.
+struct Settled<'a> {
+    domain: &'a Domain,
+    memory: &'a MapMemory,
+}
+
+impl LackWeights for Settled<'_> {
+    #[inline(always)]
+    fn at(&self, i: usize) -> (f64, f64) {
+        let wp = self.domain.weighted_penalty(i, self.memory.coverage(i));
+        (wp, wp)
+    }
+}
+
+/// The error and the gradient read their own sources ([`crate::LackSources`]).
+struct PerTerm<'a> {
+    domain: &'a Domain,
+    memory: &'a MapMemory,
+}
+
+impl LackWeights for PerTerm<'_> {
+    fn at(&self, i: usize) -> (f64, f64) {
+        let sources = self.memory.sources();
+        let of = |s: LackSource| {
+            self.domain
+                .weighted_penalty(i, self.memory.coverage_from(s, i))
+        };
+        (of(sources.local_error), of(sources.gradient))
+    }
+}
+
 /// [`local_terms`] over the cells of the actuator disc whose centre `x` has `sees(x)`;
-/// `lack(i)` gives cell `i`'s `P(Υ_i) Φ` for the error (5) and for the gradient (6).
+/// `lack.at(i)` gives cell `i`'s `P(Υ_i) Φ` for the error (5) and for the gradient (6).
 #[inline(always)]
 fn terms_over(
     domain: &Domain,
     actuator: &dyn Actuator,
     p: Vector2<f64>,
     sees: impl Fn(Vector2<f64>) -> bool,
-    lack: impl Fn(usize) -> (f64, f64),
+    lack: impl LackWeights,
 ) -> LocalTerms {
     let (mut num, mut den, mut scale) = (0.0, 0.0, 0.0);
     let mut gradient = Vector2::zeros();
@@ -153,7 +181,7 @@ fn terms_over(
                 continue;
             }
             let i = grid.index(ix, iy);
-            let (wp_error, wp) = lack(i);
+            let (wp_error, wp) = lack.at(i);
             num += wp_error;
             den += domain.priority(i);
             if wp > 0.0 {
