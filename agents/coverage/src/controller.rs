@@ -108,7 +108,11 @@ pub fn local_terms(
         }
     } else {
         let lack = PerTerm { domain, memory };
-        terms_over(domain, actuator, p, |x| !blocked(&occluders, p, x), lack)
+        if occluders.is_empty() {
+            terms_over(domain, actuator, p, |_| true, lack)
+        } else {
+            terms_over(domain, actuator, p, |x| !blocked(&occluders, p, x), lack)
+        }
     }
 }
 
@@ -138,13 +142,19 @@ struct PerTerm<'a> {
 }
 
 impl LackWeights for PerTerm<'_> {
+    #[inline(always)]
     fn at(&self, i: usize) -> (f64, f64) {
         let sources = self.memory.sources();
         let of = |s: LackSource| {
             self.domain
                 .weighted_penalty(i, self.memory.coverage_from(s, i))
         };
-        (of(sources.local_error), of(sources.gradient))
+        let error = of(sources.local_error);
+        if sources.gradient == sources.local_error {
+            (error, error)
+        } else {
+            (error, of(sources.gradient))
+        }
     }
 }
 

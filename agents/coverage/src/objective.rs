@@ -330,14 +330,35 @@ impl ObjectiveSelector {
         self.path.clear();
         self.point = None;
         let free = domain.free_space();
+        // The nearest point is the least (distance, leaf, row, column): the first found
+        // in leaf order, then row order. In the open, distances are straight and no point
+        // of a leaf is nearer than the box of its cells' centres, so leaves are visited
+        // nearest box first and the search stops at a box farther than the best point
+        // (the same point as a full scan). Among walls every leaf is scanned.
         let mut pick = |allow_excluded: bool| {
-            let mut best: Option<(f64, CellId, (usize, usize))> = None;
+            let mut open: Vec<(f64, usize)> = Vec::new();
             for (k, &leaf) in leaves.iter().enumerate() {
                 if memory.is_covered(domain, leaf)
                     || (!allow_excluded && Some(leaf) == self.excluded)
                 {
                     continue;
                 }
+                let bound = if free.is_open() {
+                    let r = h.grid_cells(grid, leaf);
+                    let (lo, hi) = (grid.centre(r.x0, r.y0), grid.centre(r.x1 - 1, r.y1 - 1));
+                    (lo - p).sup(&(p - hi)).sup(&Vector2::zeros()).norm()
+                } else {
+                    0.0
+                };
+                open.push((bound, k));
+            }
+            open.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+            let mut best: Option<(f64, usize, (usize, usize))> = None;
+            for (bound, k) in open {
+                if best.is_some_and(|(d, _, _)| bound > d) {
+                    break;
+                }
+                let leaf = leaves[k];
                 for (x, y) in h.grid_cells(grid, leaf).cells() {
                     let i = grid.index(x, y);
                     if h.cell_of(i, h.levels()) != k
@@ -347,12 +368,19 @@ impl ObjectiveSelector {
                         continue;
                     }
                     let d = nav.distance(domain, grid.centre(x, y), p);
-                    if best.is_none_or(|(b, _, _)| d < b) {
-                        best = Some((d, leaf, (x, y)));
+                    let better = best.is_none_or(|(bd, bk, (bx, by))| {
+                        d.total_cmp(&bd)
+                            .then(k.cmp(&bk))
+                            .then(y.cmp(&by))
+                            .then(x.cmp(&bx))
+                            == std::cmp::Ordering::Less
+                    });
+                    if better {
+                        best = Some((d, k, (x, y)));
                     }
                 }
             }
-            best
+            best.map(|(d, k, at)| (d, leaves[k], at))
         };
         let (_, leaf, at) = pick(false).or_else(|| pick(true))?;
         self.path.push(leaf);
