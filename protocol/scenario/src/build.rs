@@ -7,7 +7,7 @@ use coverage::{
 };
 use nalgebra::Vector2;
 
-use crate::{Box2, Region, RobotOverride, Scenario};
+use crate::{Box2, RMax, Region, RobotOverride, Scenario};
 
 impl Scenario {
     /// Domain size as a vector.
@@ -101,15 +101,21 @@ impl Scenario {
         }
     }
 
-    /// `r_max` of (22): given, or the largest distance in the domain: its diagonal in the
-    /// open, the largest geodesic distance among walls (`domain` is this scenario's).
+    /// `r_max` of (22): a length given, or the domain's diameter (the largest distance in
+    /// it: its diagonal in the open, the largest geodesic distance among walls) or half of
+    /// it; unset: the diameter (`domain` is this scenario's).
     pub fn r_max(&self, domain: &Domain) -> f64 {
-        self.strategy.r_max.unwrap_or_else(|| {
+        let diameter = || {
             domain
                 .free_space()
                 .diameter()
                 .unwrap_or_else(|| self.size().norm())
-        })
+        };
+        match self.strategy.r_max.unwrap_or(RMax::Diameter) {
+            RMax::Length(l) => l,
+            RMax::Diameter => diameter(),
+            RMax::HalfDiameter => diameter() / 2.0,
+        }
     }
 
     /// The parameters of robot `id`'s decision making in this scenario's `domain`.

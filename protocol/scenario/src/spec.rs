@@ -119,8 +119,9 @@ pub struct StrategySpec {
     /// How long a yielded cell stays barred; unset: `one_selection`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub conflict_memory: Option<ConflictMemory>,
+    /// `r_max` of (22); unset: the domain's diameter.
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub r_max: Option<f64>,
+    pub r_max: Option<RMax>,
     /// The form of `k^G` in (10); default (23).
     #[serde(default, skip_serializing_if = "is_default")]
     pub global_gain: GlobalGain,
@@ -132,6 +133,55 @@ pub struct StrategySpec {
 #[serde(deny_unknown_fields)]
 pub struct StrategyParams {
     pub beta: f64,
+}
+
+/// `r_max` of (22), which the paper does not define: a length, or one relative to the
+/// domain's diameter (its diagonal in the open, the largest geodesic distance among walls),
+/// so that it follows the domain. In a file: a number, `"diameter"` or `"half_diameter"`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum RMax {
+    Length(f64),
+    Diameter,
+    HalfDiameter,
+}
+
+impl Serialize for RMax {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        match self {
+            RMax::Length(l) => s.serialize_f64(*l),
+            RMax::Diameter => s.serialize_str("diameter"),
+            RMax::HalfDiameter => s.serialize_str("half_diameter"),
+        }
+    }
+}
+
+impl<'de> Deserialize<'de> for RMax {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<RMax, D::Error> {
+        struct Either;
+        impl serde::de::Visitor<'_> for Either {
+            type Value = RMax;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str("a length, \"diameter\" or \"half_diameter\"")
+            }
+            fn visit_f64<E: serde::de::Error>(self, v: f64) -> Result<RMax, E> {
+                Ok(RMax::Length(v))
+            }
+            fn visit_i64<E: serde::de::Error>(self, v: i64) -> Result<RMax, E> {
+                Ok(RMax::Length(v as f64))
+            }
+            fn visit_u64<E: serde::de::Error>(self, v: u64) -> Result<RMax, E> {
+                Ok(RMax::Length(v as f64))
+            }
+            fn visit_str<E: serde::de::Error>(self, v: &str) -> Result<RMax, E> {
+                match v {
+                    "diameter" => Ok(RMax::Diameter),
+                    "half_diameter" => Ok(RMax::HalfDiameter),
+                    other => Err(E::invalid_value(serde::de::Unexpected::Str(other), &self)),
+                }
+            }
+        }
+        d.deserialize_any(Either)
+    }
 }
 
 /// The nearest baseline's `β` and when it chooses its cell.

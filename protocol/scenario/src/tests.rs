@@ -476,7 +476,7 @@ fn settings_put_dotted_keys_into_a_scenario() {
     )
     .unwrap();
     let s = base.with_settings(&set).unwrap();
-    assert_eq!(s.strategy.r_max, Some(70.71));
+    assert_eq!(s.strategy.r_max, Some(RMax::Length(70.71)));
     assert_eq!(s.team.meeting, Meeting::OnEntry);
     assert_eq!(s.coverage.lack_source.gradient, LackSource::Own);
     assert_eq!(s.coverage.lack_source.objective, LackSource::Memory);
@@ -507,4 +507,34 @@ fn settings_put_dotted_keys_into_a_scenario() {
         let e = base.with_settings(&set).expect_err(bad);
         assert!(e.to_string().contains(names), "{bad}: {e}");
     }
+}
+
+#[test]
+fn r_max_is_a_length_or_a_share_of_the_diameter() {
+    for (value, expected) in [
+        ("\"diameter\"", 100f64 * 2f64.sqrt()),
+        ("\"half_diameter\"", 50.0 * 2f64.sqrt()),
+        ("70", 70.0),
+        ("70.5", 70.5),
+    ] {
+        let s = Scenario::from_toml(&with(
+            "strategy",
+            "kind",
+            &format!("\"hierarchical\"\nr_max = {value}"),
+        ))
+        .unwrap();
+        assert!(
+            (s.r_max(&s.build_domain()) - expected).abs() < 1e-12,
+            "{value}"
+        );
+        assert_eq!(Scenario::from_toml(&s.to_toml()).unwrap(), s, "{value}");
+    }
+    let e = rejects(&with(
+        "strategy",
+        "kind",
+        "\"hierarchical\"\nr_max = \"radius\"",
+    ));
+    assert!(e.message.contains("half_diameter"), "{e}");
+    let e = rejects(&with("strategy", "kind", "\"hierarchical\"\nr_max = -3.0"));
+    assert_eq!(e.field, "strategy.r_max");
 }

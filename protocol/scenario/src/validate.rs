@@ -116,7 +116,7 @@ impl Scenario {
         let s = &self.strategy;
         positive("strategy.hierarchical.beta", s.hierarchical.beta)?;
         positive("strategy.nearest.beta", s.nearest.beta)?;
-        if let Some(r) = s.r_max {
+        if let Some(crate::RMax::Length(r)) = s.r_max {
             positive("strategy.r_max", r)?;
         }
 
