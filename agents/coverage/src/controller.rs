@@ -99,8 +99,21 @@ pub fn local_terms(
     // With line of sight, `Ω_i` is the part of the disc the robot sees. Two instances of
     // the loop: the open square's carries no wall test at all.
     let occluders = domain.free_space().occluders(p, p, actuator.range());
-    if memory.sources().uniform().is_some() {
+    let sources = memory.sources();
+    if sources.uniform().is_some() {
         let lack = Settled { domain, memory };
+        if occluders.is_empty() {
+            terms_over(domain, actuator, p, |_| true, lack)
+        } else {
+            terms_over(domain, actuator, p, |x| !blocked(&occluders, p, x), lack)
+        }
+    } else if sources.local_error == sources.objective && sources.gradient == LackSource::Own {
+        // The error reads the settled coverage, the gradient the robot's own map.
+        let lack = OwnGradient {
+            domain,
+            memory,
+            own: memory.own(),
+        };
         if occluders.is_empty() {
             terms_over(domain, actuator, p, |_| true, lack)
         } else {
@@ -132,6 +145,23 @@ impl LackWeights for Settled<'_> {
     fn at(&self, i: usize) -> (f64, f64) {
         let wp = self.domain.weighted_penalty(i, self.memory.coverage(i));
         (wp, wp)
+    }
+}
+
+/// The error reads the settled coverage, the gradient the robot's own map.
+struct OwnGradient<'a> {
+    domain: &'a Domain,
+    memory: &'a MapMemory,
+    own: &'a crate::CoverageMap,
+}
+
+impl LackWeights for OwnGradient<'_> {
+    #[inline(always)]
+    fn at(&self, i: usize) -> (f64, f64) {
+        (
+            self.domain.weighted_penalty(i, self.memory.coverage(i)),
+            self.domain.weighted_penalty(i, self.own.value(i)),
+        )
     }
 }
 
