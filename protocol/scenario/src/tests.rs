@@ -44,7 +44,7 @@ fn the_default_is_the_papers_section_iv() {
         (5.0, 0.5, 10.0)
     );
     assert_eq!(s.build_domain().hierarchy().levels(), 3);
-    assert_eq!(s.r_max(&s.build_domain()), s.size().norm());
+    assert_eq!(s.r_max(&s.build_domain()), s.size().norm() / 2.0);
 }
 
 /// The scenario files the docs give commands for load, and say what they claim.
@@ -345,13 +345,11 @@ fn line_of_sight_defaults_to_on_with_walls_and_can_be_turned_off() {
     );
     // A typo in the actuator table is still refused.
     assert!(Scenario::from_toml(&DEFAULT_TOML.replace("range = 10.0 ", "rang = 10.0 ")).is_err());
-    // r_max among walls: the geodesic diameter, longer than the diagonal here.
+    // r_max among walls: half the geodesic diameter, longer than the diagonal here.
     let d = walled.build_domain();
-    assert!(
-        walled.r_max(&d) > open.size().norm(),
-        "{}",
-        walled.r_max(&d)
-    );
+    let diameter = d.free_space().diameter().unwrap();
+    assert!(diameter > open.size().norm(), "{diameter}");
+    assert_eq!(walled.r_max(&d), diameter / 2.0);
 }
 
 /// The shipped scenarios (`scenarios/` at the top of the repository) load, have walls,
@@ -517,24 +515,15 @@ fn r_max_is_a_length_or_a_share_of_the_diameter() {
         ("70", 70.0),
         ("70.5", 70.5),
     ] {
-        let s = Scenario::from_toml(&with(
-            "strategy",
-            "kind",
-            &format!("\"hierarchical\"\nr_max = {value}"),
-        ))
-        .unwrap();
+        let s = Scenario::from_toml(&with("strategy", "r_max", value)).unwrap();
         assert!(
             (s.r_max(&s.build_domain()) - expected).abs() < 1e-12,
             "{value}"
         );
         assert_eq!(Scenario::from_toml(&s.to_toml()).unwrap(), s, "{value}");
     }
-    let e = rejects(&with(
-        "strategy",
-        "kind",
-        "\"hierarchical\"\nr_max = \"radius\"",
-    ));
+    let e = rejects(&with("strategy", "r_max", "\"radius\""));
     assert!(e.message.contains("half_diameter"), "{e}");
-    let e = rejects(&with("strategy", "kind", "\"hierarchical\"\nr_max = -3.0"));
+    let e = rejects(&with("strategy", "r_max", "-3.0"));
     assert_eq!(e.field, "strategy.r_max");
 }

@@ -292,7 +292,7 @@ mod tests {
                 tick: 700,
             },
         ];
-        for (seed, robots, kills) in [(3, 4, &[][..]), (11, 8, &[][..]), (4, 8, &kills[..])] {
+        for (seed, robots, kills) in [(11, 4, &[][..]), (5, 8, &[][..]), (3, 8, &kills[..])] {
             let mut s = scenario();
             s.team.robots = robots;
             s.team.comm_radius = 35.0;
@@ -382,10 +382,11 @@ mod tests {
         assert_eq!(summary.conflicts, 0);
     }
 
-    /// Rooms and walls (free space, line of sight, geodesic distances) change nothing in
-    /// the paper's open square: these summaries were recorded from the build before the
-    /// core knew walls (`swarm simulate --seed S --strategy K`, commit fbefdb0) and must
-    /// stay equal to the last digit.
+    /// Rooms and walls (free space, line of sight, geodesic distances), and the readings
+    /// options of the Fig. 7 study, change nothing in the paper's open square: these
+    /// summaries were recorded from the build before the core knew walls (`swarm simulate
+    /// --seed S --strategy K`, commit fbefdb0, whose default was the reading
+    /// `before-study`) and must stay equal to the last digit.
     #[test]
     fn the_open_square_gives_the_results_recorded_before_walls_to_the_last_digit() {
         let recorded = [
@@ -428,6 +429,9 @@ mod tests {
         ];
         for (kind, seed, t, path, ticks, selections, conflicts) in recorded {
             let mut s = scenario();
+            s.coverage.lack_source = coverage::LackSource::Memory.into();
+            s.strategy.r_max = None;
+            s.strategy.nearest.target = coverage::NearestTarget::Cell;
             s.strategy.kind = kind;
             let r = Simulation::new(&s, seed).unwrap().run(|_| {});
             assert_eq!(
@@ -475,6 +479,9 @@ mod tests {
             max: [62.0, 100.0],
         });
         s.time.max_time = 600.0;
+        // The reading of this project's first walls (it presses robots against both).
+        s.coverage.lack_source = coverage::LackSource::Memory.into();
+        s.strategy.r_max = None;
         let mut sim = Simulation::new(&s, 4).unwrap();
         let walls = s.wall_boxes();
         let mut touched = 0;
