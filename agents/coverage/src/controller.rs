@@ -96,36 +96,38 @@ pub fn local_terms(
     actuator: &dyn Actuator,
     p: Vector2<f64>,
 ) -> LocalTerms {
-    // With line of sight, `Ω_i` is the part of the disc the robot sees. Two instances of
-    // the loop: the open square's carries no wall test at all.
+    // With line of sight, `Ω_i` is the part of the disc the robot sees.
     let occluders = domain.free_space().occluders(p, p, actuator.range());
     let sources = memory.sources();
     if sources.uniform().is_some() {
-        let lack = Settled { domain, memory };
-        if occluders.is_empty() {
-            terms_over(domain, actuator, p, |_| true, lack)
-        } else {
-            terms_over(domain, actuator, p, |x| !blocked(&occluders, p, x), lack)
-        }
+        terms_seen(domain, actuator, p, &occluders, Settled { domain, memory })
     } else if sources.local_error == sources.objective && sources.gradient == LackSource::Own {
-        // The error reads the settled coverage, the gradient the robot's own map.
+        let own = memory.own();
         let lack = OwnGradient {
             domain,
             memory,
-            own: memory.own(),
+            own,
         };
-        if occluders.is_empty() {
-            terms_over(domain, actuator, p, |_| true, lack)
-        } else {
-            terms_over(domain, actuator, p, |x| !blocked(&occluders, p, x), lack)
-        }
+        terms_seen(domain, actuator, p, &occluders, lack)
     } else {
-        let lack = PerTerm { domain, memory };
-        if occluders.is_empty() {
-            terms_over(domain, actuator, p, |_| true, lack)
-        } else {
-            terms_over(domain, actuator, p, |x| !blocked(&occluders, p, x), lack)
-        }
+        terms_seen(domain, actuator, p, &occluders, PerTerm { domain, memory })
+    }
+}
+
+/// [`terms_over`] the cells the robot sees: two instances of the loop, so that the open
+/// square's carries no wall test at all.
+#[inline(always)]
+fn terms_seen(
+    domain: &Domain,
+    actuator: &dyn Actuator,
+    p: Vector2<f64>,
+    occluders: &[crate::Rect],
+    lack: impl LackWeights,
+) -> LocalTerms {
+    if occluders.is_empty() {
+        terms_over(domain, actuator, p, |_| true, lack)
+    } else {
+        terms_over(domain, actuator, p, |x| !blocked(occluders, p, x), lack)
     }
 }
 

@@ -285,7 +285,7 @@ impl Study {
                 format!("{:.0} ± {:.0}", st.mean, st.std_error)
             })
         };
-        let pct = |v: f64| format!("{:+.0} %", v * 100.0);
+        let pct = |v: f64| format!("{:+.1} %", v * 100.0);
         md.push_str(&format!(
             "# Readings study: {} runs per strategy and reading, seeds {} to {}\n\n",
             self.runs_per_strategy,
@@ -321,7 +321,7 @@ impl Study {
                         pct(d.nearest_time),
                         pct(d.nearest_path)
                     ),
-                    format!("{:.0} %", d.worst() * 100.0),
+                    format!("{:.1} %", d.worst() * 100.0),
                 )
             });
             md.push_str(&format!(
@@ -361,7 +361,7 @@ impl Study {
         {
             let d = c.relative_to_paper.map_or(0.0, |d| d.worst());
             md.push_str(&format!(
-                "Closest to the paper: `{}`, its worst mean {:.0} % from the paper's, path \
+                "Closest to the paper: `{}`, its worst mean {:.1} % from the paper's, path \
                  ratio {}.\n",
                 c.name,
                 d * 100.0,
