@@ -72,7 +72,7 @@ pub enum Reselect {
 }
 
 /// What the nearest baseline heads for (Section IV: "the nearest non covered cell", in a
-/// strategy "very similar to [17]", whose perturbation goes to the nearest point not yet
+/// strategy "very similar to \[17\]", whose perturbation goes to the nearest point not yet
 /// covered).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
 #[serde(rename_all = "snake_case")]
