@@ -73,8 +73,8 @@ fn main() {
             })
             .collect();
         // The team's true coverage, eq. (4), from every robot's own map.
-        for rect in changed {
-            coverage.update(&domain, agents.iter().map(|a| a.memory().own()), rect);
+        for written in &changed {
+            coverage.update(&domain, agents.iter().map(|a| a.memory().own()), written);
         }
         if tick % 200 == 0 || coverage.noncovered() == 0 {
             let e = coverage.error(&domain);

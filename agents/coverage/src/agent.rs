@@ -8,7 +8,7 @@ use serde::{Deserialize, Serialize};
 use crate::actuator::{Actuator, PolynomialActuator};
 use crate::controller::{Action, ControlGains, control, local_terms};
 use crate::domain::Domain;
-use crate::grid::CellRect;
+use crate::grid::CellSet;
 use crate::map_memory::{LackSources, MapMemory};
 use crate::meeting::{Meeting, MeetingReport, PeerMaps, PeerState, within_range};
 use crate::navigation::Navigator;
@@ -26,16 +26,19 @@ pub enum ActuatorModel {
 }
 
 impl Actuator for ActuatorModel {
+    #[inline]
     fn range(&self) -> f64 {
         match self {
             ActuatorModel::Polynomial(a) => a.range(),
         }
     }
+    #[inline]
     fn action(&self, r: f64) -> f64 {
         match self {
             ActuatorModel::Polynomial(a) => a.action(r),
         }
     }
+    #[inline]
     fn action_slope(&self, r: f64) -> f64 {
         match self {
             ActuatorModel::Polynomial(a) => a.action_slope(r),
@@ -250,7 +253,7 @@ impl Agent {
         dt: f64,
         samples: u32,
         label: u64,
-    ) -> CellRect {
+    ) -> CellSet {
         let from = self.position;
         self.position = to;
         self.memory

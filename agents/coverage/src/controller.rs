@@ -93,7 +93,7 @@ const NULL_GRADIENT: f64 = 1e-9;
 pub fn local_terms(
     domain: &Domain,
     memory: &MapMemory,
-    actuator: &dyn Actuator,
+    actuator: &(impl Actuator + ?Sized),
     p: Vector2<f64>,
 ) -> LocalTerms {
     // With line of sight, `Ω_i` is the part of the disc the robot sees.
@@ -119,7 +119,7 @@ pub fn local_terms(
 #[inline(always)]
 fn terms_seen(
     domain: &Domain,
-    actuator: &dyn Actuator,
+    actuator: &(impl Actuator + ?Sized),
     p: Vector2<f64>,
     occluders: &[crate::Rect],
     lack: impl LackWeights,
@@ -195,7 +195,7 @@ impl LackWeights for PerTerm<'_> {
 #[inline(always)]
 fn terms_over(
     domain: &Domain,
-    actuator: &dyn Actuator,
+    actuator: &(impl Actuator + ?Sized),
     p: Vector2<f64>,
     sees: impl Fn(Vector2<f64>) -> bool,
     lack: impl LackWeights,

@@ -7,7 +7,7 @@ use nalgebra::Vector2;
 use crate::actuator::Actuator;
 use crate::free_space::blocked;
 use crate::geometry::Rect;
-use crate::grid::{CellRect, Grid, TILE_CELLS};
+use crate::grid::{CellRect, CellSet, Grid, TILE_CELLS, TileCells};
 
 /// The values of one tile of a map.
 #[derive(Clone, Debug, PartialEq)]
@@ -35,7 +35,7 @@ fn action_at(
     c: Vector2<f64>,
     points: &[Vector2<f64>],
     r2: f64,
-    actuator: &dyn Actuator,
+    actuator: &(impl Actuator + ?Sized),
     sees: impl Fn(&Vector2<f64>) -> bool,
 ) -> f64 {
     let mut action = 0.0;
@@ -101,19 +101,19 @@ impl CoverageMap {
     /// `samples` equal sub-intervals of the (straight) segment. A point hidden from a
     /// sample position by one of `occluders` (the walls, with line of sight on) receives
     /// nothing from it: `α = 0` through walls. The map takes the label `label`. Returns the
-    /// rectangle of cells that may have changed.
+    /// cells that received coverage (the only ones that may have changed).
     #[allow(clippy::too_many_arguments)]
     pub fn integrate_step(
         &mut self,
         grid: &Grid,
-        actuator: &dyn Actuator,
+        actuator: &(impl Actuator + ?Sized),
         occluders: &[Rect],
         from: Vector2<f64>,
         to: Vector2<f64>,
         dt: f64,
         samples: u32,
         label: u64,
-    ) -> CellRect {
+    ) -> CellSet {
         let range = actuator.range();
         let rect = grid.rect_around_segment(from, to, range);
         let samples = samples.max(1);
@@ -123,21 +123,21 @@ impl CoverageMap {
         let weight = dt / samples as f64;
         let r2 = range * range;
         // Two instances: the open square's loop carries no wall test at all.
-        if occluders.is_empty() {
+        let written = if occluders.is_empty() {
             self.accumulate(grid, &rect, label, |c| {
                 action_at(c, &points, r2, actuator, |_| true) * weight
-            });
+            })
         } else {
             self.accumulate(grid, &rect, label, |c| {
                 action_at(c, &points, r2, actuator, |p| !blocked(occluders, *p, c)) * weight
-            });
-        }
+            })
+        };
         self.label = label;
-        rect
+        written
     }
 
     /// Adds `gain(centre)` to every cell of `rect` where it is positive, and labels the
-    /// tiles touched `label`.
+    /// tiles touched `label`. Returns the cells it added to.
     #[inline(always)]
     fn accumulate(
         &mut self,
@@ -145,18 +145,24 @@ impl CoverageMap {
         rect: &CellRect,
         label: u64,
         gain: impl Fn(Vector2<f64>) -> f64,
-    ) {
+    ) -> CellSet {
+        let mut written = CellSet::default();
         for (t, clip) in grid.tile_clips(rect) {
             let tile = &mut Arc::make_mut(&mut self.tiles[t]).0;
+            let mut cells = TileCells::NONE;
             for (ix, iy) in clip.cells() {
                 let g = gain(grid.centre(ix, iy));
                 if g > 0.0 {
-                    let cell = &mut tile[Grid::local_index(ix, iy)];
+                    let local = Grid::local_index(ix, iy);
+                    let cell = &mut tile[local];
                     *cell = (*cell as f64 + g) as f32;
+                    cells.insert(local);
                 }
             }
             self.versions[t] = label;
+            written.push(t, cells);
         }
+        written
     }
 
     /// Brings this copy up to the newer copy `newer` of the same robot's map: takes the
@@ -227,6 +233,30 @@ mod tests {
             "outside the range nothing changes"
         );
         assert_eq!(m.label(), 10);
+    }
+
+    #[test]
+    fn a_step_returns_exactly_the_cells_it_added_to() {
+        let g = grid();
+        let mut m = CoverageMap::new(&g);
+        let (a, b) = (Vector2::new(3.7, 50.2), Vector2::new(4.9, 51.0));
+        let before = m.clone();
+        let written = m.integrate_step(&g, &ACT, &[], a, b, 0.2, 2, 1);
+        let mut listed = vec![false; g.storage_len()];
+        for &(t, cells) in written.tiles() {
+            for local in cells.locals() {
+                listed[t * TILE_CELLS + local] = true;
+            }
+        }
+        for (ix, iy) in g.all().cells() {
+            let i = g.index(ix, iy);
+            assert_eq!(listed[i], m.value(i) > before.value(i), "cell ({ix}, {iy})");
+        }
+        assert!(
+            written.len() > 200,
+            "a disc of radius 10 cut by the edge: {}",
+            written.len()
+        );
     }
 
     #[test]

@@ -62,6 +62,136 @@ impl CellRect {
     }
 }
 
+/// A set of cells of one tile, one bit per slot: bit `Grid::local_index(ix, iy)` for cell
+/// `(ix, iy)`. What changed in a tile is kept this way, so that the work that follows a
+/// change visits the changed cells only, without a test per cell of the tile.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct TileCells(u64);
+
+const _: () = assert!(TILE_CELLS == u64::BITS as usize);
+
+impl TileCells {
+    /// No cell.
+    pub const NONE: TileCells = TileCells(0);
+    /// Every slot of the tile (padding included: intersect with [`Grid::tile_cells`]).
+    pub const ALL: TileCells = TileCells(u64::MAX);
+
+    /// The cells of `clip`, a rectangle inside one tile.
+    pub fn of_rect(clip: &CellRect) -> TileCells {
+        if clip.is_empty() {
+            return TileCells::NONE;
+        }
+        let width = clip.x1 - clip.x0;
+        debug_assert!(clip.x0 % TILE + width <= TILE && clip.y1 - clip.y0 <= TILE);
+        let row = ((1u64 << width) - 1) << (clip.x0 % TILE);
+        let mut bits = 0;
+        for iy in clip.y0..clip.y1 {
+            bits |= row << ((iy % TILE) * TILE);
+        }
+        TileCells(bits)
+    }
+
+    /// Adds the cell of local index `local`.
+    #[inline]
+    pub fn insert(&mut self, local: usize) {
+        self.0 |= 1 << local;
+    }
+
+    /// The slots where two tiles' values differ (`NaN` differs from everything).
+    #[inline]
+    pub fn differing(a: &[f32; TILE_CELLS], b: &[f32; TILE_CELLS]) -> TileCells {
+        let mut bits = 0u64;
+        for (k, (x, y)) in a.iter().zip(b).enumerate() {
+            bits |= u64::from(x != y) << k;
+        }
+        TileCells(bits)
+    }
+
+    /// Whether the cell of local index `local` is in the set.
+    #[inline]
+    pub fn contains(self, local: usize) -> bool {
+        self.0 >> local & 1 == 1
+    }
+
+    pub fn is_empty(self) -> bool {
+        self.0 == 0
+    }
+
+    /// The cells in either set.
+    pub fn union(self, other: TileCells) -> TileCells {
+        TileCells(self.0 | other.0)
+    }
+
+    /// The cells in both sets.
+    pub fn intersection(self, other: TileCells) -> TileCells {
+        TileCells(self.0 & other.0)
+    }
+
+    /// The local indices of the cells, in increasing order (row by row within the tile).
+    #[inline]
+    pub fn locals(self) -> impl Iterator<Item = usize> {
+        let mut bits = self.0;
+        std::iter::from_fn(move || {
+            (bits != 0).then(|| {
+                let local = bits.trailing_zeros() as usize;
+                bits &= bits - 1;
+                local
+            })
+        })
+    }
+}
+
+/// Cells of the grid listed tile by tile, each tile once: what one write changed (e.g.
+/// [`crate::CoverageMap::integrate_step`]) and what must follow it.
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub struct CellSet {
+    tiles: Vec<(usize, TileCells)>,
+}
+
+impl CellSet {
+    /// Every cell of the tiles `tiles` (listed once each).
+    pub fn whole_tiles(grid: &Grid, tiles: impl IntoIterator<Item = usize>) -> CellSet {
+        CellSet {
+            tiles: tiles.into_iter().map(|t| (t, grid.tile_cells(t))).collect(),
+        }
+    }
+
+    /// Every cell of `rect`.
+    pub fn of_rect(grid: &Grid, rect: &CellRect) -> CellSet {
+        CellSet {
+            tiles: grid
+                .tile_clips(rect)
+                .map(|(t, clip)| (t, TileCells::of_rect(&clip)))
+                .collect(),
+        }
+    }
+
+    /// Adds tile `t`'s cells `cells`; a tile may be pushed only once.
+    pub fn push(&mut self, t: usize, cells: TileCells) {
+        debug_assert!(self.tiles.iter().all(|(u, _)| *u != t), "tile {t} twice");
+        if !cells.is_empty() {
+            self.tiles.push((t, cells));
+        }
+    }
+
+    /// The tiles, each with its cells.
+    pub fn tiles(&self) -> &[(usize, TileCells)] {
+        &self.tiles
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.tiles.is_empty()
+    }
+
+    /// Number of cells.
+    pub fn len(&self) -> usize {
+        self.tiles
+            .iter()
+            .map(|(_, c)| c.0.count_ones() as usize)
+            .sum()
+    }
+}
+
 impl Grid {
     /// A grid over `[0, size.x] × [0, size.y]` whose cells are at most `resolution` wide
     /// (the cell count per axis is rounded up so that cells tile the domain exactly).
@@ -137,6 +267,17 @@ impl Grid {
             y0: ty * TILE,
             y1: ((ty + 1) * TILE).min(self.ny),
         }
+    }
+
+    /// The cells of tile `t` that are cells of the grid (not padding).
+    pub fn tile_cells(&self, t: usize) -> TileCells {
+        TileCells::of_rect(&self.tile_rect(t))
+    }
+
+    /// Cell `(ix, iy)` of the tile whose first cell is `(x0, y0)`, from its local index.
+    #[inline]
+    pub fn cell_of_local(x0: usize, y0: usize, local: usize) -> (usize, usize) {
+        (x0 + local % TILE, y0 + local / TILE)
     }
 
     /// The tiles that a rectangle of cells touches.
@@ -221,6 +362,55 @@ impl Grid {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn tile_cells_of_a_rect_are_its_cells_in_local_order() {
+        let g = Grid::new(Vector2::new(21.0, 13.0), 1.0);
+        for t in 0..g.tile_count() {
+            let tr = g.tile_rect(t);
+            for (x0, x1, y0, y1) in [(0, 8, 0, 8), (1, 4, 2, 7), (3, 4, 5, 6), (2, 2, 0, 8)] {
+                let clip = CellRect {
+                    x0: (tr.x0 + x0).min(tr.x1),
+                    x1: (tr.x0 + x1).min(tr.x1),
+                    y0: (tr.y0 + y0).min(tr.y1),
+                    y1: (tr.y0 + y1).min(tr.y1),
+                };
+                let want: Vec<usize> = clip
+                    .cells()
+                    .map(|(ix, iy)| Grid::local_index(ix, iy))
+                    .collect();
+                let got: Vec<usize> = TileCells::of_rect(&clip).locals().collect();
+                assert_eq!(got, want, "tile {t}, clip {clip:?}");
+                for &local in &got {
+                    let (ix, iy) = Grid::cell_of_local(tr.x0, tr.y0, local);
+                    assert_eq!(g.index(ix, iy), t * TILE_CELLS + local);
+                }
+            }
+        }
+        // A tile on the upper edges holds padding: its cells are the grid's only.
+        let last = g.tile_count() - 1;
+        assert_eq!(g.tile_cells(last).locals().count(), 5 * 5);
+        assert_eq!(
+            TileCells::ALL.intersection(g.tile_cells(last)),
+            g.tile_cells(last)
+        );
+    }
+
+    #[test]
+    fn differing_slots_are_exactly_those_that_differ() {
+        let a = [1.0f32; TILE_CELLS];
+        let mut b = a;
+        b[0] = 2.0;
+        b[37] = f32::NAN;
+        b[63] = 0.5;
+        let mut set = TileCells::NONE;
+        for k in [0, 37, 63] {
+            set.insert(k);
+        }
+        assert_eq!(TileCells::differing(&a, &b), set);
+        assert!(TileCells::differing(&a, &a).is_empty());
+        assert!(set.contains(37) && !set.contains(36));
+    }
 
     #[test]
     fn indices_are_a_bijection_onto_storage_without_padding() {

@@ -57,7 +57,7 @@ pub use coverage_map::CoverageMap;
 pub use domain::Domain;
 pub use free_space::FreeSpace;
 pub use geometry::Rect;
-pub use grid::{CellRect, Grid};
+pub use grid::{CellRect, CellSet, Grid, TileCells};
 pub use hierarchy::{CellId, HierarchicalGrid};
 pub use map_memory::{LackSource, LackSources, MapMemory};
 pub use meeting::{

@@ -7,7 +7,7 @@ use serde::{Deserialize, Serialize};
 use crate::actuator::Actuator;
 use crate::coverage_map::CoverageMap;
 use crate::domain::Domain;
-use crate::grid::{CellRect, Grid, TILE_CELLS};
+use crate::grid::{CellSet, Grid, TILE_CELLS, TileCells};
 use crate::meeting::{self, HeldMaps, PeerMaps, Taken};
 use settle::mark;
 
@@ -158,7 +158,8 @@ pub struct MapMemory {
     /// when looked at, not every tick. `pending` may list a tile settled since; the flags
     /// say.
     pending: Vec<usize>,
-    is_pending: Vec<bool>,
+    /// Per tile, its cells changed since last settled (empty: the tile is settled).
+    changed: Vec<TileCells>,
 }
 
 impl MapMemory {
@@ -185,9 +186,11 @@ impl MapMemory {
             leaf_penalty: vec![0.0; h.count_at(h.levels())],
             leaf_dirty: vec![true; h.count_at(h.levels())],
             pending: Vec::new(),
-            is_pending: vec![false; grid.tile_count()],
+            changed: vec![TileCells::NONE; grid.tile_count()],
         };
-        memory.refresh(domain, grid.all());
+        for t in 0..grid.tile_count() {
+            memory.refresh(domain, t, TileCells::ALL);
+        }
         memory
     }
 
@@ -226,7 +229,7 @@ impl MapMemory {
     #[inline]
     pub fn coverage(&self, index: usize) -> f32 {
         assert!(
-            !self.is_pending[index / TILE_CELLS],
+            !self.is_pending(index / TILE_CELLS),
             "MapMemory::coverage read before MapMemory::settle"
         );
         self.merged[index]
@@ -252,18 +255,18 @@ impl MapMemory {
     pub fn integrate_own(
         &mut self,
         domain: &Domain,
-        actuator: &dyn Actuator,
+        actuator: &(impl Actuator + ?Sized),
         from: Vector2<f64>,
         to: Vector2<f64>,
         dt: f64,
         samples: u32,
         label: u64,
-    ) -> CellRect {
+    ) -> CellSet {
         let occluders =
             domain
                 .free_space()
                 .occluders(from.inf(&to), from.sup(&to), actuator.range());
-        let rect = self.maps[self.owner].integrate_step(
+        let written = self.maps[self.owner].integrate_step(
             domain.grid(),
             actuator,
             &occluders,
@@ -273,12 +276,19 @@ impl MapMemory {
             samples,
             label,
         );
-        // The robot acts on these cells next: settled at once.
-        for t in domain.grid().tiles_of(&rect) {
-            self.mark(t);
+        // The robot acts on these cells next: settled at once (with whatever else changed
+        // in their tiles).
+        for &(t, cells) in written.tiles() {
+            self.mark(t, cells);
         }
-        self.settle(domain, &rect);
-        rect
+        for &(t, _) in written.tiles() {
+            let cells = std::mem::take(&mut self.changed[t]);
+            if !cells.is_empty() {
+                self.refresh(domain, t, cells);
+            }
+        }
+        self.compact();
+        written
     }
 
     /// The sharing rule of Section II against the peers `met` (robot ids), read through
@@ -301,12 +311,12 @@ impl MapMemory {
             let MapMemory {
                 maps,
                 pending,
-                is_pending,
+                changed,
                 ..
             } = self;
             peers.copy_into(peer, m, &mut maps[m], &mut |t| {
                 if acts_on {
-                    mark(pending, is_pending, t);
+                    mark(pending, changed, t, TileCells::ALL);
                 }
             });
         }

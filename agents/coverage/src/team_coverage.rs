@@ -4,7 +4,7 @@ use std::f64::consts::FRAC_PI_2;
 
 use crate::coverage_map::CoverageMap;
 use crate::domain::Domain;
-use crate::grid::{CellRect, Grid, TILE_CELLS};
+use crate::grid::{CellSet, TILE_CELLS};
 
 /// The true coverage of the whole team, summed from every robot's own map, and the domain
 /// error `e_{D_x}(t)` of eq. (4).
@@ -48,16 +48,18 @@ impl TeamCoverage {
         team
     }
 
-    /// Recomputes the cells of `rect` from the robots' own maps (`own[i]` is robot `i`'s).
+    /// Recomputes the cells `cells` from the robots' own maps (`own[i]` is robot `i`'s):
+    /// the cells a robot's step wrote ([`crate::CoverageMap::integrate_step`]), or whole
+    /// tiles received ([`CellSet::whole_tiles`]).
     pub fn update<'a>(
         &mut self,
         domain: &Domain,
         own: impl Iterator<Item = &'a CoverageMap> + Clone,
-        rect: CellRect,
+        cells: &CellSet,
     ) {
         let grid = domain.grid();
         let mut sum = [0.0f32; TILE_CELLS];
-        for (t, clip) in grid.tile_clips(&rect) {
+        for &(t, changed) in cells.tiles() {
             sum.fill(0.0);
             for m in own.clone() {
                 for (s, v) in sum.iter_mut().zip(m.tile(t)) {
@@ -65,8 +67,7 @@ impl TeamCoverage {
                 }
             }
             let base = t * TILE_CELLS;
-            for (ix, iy) in clip.cells() {
-                let local = Grid::local_index(ix, iy);
+            for local in changed.intersection(grid.tile_cells(t)).locals() {
                 let (i, value) = (base + local, sum[local]);
                 let before = self.total[i];
                 if value == before {
@@ -129,6 +130,7 @@ impl TeamCoverage {
 mod tests {
     use super::*;
     use crate::actuator::PolynomialActuator;
+    use crate::grid::Grid;
     use crate::penalty::{coverage_lack, penalty};
     use nalgebra::Vector2;
 
@@ -153,10 +155,10 @@ mod tests {
         for k in 1..=60 {
             for r in 0..2 {
                 let q = p[r] + Vector2::new(0.4, 0.3 - 0.6 * r as f64);
-                let rect = maps[r].integrate_step(d.grid(), &act, &[], p[r], q, 1.0, 2, k);
+                let written = maps[r].integrate_step(d.grid(), &act, &[], p[r], q, 1.0, 2, k);
                 p[r] = q;
                 let before = team.error(&d);
-                team.update(&d, maps.iter(), rect);
+                team.update(&d, maps.iter(), &written);
                 let bound = team.error_lower_bound();
                 let after = team.error(&d);
                 assert!(

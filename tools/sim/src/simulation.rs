@@ -199,9 +199,9 @@ impl Simulation {
                 changed.push(agent.advance(&self.domain, *to, dt, samples, label));
             }
         }
-        for rect in changed {
+        for written in &changed {
             let own = self.agents.iter().map(|a| a.memory().own());
-            self.team.update(&self.domain, own, rect);
+            self.team.update(&self.domain, own, written);
         }
         // The exact error is needed when it is reported, or when it may have crossed a
         // level of interest; otherwise its lower bound shows that it has not.

@@ -7,7 +7,7 @@ use std::path::Path;
 use std::time::{Duration, Instant};
 
 use anyhow::{Context, Result, anyhow, bail};
-use coverage::{CoverageMap, Domain, TeamCoverage};
+use coverage::{CellSet, CoverageMap, Domain, TeamCoverage};
 use indicatif::{ProgressBar, ProgressStyle};
 use nalgebra::Vector2;
 use outcome::trace::RobotRecord;
@@ -297,10 +297,8 @@ impl Aggregate {
     ) {
         match delta::own_map_into(&mut self.own[robot], delta, robot) {
             Ok(changed) => {
-                for t in changed {
-                    self.team
-                        .update(domain, self.own.iter(), domain.grid().tile_rect(t));
-                }
+                let changed = CellSet::whole_tiles(domain.grid(), changed);
+                self.team.update(domain, self.own.iter(), &changed);
                 self.selections[robot] = sel;
                 self.yields[robot] = yields;
             }

@@ -45,7 +45,7 @@ impl MapMemory {
     /// [`MapMemory::is_covered`] of it does).
     pub fn is_grid_cell_covered(&self, index: usize) -> bool {
         assert!(
-            !self.is_pending[index / crate::grid::TILE_CELLS],
+            !self.is_pending(index / crate::grid::TILE_CELLS),
             "MapMemory::is_grid_cell_covered read before MapMemory::settle"
         );
         self.covered[index]

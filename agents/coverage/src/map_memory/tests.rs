@@ -1,5 +1,5 @@
 use super::*;
-use crate::grid::Grid;
+use crate::grid::{CellRect, Grid};
 use crate::hierarchy::CellId;
 use crate::test_support::{ACT, domain, walled};
 use proptest::prelude::*;
