@@ -13,6 +13,19 @@ pub trait Actuator {
     fn action(&self, r: f64) -> f64;
     /// Its derivative `∂α/∂r`, used by the local law (6).
     fn action_slope(&self, r: f64) -> f64;
+    /// A radius below which the action is flat: `α(r) = α(0)` and `∂α/∂r = 0` exactly for
+    /// every `r` under it (`r_m R` for (25)), so that loops over a disc may skip evaluating
+    /// them there ([`flat_disc_squared`]). 0 when there is none.
+    fn flat_radius(&self) -> f64 {
+        0.0
+    }
+}
+
+/// The squared distance under which [`Actuator::flat_radius`] holds even after the rounding
+/// of `sqrt` and of the division by `R` in the actuator's own test: a margin of `1e-9`.
+pub fn flat_disc_squared(actuator: &(impl Actuator + ?Sized)) -> f64 {
+    let r = actuator.flat_radius() * (1.0 - 1e-9);
+    r * r
 }
 
 /// The actuator model of Section IV, eq. (25): full action `α_M` up to `r_m R`, then a cubic
@@ -48,6 +61,10 @@ impl Actuator for PolynomialActuator {
         } else {
             0.0
         }
+    }
+
+    fn flat_radius(&self) -> f64 {
+        self.full_action_fraction * self.range
     }
 
     fn action_slope(&self, r: f64) -> f64 {
@@ -101,5 +118,32 @@ mod tests {
             assert!(PAPER.action_slope(r) <= 0.0);
         }
         assert!((PAPER.action_slope(7.5) - (-1.5)).abs() < 1e-12);
+    }
+
+    #[test]
+    fn inside_the_flat_disc_the_action_is_exactly_flat() {
+        for a in [
+            PAPER,
+            PolynomialActuator {
+                max_action: 3.3,
+                full_action_fraction: 0.37,
+                range: 7.1,
+            },
+        ] {
+            let flat2 = flat_disc_squared(&a);
+            assert!(flat2 > 0.0 && flat2.sqrt() < a.flat_radius());
+            // The last representable squared distances below the bound, and a sweep.
+            let mut d2 = flat2;
+            for _ in 0..1000 {
+                d2 = f64::from_bits(d2.to_bits() - 1);
+                assert_eq!(a.action(d2.sqrt()), a.action(0.0));
+                assert_eq!(a.action_slope(d2.sqrt()), 0.0);
+            }
+            for k in 0..10_000 {
+                let r = flat2.sqrt() * k as f64 / 10_000.0;
+                assert_eq!(a.action(r), a.action(0.0), "r = {r}");
+                assert_eq!(a.action_slope(r), 0.0, "r = {r}");
+            }
+        }
     }
 }

@@ -44,6 +44,12 @@ impl Actuator for ActuatorModel {
             ActuatorModel::Polynomial(a) => a.action_slope(r),
         }
     }
+    #[inline]
+    fn flat_radius(&self) -> f64 {
+        match self {
+            ActuatorModel::Polynomial(a) => a.flat_radius(),
+        }
+    }
 }
 
 /// Everything that fixes how one robot behaves.

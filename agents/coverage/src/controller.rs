@@ -4,7 +4,7 @@
 use nalgebra::Vector2;
 use serde::{Deserialize, Serialize};
 
-use crate::actuator::Actuator;
+use crate::actuator::{Actuator, flat_disc_squared};
 use crate::domain::Domain;
 use crate::free_space::blocked;
 use crate::map_memory::{LackSource, MapMemory};
@@ -131,9 +131,11 @@ fn terms_seen(
     }
 }
 
-/// What a grid cell weighs in (5) and (6): `P(Υ_i) Φ` for the error and for the gradient.
+/// What a grid cell weighs in (5) and (6): `P(Υ_i) Φ` for the error and for the gradient
+/// (asked for only where `∂α/∂r ≠ 0`; `error` is the cell's weight in the error).
 trait LackWeights {
-    fn at(&self, index: usize) -> (f64, f64);
+    fn error(&self, index: usize) -> f64;
+    fn gradient(&self, index: usize, error: f64) -> f64;
 }
 
 /// Every term reads the settled coverage: one penalty per cell.
@@ -144,9 +146,12 @@ struct Settled<'a> {
 
 impl LackWeights for Settled<'_> {
     #[inline(always)]
-    fn at(&self, i: usize) -> (f64, f64) {
-        let wp = self.domain.weighted_penalty(i, self.memory.coverage(i));
-        (wp, wp)
+    fn error(&self, i: usize) -> f64 {
+        self.domain.weighted_penalty(i, self.memory.coverage(i))
+    }
+    #[inline(always)]
+    fn gradient(&self, _: usize, error: f64) -> f64 {
+        error
     }
 }
 
@@ -159,11 +164,12 @@ struct OwnGradient<'a> {
 
 impl LackWeights for OwnGradient<'_> {
     #[inline(always)]
-    fn at(&self, i: usize) -> (f64, f64) {
-        (
-            self.domain.weighted_penalty(i, self.memory.coverage(i)),
-            self.domain.weighted_penalty(i, self.own.value(i)),
-        )
+    fn error(&self, i: usize) -> f64 {
+        self.domain.weighted_penalty(i, self.memory.coverage(i))
+    }
+    #[inline(always)]
+    fn gradient(&self, i: usize, _: f64) -> f64 {
+        self.domain.weighted_penalty(i, self.own.value(i))
     }
 }
 
@@ -173,25 +179,33 @@ struct PerTerm<'a> {
     memory: &'a MapMemory,
 }
 
+impl PerTerm<'_> {
+    #[inline(always)]
+    fn of(&self, source: LackSource, i: usize) -> f64 {
+        self.domain
+            .weighted_penalty(i, self.memory.coverage_from(source, i))
+    }
+}
+
 impl LackWeights for PerTerm<'_> {
     #[inline(always)]
-    fn at(&self, i: usize) -> (f64, f64) {
+    fn error(&self, i: usize) -> f64 {
+        self.of(self.memory.sources().local_error, i)
+    }
+    #[inline(always)]
+    fn gradient(&self, i: usize, error: f64) -> f64 {
         let sources = self.memory.sources();
-        let of = |s: LackSource| {
-            self.domain
-                .weighted_penalty(i, self.memory.coverage_from(s, i))
-        };
-        let error = of(sources.local_error);
         if sources.gradient == sources.local_error {
-            (error, error)
+            error
         } else {
-            (error, of(sources.gradient))
+            self.of(sources.gradient, i)
         }
     }
 }
 
 /// [`local_terms`] over the cells of the actuator disc whose centre `x` has `sees(x)`;
-/// `lack.at(i)` gives cell `i`'s `P(Υ_i) Φ` for the error (5) and for the gradient (6).
+/// `lack` gives cell `i`'s `P(Υ_i) Φ` for the error (5) and for the gradient (6). Inside
+/// the actuator's flat disc `∂α/∂r = 0`: those cells weigh in the error only.
 #[inline(always)]
 fn terms_over(
     domain: &Domain,
@@ -206,6 +220,7 @@ fn terms_over(
     let grid = domain.grid();
     let range = actuator.range();
     let r2 = range * range;
+    let flat2 = flat_disc_squared(actuator);
     let w = grid.cell_size();
     let rect = grid.rect_around_segment(p, p, range);
     for iy in rect.y0..rect.y1 {
@@ -223,9 +238,13 @@ fn terms_over(
                 continue;
             }
             let i = grid.index(ix, iy);
-            let (wp_error, wp) = lack.at(i);
+            let wp_error = lack.error(i);
             num += wp_error;
             den += domain.priority(i);
+            if d2 < flat2 {
+                continue; // adds exactly 0 to (6)
+            }
+            let wp = lack.gradient(i, wp_error);
             if wp > 0.0 {
                 let r = d2.sqrt();
                 let slope = actuator.action_slope(r);

@@ -4,7 +4,7 @@ use std::sync::Arc;
 
 use nalgebra::Vector2;
 
-use crate::actuator::Actuator;
+use crate::actuator::{Actuator, flat_disc_squared};
 use crate::free_space::blocked;
 use crate::geometry::Rect;
 use crate::grid::{CellRect, CellSet, Grid, TILE_CELLS, TileCells};
@@ -28,21 +28,32 @@ pub struct CoverageMap {
     tiles: Vec<Arc<Tile>>,
 }
 
-/// `Σ α(||c − p||)` over the sample positions `points` within the range (`r2` its square)
-/// that `sees(p)`.
+/// The actuator's reach, squared, for the loops of [`CoverageMap::integrate_step`]: `α` is
+/// `flat_action` under `flat2` ([`flat_disc_squared`]) and 0 beyond `r2`.
+struct Reach {
+    r2: f64,
+    flat2: f64,
+    flat_action: f64,
+}
+
+/// `Σ α(||c − p||)` over the sample positions `points` within the range that `sees(p)`.
 #[inline(always)]
 fn action_at(
     c: Vector2<f64>,
     points: &[Vector2<f64>],
-    r2: f64,
+    reach: &Reach,
     actuator: &(impl Actuator + ?Sized),
     sees: impl Fn(&Vector2<f64>) -> bool,
 ) -> f64 {
     let mut action = 0.0;
     for p in points {
         let d2 = (c - p).norm_squared();
-        if d2 <= r2 && sees(p) {
-            action += actuator.action(d2.sqrt());
+        if d2 <= reach.r2 && sees(p) {
+            action += if d2 < reach.flat2 {
+                reach.flat_action
+            } else {
+                actuator.action(d2.sqrt())
+            };
         }
     }
     action
@@ -121,15 +132,19 @@ impl CoverageMap {
             .map(|s| from + (to - from) * ((s as f64 + 0.5) / samples as f64))
             .collect();
         let weight = dt / samples as f64;
-        let r2 = range * range;
+        let reach = Reach {
+            r2: range * range,
+            flat2: flat_disc_squared(actuator),
+            flat_action: actuator.action(0.0),
+        };
         // Two instances: the open square's loop carries no wall test at all.
         let written = if occluders.is_empty() {
             self.accumulate(grid, &rect, label, |c| {
-                action_at(c, &points, r2, actuator, |_| true) * weight
+                action_at(c, &points, &reach, actuator, |_| true) * weight
             })
         } else {
             self.accumulate(grid, &rect, label, |c| {
-                action_at(c, &points, r2, actuator, |p| !blocked(occluders, *p, c)) * weight
+                action_at(c, &points, &reach, actuator, |p| !blocked(occluders, *p, c)) * weight
             })
         };
         self.label = label;
