@@ -19,7 +19,24 @@ pub trait Actuator {
     fn flat_radius(&self) -> f64 {
         0.0
     }
+    /// `α(√d2)` where `d2 ≤ range²` and 0 beyond, for a row of squared distances at once:
+    /// the same values as [`Actuator::action`], in a form a model may write for the
+    /// compiler to vectorize (no branch per lane).
+    #[inline]
+    fn actions(&self, d2: &[f64; ROW], out: &mut [f64; ROW]) {
+        let r2 = self.range() * self.range();
+        for (o, &d2) in out.iter_mut().zip(d2) {
+            *o = if d2 <= r2 {
+                self.action(d2.sqrt())
+            } else {
+                0.0
+            };
+        }
+    }
 }
+
+/// Lanes of [`Actuator::actions`]: one row of a tile.
+pub const ROW: usize = crate::grid::TILE;
 
 /// The squared distance under which [`Actuator::flat_radius`] holds even after the rounding
 /// of `sqrt` and of the division by `R` in the actuator's own test: a margin of `1e-9`.
@@ -65,6 +82,21 @@ impl Actuator for PolynomialActuator {
 
     fn flat_radius(&self) -> f64 {
         self.full_action_fraction * self.range
+    }
+
+    #[inline]
+    fn actions(&self, d2: &[f64; ROW], out: &mut [f64; ROW]) {
+        let r2 = self.range * self.range;
+        let r_m = self.full_action_fraction;
+        for (o, &d2) in out.iter_mut().zip(d2) {
+            // `action`'s arithmetic, every piece computed and one selected.
+            let r_hat = d2.sqrt() / self.range;
+            let s = (r_hat - r_m) / (1.0 - r_m);
+            let fall = self.max_action * (1.0 + 2.0 * s * s * s - 3.0 * s * s);
+            let outer = if r_hat <= 1.0 { fall } else { 0.0 };
+            let inside = if r_hat < r_m { self.max_action } else { outer };
+            *o = if d2 <= r2 { inside } else { 0.0 };
+        }
     }
 
     fn action_slope(&self, r: f64) -> f64 {
@@ -118,6 +150,38 @@ mod tests {
             assert!(PAPER.action_slope(r) <= 0.0);
         }
         assert!((PAPER.action_slope(7.5) - (-1.5)).abs() < 1e-12);
+    }
+
+    #[test]
+    fn a_row_of_actions_is_the_action_to_the_bit() {
+        let odd = PolynomialActuator {
+            max_action: 3.3,
+            full_action_fraction: 0.37,
+            range: 7.1,
+        };
+        for a in [PAPER, odd] {
+            let r2 = a.range * a.range;
+            let edges = [0.0, a.flat_radius(), a.range];
+            let mut d2s: Vec<f64> = (0..4000).map(|k| k as f64 * 0.0371).collect();
+            for e in edges {
+                let mut x = e * e;
+                for _ in 0..50 {
+                    d2s.push(x);
+                    d2s.push(f64::from_bits(x.to_bits() + 50));
+                    x = f64::from_bits(x.to_bits().saturating_sub(1));
+                }
+            }
+            for row in d2s.chunks(ROW) {
+                let mut d2 = [r2 * 4.0; ROW];
+                d2[..row.len()].copy_from_slice(row);
+                let mut out = [f64::NAN; ROW];
+                a.actions(&d2, &mut out);
+                for (d2, got) in d2.iter().zip(out) {
+                    let want = if *d2 <= r2 { a.action(d2.sqrt()) } else { 0.0 };
+                    assert_eq!(got.to_bits(), want.to_bits(), "d2 = {d2}");
+                }
+            }
+        }
     }
 
     #[test]

@@ -50,6 +50,12 @@ impl Actuator for ActuatorModel {
             ActuatorModel::Polynomial(a) => a.flat_radius(),
         }
     }
+    #[inline]
+    fn actions(&self, d2: &[f64; crate::actuator::ROW], out: &mut [f64; crate::actuator::ROW]) {
+        match self {
+            ActuatorModel::Polynomial(a) => a.actions(d2, out),
+        }
+    }
 }
 
 /// Everything that fixes how one robot behaves.

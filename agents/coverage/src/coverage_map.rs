@@ -4,7 +4,7 @@ use std::sync::Arc;
 
 use nalgebra::Vector2;
 
-use crate::actuator::{Actuator, flat_disc_squared};
+use crate::actuator::{Actuator, ROW, flat_disc_squared};
 use crate::free_space::blocked;
 use crate::geometry::Rect;
 use crate::grid::{CellRect, CellSet, Grid, TILE_CELLS, TileCells};
@@ -137,41 +137,86 @@ impl CoverageMap {
             flat2: flat_disc_squared(actuator),
             flat_action: actuator.action(0.0),
         };
-        // Two instances: the open square's loop carries no wall test at all.
+        // Two instances: in the open square a row of a tile at a time, without a branch per
+        // cell (so that it vectorizes); among walls, cell by cell with the wall test.
         let written = if occluders.is_empty() {
-            self.accumulate(grid, &rect, label, |c| {
-                action_at(c, &points, &reach, actuator, |_| true) * weight
-            })
+            self.accumulate_open(grid, &rect, label, actuator, &points, weight)
         } else {
-            self.accumulate(grid, &rect, label, |c| {
-                action_at(c, &points, &reach, actuator, |p| !blocked(occluders, *p, c)) * weight
+            self.accumulate(grid, &rect, label, |ix0, iy, lanes, gains| {
+                for k in lanes {
+                    let c = grid.centre(ix0 + k, iy);
+                    gains[k] =
+                        action_at(c, &points, &reach, actuator, |p| !blocked(occluders, *p, c))
+                            * weight;
+                }
             })
         };
         self.label = label;
         written
     }
 
-    /// Adds `gain(centre)` to every cell of `rect` where it is positive, and labels the
-    /// tiles touched `label`. Returns the cells it added to.
+    /// [`CoverageMap::accumulate`] of `weight Σ_p α(||x − p||)` over the sample positions
+    /// `points`, with no wall in the way.
+    #[inline(always)]
+    fn accumulate_open(
+        &mut self,
+        grid: &Grid,
+        rect: &CellRect,
+        label: u64,
+        actuator: &(impl Actuator + ?Sized),
+        points: &[Vector2<f64>],
+        weight: f64,
+    ) -> CellSet {
+        let w = grid.cell_size();
+        self.accumulate(grid, rect, label, |ix0, iy, _, gains| {
+            let y = (iy as f64 + 0.5) * w.y;
+            let mut d2 = [0.0; ROW];
+            let mut action = [0.0; ROW];
+            gains.fill(0.0);
+            for p in points {
+                for (k, d2) in d2.iter_mut().enumerate() {
+                    let c = Vector2::new(((ix0 + k) as f64 + 0.5) * w.x, y);
+                    *d2 = (c - p).norm_squared();
+                }
+                actuator.actions(&d2, &mut action);
+                for (g, a) in gains.iter_mut().zip(&action) {
+                    *g += *a;
+                }
+            }
+            for g in gains.iter_mut() {
+                *g *= weight;
+            }
+        })
+    }
+
+    /// Adds the gains to every cell of `rect` where they are positive, and labels the
+    /// tiles touched `label`. `gains(ix0, iy, lanes, g)` writes the gains of the cells
+    /// `(ix0 + k, iy)` of one row of a tile into `g[k]` for `k` in `lanes` (the row's part
+    /// of `rect`; other lanes are ignored). Returns the cells it added to.
     #[inline(always)]
     fn accumulate(
         &mut self,
         grid: &Grid,
         rect: &CellRect,
         label: u64,
-        gain: impl Fn(Vector2<f64>) -> f64,
+        gains: impl Fn(usize, usize, std::ops::Range<usize>, &mut [f64; ROW]),
     ) -> CellSet {
         let mut written = CellSet::default();
+        let mut g = [0.0; ROW];
         for (t, clip) in grid.tile_clips(rect) {
             let tile = &mut Arc::make_mut(&mut self.tiles[t]).0;
             let mut cells = TileCells::NONE;
-            for (ix, iy) in clip.cells() {
-                let g = gain(grid.centre(ix, iy));
-                if g > 0.0 {
-                    let local = Grid::local_index(ix, iy);
-                    let cell = &mut tile[local];
-                    *cell = (*cell as f64 + g) as f32;
-                    cells.insert(local);
+            let ix0 = clip.x0 - clip.x0 % ROW;
+            for iy in clip.y0..clip.y1 {
+                gains(ix0, iy, clip.x0 - ix0..clip.x1 - ix0, &mut g);
+                for ix in clip.x0..clip.x1 {
+                    let gain = g[ix - ix0];
+                    if gain > 0.0 {
+                        let local = Grid::local_index(ix, iy);
+                        let cell = &mut tile[local];
+                        *cell = (*cell as f64 + gain) as f32;
+                        cells.insert(local);
+                    }
                 }
             }
             self.versions[t] = label;
