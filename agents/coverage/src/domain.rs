@@ -110,6 +110,12 @@ impl Domain {
         1.0 - f64::from(coverage) * self.inverse_target[index]
     }
 
+    /// `Φ(x) / Λ*(x)`: by how much a unit of coverage at `index` lowers `Υ Φ`.
+    #[inline]
+    pub fn lack_weight(&self, index: usize) -> f64 {
+        self.priority[index] * self.inverse_target[index]
+    }
+
     /// `P(Υ) Φ(x)`, the integrand of (4), (5) and (21), for coverage `coverage` at `index`.
     #[inline]
     pub fn weighted_penalty(&self, index: usize, coverage: f32) -> f64 {

@@ -345,11 +345,28 @@ pub fn acted_on_tile(
 ) {
     match source {
         LackSource::Own => sum.copy_from_slice(maps[owner].tile(t)),
-        LackSource::Memory => {
-            sum.fill(0.0);
-            // A tile at version 0 was never covered: adding its zeros changes no sum (of
-            // non-negative values), so the sum is the same without it.
-            for m in maps.iter().filter(|m| m.tile_version(t) != 0) {
+        LackSource::Memory => sum_tiles(maps.iter(), t, sum),
+    }
+}
+
+/// `Σ_m Λ_m` over tile `t` of `maps`, in their order: the one sum of maps in the system
+/// (the settle cache, a monitor's record of what a robot sees and the team's coverage
+/// use it, so they agree to the bit).
+#[inline]
+pub fn sum_tiles<'a>(
+    maps: impl Iterator<Item = &'a CoverageMap>,
+    t: usize,
+    sum: &mut [f32; TILE_CELLS],
+) {
+    // A tile at version 0 was never covered: adding its zeros changes no sum (of
+    // non-negative values), so the sum is the same without it; and `0 + x = x`, so the
+    // first map is copied rather than added to zeros.
+    let mut maps = maps.filter(|m| m.tile_version(t) != 0);
+    match maps.next() {
+        None => sum.fill(0.0),
+        Some(first) => {
+            sum.copy_from_slice(first.tile(t));
+            for m in maps {
                 for (s, v) in sum.iter_mut().zip(m.tile(t)) {
                     *s += *v;
                 }

@@ -5,6 +5,7 @@ use std::f64::consts::FRAC_PI_2;
 use crate::coverage_map::CoverageMap;
 use crate::domain::Domain;
 use crate::grid::{CellSet, TILE_CELLS};
+use crate::map_memory::sum_tiles;
 
 /// The true coverage of the whole team, summed from every robot's own map, and the domain
 /// error `e_{D_x}(t)` of eq. (4).
@@ -60,12 +61,7 @@ impl TeamCoverage {
         let grid = domain.grid();
         let mut sum = [0.0f32; TILE_CELLS];
         for &(t, changed) in cells.tiles() {
-            sum.fill(0.0);
-            for m in own.clone() {
-                for (s, v) in sum.iter_mut().zip(m.tile(t)) {
-                    *s += *v;
-                }
-            }
+            sum_tiles(own.clone(), t, &mut sum);
             let base = t * TILE_CELLS;
             for local in changed.intersection(grid.tile_cells(t)).locals() {
                 let (i, value) = (base + local, sum[local]);
@@ -75,8 +71,8 @@ impl TeamCoverage {
                 }
                 self.tile_dirty[t] = true;
                 self.total[i] = value;
-                self.lack_drop +=
-                    f64::from(value - before).abs() * domain.priority(i) / domain.target(i);
+                // Only the lower bound reads it (with slack for rounding): a product will do.
+                self.lack_drop += f64::from(value - before).abs() * domain.lack_weight(i);
                 match (domain.is_covered(i, before), domain.is_covered(i, value)) {
                     (false, true) => self.noncovered -= 1,
                     (true, false) => self.noncovered += 1,
