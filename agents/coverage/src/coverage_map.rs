@@ -201,7 +201,7 @@ impl CoverageMap {
         label: u64,
         gains: impl Fn(usize, usize, std::ops::Range<usize>, &mut [f64; ROW]),
     ) -> CellSet {
-        let mut written = CellSet::default();
+        let mut written = CellSet::with_capacity(grid.tiles_of(rect).count());
         let mut g = [0.0; ROW];
         for (t, clip) in grid.tile_clips(rect) {
             let tile = &mut Arc::make_mut(&mut self.tiles[t]).0;

@@ -149,6 +149,13 @@ pub struct CellSet {
 }
 
 impl CellSet {
+    /// No cell yet, with room for `tiles` tiles.
+    pub fn with_capacity(tiles: usize) -> CellSet {
+        CellSet {
+            tiles: Vec::with_capacity(tiles),
+        }
+    }
+
     /// Every cell of the tiles `tiles` (listed once each).
     pub fn whole_tiles(grid: &Grid, tiles: impl IntoIterator<Item = usize>) -> CellSet {
         CellSet {
