@@ -3,7 +3,7 @@
 
 use std::path::Path;
 
-use integration_tests::{TempDir, ok, read_json, swarm};
+use integration_tests::{TempDir, ok, read_json, spawn, swarm};
 
 fn refused(out: &std::process::Output) -> String {
     assert!(!out.status.success(), "must fail");
@@ -200,4 +200,89 @@ fn a_study_in_shards_merges_to_the_bytes_of_the_whole_and_reports_each_reading()
         &[&args[..], &["--out", path(&dir.join("bad"))]].concat(),
     ));
     assert!(e.contains("\"a/b\""), "{e}");
+}
+
+/// SIGTERM (or SIGINT) stops an experiment and a study at the next tick: the command says
+/// so and fails, writes nothing half-done (a study keeps the readings it finished), and
+/// leaves no lock in its output folder.
+#[test]
+fn a_signalled_experiment_or_study_stops_at_once_and_leaves_nothing_half_done() {
+    use std::process::Command;
+    use std::time::{Duration, Instant};
+    let dir = TempDir::new("signalled");
+    let readings = dir.join("readings.toml");
+    std::fs::write(
+        &readings,
+        "[[reading]]\nname = \"quick\"\nabout = \"ten ticks\"\nset = { time.max_time = 2.0 }\n\n\
+         [[reading]]\nname = \"long\"\nabout = \"the scenario\"\n",
+    )
+    .unwrap();
+    let out_e = dir.join("experiment");
+    let out_s = dir.join("study");
+    for (args, out, kept) in [
+        (
+            vec!["experiment", "--runs", "2000", "--out", path(&out_e)],
+            &out_e,
+            vec![],
+        ),
+        (
+            vec![
+                "study",
+                path(&readings),
+                "--runs",
+                "300",
+                "--out",
+                path(&out_s),
+            ],
+            &out_s,
+            vec!["quick/runs.csv", "quick/summary.json"],
+        ),
+    ] {
+        let child = spawn("swarm", &args);
+        // Under way once it holds its folder (and, for the study, once the quick reading is
+        // written).
+        let until = Instant::now() + Duration::from_secs(60);
+        let started =
+            || out.join(".swarm-lock").exists() && kept.iter().all(|k| out.join(k).exists());
+        while !started() && Instant::now() < until {
+            std::thread::sleep(Duration::from_millis(20));
+        }
+        std::thread::sleep(Duration::from_millis(300));
+        Command::new("kill")
+            .args(["-TERM", &child.id().to_string()])
+            .status()
+            .unwrap();
+        let sent = Instant::now();
+        let o = child.wait_with_output().unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(
+            sent.elapsed() < Duration::from_secs(20),
+            "{args:?}: {:?}",
+            sent.elapsed()
+        );
+        assert_eq!(o.status.code(), Some(1), "{args:?}: {err}");
+        assert!(err.contains("interrupted"), "{err}");
+        assert!(
+            !out.join(".swarm-lock").exists(),
+            "{args:?}: the lock is gone"
+        );
+        let mut left: Vec<String> = walk(out);
+        left.sort();
+        assert_eq!(left, kept, "{args:?}: {err}");
+    }
+}
+
+/// The files under `dir`, relative to it.
+fn walk(dir: &Path) -> Vec<String> {
+    let mut files = Vec::new();
+    for e in std::fs::read_dir(dir).unwrap() {
+        let p = e.unwrap().path();
+        if p.is_dir() {
+            let name = p.file_name().unwrap().to_string_lossy().to_string();
+            files.extend(walk(&p).into_iter().map(|f| format!("{name}/{f}")));
+        } else {
+            files.push(p.file_name().unwrap().to_string_lossy().to_string());
+        }
+    }
+    files
 }

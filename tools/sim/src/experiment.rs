@@ -5,6 +5,7 @@ use coverage::StrategyKind;
 use outcome::{ExperimentFiles, RunRow, RunSummary, Shard, run_seed};
 use rayon::prelude::*;
 use scenario::Scenario;
+use std::sync::atomic::{AtomicBool, Ordering};
 
 /// `runs` random starts for each strategy in `strategies`; run `r` of every strategy starts
 /// from the same positions (paired comparison), seed `seed + r` ([`run_seed`]).
@@ -27,6 +28,16 @@ impl Experiment {
         &self,
         progress: &(dyn Fn(&RunSummary) + Sync),
     ) -> Result<ExperimentFiles, SimError> {
+        self.run_unless(progress, &AtomicBool::new(false))
+    }
+
+    /// [`Experiment::run`], given up with [`SimError::Interrupted`] within a tick of `stop`
+    /// being set (a signal handler's flag, say): nothing of a run stopped half-way is kept.
+    pub fn run_unless(
+        &self,
+        progress: &(dyn Fn(&RunSummary) + Sync),
+        stop: &AtomicBool,
+    ) -> Result<ExperimentFiles, SimError> {
         let pairs: Vec<(StrategyKind, u64)> = self
             .strategies
             .iter()
@@ -39,7 +50,13 @@ impl Experiment {
                     let mut scenario = self.scenario.clone();
                     scenario.strategy.kind = *strategy;
                     let mut sim = Simulation::new(&scenario, run_seed(self.seed, *run))?;
-                    let summary = sim.run(|_| {});
+                    while !sim.is_over() {
+                        if stop.load(Ordering::Relaxed) {
+                            return Err(SimError::Interrupted);
+                        }
+                        sim.step();
+                    }
+                    let summary = sim.summary();
                     progress(&summary);
                     Ok(RunRow::new(*run, &summary))
                 })

@@ -13,6 +13,8 @@ mod recording;
 pub enum SimError {
     Scenario(ScenarioError),
     World(WorldError),
+    /// Stopped from outside (a signal) before the work was done.
+    Interrupted,
 }
 
 impl std::fmt::Display for SimError {
@@ -20,6 +22,7 @@ impl std::fmt::Display for SimError {
         match self {
             SimError::Scenario(e) => write!(f, "scenario: {e}"),
             SimError::World(e) => write!(f, "world: {e}"),
+            SimError::Interrupted => write!(f, "interrupted before the runs were done"),
         }
     }
 }

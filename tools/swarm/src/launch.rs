@@ -5,8 +5,7 @@
 use std::os::unix::process::CommandExt;
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, ExitStatus};
-use std::sync::Arc;
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::Ordering;
 use std::time::{Duration, Instant};
 
 use anyhow::{Context, Result, bail};
@@ -164,12 +163,7 @@ pub fn launch(scenario: &Scenario, id: &SwarmId, out: &Path, plan: &Plan) -> Res
     let strategy = scenario.strategy.kind.name();
     let team = scenario.team.robots;
 
-    let interrupted = Arc::new(AtomicBool::new(false));
-    {
-        let flag = interrupted.clone();
-        // A second handler cannot be installed in one process; ignore that case.
-        let _ = ctrlc::set_handler(move || flag.store(true, Ordering::SeqCst));
-    }
+    let interrupted = crate::interrupt::flag();
     // The launcher follows the run to inject faults and to tell the world at once when an
     // agent process ends unexpectedly (even before it could connect).
     let faults = FaultPorts::open(id, team, scenario.build_domain().grid().tile_count())?;

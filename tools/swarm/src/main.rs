@@ -13,6 +13,7 @@ use clap::Parser;
 
 mod cmd;
 mod flags;
+mod interrupt;
 mod launch;
 mod monitor;
 mod out_dir;

@@ -217,7 +217,7 @@ fn time_experiment(scenario: &scenario::Scenario, runs: u64, jobs: usize) -> Res
     };
     let bar = super::progress_bar(2 * runs);
     let started = Instant::now();
-    let result = experiment.run(&|_| bar.inc(1))?;
+    let result = experiment.run_unless(&|_| bar.inc(1), crate::interrupt::flag())?;
     bar.finish_and_clear();
     let wall = started.elapsed().as_secs_f64();
     let ticks: u64 = result.rows.iter().map(|r| r.ticks).sum();

@@ -38,7 +38,9 @@ pub fn run(args: &ExperimentArgs) -> Result<()> {
     let share = shard.range(runs);
     let bar = super::progress_bar((share.end - share.start) * experiment.strategies.len() as u64);
     let started = Instant::now();
-    let files = experiment.run(&|_| bar.inc(1))?;
+    let files = experiment
+        .run_unless(&|_| bar.inc(1), crate::interrupt::flag())
+        .with_context(|| format!("nothing written to {}", out.display()))?;
     bar.finish_and_clear();
     let wall = started.elapsed().as_secs_f64();
     files.write(out)?;

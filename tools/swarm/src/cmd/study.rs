@@ -44,7 +44,15 @@ pub fn run(args: &StudyArgs) -> Result<()> {
             shard,
             jobs,
         };
-        let files = experiment.run(&|_| bar.inc(1))?;
+        let files = experiment
+            .run_unless(&|_| bar.inc(1), crate::interrupt::flag())
+            .with_context(|| {
+                format!(
+                    "reading {}: nothing written for it; the readings before it are in {}",
+                    reading.name,
+                    out.path().display()
+                )
+            })?;
         // Each reading's folder as soon as it is done: a long study interrupted keeps them.
         files.write(&out.path().join(&reading.name))?;
         bar.suspend(|| {
