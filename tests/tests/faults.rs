@@ -286,8 +286,11 @@ fn agents_killed_at_arbitrary_moments_and_while_starting() {
     assert_eq!(leftovers(summary["swarm"].as_str().unwrap()), 0);
 }
 
+/// The world process killed mid-run: every agent stops, the referee writes what it saw
+/// until then (`"ended": "world_died"`, the ticks done, the error then), the launcher says
+/// so and fails, and nothing of the swarm is left behind.
 #[test]
-fn a_killed_world_stops_every_agent_and_the_run_reports_it() {
+fn a_killed_world_stops_every_agent_and_leaves_the_summary_until_then() {
     let dir = TempDir::new("kill-world");
     let child = start_run(&dir, &["--agents", "4", "--realtime", "300"]);
     let id = swarm_of_run(child.id());
@@ -308,6 +311,16 @@ fn a_killed_world_stops_every_agent_and_the_run_reports_it() {
         "agents say why they stop: {err}"
     );
     assert!(agent_pids(&id).is_empty(), "no agent of swarm {id} left");
+    assert!(err.contains("the world process died at tick"), "{err}");
+    let summary = read_json(&dir.join("summary.json"));
+    assert_eq!(summary["ended"], "world_died", "{summary}");
+    assert_eq!(summary["completed"], false);
+    let ticks = summary["ticks"].as_u64().unwrap();
+    let error = summary["final_error"].as_f64().unwrap();
+    assert!(ticks > 20, "it ran for a while before: {ticks} ticks");
+    assert!(error > 0.0 && error < 1.0, "the error then: {error}");
+    assert_eq!(leftovers(&id), 0);
+    assert!(!dir.join(".swarm-lock").exists());
 }
 
 #[test]

@@ -55,6 +55,9 @@ pub enum Ending {
     AllAgentsDead,
     /// It was stopped before either (a signal, or a process of the swarm that failed).
     Interrupted,
+    /// A swarm's world process died before either: the summary is what the referee saw
+    /// until then (`swarm run` only).
+    WorldDied,
 }
 
 impl std::fmt::Display for Ending {
@@ -65,6 +68,7 @@ impl std::fmt::Display for Ending {
             Ending::TimeCap => "time_cap",
             Ending::AllAgentsDead => "all_agents_dead",
             Ending::Interrupted => "interrupted",
+            Ending::WorldDied => "world_died",
         })
     }
 }

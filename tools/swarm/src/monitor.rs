@@ -11,7 +11,7 @@ use coverage::{CellSet, CoverageMap, Domain, TeamCoverage};
 use indicatif::{ProgressBar, ProgressStyle};
 use nalgebra::Vector2;
 use outcome::trace::RobotRecord;
-use outcome::{RecordOptions, Recorder, RunSummary, Tally, Trace};
+use outcome::{Ending, RecordOptions, Recorder, RunSummary, Tally, Trace};
 use protocol::delta::{self, Delta};
 use protocol::messages::{MONITOR, check_clock, check_state};
 use protocol::services::Hello;
@@ -234,8 +234,12 @@ pub fn monitor(
             heard = Instant::now();
         } else if heard.elapsed() > Duration::from_secs(1) {
             if !swarm.node_alive("world") {
+                // What was seen until then is the run's record: written, and said.
                 bar.finish_and_clear();
-                bail!("the world process is gone before the end of the run");
+                let mut observed = agg.finish(&domain, scenario, seed);
+                observed.summary.ended = Ending::WorldDied;
+                observed.trace = recorder.map(|r| r.finish(observed.summary.t_complete));
+                return Ok(observed);
             }
             heard = Instant::now();
         }

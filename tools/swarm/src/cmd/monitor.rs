@@ -40,6 +40,16 @@ pub fn run(args: &MonitorArgs) -> Result<()> {
         monitor::write_outputs(out, &observed, &scenario, wall, &id)?;
     }
     let s = &observed.summary;
+    if s.ended == outcome::Ending::WorldDied {
+        bail!(
+            "the world process died at tick {}, before the end of the run{}",
+            s.ticks,
+            out.map_or(String::new(), |o| format!(
+                ": wrote what was seen until then to {}/summary.json",
+                o.display()
+            ))
+        );
+    }
     say!(
         "swarm {}: {} after {} ticks, e_Dx = {:.3e}, total path {:.1}",
         id.as_str(),

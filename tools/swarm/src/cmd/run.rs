@@ -4,6 +4,7 @@ use std::io::Write;
 use std::time::Instant;
 
 use anyhow::{Result, bail};
+use outcome::Ending;
 
 use crate::flags::RunArgs;
 use crate::monitor::SwarmSummary;
@@ -108,6 +109,17 @@ pub fn run(args: &RunArgs) -> Result<()> {
         .iter()
         .filter(|(role, _)| !role.starts_with("agent"))
         .collect();
+    if written.run.ended == Ending::WorldDied {
+        bail!(
+            "the world process died at tick {} ({}): summary.json holds the run until then \
+             (\"ended\": \"world_died\")",
+            written.run.ticks,
+            fatal
+                .iter()
+                .find(|(r, _)| r == "world")
+                .map_or("gone", |(_, status)| status.as_str())
+        );
+    }
     if !fatal.is_empty() {
         bail!(
             "the swarm's {} failed",
