@@ -132,16 +132,16 @@ impl CoverageMap {
             .map(|s| from + (to - from) * ((s as f64 + 0.5) / samples as f64))
             .collect();
         let weight = dt / samples as f64;
-        let reach = Reach {
-            r2: range * range,
-            flat2: flat_disc_squared(actuator),
-            flat_action: actuator.action(0.0),
-        };
         // Two instances: in the open square a row of a tile at a time, without a branch per
         // cell (so that it vectorizes); among walls, cell by cell with the wall test.
         let written = if occluders.is_empty() {
             self.accumulate_open(grid, &rect, label, actuator, &points, weight)
         } else {
+            let reach = Reach {
+                r2: range * range,
+                flat2: flat_disc_squared(actuator),
+                flat_action: actuator.action(0.0),
+            };
             self.accumulate(grid, &rect, label, |ix0, iy, lanes, gains| {
                 for k in lanes {
                     let c = grid.centre(ix0 + k, iy);

@@ -163,16 +163,6 @@ impl CellSet {
         }
     }
 
-    /// Every cell of `rect`.
-    pub fn of_rect(grid: &Grid, rect: &CellRect) -> CellSet {
-        CellSet {
-            tiles: grid
-                .tile_clips(rect)
-                .map(|(t, clip)| (t, TileCells::of_rect(&clip)))
-                .collect(),
-        }
-    }
-
     /// Adds tile `t`'s cells `cells`; a tile may be pushed only once.
     pub fn push(&mut self, t: usize, cells: TileCells) {
         debug_assert!(self.tiles.iter().all(|(u, _)| *u != t), "tile {t} twice");

@@ -282,10 +282,7 @@ impl MapMemory {
             self.mark(t, cells);
         }
         for &(t, _) in written.tiles() {
-            let cells = std::mem::take(&mut self.changed[t]);
-            if !cells.is_empty() {
-                self.refresh(domain, t, cells);
-            }
+            self.settle_tile(domain, t);
         }
         self.compact();
         written

@@ -58,14 +58,14 @@ impl TeamCoverage {
         own: impl Iterator<Item = &'a CoverageMap> + Clone,
         cells: &CellSet,
     ) {
-        let grid = domain.grid();
         let mut sum = [0.0f32; TILE_CELLS];
         for &(t, changed) in cells.tiles() {
             sum_tiles(own.clone(), t, &mut sum);
             let base = t * TILE_CELLS;
-            for local in changed.intersection(grid.tile_cells(t)).locals() {
+            for local in changed.locals() {
                 let (i, value) = (base + local, sum[local]);
                 let before = self.total[i];
+                // A padding slot sums to 0 as it started: skipped here with the unchanged.
                 if value == before {
                     continue;
                 }

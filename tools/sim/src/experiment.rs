@@ -5,7 +5,7 @@ use coverage::StrategyKind;
 use outcome::{ExperimentFiles, RunRow, RunSummary, Shard, run_seed};
 use rayon::prelude::*;
 use scenario::Scenario;
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::AtomicBool;
 
 /// `runs` random starts for each strategy in `strategies`; run `r` of every strategy starts
 /// from the same positions (paired comparison), seed `seed + r` ([`run_seed`]).
@@ -50,13 +50,7 @@ impl Experiment {
                     let mut scenario = self.scenario.clone();
                     scenario.strategy.kind = *strategy;
                     let mut sim = Simulation::new(&scenario, run_seed(self.seed, *run))?;
-                    while !sim.is_over() {
-                        if stop.load(Ordering::Relaxed) {
-                            return Err(SimError::Interrupted);
-                        }
-                        sim.step();
-                    }
-                    let summary = sim.summary();
+                    let summary = sim.run_unless(stop, |_| {}).ok_or(SimError::Interrupted)?;
                     progress(&summary);
                     Ok(RunRow::new(*run, &summary))
                 })

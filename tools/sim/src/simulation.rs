@@ -1,6 +1,7 @@
 use coverage::{Action, Agent, Domain, TeamCoverage};
 use nalgebra::Vector2;
 use scenario::{Scenario, ScenarioError};
+use std::sync::atomic::{AtomicBool, Ordering};
 use world_physics::{World, WorldConfig, WorldError};
 
 use outcome::{Recorder, RunSummary, Tally};
@@ -226,12 +227,26 @@ impl Simulation {
     }
 
     /// Runs to completion or the time cap; `observe` sees every tick.
-    pub fn run(&mut self, mut observe: impl FnMut(&TickReport)) -> RunSummary {
+    pub fn run(&mut self, observe: impl FnMut(&TickReport)) -> RunSummary {
+        let never = AtomicBool::new(false);
+        self.run_unless(&never, observe)
+            .expect("a flag never set stops nothing")
+    }
+
+    /// [`Simulation::run`], given up (`None`) at the first tick that finds `stop` set.
+    pub fn run_unless(
+        &mut self,
+        stop: &AtomicBool,
+        mut observe: impl FnMut(&TickReport),
+    ) -> Option<RunSummary> {
         while !self.is_over() {
+            if stop.load(Ordering::Relaxed) {
+                return None;
+            }
             let report = self.step();
             observe(&report);
         }
-        self.summary()
+        Some(self.summary())
     }
 
     /// The run's summary so far.

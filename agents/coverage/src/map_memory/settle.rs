@@ -45,24 +45,25 @@ impl MapMemory {
     /// Brings the merged coverage and the hierarchy's counts up to the maps over the
     /// changed tiles that `rect` touches.
     pub fn settle(&mut self, domain: &Domain, rect: &CellRect) {
-        let grid = domain.grid();
-        for t in grid.tiles_of(rect) {
-            let cells = std::mem::take(&mut self.changed[t]);
-            if !cells.is_empty() {
-                self.refresh(domain, t, cells);
-            }
+        for t in domain.grid().tiles_of(rect) {
+            self.settle_tile(domain, t);
         }
         self.compact();
+    }
+
+    /// [`MapMemory::settle`] of tile `t` alone (`pending` is left to [`MapMemory::compact`]).
+    pub(super) fn settle_tile(&mut self, domain: &Domain, t: usize) {
+        let cells = std::mem::take(&mut self.changed[t]);
+        if !cells.is_empty() {
+            self.refresh(domain, t, cells);
+        }
     }
 
     /// [`MapMemory::settle`] over the whole grid.
     pub fn flush(&mut self, domain: &Domain) {
         let mut pending = std::mem::take(&mut self.pending);
         for &t in &pending {
-            let cells = std::mem::take(&mut self.changed[t]);
-            if !cells.is_empty() {
-                self.refresh(domain, t, cells);
-            }
+            self.settle_tile(domain, t);
         }
         pending.clear();
         self.pending = pending;
