@@ -19,6 +19,21 @@ pub trait Actuator {
     fn flat_radius(&self) -> f64 {
         0.0
     }
+    /// `∫_{Ω_i} α dx = 2π ∫_0^R α(r) r dr`: the coverage a robot whose actuator disc lies
+    /// wholly in the domain deposits per unit of time, eq. (1) (by the midpoint rule on
+    /// 4096 rings).
+    fn disc_rate(&self) -> f64 {
+        let n = 4096;
+        let dr = self.range() / n as f64;
+        (0..n)
+            .map(|k| {
+                let r = (k as f64 + 0.5) * dr;
+                self.action(r) * r
+            })
+            .sum::<f64>()
+            * dr
+            * std::f64::consts::TAU
+    }
     /// `α(√d2)` where `d2 ≤ range²` and 0 beyond, for a row of squared distances at once:
     /// the same values as [`Actuator::action`], in a form a model may write for the
     /// compiler to vectorize (no branch per lane).
@@ -121,6 +136,21 @@ mod tests {
         full_action_fraction: 0.5,
         range: 10.0,
     };
+
+    #[test]
+    fn the_disc_rate_of_eq_25_is_its_closed_form() {
+        // 2π ∫ α r dr: α_M r_m² R² / 2 over the flat part, and over the cubic
+        // α_M R² (1 − r_m) ∫_0^1 (1 + 2s³ − 3s²)(r_m + (1 − r_m) s) ds
+        // = α_M R² (1 − r_m) (r_m / 2 + (1 − r_m) 3 / 20).
+        let (a, m, r) = (5.0, 0.5, 10.0);
+        let exact = std::f64::consts::TAU
+            * a
+            * r
+            * r
+            * (m * m / 2.0 + (1.0 - m) * (m / 2.0 + (1.0 - m) * 3.0 / 20.0));
+        assert!((PAPER.disc_rate() - exact).abs() < 1e-4 * exact, "{}", PAPER.disc_rate());
+        assert!((PAPER.disc_rate() - 903.2).abs() < 0.1, "the issue's 903.2");
+    }
 
     #[test]
     fn action_follows_eq_25() {

@@ -12,6 +12,8 @@ use crate::grid::CellSet;
 use crate::map_memory::{LackSources, MapMemory};
 use crate::meeting::{Meeting, MeetingReport, PeerMaps, PeerState, within_range};
 use crate::navigation::Navigator;
+use crate::sweep::{LanePlan, SweepParams, Sweeper};
+use std::sync::Arc;
 use crate::objective::{
     ConflictExclusion, ConflictMemory, NearestTarget, Objective, ObjectiveSelector, Reselect,
     StrategyKind, yields_to,
@@ -50,6 +52,11 @@ impl Actuator for ActuatorModel {
             ActuatorModel::Polynomial(a) => a.flat_radius(),
         }
     }
+    fn disc_rate(&self) -> f64 {
+        match self {
+            ActuatorModel::Polynomial(a) => a.disc_rate(),
+        }
+    }
     #[inline]
     fn actions(&self, d2: &[f64; crate::actuator::ROW], out: &mut [f64; crate::actuator::ROW]) {
         match self {
@@ -78,6 +85,8 @@ pub struct AgentParams {
     pub meeting: Meeting,
     /// How long a cell yielded in a conflict stays barred.
     pub conflict_memory: ConflictMemory,
+    /// The sweep strategy's plan parameters (read only by it).
+    pub sweep: SweepParams,
 }
 
 /// One robot: memory, objective selector, control law and position.
@@ -91,6 +100,8 @@ pub struct Agent {
     objective: Option<Objective>,
     in_range: Vec<bool>,
     navigator: Navigator,
+    /// The sweep strategy's lane follower (that strategy only).
+    sweeper: Option<Sweeper>,
 }
 
 impl Agent {
@@ -102,10 +113,20 @@ impl Agent {
         start: Vector2<f64>,
         params: AgentParams,
     ) -> Agent {
+        // The sweep strategy mops up with the hierarchical one.
+        let selection = match params.strategy {
+            StrategyKind::Sweep => StrategyKind::Hierarchical,
+            other => other,
+        };
+        let sweeper = (params.strategy == StrategyKind::Sweep).then(|| {
+            let plan = LanePlan::new(domain, team, &params.sweep);
+            Sweeper::new(Arc::new(plan), params.sweep, id)
+        });
         Agent {
             id,
+            sweeper,
             memory: MapMemory::new(domain, team, id, params.lack_source),
-            selector: ObjectiveSelector::new(params.strategy, params.exclusion, params.r_max)
+            selector: ObjectiveSelector::new(selection, params.exclusion, params.r_max)
                 .remembering(params.conflict_memory)
                 .reselecting(params.nearest_reselect)
                 .aiming_at(params.nearest_target),
@@ -234,6 +255,19 @@ impl Agent {
             self.params.actuator.range(),
         );
         self.memory.settle(domain, &near);
+        if let Some(sweeper) = &mut self.sweeper {
+            let terms = local_terms(domain, &self.memory, &self.params.actuator, self.position);
+            self.objective = None;
+            return sweeper.act(
+                domain,
+                &mut self.memory,
+                &mut self.navigator,
+                self.position,
+                self.params.gains.max_speed,
+                self.params.actuator.action(0.0),
+                &terms,
+            );
+        }
         self.objective =
             self.selector
                 .objective(domain, &mut self.memory, &mut self.navigator, self.position);

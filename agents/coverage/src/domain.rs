@@ -134,6 +134,28 @@ impl Domain {
         f64::from(coverage) >= self.cover_level[index]
     }
 
+    /// `Λ*(x) (1 − covered_lack)`, the coverage at which the point at `index` counts as
+    /// covered.
+    #[inline]
+    pub fn cover_level(&self, index: usize) -> f64 {
+        self.cover_level[index]
+    }
+
+    /// `∫_{D_x} Λ*(x)(1 − covered_lack) dx` over the free cells, in units of area: the
+    /// coverage the team must deposit at the least before every point counts as covered.
+    pub fn required_coverage(&self) -> f64 {
+        let area = self.grid.cell_size().x * self.grid.cell_size().y;
+        self.free_cells().map(|i| self.cover_level[i]).sum::<f64>() * area
+    }
+
+    /// The storage indices of the free cells (`D_x` among walls), in row order.
+    pub fn free_cells(&self) -> impl Iterator<Item = usize> + '_ {
+        let g = &self.grid;
+        (0..g.ny())
+            .flat_map(move |iy| (0..g.nx()).map(move |ix| g.index(ix, iy)))
+            .filter(|&i| self.free.is_free(i))
+    }
+
     /// `∫_{D_x} Φ(x) dx` in cell units, the denominator of (4).
     pub fn total_priority(&self) -> f64 {
         self.grid

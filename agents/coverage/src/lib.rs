@@ -46,6 +46,7 @@ pub mod meeting;
 pub mod navigation;
 pub mod objective;
 pub mod penalty;
+pub mod sweep;
 pub mod team_coverage;
 #[cfg(test)]
 mod test_support;
@@ -68,4 +69,5 @@ pub use objective::{
     ConflictExclusion, ConflictMemory, NearestTarget, Objective, ObjectiveSelector, Reselect,
     StrategyKind,
 };
+pub use sweep::{LanePlan, SweepParams, Sweeper};
 pub use team_coverage::TeamCoverage;

@@ -17,6 +17,9 @@ pub enum StrategyKind {
     Hierarchical,
     /// The baseline of Section IV: the nearest non-covered cell.
     Nearest,
+    /// This implementation's lane sweep ([`crate::sweep`]), the hierarchical strategy
+    /// mopping up.
+    Sweep,
 }
 
 impl StrategyKind {
@@ -24,6 +27,7 @@ impl StrategyKind {
         match self {
             StrategyKind::Hierarchical => "hierarchical",
             StrategyKind::Nearest => "nearest",
+            StrategyKind::Sweep => "sweep",
         }
     }
 }
@@ -224,7 +228,7 @@ impl ObjectiveSelector {
         p: Vector2<f64>,
     ) -> Option<Objective> {
         match (self.kind, self.target) {
-            (StrategyKind::Hierarchical, _) => self.hierarchical(domain, memory, nav, p),
+            (StrategyKind::Hierarchical | StrategyKind::Sweep, _) => self.hierarchical(domain, memory, nav, p),
             (StrategyKind::Nearest, NearestTarget::Cell) => self.nearest(domain, memory, nav, p),
             (StrategyKind::Nearest, NearestTarget::Point) => {
                 let (x, y) = self.nearest_point(domain, memory, nav, p)?;

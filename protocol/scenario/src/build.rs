@@ -3,7 +3,7 @@
 use coverage::hierarchy::{self, MAX_LEVELS};
 use coverage::{
     Actuator, ActuatorModel, AgentParams, ConflictMemory, ControlGains, Domain, FreeSpace, Grid,
-    Rect, StrategyKind,
+    Rect, StrategyKind, SweepParams,
 };
 use nalgebra::Vector2;
 
@@ -96,7 +96,7 @@ impl Scenario {
     /// `β` of the scenario's strategy.
     pub fn beta(&self) -> f64 {
         match self.strategy.kind {
-            StrategyKind::Hierarchical => self.strategy.hierarchical.beta,
+            StrategyKind::Hierarchical | StrategyKind::Sweep => self.strategy.hierarchical.beta,
             StrategyKind::Nearest => self.strategy.nearest.beta,
         }
     }
@@ -140,7 +140,24 @@ impl Scenario {
             comm_radius: self.team.comm_radius,
             meeting: self.team.meeting,
             conflict_memory: self.conflict_memory(),
+            sweep: SweepParams {
+                speed_margin: self.strategy.sweep.speed_margin,
+                robot_radius: self.team.radius,
+                dt: self.time.dt,
+                team_actuator: self.actuator.model,
+                team_max_speed: self.team.max_speed,
+            },
         }
+    }
+
+    /// `T_LB`, a lower bound of the time to complete coverage: the coverage required over
+    /// the free cells of `domain` (this scenario's) divided by the team's rate when every
+    /// actuator disc lies wholly in the domain ([`Actuator::disc_rate`]), eq. (1).
+    pub fn lower_bound_time(&self, domain: &Domain) -> f64 {
+        let rate: f64 = (0..self.team.robots)
+            .map(|i| self.actuator_of(i).disc_rate())
+            .sum();
+        domain.required_coverage() / rate
     }
 
     /// The walls as boxes `(min, max)`.

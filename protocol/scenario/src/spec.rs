@@ -127,6 +127,23 @@ pub struct StrategySpec {
     pub global_gain: GlobalGain,
     pub hierarchical: StrategyParams,
     pub nearest: NearestParams,
+    /// The sweep strategy's parameters; unset: [`SweepSpec::default`].
+    #[serde(default, skip_serializing_if = "is_default")]
+    pub sweep: SweepSpec,
+}
+
+/// The sweep strategy ([`coverage::sweep`]): how far below the planned speed it sweeps.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SweepSpec {
+    /// The fraction of the plan's speed the robots sweep at, in `(0, 1]`.
+    pub speed_margin: f64,
+}
+
+impl Default for SweepSpec {
+    fn default() -> SweepSpec {
+        SweepSpec { speed_margin: 0.95 }
+    }
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]

@@ -21,5 +21,5 @@ pub use experiment::{ExperimentFiles, ExperimentSummary, Shard, run_seed};
 pub use runs::{RUNS_CSV_HEADER, RunRow, read_runs_csv, sort_rows, write_runs_csv};
 pub use stats::{Stats, StrategyStats};
 pub use summary::{AgentStats, Ending, RunSummary, write_error_csv, write_json, write_whole};
-pub use tally::{ERROR_LEVELS, Tally};
+pub use tally::{CoverageFigures, ERROR_LEVELS, Tally};
 pub use trace::{RecordOptions, Recorder, Trace};

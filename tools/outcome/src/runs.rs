@@ -10,7 +10,7 @@ use coverage::StrategyKind;
 use crate::summary::RunSummary;
 
 /// The header of `runs.csv`.
-pub const RUNS_CSV_HEADER: &str = "strategy,run,seed,completed,t_complete,t_e1e-2,t_e1e-3,path_total,ticks,final_error,path_per_robot";
+pub const RUNS_CSV_HEADER: &str = "strategy,run,seed,completed,t_complete,t_e1e-2,t_e1e-3,path_total,ticks,final_error,path_per_robot,t_lower_bound,over_coverage";
 
 /// One run of an experiment as `runs.csv` holds it: the fields the statistics need, and
 /// the row's text (floats written in Rust's shortest round-trip form, so that reading a
@@ -25,6 +25,10 @@ pub struct RunRow {
     pub t_complete: Option<f64>,
     pub path_total: f64,
     pub ticks: u64,
+    /// `T_LB` of the run's scenario ([`RunSummary::t_lower_bound`]).
+    pub t_lower_bound: f64,
+    /// The mean final `Λ / Λ*` over the free cells.
+    pub over_coverage: f64,
     line: String,
 }
 
@@ -34,7 +38,7 @@ impl RunRow {
         let opt = |v: Option<f64>| v.map_or(String::new(), |x| x.to_string());
         let per_robot: Vec<String> = r.path_per_robot.iter().map(|p| p.to_string()).collect();
         let line = format!(
-            "{},{},{},{},{},{},{},{},{},{},{}",
+            "{},{},{},{},{},{},{},{},{},{},{},{},{}",
             r.strategy,
             run,
             r.seed,
@@ -45,7 +49,9 @@ impl RunRow {
             r.path_total,
             r.ticks,
             r.final_error,
-            per_robot.join(" ")
+            per_robot.join(" "),
+            r.t_lower_bound,
+            r.over_coverage,
         );
         RunRow {
             strategy: r.strategy,
@@ -55,6 +61,8 @@ impl RunRow {
             t_complete: r.t_complete,
             path_total: r.path_total,
             ticks: r.ticks,
+            t_lower_bound: r.t_lower_bound,
+            over_coverage: r.over_coverage,
             line,
         }
     }
@@ -72,6 +80,7 @@ impl RunRow {
         let strategy = match f[0] {
             "hierarchical" => StrategyKind::Hierarchical,
             "nearest" => StrategyKind::Nearest,
+            "sweep" => StrategyKind::Sweep,
             other => return Err(format!("unknown strategy {other:?}")),
         };
         let num = |i: usize, name: &str| -> Result<f64, String> {
@@ -105,6 +114,8 @@ impl RunRow {
             t_complete,
             path_total: num(7, "path_total")?,
             ticks: whole(8, "ticks")?,
+            t_lower_bound: num(11, "t_lower_bound")?,
+            over_coverage: num(12, "over_coverage")?,
             line: line.to_string(),
         })
     }

@@ -61,6 +61,13 @@ pub struct StrategyStats {
     pub incomplete: usize,
     pub time: Option<Stats>,
     pub path: Option<Stats>,
+    /// `t_complete / T_LB` of the completed runs.
+    #[serde(default)]
+    pub time_over_lower_bound: Option<Stats>,
+    /// The over-coverage factor (mean final `Λ / Λ*` over the free cells) of the completed
+    /// runs.
+    #[serde(default)]
+    pub over_coverage: Option<Stats>,
 }
 
 impl StrategyStats {
@@ -68,16 +75,19 @@ impl StrategyStats {
     pub fn of(rows: &[RunRow], strategy: StrategyKind) -> StrategyStats {
         let mine: Vec<&RunRow> = rows.iter().filter(|r| r.strategy == strategy).collect();
         let times: Vec<f64> = mine.iter().filter_map(|r| r.t_complete).collect();
-        let paths: Vec<f64> = mine
-            .iter()
-            .filter(|r| r.completed)
-            .map(|r| r.path_total)
-            .collect();
+        let of_completed = |f: fn(&RunRow) -> f64| {
+            let v: Vec<f64> = mine.iter().filter(|r| r.completed).map(|r| f(r)).collect();
+            Stats::of(&v)
+        };
         StrategyStats {
             runs: mine.len(),
             incomplete: mine.len() - times.len(),
             time: Stats::of(&times),
-            path: Stats::of(&paths),
+            path: of_completed(|r| r.path_total),
+            time_over_lower_bound: of_completed(|r| {
+                r.t_complete.unwrap_or(f64::NAN) / r.t_lower_bound
+            }),
+            over_coverage: of_completed(|r| r.over_coverage),
         }
     }
 

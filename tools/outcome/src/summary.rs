@@ -24,6 +24,16 @@ pub struct RunSummary {
     /// First time `e_{D_x}` fell below `1e-3`.
     #[serde(rename = "t_e1e-3")]
     pub t_e1e3: Option<f64>,
+    /// `T_LB`: the coverage required over the free cells divided by the team's full-disc
+    /// rate, a lower bound of `t_complete` ([`scenario::Scenario::lower_bound_time`]).
+    #[serde(default)]
+    pub t_lower_bound: f64,
+    /// `t_complete / T_LB`.
+    #[serde(default)]
+    pub t_over_lower_bound: Option<f64>,
+    /// The mean of `Λ / Λ*` over the free cells at the end (1: no coverage wasted).
+    #[serde(default)]
+    pub over_coverage: f64,
     /// Sum of the robots' path lengths.
     pub path_total: f64,
     pub path_per_robot: Vec<f64>,

@@ -150,12 +150,14 @@ impl Tally {
     }
 
     /// The run's summary so far. `seed` and `strategy` label it; `final_error` is
-    /// `e_{D_x}` now; `selections` and `conflicts` are the team's totals.
+    /// `e_{D_x}` now and `coverage` the bound and the over-coverage of the team's coverage
+    /// now; `selections` and `conflicts` are the team's totals.
     pub fn summary(
         &self,
         seed: u64,
         strategy: StrategyKind,
         final_error: f64,
+        coverage: CoverageFigures,
         selections: u64,
         conflicts: u64,
     ) -> RunSummary {
@@ -163,6 +165,9 @@ impl Tally {
             completed: self.completed_at.is_some(),
             ended: self.ending().unwrap_or(Ending::Interrupted),
             t_complete: self.completed_at,
+            t_lower_bound: coverage.t_lower_bound,
+            t_over_lower_bound: self.completed_at.map(|t| t / coverage.t_lower_bound),
+            over_coverage: coverage.over_coverage,
             t_e1e2: self.t_below[0],
             t_e1e3: self.t_below[1],
             path_total: self.path.iter().sum(),
@@ -187,9 +192,36 @@ impl Tally {
     }
 }
 
+/// What a run's summary says of the team's coverage besides the error: `T_LB` of the
+/// scenario and the over-coverage factor now.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CoverageFigures {
+    pub t_lower_bound: f64,
+    pub over_coverage: f64,
+}
+
+impl CoverageFigures {
+    /// The figures of `team`'s coverage in `domain`, the domain of `scenario`.
+    pub fn of(
+        scenario: &Scenario,
+        domain: &coverage::Domain,
+        team: &coverage::TeamCoverage,
+    ) -> CoverageFigures {
+        CoverageFigures {
+            t_lower_bound: scenario.lower_bound_time(domain),
+            over_coverage: team.over_coverage(domain),
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    const FIGURES: CoverageFigures = CoverageFigures {
+        t_lower_bound: 100.0,
+        over_coverage: 1.5,
+    };
 
     #[test]
     fn paths_crossings_completion_and_deaths() {
@@ -207,10 +239,12 @@ mod tests {
         assert!(t.covered(2, Some(0.0), 0));
         t.covered(3, Some(0.0), 0);
         assert_eq!(t.completed_at(), Some(t.time(2)), "the first time counts");
-        let r = t.summary(7, StrategyKind::Nearest, 0.0, 3, 1);
+        let r = t.summary(7, StrategyKind::Nearest, 0.0, FIGURES, 3, 1);
         assert_eq!(r.path_per_robot, vec![5.0, 0.0]);
         assert_eq!((r.t_e1e2, r.t_e1e3), (Some(t.time(1)), Some(t.time(2))));
         assert_eq!(r.t_complete, Some(t.time(2)));
+        assert_eq!(r.t_over_lower_bound, Some(t.time(2) / 100.0));
+        assert_eq!((r.t_lower_bound, r.over_coverage), (100.0, 1.5));
         assert_eq!(r.deaths, vec![Death { agent: 1, tick: 2 }]);
         assert_eq!((r.agents[0].ticks_alive, r.agents[1].ticks_alive), (2, 1));
         assert_eq!(r.ticks, 3);
@@ -225,7 +259,7 @@ mod tests {
         let mut t = Tally::new(&s);
         assert_eq!(t.ending(), None);
         assert_eq!(
-            t.summary(0, StrategyKind::Nearest, 1.0, 0, 0).ended,
+            t.summary(0, StrategyKind::Nearest, 1.0, FIGURES, 0, 0).ended,
             Ending::Interrupted
         );
         t.covered(1, Some(0.5), 9);

@@ -4,7 +4,7 @@ use scenario::{Scenario, ScenarioError};
 use std::sync::atomic::{AtomicBool, Ordering};
 use world_physics::{World, WorldConfig, WorldError};
 
-use outcome::{Recorder, RunSummary, Tally};
+use outcome::{CoverageFigures, Recorder, RunSummary, Tally};
 use scenario::Death;
 
 mod recording;
@@ -255,6 +255,7 @@ impl Simulation {
             self.seed,
             self.scenario.strategy.kind,
             self.team.error(&self.domain),
+            CoverageFigures::of(&self.scenario, &self.domain, &self.team),
             self.agents.iter().map(|a| a.selector().selections()).sum(),
             self.agents.iter().map(|a| a.selector().yields()).sum(),
         )

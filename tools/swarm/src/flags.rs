@@ -515,15 +515,26 @@ impl RecordArgs {
 
 #[derive(Clone, Copy, ValueEnum)]
 pub enum Strategy {
+    /// The paper's hierarchical grid strategy (Section III).
     Hierarchical,
+    /// The paper's baseline: the nearest non-covered cell (Section IV).
     Nearest,
+    /// This implementation's lane sweep (README, "The sweep strategy").
+    Sweep,
 }
 
 #[derive(Clone, Copy, ValueEnum)]
 pub enum StrategyChoice {
+    /// The paper's hierarchical grid strategy (Section III).
     Hierarchical,
+    /// The paper's baseline: the nearest non-covered cell (Section IV).
     Nearest,
+    /// This implementation's lane sweep (README, "The sweep strategy").
+    Sweep,
+    /// The paper's two: hierarchical and nearest.
     Both,
+    /// Every strategy: hierarchical, nearest and sweep.
+    All,
 }
 
 impl From<Strategy> for StrategyKind {
@@ -531,6 +542,7 @@ impl From<Strategy> for StrategyKind {
         match s {
             Strategy::Hierarchical => StrategyKind::Hierarchical,
             Strategy::Nearest => StrategyKind::Nearest,
+            Strategy::Sweep => StrategyKind::Sweep,
         }
     }
 }
@@ -540,7 +552,13 @@ impl StrategyChoice {
         match self {
             StrategyChoice::Hierarchical => vec![StrategyKind::Hierarchical],
             StrategyChoice::Nearest => vec![StrategyKind::Nearest],
+            StrategyChoice::Sweep => vec![StrategyKind::Sweep],
             StrategyChoice::Both => vec![StrategyKind::Hierarchical, StrategyKind::Nearest],
+            StrategyChoice::All => vec![
+                StrategyKind::Hierarchical,
+                StrategyKind::Nearest,
+                StrategyKind::Sweep,
+            ],
         }
     }
 }

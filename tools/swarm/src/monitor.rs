@@ -330,6 +330,7 @@ impl Aggregate {
             seed,
             scenario.strategy.kind,
             self.team.error(domain),
+            outcome::CoverageFigures::of(scenario, domain, &self.team),
             self.selections.iter().sum(),
             self.yields.iter().sum(),
         );

@@ -51,6 +51,14 @@ impl MapMemory {
         self.covered[index]
     }
 
+    /// Whether every grid cell of `rect` is covered in this robot's belief (cells in walls
+    /// are).
+    pub fn is_rect_covered(&mut self, domain: &Domain, rect: &crate::grid::CellRect) -> bool {
+        self.settle(domain, rect);
+        let grid = domain.grid();
+        rect.cells().all(|(ix, iy)| self.covered[grid.index(ix, iy)])
+    }
+
     /// Number of non-covered grid cells in the whole domain.
     pub fn noncovered_total(&mut self, domain: &Domain) -> usize {
         self.flush(domain);

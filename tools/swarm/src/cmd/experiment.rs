@@ -82,14 +82,16 @@ pub fn print_table(
     strategies: &std::collections::BTreeMap<coverage::StrategyKind, StrategyStats>,
 ) -> Result<()> {
     say!(
-        "{:<13} {:>5} {:>10} {:>14} {:>9} {:>14} {:>9}",
+        "{:<13} {:>5} {:>10} {:>14} {:>9} {:>14} {:>9} {:>7} {:>5}",
         "strategy",
         "runs",
         "incomplete",
         "path mean±se",
         "path med",
         "time mean±se",
-        "time med"
+        "time med",
+        "T/T_LB",
+        "over"
     );
     for (kind, s) in strategies {
         let f = |v: Option<f64>| v.map_or("-".to_string(), |x| format!("{x:.0}"));
@@ -98,8 +100,9 @@ pub fn print_table(
                 format!("{:.0}±{:.0}", x.mean, x.std_error)
             })
         };
+        let two = |v: Option<outcome::Stats>| v.map_or("-".to_string(), |x| format!("{:.2}", x.mean));
         say!(
-            "{:<13} {:>5} {:>10} {:>14} {:>9} {:>14} {:>9}",
+            "{:<13} {:>5} {:>10} {:>14} {:>9} {:>14} {:>9} {:>7} {:>5}",
             kind.name(),
             s.runs,
             s.incomplete,
@@ -107,6 +110,8 @@ pub fn print_table(
             f(s.path.map(|p| p.median)),
             pm(s.time),
             f(s.time.map(|p| p.median)),
+            two(s.time_over_lower_bound),
+            two(s.over_coverage),
         );
     }
     Ok(())
