@@ -119,10 +119,12 @@ fn process_runs_equal_simulate_for_1_4_and_8_agents() {
         }
     }
     check_run(&TempDir::new("run-nearest"), 4, 7, "nearest");
+    check_run(&TempDir::new("run-sweep"), 4, 8, "sweep");
+    check_run(&TempDir::new("run-sweep"), 8, 9, "sweep");
 }
 
 /// Every shipped scenario among walls (`scenarios/`) runs as processes exactly as it
-/// simulates, with an agent killed mid-run, for both strategies, and completes.
+/// simulates, with an agent killed mid-run, for every strategy, and completes.
 #[test]
 fn every_shipped_scenario_runs_as_processes_as_it_simulates_faults_included() {
     let scenarios = Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenarios");
@@ -130,6 +132,7 @@ fn every_shipped_scenario_runs_as_processes_as_it_simulates_faults_included() {
         ("two_rooms", "hierarchical"),
         ("office", "nearest"),
         ("maze", "hierarchical"),
+        ("two_rooms", "sweep"),
     ] {
         let file = scenarios.join(format!("{name}.toml"));
         let file = file.to_str().unwrap();

@@ -7,7 +7,7 @@ use std::hint::black_box;
 use coverage::{
     ActuatorModel, Agent, AgentParams, ConflictExclusion, ConflictMemory, ControlGains, Domain,
     GlobalGain, Grid, LackSource, Meeting, NearestTarget, PolynomialActuator, Reselect,
-    StrategyKind,
+    StrategyKind, SweepParams,
 };
 use criterion::{BatchSize, Criterion, criterion_group, criterion_main};
 use nalgebra::Vector2;
@@ -43,6 +43,16 @@ fn params() -> AgentParams {
         comm_radius: 20.0,
         meeting: Meeting::WhileInRange,
         conflict_memory: ConflictMemory::OneSelection,
+        sweep: SweepParams::new(
+            ActuatorModel::Polynomial(PolynomialActuator {
+                max_action: 5.0,
+                full_action_fraction: 0.5,
+                range: 10.0,
+            }),
+            1.0,
+            0.5,
+            0.2,
+        ),
     }
 }
 

@@ -11,7 +11,7 @@ use coverage::hierarchy::levels_for;
 use coverage::{
     ActuatorModel, Agent, AgentParams, ConflictExclusion, ConflictMemory, ControlGains, Domain,
     GlobalGain, Grid, LackSource, Meeting, NearestTarget, PolynomialActuator, Reselect,
-    StrategyKind, TeamCoverage, meet_team,
+    StrategyKind, SweepParams, TeamCoverage, meet_team,
 };
 use nalgebra::Vector2;
 
@@ -46,6 +46,7 @@ fn main() {
         comm_radius: 20.0,
         meeting: Meeting::WhileInRange,
         conflict_memory: ConflictMemory::OneSelection,
+        sweep: SweepParams::new(ActuatorModel::Polynomial(actuator), 1.0, 0.5, 0.2),
     };
     let starts = [(5.0, 5.0), (8.0, 5.0), (55.0, 30.0), (30.0, 55.0)];
     let team = starts.len();

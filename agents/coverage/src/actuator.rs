@@ -148,7 +148,11 @@ mod tests {
             * r
             * r
             * (m * m / 2.0 + (1.0 - m) * (m / 2.0 + (1.0 - m) * 3.0 / 20.0));
-        assert!((PAPER.disc_rate() - exact).abs() < 1e-4 * exact, "{}", PAPER.disc_rate());
+        assert!(
+            (PAPER.disc_rate() - exact).abs() < 1e-4 * exact,
+            "{}",
+            PAPER.disc_rate()
+        );
         assert!((PAPER.disc_rate() - 903.2).abs() < 0.1, "the issue's 903.2");
     }
 

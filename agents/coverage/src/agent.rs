@@ -12,12 +12,12 @@ use crate::grid::CellSet;
 use crate::map_memory::{LackSources, MapMemory};
 use crate::meeting::{Meeting, MeetingReport, PeerMaps, PeerState, within_range};
 use crate::navigation::Navigator;
-use crate::sweep::{LanePlan, SweepParams, Sweeper};
-use std::sync::Arc;
 use crate::objective::{
     ConflictExclusion, ConflictMemory, NearestTarget, Objective, ObjectiveSelector, Reselect,
     StrategyKind, yields_to,
 };
+use crate::sweep::{LanePlan, SweepParams, Sweeper};
+use std::sync::Arc;
 
 /// The actuator models a scenario can name; each implements [`Actuator`].
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -336,6 +336,12 @@ mod tests {
             comm_radius: 20.0,
             meeting,
             conflict_memory: ConflictMemory::OneSelection,
+            sweep: SweepParams::new(
+                ActuatorModel::Polynomial(crate::test_support::ACT),
+                1.0,
+                0.5,
+                0.2,
+            ),
         }
     }
 

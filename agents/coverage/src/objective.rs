@@ -23,12 +23,33 @@ pub enum StrategyKind {
 }
 
 impl StrategyKind {
+    /// Every strategy, in the order experiments run them.
+    pub const ALL: [StrategyKind; 3] = [
+        StrategyKind::Hierarchical,
+        StrategyKind::Nearest,
+        StrategyKind::Sweep,
+    ];
+
     pub fn name(&self) -> &'static str {
         match self {
             StrategyKind::Hierarchical => "hierarchical",
             StrategyKind::Nearest => "nearest",
             StrategyKind::Sweep => "sweep",
         }
+    }
+}
+
+impl std::str::FromStr for StrategyKind {
+    type Err = String;
+    /// The strategy of that [`StrategyKind::name`].
+    fn from_str(s: &str) -> Result<StrategyKind, String> {
+        StrategyKind::ALL
+            .into_iter()
+            .find(|k| k.name() == s)
+            .ok_or_else(|| {
+                let names: Vec<&str> = StrategyKind::ALL.iter().map(|k| k.name()).collect();
+                format!("unknown strategy {s:?} (one of {})", names.join(", "))
+            })
     }
 }
 
@@ -228,7 +249,9 @@ impl ObjectiveSelector {
         p: Vector2<f64>,
     ) -> Option<Objective> {
         match (self.kind, self.target) {
-            (StrategyKind::Hierarchical | StrategyKind::Sweep, _) => self.hierarchical(domain, memory, nav, p),
+            (StrategyKind::Hierarchical | StrategyKind::Sweep, _) => {
+                self.hierarchical(domain, memory, nav, p)
+            }
             (StrategyKind::Nearest, NearestTarget::Cell) => self.nearest(domain, memory, nav, p),
             (StrategyKind::Nearest, NearestTarget::Point) => {
                 let (x, y) = self.nearest_point(domain, memory, nav, p)?;

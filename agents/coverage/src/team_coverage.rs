@@ -119,11 +119,9 @@ impl TeamCoverage {
     /// The over-coverage factor: the mean of `Λ / Λ*` over the free cells (1 when every
     /// point holds exactly its target).
     pub fn over_coverage(&self, domain: &Domain) -> f64 {
-        let (sum, n) = domain
-            .free_cells()
-            .fold((0.0, 0usize), |(s, n), i| {
-                (s + f64::from(self.total[i]) / domain.target(i), n + 1)
-            });
+        let (sum, n) = domain.free_cells().fold((0.0, 0usize), |(s, n), i| {
+            (s + f64::from(self.total[i]) / domain.target(i), n + 1)
+        });
         if n == 0 { 0.0 } else { sum / n as f64 }
     }
 

@@ -12,7 +12,7 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::{Duration, Instant};
 
-use clap::{Parser, ValueEnum};
+use clap::Parser;
 use coverage::{Agent, CellId, Domain, Meeting, PeerState, StrategyKind, within_range};
 use nalgebra::Vector2;
 use protocol::delta::{self, Delta, PeerDeltas};
@@ -41,8 +41,8 @@ struct Args {
     #[arg(long)]
     id: usize,
     /// Global-objective strategy (default: the scenario's strategy.kind).
-    #[arg(long, value_enum)]
-    strategy: Option<Strategy>,
+    #[arg(long, value_parser = str::parse::<StrategyKind>)]
+    strategy: Option<StrategyKind>,
     /// This robot's agent died and this process takes over: it records no coverage until
     /// it has recovered its own map from a peer (the paper's sharing rule).
     #[arg(long)]
@@ -51,12 +51,6 @@ struct Args {
     /// 3600).
     #[arg(long, default_value_t = 1.0, value_parser = protocol::bounds::seconds)]
     world_timeout_s: f64,
-}
-
-#[derive(Clone, Copy, ValueEnum)]
-enum Strategy {
-    Hierarchical,
-    Nearest,
 }
 
 fn main() -> ExitCode {
@@ -97,10 +91,7 @@ fn open(id: &SwarmId, me: usize, team: usize, tiles: usize) -> Result<Ports, Ipc
 fn run(args: &Args) -> Result<(), String> {
     let mut scenario = Scenario::load(args.scenario.as_deref())?;
     if let Some(s) = args.strategy {
-        scenario.strategy.kind = match s {
-            Strategy::Hierarchical => StrategyKind::Hierarchical,
-            Strategy::Nearest => StrategyKind::Nearest,
-        };
+        scenario.strategy.kind = s;
     }
     let team = scenario.team.robots;
     if args.id >= team {

@@ -142,7 +142,9 @@ pub struct SweepSpec {
 
 impl Default for SweepSpec {
     fn default() -> SweepSpec {
-        SweepSpec { speed_margin: 0.95 }
+        SweepSpec {
+            speed_margin: coverage::SweepParams::DEFAULT_SPEED_MARGIN,
+        }
     }
 }
 

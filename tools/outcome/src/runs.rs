@@ -77,12 +77,7 @@ impl RunRow {
                 RUNS_CSV_HEADER.split(',').count()
             ));
         }
-        let strategy = match f[0] {
-            "hierarchical" => StrategyKind::Hierarchical,
-            "nearest" => StrategyKind::Nearest,
-            "sweep" => StrategyKind::Sweep,
-            other => return Err(format!("unknown strategy {other:?}")),
-        };
+        let strategy: StrategyKind = f[0].parse()?;
         let num = |i: usize, name: &str| -> Result<f64, String> {
             f[i].parse::<f64>()
                 .ok()

@@ -259,7 +259,8 @@ mod tests {
         let mut t = Tally::new(&s);
         assert_eq!(t.ending(), None);
         assert_eq!(
-            t.summary(0, StrategyKind::Nearest, 1.0, FIGURES, 0, 0).ended,
+            t.summary(0, StrategyKind::Nearest, 1.0, FIGURES, 0, 0)
+                .ended,
             Ending::Interrupted
         );
         t.covered(1, Some(0.5), 9);

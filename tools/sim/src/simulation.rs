@@ -353,7 +353,7 @@ mod tests {
     /// and the team completes coverage.
     #[test]
     fn the_domain_error_never_increases_and_reaches_zero() {
-        for strategy in [StrategyKind::Hierarchical, StrategyKind::Nearest] {
+        for strategy in StrategyKind::ALL {
             let mut s = scenario();
             s.strategy.kind = strategy;
             let mut sim = Simulation::new(&s, 2).unwrap().report_error_every_tick();
@@ -483,6 +483,50 @@ mod tests {
             let r = Simulation::new(&s, seed).unwrap().run(|_| {});
             assert!(r.completed, "{kind}, seed {seed}: {r:?}");
             assert!(r.t_complete.unwrap() < 1500.0, "{kind}: {:?}", r.t_complete);
+        }
+    }
+
+    /// The sweep strategy completes the paper's square far sooner than the paper's
+    /// strategy, from the same starts, and with less path; also with a robot dead half way
+    /// through its share (the others take it over) and in every shipped scenario among
+    /// walls.
+    #[test]
+    fn the_sweep_completes_sooner_than_the_papers_strategy_its_dead_robots_share_included() {
+        let sweep_with = |s: &Scenario, seed: u64, kills: &[Death]| {
+            let mut s = s.clone();
+            s.strategy.kind = StrategyKind::Sweep;
+            let mut sim = Simulation::new(&s, seed)
+                .unwrap()
+                .with_kills(kills)
+                .unwrap();
+            sim.run(|_| {})
+        };
+        let sweep = |s: &Scenario, seed: u64| sweep_with(s, seed, &[]);
+        for seed in [1, 2] {
+            let paper = Simulation::new(&scenario(), seed).unwrap().run(|_| {});
+            let r = sweep(&scenario(), seed);
+            assert!(r.completed, "seed {seed}: {r:?}");
+            let (t, t_paper) = (r.t_complete.unwrap(), paper.t_complete.unwrap());
+            assert!(t < 0.7 * t_paper, "seed {seed}: {t} against {t_paper}");
+            assert!(r.path_total < paper.path_total, "seed {seed}");
+            assert!(r.t_over_lower_bound.unwrap() < 2.0, "seed {seed}: {r:?}");
+            assert!(r.over_coverage < paper.over_coverage, "seed {seed}");
+        }
+        let r = sweep_with(
+            &scenario(),
+            3,
+            &[Death {
+                agent: 1,
+                tick: 800,
+            }],
+        );
+        assert!(r.completed && !r.agents[1].alive, "{r:?}");
+        let scenarios = concat!(env!("CARGO_MANIFEST_DIR"), "/../../scenarios");
+        for name in ["two_rooms", "office", "maze"] {
+            let file = std::path::Path::new(scenarios).join(format!("{name}.toml"));
+            let s = Scenario::load(Some(&file)).unwrap();
+            let r = sweep(&s, 4);
+            assert!(r.completed, "{name}: {r:?}");
         }
     }
 

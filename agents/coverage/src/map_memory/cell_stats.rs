@@ -56,7 +56,8 @@ impl MapMemory {
     pub fn is_rect_covered(&mut self, domain: &Domain, rect: &crate::grid::CellRect) -> bool {
         self.settle(domain, rect);
         let grid = domain.grid();
-        rect.cells().all(|(ix, iy)| self.covered[grid.index(ix, iy)])
+        rect.cells()
+            .all(|(ix, iy)| self.covered[grid.index(ix, iy)])
     }
 
     /// Number of non-covered grid cells in the whole domain.

@@ -30,6 +30,23 @@ pub struct SweepParams {
     pub team_max_speed: f64,
 }
 
+impl SweepParams {
+    /// The speed margin a scenario that sets none sweeps with.
+    pub const DEFAULT_SPEED_MARGIN: f64 = 0.95;
+
+    /// The parameters of a team with `actuator` and maximum speed `max_speed`, robots of
+    /// radius `robot_radius`, ticks of `dt`, and the default margin.
+    pub fn new(actuator: ActuatorModel, max_speed: f64, robot_radius: f64, dt: f64) -> SweepParams {
+        SweepParams {
+            speed_margin: SweepParams::DEFAULT_SPEED_MARGIN,
+            robot_radius,
+            dt,
+            team_actuator: actuator,
+            team_max_speed: max_speed,
+        }
+    }
+}
+
 /// One piece of a lane: the part of lane `lane` between `from` and `to` (coordinates
 /// along the lanes, `from < to`), and the cells it is responsible for.
 #[derive(Clone, Debug, PartialEq)]
@@ -474,4 +491,137 @@ fn share_out(
         shares.push(pieces.len()..pieces.len());
     }
     (pieces, shares)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::test_support::{ACT, domain, walled};
+
+    fn params() -> SweepParams {
+        SweepParams::new(ActuatorModel::Polynomial(ACT), 1.0, 0.5, 0.2)
+    }
+
+    #[test]
+    fn the_lateral_profile_integrates_to_the_disc_rate() {
+        let table = lateral_profile(&ACT);
+        let n = 2000;
+        let dy = 2.0 * ACT.range / n as f64;
+        let total: f64 = (0..n)
+            .map(|k| profile_at(&table, ACT.range, -ACT.range + (k as f64 + 0.5) * dy))
+            .sum::<f64>()
+            * dy;
+        assert!((total - ACT.disc_rate()).abs() < 1e-3 * total, "{total}");
+        // Along the path itself: 2 ∫_0^R α = 2 (α_M r_m R + α_M (1 − r_m) R / 2).
+        assert!((table[0] - 75.0).abs() < 1e-2, "{}", table[0]);
+    }
+
+    /// Every lane swept once at its speed brings every cell centre across the domain to
+    /// the target (the margin included), and no lane is faster than `k`.
+    #[test]
+    fn lanes_swept_at_their_speeds_bring_every_point_to_its_target() {
+        let d = domain();
+        let p = params();
+        let plan = LanePlan::new(&d, 4, &p);
+        let table = lateral_profile(&ACT);
+        for j in 0..100 {
+            let y = j as f64 + 0.5;
+            let got: f64 = (0..plan.lanes().len())
+                .map(|k| profile_at(&table, ACT.range, y - plan.lanes()[k]) / plan.speed(k))
+                .sum();
+            assert!(got >= 100.0 - 1e-9, "cell {j}: {got}");
+        }
+        for k in 0..plan.lanes().len() {
+            assert!(plan.speed(k) > 0.0 && plan.speed(k) <= 1.0);
+        }
+        // The paper's square: 8 lanes, about 13 apart, each at about 0.6.
+        assert_eq!(plan.lanes().len(), 8, "{:?}", plan.lanes());
+    }
+
+    /// The shares are contiguous stretches of equal length that cover every run once.
+    #[test]
+    fn shares_are_equal_and_cover_every_lane_once() {
+        for team in [1, 3, 4, 7] {
+            let d = domain();
+            let plan = LanePlan::new(&d, team, &params());
+            let length =
+                |r: Range<usize>| -> f64 { plan.pieces()[r].iter().map(|p| p.to - p.from).sum() };
+            let total = length(0..plan.pieces().len());
+            assert!((total - plan.lanes().len() as f64 * 99.0).abs() < 1e-6);
+            let mut next = 0;
+            for id in 0..team {
+                let share = plan.share(id);
+                assert_eq!(share.start, next, "team {team}: contiguous");
+                next = share.end;
+                let l = length(share);
+                assert!((l - total / team as f64).abs() < 1e-6, "team {team}: {l}");
+            }
+            assert_eq!(next, plan.pieces().len());
+            // Per lane, the pieces tile [0.5, 99.5] without overlap.
+            for lane in 0..plan.lanes().len() {
+                let mut spans: Vec<(f64, f64)> = plan
+                    .pieces()
+                    .iter()
+                    .filter(|p| p.lane == lane)
+                    .map(|p| (p.from, p.to))
+                    .collect();
+                spans.sort_by(|a, b| a.0.total_cmp(&b.0));
+                assert!((spans[0].0 - 0.5).abs() < 1e-9);
+                assert!((spans[spans.len() - 1].1 - 99.5).abs() < 1e-9);
+                for w in spans.windows(2) {
+                    assert!((w[0].1 - w[1].0).abs() < 1e-9, "lane {lane}: {spans:?}");
+                }
+            }
+        }
+    }
+
+    /// Among walls, lanes are cut where a wall crosses them: every point of every piece is
+    /// a place a robot's centre can be, and the pieces' bands hold every free cell.
+    #[test]
+    fn among_walls_pieces_keep_to_passable_cells_and_bands_hold_every_free_cell() {
+        let d = walled(true);
+        let plan = LanePlan::new(&d, 4, &params());
+        let g = d.grid();
+        let mut in_band = vec![false; g.storage_len()];
+        for piece in plan.pieces() {
+            let steps = ((piece.to - piece.from) / 0.25).ceil() as usize;
+            for k in 0..=steps {
+                let s = piece.from + (piece.to - piece.from) * k as f64 / steps.max(1) as f64;
+                let (ix, iy) = g.cell_at(plan.point(piece.lane, s));
+                assert!(
+                    d.free_space().is_passable(g.index(ix, iy)),
+                    "{piece:?} at {s}"
+                );
+            }
+            for (ix, iy) in plan.band_cells(g, piece).cells() {
+                in_band[g.index(ix, iy)] = true;
+            }
+        }
+        for i in d.free_cells() {
+            assert!(in_band[i], "free cell {i} in no band");
+        }
+        // The wall (x in [40, 42], y < 60) cuts the lanes below its top in two.
+        let below = plan.lanes().iter().filter(|&&y| y < 60.0).count();
+        let cut = (0..plan.lanes().len())
+            .filter(|&k| {
+                plan.pieces().iter().any(|p| p.lane == k && p.to < 41.0)
+                    && plan.pieces().iter().any(|p| p.lane == k && p.from > 41.0)
+            })
+            .count();
+        assert_eq!(cut, below);
+    }
+
+    #[test]
+    fn walls_along_the_lanes_cut_the_domain_into_slabs() {
+        let walls = [
+            Rect::new(0.0, 43.0, 20.0, 44.0),
+            Rect::new(28.0, 43.0, 72.0, 44.0),
+        ];
+        assert_eq!(slabs(&walls, 0, 100.0), vec![(0.0, 43.0), (44.0, 100.0)]);
+        // A wall across the lanes cuts none.
+        assert_eq!(
+            slabs(&[Rect::new(49.0, 0.0, 51.0, 45.0)], 0, 100.0),
+            vec![(0.0, 100.0)]
+        );
+    }
 }

@@ -165,7 +165,10 @@ impl Sweeper {
                 }
             };
             if std::env::var("SWEEP_DEBUG").is_ok_and(|v| v == self.id.to_string()) {
-                eprintln!("{:?} p={:.2},{:.2} {:?} {:?}", self.id, p.x, p.y, goal, self.progress);
+                eprintln!(
+                    "{:?} p={:.2},{:.2} {:?} {:?}",
+                    self.id, p.x, p.y, goal, self.progress
+                );
             }
             let step = match goal {
                 Goal::Idle => return action(Vector2::zeros()),
@@ -271,7 +274,8 @@ impl Sweeper {
                 let beyond = plan.band_ahead(grid, piece, s, forward == towards_end);
                 // Only its core: the points towards the neighbouring lanes get their share
                 // from those lanes' ends too.
-                let beyond = plan.core(grid, piece, beyond, self.params.team_actuator.flat_radius());
+                let beyond =
+                    plan.core(grid, piece, beyond, self.params.team_actuator.flat_radius());
                 self.dwelt += 1;
                 if self.dwelt > dwell_cap || memory.is_rect_covered(domain, &beyond) {
                     return if towards_end {
@@ -305,7 +309,11 @@ impl Sweeper {
                 let aim = plan.point(piece.lane, if forward { s + ahead } else { s - ahead });
                 let to_aim = aim - p;
                 let d = to_aim.norm();
-                let direction = if d > 0.0 { to_aim / d } else { Vector2::zeros() };
+                let direction = if d > 0.0 {
+                    to_aim / d
+                } else {
+                    Vector2::zeros()
+                };
                 Step::Move(direction * speed.min(left / self.params.dt), left)
             }
         }

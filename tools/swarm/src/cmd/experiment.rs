@@ -100,7 +100,8 @@ pub fn print_table(
                 format!("{:.0}±{:.0}", x.mean, x.std_error)
             })
         };
-        let two = |v: Option<outcome::Stats>| v.map_or("-".to_string(), |x| format!("{:.2}", x.mean));
+        let two =
+            |v: Option<outcome::Stats>| v.map_or("-".to_string(), |x| format!("{:.2}", x.mean));
         say!(
             "{:<13} {:>5} {:>10} {:>14} {:>9} {:>14} {:>9} {:>7} {:>5}",
             kind.name(),
