@@ -202,6 +202,72 @@ fn a_study_in_shards_merges_to_the_bytes_of_the_whole_and_reports_each_reading()
     assert!(e.contains("\"a/b\""), "{e}");
 }
 
+/// `--strategy all` runs the sweep strategy beside the paper's two from the same seeds:
+/// the experiment's summary lists all three with `T / T_LB` and the over-coverage factor
+/// (read back from `runs.csv`), and a study gives the sweep's table per reading.
+#[test]
+fn every_strategy_runs_from_the_same_seeds_in_an_experiment_and_a_study() {
+    let dir = TempDir::new("all-strategies");
+    let exp = dir.join("exp");
+    let printed = ok(&swarm(&[
+        "experiment",
+        "--runs",
+        "2",
+        "--seed",
+        "3",
+        "--strategy",
+        "all",
+        "--out",
+        path(&exp),
+    ]));
+    assert!(
+        printed.contains("sweep") && printed.contains("T/T_LB"),
+        "{printed}"
+    );
+    let summary = read_json(&exp.join("summary.json"));
+    let runs = std::fs::read_to_string(exp.join("runs.csv")).unwrap();
+    for name in ["hierarchical", "nearest", "sweep"] {
+        let s = &summary["strategies"][name];
+        assert_eq!(s["runs"], 2, "{name}");
+        let t = s["time"]["mean"].as_f64().unwrap();
+        let ratio = s["time_over_lower_bound"]["mean"].as_f64().unwrap();
+        // T_LB of the paper's square: 10^6 / (4 x 903.2).
+        assert!((t / ratio - 276.79).abs() < 0.01, "{name}: {t} / {ratio}");
+        assert!(s["over_coverage"]["mean"].as_f64().unwrap() > 1.0, "{name}");
+        let seeds: Vec<&str> = runs
+            .lines()
+            .filter(|l| l.starts_with(&format!("{name},")))
+            .map(|l| l.split(',').nth(2).unwrap())
+            .collect();
+        assert_eq!(seeds, ["3", "4"], "{name}: the same seeds");
+    }
+    let sweep = summary["strategies"]["sweep"]["time"]["mean"]
+        .as_f64()
+        .unwrap();
+    let paper = summary["strategies"]["hierarchical"]["time"]["mean"]
+        .as_f64()
+        .unwrap();
+    assert!(sweep < paper, "{sweep} against {paper}");
+
+    let readings = dir.join("readings.toml");
+    std::fs::write(&readings, READINGS).unwrap();
+    let study = dir.join("study");
+    ok(&swarm(&[
+        "study",
+        path(&readings),
+        "--runs",
+        "2",
+        "--strategy",
+        "all",
+        "--out",
+        path(&study),
+    ]));
+    let json = read_json(&study.join("study.json"));
+    assert_eq!(json["readings"][1]["sweep"]["runs"], 2);
+    let md = std::fs::read_to_string(study.join("study.md")).unwrap();
+    assert!(md.contains("| reading | sweep time |"), "{md}");
+}
+
 /// SIGTERM (or SIGINT) stops an experiment and a study at the next tick: the command says
 /// so and fails, writes nothing half-done (a study keeps the readings it finished), and
 /// leaves no lock in its output folder.

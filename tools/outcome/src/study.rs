@@ -186,6 +186,9 @@ pub struct ReadingResult {
     pub set: toml::Table,
     pub hierarchical: StrategyStats,
     pub nearest: StrategyStats,
+    /// The sweep strategy's, in a study run with it (`--strategy all`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub sweep: Option<StrategyStats>,
     /// Nearest's mean over hierarchical's (`None` without completed runs of both).
     pub path_ratio: Option<f64>,
     pub time_ratio: Option<f64>,
@@ -254,6 +257,7 @@ impl Study {
                 meets_goal,
                 hierarchical: h,
                 nearest: n,
+                sweep: e.summary.strategies.get(&StrategyKind::Sweep).cloned(),
             });
         }
         let closest = results
@@ -348,6 +352,29 @@ impl Study {
              strategies completed, where hierarchical's total path was the lower (the same \
              for time).\n\n",
         );
+        if self.readings.iter().any(|r| r.sweep.is_some()) {
+            md.push_str(
+                "The sweep strategy (not the paper's) under each reading, from the same \
+                 seeds:\n\n| reading | sweep time | sweep path | T / T_LB | over-coverage \
+                 | incomplete |\n|---|---:|---:|---:|---:|---:|\n",
+            );
+            for r in &self.readings {
+                let Some(sw) = &r.sweep else { continue };
+                let mean =
+                    |s: Option<crate::Stats>| s.map_or("-".into(), |s| format!("{:.2}", s.mean));
+                md.push_str(&format!(
+                    "| `{}` | {} | {} | {} | {} | {} / {} |\n",
+                    r.name,
+                    pm(sw, true),
+                    pm(sw, false),
+                    mean(sw.time_over_lower_bound),
+                    mean(sw.over_coverage),
+                    sw.incomplete,
+                    sw.runs
+                ));
+            }
+            md.push('\n');
+        }
         let met: Vec<&str> = self
             .readings
             .iter()

@@ -88,11 +88,11 @@ pub fn robot_colour(i: usize) -> RGBColor {
     COLOURS[i % COLOURS.len()]
 }
 
-/// The colours of the two strategies in Fig. 7.
+/// The colour of each strategy in Fig. 7.
 pub fn strategy_colour(name: &str) -> RGBColor {
-    if name == "nearest" {
-        RGBColor(214, 96, 77)
-    } else {
-        RGBColor(67, 147, 195)
+    match name {
+        "nearest" => RGBColor(214, 96, 77),
+        "sweep" => RGBColor(77, 172, 38),
+        _ => RGBColor(67, 147, 195),
     }
 }

@@ -164,10 +164,32 @@ pub struct StudyArgs {
     pub readings: Option<PathBuf>,
     #[command(flatten)]
     pub scenario: ScenarioArg,
+    /// Which strategies: the paper's two (`both`), or `all` to run the sweep strategy
+    /// beside them from the same seeds
+    #[arg(long, value_enum, default_value = "both")]
+    pub strategy: StudyStrategies,
     #[command(flatten)]
     pub runs: RunsArgs,
     #[command(flatten)]
     pub out: OutArg,
+}
+
+/// The strategies of a study: always the paper's two, which it compares.
+#[derive(Clone, Copy, ValueEnum)]
+pub enum StudyStrategies {
+    /// Hierarchical and nearest.
+    Both,
+    /// Hierarchical, nearest and sweep.
+    All,
+}
+
+impl StudyStrategies {
+    pub fn kinds(self) -> Vec<StrategyKind> {
+        match self {
+            StudyStrategies::Both => StrategyChoice::Both.kinds(),
+            StudyStrategies::All => StrategyChoice::All.kinds(),
+        }
+    }
 }
 
 /// The runs of an experiment or study: how many, from which seed, which share, on how many

@@ -6,7 +6,6 @@ use std::path::Path;
 use std::time::Instant;
 
 use anyhow::{Context, Result};
-use coverage::StrategyKind;
 use outcome::study::{Readings, Study, StudyFiles};
 use simulator::Experiment;
 
@@ -29,7 +28,7 @@ pub fn run(args: &StudyArgs) -> Result<()> {
     let shard = args.runs.shard.get();
     let out = claim(args.out.out.clone(), &readings)?;
     let share = shard.range(runs);
-    let strategies = vec![StrategyKind::Hierarchical, StrategyKind::Nearest];
+    let strategies = args.strategy.kinds();
     let bar = super::progress_bar(
         (share.end - share.start) * strategies.len() as u64 * scenarios.len() as u64,
     );
@@ -75,8 +74,9 @@ pub fn run(args: &StudyArgs) -> Result<()> {
     let study = files.write_study(out.path()).map_err(anyhow::Error::msg)?;
     report(&study, out.path())?;
     say!(
-        "{} readings x 2 strategies x {} runs{} in {wall:.0} s on {jobs} threads",
+        "{} readings x {} strategies x {} runs{} in {wall:.0} s on {jobs} threads",
         files.readings.reading.len(),
+        strategies.len(),
         share.end - share.start,
         if shard.is_whole() {
             String::new()
