@@ -100,7 +100,8 @@ pub struct Agent {
     objective: Option<Objective>,
     in_range: Vec<bool>,
     navigator: Navigator,
-    /// The sweep strategy's lane follower (that strategy only).
+    /// The sweep strategy's lane follower (that strategy only; its selector then stays
+    /// idle and names no cell to the peers' conflict rule).
     sweeper: Option<Sweeper>,
 }
 
@@ -113,11 +114,6 @@ impl Agent {
         start: Vector2<f64>,
         params: AgentParams,
     ) -> Agent {
-        // The sweep strategy mops up with the hierarchical one.
-        let selection = match params.strategy {
-            StrategyKind::Sweep => StrategyKind::Hierarchical,
-            other => other,
-        };
         let sweeper = (params.strategy == StrategyKind::Sweep).then(|| {
             let plan = LanePlan::new(domain, team, &params.sweep);
             Sweeper::new(Arc::new(plan), params.sweep, id)
@@ -126,7 +122,7 @@ impl Agent {
             id,
             sweeper,
             memory: MapMemory::new(domain, team, id, params.lack_source),
-            selector: ObjectiveSelector::new(selection, params.exclusion, params.r_max)
+            selector: ObjectiveSelector::new(params.strategy, params.exclusion, params.r_max)
                 .remembering(params.conflict_memory)
                 .reselecting(params.nearest_reselect)
                 .aiming_at(params.nearest_target),

@@ -26,6 +26,11 @@
 //! | (24) | penalisation `P(Υ)` | [`penalty::penalty`] |
 //! | (25) | actuator model `α(r̂)` | [`PolynomialActuator`] |
 //!
+//! Besides the paper's two strategies, [`sweep`] holds this implementation's own, the lane
+//! sweep (`StrategyKind::Sweep`): the same robots, actuator (25), speed limit `k_i` and
+//! information (each robot's memory of maps, shared within `r_c`), with the lanes and
+//! their speed planned from (1) and (25).
+//!
 //! The paper's domain is empty; interior walls (its free space, line of sight, geodesic
 //! distances, cells cut in pieces) are in [`free_space`], [`navigation`] and
 //! [`HierarchicalGrid::among`], and change nothing in the open square.

@@ -17,8 +17,7 @@ pub enum StrategyKind {
     Hierarchical,
     /// The baseline of Section IV: the nearest non-covered cell.
     Nearest,
-    /// This implementation's lane sweep ([`crate::sweep`]), the hierarchical strategy
-    /// mopping up.
+    /// This implementation's lane sweep ([`crate::sweep`]), not the paper's.
     Sweep,
 }
 
@@ -249,9 +248,9 @@ impl ObjectiveSelector {
         p: Vector2<f64>,
     ) -> Option<Objective> {
         match (self.kind, self.target) {
-            (StrategyKind::Hierarchical | StrategyKind::Sweep, _) => {
-                self.hierarchical(domain, memory, nav, p)
-            }
+            (StrategyKind::Hierarchical, _) => self.hierarchical(domain, memory, nav, p),
+            // The sweep strategy chooses no objective cells ([`crate::Sweeper`]).
+            (StrategyKind::Sweep, _) => None,
             (StrategyKind::Nearest, NearestTarget::Cell) => self.nearest(domain, memory, nav, p),
             (StrategyKind::Nearest, NearestTarget::Point) => {
                 let (x, y) = self.nearest_point(domain, memory, nav, p)?;

@@ -527,3 +527,20 @@ fn r_max_is_a_length_or_a_share_of_the_diameter() {
     let e = rejects(&with("strategy", "r_max", "-3.0"));
     assert_eq!(e.field, "strategy.r_max");
 }
+
+#[test]
+fn the_sweep_speed_margin_is_a_fraction_of_the_planned_speed() {
+    let margin = |v: &str| format!("{DEFAULT_TOML}\n[strategy.sweep]\nspeed_margin = {v}\n");
+    for bad in ["0.0", "1.5", "nan", "-0.5"] {
+        let e = rejects(&margin(bad));
+        assert_eq!(e.field, "strategy.sweep.speed_margin", "{bad}: {e}");
+    }
+    let s = Scenario::from_toml(&margin("0.8")).unwrap();
+    assert_eq!(s.strategy.sweep.speed_margin, 0.8);
+    let d = s.build_domain();
+    assert_eq!(s.agent_params(0, &d).sweep.speed_margin, 0.8);
+    assert_eq!(
+        Scenario::default().strategy.sweep.speed_margin,
+        coverage::SweepParams::DEFAULT_SPEED_MARGIN
+    );
+}

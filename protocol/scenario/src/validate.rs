@@ -116,6 +116,13 @@ impl Scenario {
         let s = &self.strategy;
         positive("strategy.hierarchical.beta", s.hierarchical.beta)?;
         positive("strategy.nearest.beta", s.nearest.beta)?;
+        let m = s.sweep.speed_margin;
+        if !(m.is_finite() && m > 0.0 && m <= 1.0) {
+            return Err(err(
+                "strategy.sweep.speed_margin",
+                format!("must be in (0, 1], got {m}"),
+            ));
+        }
         if let Some(crate::RMax::Length(r)) = s.r_max {
             positive("strategy.r_max", r)?;
         }

@@ -32,7 +32,7 @@ pub struct SweepParams {
 
 impl SweepParams {
     /// The speed margin a scenario that sets none sweeps with.
-    pub const DEFAULT_SPEED_MARGIN: f64 = 0.95;
+    pub const DEFAULT_SPEED_MARGIN: f64 = 0.97;
 
     /// The parameters of a team with `actuator` and maximum speed `max_speed`, robots of
     /// radius `robot_radius`, ticks of `dt`, and the default margin.

@@ -85,6 +85,17 @@ impl Progress {
     }
 }
 
+/// What a robot has at hand at a tick: the domain, its memory of maps and navigator, its
+/// position and maximum speed `k_i`, and its local error `e_{Ω_i}` (5).
+struct Here<'a> {
+    domain: &'a Domain,
+    memory: &'a mut MapMemory,
+    nav: &'a mut Navigator,
+    p: Vector2<f64>,
+    max_speed: f64,
+    error: f64,
+}
+
 /// One robot of the sweep strategy. In order, it
 /// 1. sweeps its share of the plan's pieces, each from its nearer end, at the plan's speed
 ///    where its actuator disc holds points below target (eq. (5): `e_{Ω_i} > 0`) and at
@@ -132,7 +143,7 @@ impl Sweeper {
 
     /// The action of this tick for a robot at `p` with maximum speed `max_speed` and
     /// full action `max_action` (`α_M`), whose local terms (5)(6) are `terms`.
-    #[allow(clippy::too_many_arguments)]
+    #[allow(clippy::too_many_arguments)] // what a robot has at a tick, as `Agent` holds it
     pub fn act(
         &mut self,
         domain: &Domain,
@@ -149,6 +160,14 @@ impl Sweeper {
             global: velocity,
             local_error: terms.error.clamp(0.0, 1.0),
         };
+        let mut here = Here {
+            domain,
+            memory,
+            nav,
+            p,
+            max_speed,
+            error: terms.error,
+        };
         // The longest a robot dwells at an end: what the flat part of the actuator gives
         // the most demanding point in that time is its whole target.
         let dwell_cap = (self.plan.need() / max_action / self.params.dt).ceil() as u32;
@@ -157,7 +176,7 @@ impl Sweeper {
             let goal = match self.goal {
                 Some(g) => g,
                 None => {
-                    let g = self.choose(domain, memory, nav, p);
+                    let g = self.choose(&mut here);
                     self.goal = Some(g);
                     self.progress = Progress::START;
                     self.dwelt = 0;
@@ -176,12 +195,8 @@ impl Sweeper {
                     piece,
                     forward,
                     stage,
-                } => self.piece_step(
-                    domain, memory, nav, p, max_speed, terms, dwell_cap, piece, forward, stage,
-                ),
-                Goal::Spot { cell, stage } => {
-                    self.spot_step(domain, memory, nav, p, max_speed, cell, stage)
-                }
+                } => self.piece_step(&mut here, dwell_cap, piece, forward, stage),
+                Goal::Spot { cell, stage } => self.spot_step(&mut here, cell, stage),
             };
             match step {
                 Step::Move(v, left) => {
@@ -227,20 +242,15 @@ impl Sweeper {
         self.goal = None;
     }
 
-    #[allow(clippy::too_many_arguments)]
     fn piece_step(
         &mut self,
-        domain: &Domain,
-        memory: &mut MapMemory,
-        nav: &mut Navigator,
-        p: Vector2<f64>,
-        max_speed: f64,
-        terms: &LocalTerms,
+        here: &mut Here,
         dwell_cap: u32,
         k: usize,
         forward: bool,
         stage: Stage,
     ) -> Step {
+        let (domain, p) = (here.domain, here.p);
         let plan = Arc::clone(&self.plan);
         let piece = &plan.pieces()[k];
         let (start, end) = if forward {
@@ -257,7 +267,9 @@ impl Sweeper {
         let s = plan.along_of(p);
         match stage {
             Stage::Approach => {
-                let (direction, d) = nav.heading(domain, p, Some(plan.point(piece.lane, start)));
+                let (direction, d) =
+                    here.nav
+                        .heading(domain, p, Some(plan.point(piece.lane, start)));
                 if d <= REACHED {
                     return Step::Next(if start_ends_run {
                         Stage::DwellStart
@@ -265,7 +277,7 @@ impl Sweeper {
                         Stage::Sweep
                     });
                 }
-                Step::Move(direction * max_speed.min(d / self.params.dt), d)
+                Step::Move(direction * here.max_speed.min(d / self.params.dt), d)
             }
             Stage::DwellStart | Stage::DwellEnd => {
                 // The cells from the robot to the wall or edge behind (at the start) or
@@ -277,7 +289,7 @@ impl Sweeper {
                 let beyond =
                     plan.core(grid, piece, beyond, self.params.team_actuator.flat_radius());
                 self.dwelt += 1;
-                if self.dwelt > dwell_cap || memory.is_rect_covered(domain, &beyond) {
+                if self.dwelt > dwell_cap || here.memory.is_rect_covered(domain, &beyond) {
                     return if towards_end {
                         Step::Done
                     } else {
@@ -295,15 +307,17 @@ impl Sweeper {
                         Step::Done
                     };
                 }
-                if terms.error <= 0.0
-                    && memory.is_rect_covered(domain, &plan.band_ahead(grid, piece, s, forward))
+                if here.error <= 0.0
+                    && here
+                        .memory
+                        .is_rect_covered(domain, &plan.band_ahead(grid, piece, s, forward))
                 {
                     return Step::Done;
                 }
-                let speed = if terms.error > 0.0 {
-                    plan.speed(piece.lane).min(max_speed)
+                let speed = if here.error > 0.0 {
+                    plan.speed(piece.lane).min(here.max_speed)
                 } else {
-                    max_speed
+                    here.max_speed
                 };
                 let ahead = left.min(LOOKAHEAD);
                 let aim = plan.point(piece.lane, if forward { s + ahead } else { s - ahead });
@@ -319,17 +333,8 @@ impl Sweeper {
         }
     }
 
-    #[allow(clippy::too_many_arguments)]
-    fn spot_step(
-        &mut self,
-        domain: &Domain,
-        memory: &mut MapMemory,
-        nav: &mut Navigator,
-        p: Vector2<f64>,
-        max_speed: f64,
-        cell: (usize, usize),
-        stage: Stage,
-    ) -> Step {
+    fn spot_step(&mut self, here: &mut Here, cell: (usize, usize), stage: Stage) -> Step {
+        let (domain, p) = (here.domain, here.p);
         let grid = domain.grid();
         let one = CellRect {
             x0: cell.0,
@@ -337,27 +342,24 @@ impl Sweeper {
             y0: cell.1,
             y1: cell.1 + 1,
         };
-        if memory.is_rect_covered(domain, &one) {
+        if here.memory.is_rect_covered(domain, &one) {
             return Step::Done;
         }
         if stage == Stage::DwellEnd {
             return Step::Dwell;
         }
-        let (direction, d) = nav.heading(domain, p, Some(grid.centre(cell.0, cell.1)));
+        let (direction, d) = here
+            .nav
+            .heading(domain, p, Some(grid.centre(cell.0, cell.1)));
         if d <= REACHED {
             return Step::Next(Stage::DwellEnd);
         }
-        Step::Move(direction * max_speed.min(d / self.params.dt), d)
+        Step::Move(direction * here.max_speed.min(d / self.params.dt), d)
     }
 
     /// The next goal (see [`Sweeper`] for the order).
-    fn choose(
-        &mut self,
-        domain: &Domain,
-        memory: &mut MapMemory,
-        nav: &mut Navigator,
-        p: Vector2<f64>,
-    ) -> Goal {
+    fn choose(&mut self, here: &mut Here) -> Goal {
+        let domain = here.domain;
         let plan = Arc::clone(&self.plan);
         let own = plan.share(self.id);
         let all = 0..plan.pieces().len();
@@ -366,23 +368,17 @@ impl Sweeper {
                 .map(|k| plan.band_cells(domain.grid(), &plan.pieces()[k]))
                 .collect()
         };
-        self.next_piece(domain, memory, nav, p, own.clone())
-            .or_else(|| self.nearest_spot(domain, memory, nav, p, &bands(own.clone()), Some(own)))
-            .or_else(|| self.next_piece(domain, memory, nav, p, all.clone()))
-            .or_else(|| self.nearest_spot(domain, memory, nav, p, &[domain.grid().all()], None))
+        self.next_piece(here, own.clone())
+            .or_else(|| self.nearest_spot(here, &bands(own.clone()), Some(own)))
+            .or_else(|| self.next_piece(here, all))
+            .or_else(|| self.nearest_spot(here, &[domain.grid().all()], None))
             .unwrap_or(Goal::Idle)
     }
 
     /// Of `candidates`, the piece not done whose band is not covered in the robot's memory
     /// with the nearest end (ties: the first).
-    fn next_piece(
-        &mut self,
-        domain: &Domain,
-        memory: &mut MapMemory,
-        nav: &mut Navigator,
-        p: Vector2<f64>,
-        candidates: std::ops::Range<usize>,
-    ) -> Option<Goal> {
+    fn next_piece(&mut self, here: &mut Here, candidates: std::ops::Range<usize>) -> Option<Goal> {
+        let (domain, p) = (here.domain, here.p);
         let plan = Arc::clone(&self.plan);
         let mut best: Option<(f64, usize, bool)> = None;
         for k in candidates {
@@ -390,12 +386,15 @@ impl Sweeper {
                 continue;
             }
             let piece = &plan.pieces()[k];
-            if memory.is_rect_covered(domain, &plan.band_cells(domain.grid(), piece)) {
+            if here
+                .memory
+                .is_rect_covered(domain, &plan.band_cells(domain.grid(), piece))
+            {
                 self.done[k] = true;
                 continue;
             }
             for (forward, s) in [(true, piece.from), (false, piece.to)] {
-                let d = nav.distance(domain, plan.point(piece.lane, s), p);
+                let d = here.nav.distance(domain, plan.point(piece.lane, s), p);
                 if best.is_none_or(|(b, _, _)| d < b) {
                     best = Some((d, k, forward));
                 }
@@ -414,13 +413,11 @@ impl Sweeper {
     /// still reach are left to that piece.
     fn nearest_spot(
         &mut self,
-        domain: &Domain,
-        memory: &mut MapMemory,
-        nav: &mut Navigator,
-        p: Vector2<f64>,
+        here: &mut Here,
         rects: &[CellRect],
         share: Option<std::ops::Range<usize>>,
     ) -> Option<Goal> {
+        let (domain, p) = (here.domain, here.p);
         let grid = domain.grid();
         let plan = Arc::clone(&self.plan);
         let range = self.params.team_actuator.range();
@@ -438,10 +435,10 @@ impl Sweeper {
         let mut near: Vec<(f64, (usize, usize))> = Vec::new();
         let mut barred = false;
         for rect in rects {
-            memory.settle(domain, rect);
+            here.memory.settle(domain, rect);
             for (ix, iy) in rect.cells() {
                 let i = grid.index(ix, iy);
-                if memory.is_grid_cell_covered(i) || !domain.free_space().is_free(i) {
+                if here.memory.is_grid_cell_covered(i) || !domain.free_space().is_free(i) {
                     continue;
                 }
                 if reached_later(grid.centre(ix, iy)) {
@@ -463,7 +460,7 @@ impl Sweeper {
         near.truncate(SPOT_CANDIDATES);
         let mut best: Option<(f64, (usize, usize))> = None;
         for &(_, (iy, ix)) in &near {
-            let d = nav.distance(domain, grid.centre(ix, iy), p);
+            let d = here.nav.distance(domain, grid.centre(ix, iy), p);
             if best.is_none_or(|(b, _)| d < b) {
                 best = Some((d, (ix, iy)));
             }
