@@ -338,6 +338,48 @@ fn a_signalled_experiment_or_study_stops_at_once_and_leaves_nothing_half_done() 
     }
 }
 
+/// SIGTERM stops `swarm simulate` at the next tick as it stops `swarm run`: the summary of
+/// the run until then (`ended`: `interrupted`) and its `error.csv` are written whole, the
+/// command says so and fails, and no lock is left.
+#[test]
+fn a_signalled_simulate_writes_the_summary_until_then() {
+    use std::process::Command;
+    use std::time::{Duration, Instant};
+    let dir = TempDir::new("signalled-simulate");
+    // The paper's team in a square 9 times as large: far from done within a second.
+    let text = ok(&swarm(&["scenario"])).replace("size = [100.0, 100.0]", "size = [300.0, 300.0]");
+    let file = dir.join("big.toml");
+    std::fs::write(&file, text).unwrap();
+    let out = dir.join("out");
+    let child = spawn("swarm", &["simulate", path(&file), "--out", path(&out)]);
+    let until = Instant::now() + Duration::from_secs(60);
+    while !out.join(".swarm-lock").exists() && Instant::now() < until {
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    std::thread::sleep(Duration::from_millis(500));
+    Command::new("kill")
+        .args(["-TERM", &child.id().to_string()])
+        .status()
+        .unwrap();
+    let o = child.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(err.contains("interrupted"), "{err}");
+    let summary = read_json(&out.join("summary.json"));
+    assert_eq!(summary["ended"], "interrupted");
+    assert_eq!(summary["completed"], false);
+    let ticks = summary["ticks"].as_u64().unwrap();
+    let rows = std::fs::read_to_string(out.join("error.csv"))
+        .unwrap()
+        .lines()
+        .count();
+    assert!(
+        ticks > 0 && rows as u64 == ticks + 1,
+        "{ticks} ticks, {rows} lines"
+    );
+    assert!(!out.join(".swarm-lock").exists());
+}
+
 /// The files under `dir`, relative to it.
 fn walk(dir: &Path) -> Vec<String> {
     let mut files = Vec::new();

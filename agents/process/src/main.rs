@@ -40,7 +40,7 @@ struct Args {
     /// Which robot this agent drives (0-based).
     #[arg(long)]
     id: usize,
-    /// Global-objective strategy (default: the scenario's strategy.kind).
+    /// Coverage strategy: the paper's two, or the sweep (default: the scenario's strategy.kind).
     #[arg(long, value_parser = str::parse::<StrategyKind>)]
     strategy: Option<StrategyKind>,
     /// This robot's agent died and this process takes over: it records no coverage until

@@ -362,7 +362,7 @@ impl SeedArg {
 
 #[derive(clap::Args)]
 pub struct StrategyArg {
-    /// Global-objective strategy (default: the scenario's strategy.kind).
+    /// Coverage strategy: the paper's two, or the sweep (default: the scenario's strategy.kind).
     #[arg(long, value_enum)]
     pub strategy: Option<Strategy>,
 }

@@ -46,7 +46,9 @@ pub fn run(args: &SimulateArgs) -> Result<()> {
     );
     let started = Instant::now();
     let mut rows = Vec::new();
-    let summary = sim.run(|tick| {
+    // SIGINT or SIGTERM stops the run at the next tick; its summary until then is written
+    // (`ended`: `interrupted`), as `swarm run` does.
+    let finished = sim.run_unless(crate::interrupt::flag(), |tick| {
         let error = tick.error.unwrap_or(f64::NAN);
         rows.push((tick.time, error));
         if tick.tick % 100 == 0 {
@@ -54,6 +56,8 @@ pub fn run(args: &SimulateArgs) -> Result<()> {
             bar.set_message(format!("e_Dx {error:.5}"));
         }
     });
+    let interrupted = finished.is_none();
+    let summary = finished.unwrap_or_else(|| sim.summary());
     bar.finish_and_clear();
     let wall = started.elapsed().as_secs_f64();
     write_json(
@@ -92,6 +96,9 @@ pub fn run(args: &SimulateArgs) -> Result<()> {
         ),
     }
     say!("wrote {}/summary.json and error.csv", out.display());
+    if interrupted {
+        bail!("interrupted");
+    }
     // As `swarm run`: exit status 0 only when coverage completed.
     if !summary.completed {
         bail!("coverage did not complete");
