@@ -549,3 +549,48 @@ fn a_referee_stopped_for_seconds_is_waited_for_and_the_run_completes() {
     }
     assert_eq!(leftovers(&id), 0);
 }
+
+/// A referee monitor killed mid-run ends the run (nothing judges completion without it),
+/// but the run until the referee's last checkpoint, about a second before, is kept:
+/// `summary.json` says `referee_lost`, with the ticks, paths and `error.csv` rows until
+/// then; the launcher says what happened and fails; nothing is left behind.
+#[test]
+fn a_killed_referee_leaves_the_run_until_its_last_checkpoint() {
+    let dir = TempDir::new("kill-monitor");
+    let child = start_run(&dir, &["--agents", "4", "--seed", "3", "--realtime", "200"]);
+    let id = swarm_of_run(child.id());
+    // Past the first checkpoints (one a second).
+    std::thread::sleep(Duration::from_millis(2500));
+    let monitor = processes()
+        .into_iter()
+        .find(|(_, ppid, args)| {
+            *ppid == child.id()
+                && args.iter().any(|a| a == "monitor")
+                && value_of(args, "--swarm") == Some(id.as_str())
+        })
+        .map(|(pid, _, _)| pid)
+        .expect("the referee monitor");
+    sigkill(monitor);
+    let out = child.wait_with_output().unwrap();
+    let err = stderr(&out);
+    assert!(!out.status.success(), "{err}");
+    assert!(
+        err.contains("the referee monitor ended with signal: 9") && err.contains("referee_lost"),
+        "{err}"
+    );
+    let run = read_json(&dir.join("summary.json"));
+    assert_eq!(run["ended"], "referee_lost");
+    assert_eq!(run["completed"], false);
+    let ticks = run["ticks"].as_u64().unwrap();
+    assert!(
+        ticks > 0 && run["path_total"].as_f64().unwrap() > 0.0,
+        "{run}"
+    );
+    let rows = std::fs::read_to_string(dir.join("error.csv"))
+        .unwrap()
+        .lines()
+        .count() as u64;
+    assert_eq!(rows, ticks + 1, "error.csv holds the same ticks");
+    std::thread::sleep(Duration::from_millis(200));
+    assert_eq!(leftovers(&id), 0);
+}

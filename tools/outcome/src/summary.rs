@@ -68,6 +68,10 @@ pub enum Ending {
     /// A swarm's world process died before either: the summary is what the referee saw
     /// until then (`swarm run` only).
     WorldDied,
+    /// A swarm's referee monitor died (or stalled past the world's patience) before
+    /// either: the summary is the run as the referee saw it at its last checkpoint, about
+    /// a second before (`swarm run` only).
+    RefereeLost,
 }
 
 impl std::fmt::Display for Ending {
@@ -79,6 +83,7 @@ impl std::fmt::Display for Ending {
             Ending::AllAgentsDead => "all_agents_dead",
             Ending::Interrupted => "interrupted",
             Ending::WorldDied => "world_died",
+            Ending::RefereeLost => "referee_lost",
         })
     }
 }

@@ -55,6 +55,15 @@ pub struct Observed {
 
 /// Follows swarm `id` until the world announces the end; `referee` takes part in the lock
 /// step. `seed` only labels the summary.
+/// What a monitor hands the run as seen so far to (to write it).
+pub type Checkpoint<'a> = &'a dyn Fn(&Observed) -> Result<()>;
+
+/// How often a monitor with a checkpoint writes the run as seen so far.
+const CHECKPOINT_EVERY: Duration = Duration::from_secs(1);
+
+/// Follows swarm `id` to its end and returns what it saw. With `checkpoint`, the run as seen
+/// so far is handed to it about every [`CHECKPOINT_EVERY`] (`ended`: `referee_lost`, which
+/// is what it is if this monitor dies before the end).
 pub fn monitor(
     id: &SwarmId,
     scenario: &Scenario,
@@ -62,6 +71,7 @@ pub fn monitor(
     referee: bool,
     progress: bool,
     record: Option<RecordOptions>,
+    checkpoint: Option<Checkpoint>,
 ) -> Result<Observed> {
     let domain = scenario.build_domain();
     let team = scenario.team.robots;
@@ -107,6 +117,8 @@ pub fn monitor(
     let mut heard = Instant::now();
     let mut hello = Hello::default();
     let mut clock_seen = false;
+    // The first tick is checkpointed at once.
+    let mut checkpointed: Option<Instant> = None;
     loop {
         // A report sent before the world subscribed is lost: say hello until it answers.
         if referee && !clock_seen && hello.due() {
@@ -218,6 +230,14 @@ pub fn monitor(
                         }
                         previous = Some((here, error));
                     }
+                    if let Some(save) = checkpoint
+                        && checkpointed.is_none_or(|at| at.elapsed() >= CHECKPOINT_EVERY)
+                    {
+                        let mut so_far = agg.snapshot(&domain, scenario, seed);
+                        so_far.summary.ended = Ending::RefereeLost;
+                        save(&so_far)?;
+                        checkpointed = Some(Instant::now());
+                    }
                     if referee {
                         reporter(Report::verdict(h.tick, error, complete))?;
                     }
@@ -325,7 +345,15 @@ impl Aggregate {
         (error, done)
     }
 
+    /// What was seen until now.
     fn finish(mut self, domain: &Domain, scenario: &Scenario, seed: u64) -> Observed {
+        let mut observed = self.summary_now(domain, scenario, seed);
+        observed.errors = std::mem::take(&mut self.errors);
+        observed
+    }
+
+    /// What was seen until now, the error rows left out (the caller sets them).
+    fn summary_now(&mut self, domain: &Domain, scenario: &Scenario, seed: u64) -> Observed {
         let summary = self.tally.summary(
             seed,
             scenario.strategy.kind,
@@ -345,10 +373,17 @@ impl Aggregate {
             summary,
             trace: None,
             ticks_per_second,
-            errors: self.errors,
+            errors: Vec::new(),
             alive: self.tally.alive().to_vec(),
             dropped: self.dropped,
         }
+    }
+
+    /// What was seen until now, the error rows included.
+    fn snapshot(&mut self, domain: &Domain, scenario: &Scenario, seed: u64) -> Observed {
+        let mut observed = self.summary_now(domain, scenario, seed);
+        observed.errors = self.errors.clone();
+        observed
     }
 }
 

@@ -27,6 +27,15 @@ pub fn run(args: &MonitorArgs) -> Result<()> {
         create_dir(out)?;
     }
     let started = Instant::now();
+    // A referee writing outputs leaves the run as seen so far about every second, so that
+    // its death loses at most that (`ended`: `referee_lost`).
+    let save = |so_far: &monitor::Observed| match out {
+        Some(out) => {
+            monitor::write_outputs(out, so_far, &scenario, started.elapsed().as_secs_f64(), &id)
+        }
+        None => Ok(()),
+    };
+    let checkpoint: Option<monitor::Checkpoint> = (referee && out.is_some()).then_some(&save);
     let observed = monitor::monitor(
         &id,
         &scenario,
@@ -34,6 +43,7 @@ pub fn run(args: &MonitorArgs) -> Result<()> {
         referee,
         true,
         options,
+        checkpoint,
     )?;
     let wall = started.elapsed().as_secs_f64();
     if let Some(out) = out {

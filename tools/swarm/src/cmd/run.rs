@@ -120,6 +120,19 @@ pub fn run(args: &RunArgs) -> Result<()> {
                 .map_or("gone", |(_, status)| status.as_str())
         );
     }
+    if written.run.ended == Ending::RefereeLost {
+        bail!(
+            "the referee monitor {}: summary.json holds the run until its last checkpoint, \
+             tick {} (\"ended\": \"referee_lost\")",
+            fatal
+                .iter()
+                .find(|(r, _)| r == "monitor")
+                .map_or("stopped answering".to_string(), |(_, status)| format!(
+                    "ended with {status}"
+                )),
+            written.run.ticks,
+        );
+    }
     if !fatal.is_empty() {
         bail!(
             "the swarm's {} failed",
