@@ -297,3 +297,19 @@ fn a_team_the_machine_cannot_start_is_refused_up_front() {
     assert!(started.elapsed() < std::time::Duration::from_secs(10));
     assert!(!out.exists(), "nothing was written");
 }
+
+/// A monitor of a swarm that is not running says so (it once reported "the world process
+/// died at tick 0" of a swarm that never was), within seconds, and leaves nothing.
+#[test]
+fn a_monitor_of_no_swarm_says_no_world_is_running() {
+    let started = std::time::Instant::now();
+    let out = swarm(&["monitor", "--swarm", "nosuch7"]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success());
+    assert!(
+        err.contains("no world process of swarm nosuch7 is running"),
+        "{err}"
+    );
+    assert!(started.elapsed() < std::time::Duration::from_secs(20));
+    assert!(!std::path::Path::new("/tmp/swarm/nosuch7").exists());
+}

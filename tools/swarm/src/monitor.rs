@@ -254,6 +254,14 @@ pub fn monitor(
             heard = Instant::now();
         } else if heard.elapsed() > Duration::from_secs(1) {
             if !swarm.node_alive("world") {
+                if !clock_seen {
+                    bail!(
+                        "no world process of swarm {} is running (nothing heard from one within \
+                         1 s): start the swarm first (swarm run, or world --swarm {})",
+                        id.as_str(),
+                        id.as_str()
+                    );
+                }
                 // What was seen until then is the run's record: written, and said.
                 bar.finish_and_clear();
                 let mut observed = agg.finish(&domain, scenario, seed);
