@@ -120,14 +120,16 @@ fn profile_at(table: &[f64], range: f64, y: f64) -> f64 {
     table[k] * (1.0 - f) + table[k + 1] * f
 }
 
-/// The lowest coverage, per unit of sweeping speed, that lanes at `lanes` leave at the
-/// cell centres `centres`.
+/// The lowest coverage, per unit of sweeping speed, that lanes at `lanes` (ascending)
+/// leave at the cell centres `centres`: at each, the sum over the lanes within `R`.
 fn lowest_coverage(table: &[f64], range: f64, lanes: &[f64], centres: &[f64]) -> f64 {
     centres
         .iter()
         .map(|&y| {
-            lanes
+            let first = lanes.partition_point(|&l| l <= y - range);
+            lanes[first..]
                 .iter()
+                .take_while(|&&l| l < y + range)
                 .map(|&l| profile_at(table, range, y - l))
                 .sum::<f64>()
         })
@@ -188,7 +190,8 @@ fn best_lanes(
     let edge_hi = range.min(width / 2.0).max(edge_lo);
     let mut best: Option<(f64, Vec<f64>, f64)> = None;
     let fewest = ((width / (2.0 * range)).floor() as usize).max(1);
-    let most = ((width / (0.25 * range)).ceil() as usize).max(fewest);
+    // Lanes closer than R / 2 overlap so much that they only cost time.
+    let most = ((width / (0.5 * range)).ceil() as usize).max(fewest);
     const OFFSETS: usize = 40;
     for n in fewest..=most {
         for k in 0..=OFFSETS {
