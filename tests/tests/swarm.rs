@@ -7,7 +7,7 @@ use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 
 use integration_tests::{
-    CONTRACT_KEYS, TempDir, binary, edited_default, read_json, spawn, swarm, wait_all,
+    CONTRACT_KEYS, TempDir, binary, edited_default, ok, read_json, spawn, swarm, wait_all,
 };
 use serde_json::Value;
 
@@ -523,4 +523,46 @@ fn one_run_per_output_folder_and_a_deleted_folder_loses_nothing() {
         !out.join(".swarm-lock").exists(),
         "the lock is gone with the run"
     );
+}
+
+/// `swarm bench run --weak` scales the domain with the team (the scenario's density) and
+/// reports, also as JSON, the lock step's rate, the world's waits, CPU, shared memory and
+/// agents' RSS.
+#[test]
+fn the_run_benchmark_scales_the_domain_and_reports_the_swarms_footprint() {
+    let dir = TempDir::new("bench-run");
+    let json = dir.join("bench.json");
+    ok(&swarm(&[
+        "bench",
+        "run",
+        "--weak",
+        "--agents",
+        "4,8",
+        "--ticks",
+        "600",
+        "--json",
+        json.to_str().unwrap(),
+    ]));
+    let rows = read_json(&json);
+    let rows = rows.as_array().unwrap();
+    assert_eq!(rows.len(), 2);
+    let side = |r: &Value| r["domain"][0].as_f64().unwrap();
+    assert_eq!(side(&rows[0]), 100.0);
+    assert!((side(&rows[1]) - 100.0 * 2f64.sqrt()).abs() < 1e-9);
+    for r in rows {
+        let n = r["agents"].as_f64().unwrap();
+        let rate = r["lockstep_ticks_per_second"].as_f64().unwrap();
+        assert!(rate > 0.0);
+        assert!((r["agent_ticks_per_second"].as_f64().unwrap() - rate * n).abs() < 1e-6);
+        assert_eq!(r["ticks"], 600);
+        for key in [
+            "mean_wait_states_us",
+            "mean_wait_commands_us",
+            "cpu_seconds_all_processes",
+            "shm_reserved_bytes",
+            "agent_rss_bytes",
+        ] {
+            assert!(r[key].as_f64().unwrap() > 0.0, "{key}: {r}");
+        }
+    }
 }

@@ -250,6 +250,11 @@ pub struct BenchRunArgs {
     /// Ticks to run each swarm for.
     #[arg(long, default_value_t = 2000)]
     pub ticks: u64,
+    /// Weak scaling: scale the domain with the team so that its density stays the
+    /// scenario's (each side times sqrt(N / team.robots)), the actuator, r_c and grid
+    /// resolution unchanged.
+    #[arg(long)]
+    pub weak: bool,
     #[command(flatten)]
     pub json: JsonArg,
 }

@@ -93,6 +93,8 @@ pub struct Plan {
     pub kills: Vec<Death>,
     /// Start a replacement for every killed agent.
     pub restart: bool,
+    /// Where the world writes the lock step's figures at the end (`world --stats`).
+    pub world_stats: Option<PathBuf>,
 }
 
 /// One child process of the swarm.
@@ -201,6 +203,9 @@ pub fn launch(scenario: &Scenario, id: &SwarmId, out: &Path, plan: &Plan) -> Res
     }
     for k in &plan.kills {
         world_cmd.args(["--kill", &format!("{}@{}", k.agent, k.tick)]);
+    }
+    if let Some(stats) = &plan.world_stats {
+        world_cmd.arg("--stats").arg(stats);
     }
     let mut result = spawn(&mut members, "world".into(), None, &mut world_cmd);
     if result.is_ok() {

@@ -53,6 +53,10 @@ struct Args {
     /// until the launcher has killed agent AGENT. Repeatable.
     #[arg(long = "kill", value_name = "AGENT@TICK")]
     kills: Vec<scenario::Death>,
+    /// At the end of a run, write the lock step's figures (ticks, mean wait per phase,
+    /// longest wait) to this file as JSON (used by `swarm bench run`).
+    #[arg(long, value_name = "FILE")]
+    stats: Option<PathBuf>,
 }
 
 fn main() -> ExitCode {
@@ -354,6 +358,21 @@ fn run(args: &Args) -> Result<(), String> {
                 agents.longest_wait.0.as_secs_f64() * 1e3,
                 agents.longest_wait.1
             );
+            if let Some(path) = &args.stats {
+                let json = format!(
+                    "{{\"ticks\": {}, \"mean_wait_states_us\": {}, \"mean_wait_commands_us\": {}, \
+                     \"longest_wait_ms\": {}}}\n",
+                    tick,
+                    per_tick(agents.phase_wait[0]),
+                    per_tick(agents.phase_wait[1]),
+                    agents.longest_wait.0.as_secs_f64() * 1e3
+                );
+                // Whole or not at all: written beside, then renamed.
+                let beside = path.with_extension("partial");
+                std::fs::write(&beside, json)
+                    .and_then(|()| std::fs::rename(&beside, path))
+                    .map_err(|e| format!("writing {}: {e}", path.display()))?;
+            }
             Ok(())
         }
         Err(e) => Err(e),

@@ -18,9 +18,114 @@ use crate::{launch, say};
 #[derive(Serialize)]
 struct RunBench {
     agents: usize,
+    /// The domain's size (scaled with `--weak`).
+    domain: [f64; 2],
     ticks: u64,
     lockstep_ticks_per_second: f64,
+    agent_ticks_per_second: f64,
     wall_seconds_with_startup: f64,
+    /// The world's mean wait per tick in each phase of the lock step, in microseconds.
+    mean_wait_states_us: f64,
+    mean_wait_commands_us: f64,
+    /// CPU time (user + system) of the swarm's processes, all of them, and per agent at its
+    /// last sample (null if none was sampled).
+    cpu_seconds_all_processes: f64,
+    cpu_seconds_per_agent: f64,
+    /// The most the swarm had in /dev/shm during the run (sampled every 20 ms in its first
+    /// second, every 200 ms after): reserved (file sizes) and resident (blocks).
+    shm_reserved_bytes: u64,
+    shm_resident_bytes: u64,
+    /// The agents' mean resident set, at its largest sample.
+    agent_rss_bytes: u64,
+}
+
+/// What a sampler saw of a swarm while it ran.
+#[derive(Default)]
+struct Footprint {
+    shm_reserved: u64,
+    shm_resident: u64,
+    agent_rss: u64,
+    /// Per agent process seen: its last CPU time, in clock ticks.
+    agent_cpu: std::collections::BTreeMap<u32, u64>,
+}
+
+/// The agent processes of swarm `id`: their pids.
+fn agent_pids(id: &protocol::SwarmId) -> Vec<u32> {
+    let Ok(entries) = std::fs::read_dir("/proc") else {
+        return Vec::new();
+    };
+    entries
+        .filter_map(|e| e.ok()?.file_name().to_str()?.parse::<u32>().ok())
+        .filter(|pid| {
+            std::fs::read(format!("/proc/{pid}/cmdline")).is_ok_and(|c| {
+                let args: Vec<&[u8]> = c.split(|b| *b == 0).collect();
+                args.first().is_some_and(|a| a.ends_with(b"/agent"))
+                    && args
+                        .windows(2)
+                        .any(|w| w[0] == b"--swarm" && w[1] == id.as_str().as_bytes())
+            })
+        })
+        .collect()
+}
+
+/// One sample of swarm `id`'s footprint, kept where larger.
+fn sample_footprint(id: &protocol::SwarmId, f: &mut Footprint) {
+    use std::os::unix::fs::MetadataExt;
+    let prefix = id.prefix();
+    let (mut reserved, mut resident) = (0, 0);
+    if let Ok(entries) = std::fs::read_dir("/dev/shm") {
+        for e in entries.flatten() {
+            if e.file_name().to_string_lossy().starts_with(&prefix)
+                && let Ok(m) = e.metadata()
+            {
+                reserved += m.size();
+                resident += m.blocks() * 512;
+            }
+        }
+    }
+    f.shm_reserved = f.shm_reserved.max(reserved);
+    f.shm_resident = f.shm_resident.max(resident);
+    let pids = agent_pids(id);
+    let mut rss = Vec::new();
+    for pid in pids {
+        if let Ok(status) = std::fs::read_to_string(format!("/proc/{pid}/status"))
+            && let Some(kb) = status
+                .lines()
+                .find_map(|l| l.strip_prefix("VmRSS:"))
+                .and_then(|v| v.trim().trim_end_matches("kB").trim().parse::<u64>().ok())
+        {
+            rss.push(kb * 1024);
+        }
+        // utime and stime: fields 14 and 15, after the command's closing parenthesis.
+        if let Ok(stat) = std::fs::read_to_string(format!("/proc/{pid}/stat"))
+            && let Some(rest) = stat.rsplit_once(')').map(|(_, r)| r)
+        {
+            let fields: Vec<&str> = rest.split_whitespace().collect();
+            if let (Some(u), Some(s)) = (
+                fields.get(11).and_then(|v| v.parse::<u64>().ok()),
+                fields.get(12).and_then(|v| v.parse::<u64>().ok()),
+            ) {
+                f.agent_cpu.insert(pid, u + s);
+            }
+        }
+    }
+    if !rss.is_empty() {
+        f.agent_rss = f.agent_rss.max(rss.iter().sum::<u64>() / rss.len() as u64);
+    }
+}
+
+/// CPU time of this process's children that have ended, in seconds.
+fn children_cpu_seconds() -> f64 {
+    // SAFETY: getrusage writes only the struct it is given.
+    #[allow(unsafe_code)]
+    let usage = unsafe {
+        let mut u: libc::rusage = std::mem::zeroed();
+        (libc::getrusage(libc::RUSAGE_CHILDREN, &mut u) == 0).then_some(u)
+    };
+    usage.map_or(0.0, |u| {
+        let t = |tv: libc::timeval| tv.tv_sec as f64 + tv.tv_usec as f64 * 1e-6;
+        t(u.ru_utime) + t(u.ru_stime)
+    })
 }
 
 /// `swarm bench run`.
@@ -33,6 +138,13 @@ pub fn run(args: &BenchRunArgs) -> Result<()> {
     let mut rows = Vec::new();
     for &n in agents {
         let mut scenario = base.clone();
+        if args.weak {
+            let scale = (n as f64 / base.team.robots as f64).sqrt();
+            scenario.domain.size = [base.domain.size[0] * scale, base.domain.size[1] * scale];
+            if !base.walls.is_empty() {
+                bail!("--weak scales an open domain; this scenario has walls");
+            }
+        }
         scenario.team.robots = n;
         scenario.team.starts = None;
         scenario.time.max_time = ticks as f64 * scenario.time.dt;
@@ -45,15 +157,46 @@ pub fn run(args: &BenchRunArgs) -> Result<()> {
         create_dir(&dir)?;
         let id = protocol::SwarmId::fresh();
         let started = Instant::now();
+        let world_stats = dir.join("world-stats.json");
         let plan = launch::Plan {
             seed: scenario.team.seed,
             realtime: None,
             monitor_args: Vec::new(),
             kills: Vec::new(),
             restart: false,
+            world_stats: Some(world_stats.clone()),
         };
-        let outcome = launch::launch(&scenario, &id, &dir, &plan)?;
+        let cpu_before = children_cpu_seconds();
+        // A sampler of the swarm's footprint while it runs: every 20 ms in the first second
+        // (short runs), every 200 ms after (reading /proc perturbs what is measured).
+        let running = std::sync::atomic::AtomicBool::new(true);
+        let (outcome, footprint) = std::thread::scope(|scope| {
+            let sampler = scope.spawn(|| {
+                let mut f = Footprint::default();
+                let since = Instant::now();
+                while running.load(std::sync::atomic::Ordering::Relaxed) {
+                    sample_footprint(&id, &mut f);
+                    let every = if since.elapsed().as_secs() < 1 { 20 } else { 200 };
+                    std::thread::sleep(std::time::Duration::from_millis(every));
+                }
+                f
+            });
+            let outcome = launch::launch(&scenario, &id, &dir, &plan);
+            running.store(false, std::sync::atomic::Ordering::Relaxed);
+            (outcome, sampler.join().unwrap_or_default())
+        });
+        let outcome = outcome?;
+        let cpu_all = children_cpu_seconds() - cpu_before;
         let wall = started.elapsed().as_secs_f64();
+        let waits: Option<serde_json::Value> = std::fs::read_to_string(&world_stats)
+            .ok()
+            .and_then(|t| serde_json::from_str(&t).ok());
+        let wait = |key: &str| {
+            waits
+                .as_ref()
+                .and_then(|w| w[key].as_f64())
+                .unwrap_or(f64::NAN)
+        };
         let summary =
             SwarmSummary::read(&dir.join("summary.json")).context("the run wrote no summary");
         let _ = std::fs::remove_dir_all(&dir);
@@ -62,16 +205,48 @@ pub fn run(args: &BenchRunArgs) -> Result<()> {
             bail!("{n} agents: {:?}", outcome.failures);
         }
         let rate = summary.lockstep_ticks_per_second;
-        say!(
-            "{n:>4} agent processes: {rate:>8.0} lock-step ticks/s ({} ticks; {wall:.1} s with start-up)",
-            summary.run.ticks
-        );
-        rows.push(RunBench {
+        // Clock ticks per second of /proc's CPU times.
+        // SAFETY: sysconf reads a configuration value.
+        #[allow(unsafe_code)]
+        let hz = unsafe { libc::sysconf(libc::_SC_CLK_TCK) }.max(1) as f64;
+        let cpu_per_agent = if footprint.agent_cpu.is_empty() {
+            f64::NAN
+        } else {
+            footprint.agent_cpu.values().sum::<u64>() as f64 / hz / footprint.agent_cpu.len() as f64
+        };
+        let row = RunBench {
             agents: n,
+            domain: scenario.domain.size,
             ticks: summary.run.ticks,
             lockstep_ticks_per_second: rate,
+            agent_ticks_per_second: rate * n as f64,
             wall_seconds_with_startup: wall,
-        });
+            mean_wait_states_us: wait("mean_wait_states_us"),
+            mean_wait_commands_us: wait("mean_wait_commands_us"),
+            cpu_seconds_all_processes: cpu_all,
+            cpu_seconds_per_agent: cpu_per_agent,
+            shm_reserved_bytes: footprint.shm_reserved,
+            shm_resident_bytes: footprint.shm_resident,
+            agent_rss_bytes: footprint.agent_rss,
+        };
+        say!(
+            "{n:>4} agent processes ({:.0} x {:.0}): {rate:>8.0} lock-step ticks/s, {:>9.0} agent-ticks/s \
+             ({} ticks; {wall:.1} s with start-up); world's mean wait per tick {:.0} us (states) / \
+             {:.0} us (commands); CPU {:.1} s in all, {:.2} s per agent; shared memory {:.0} MB \
+             reserved, {:.0} MB resident; agent RSS {:.1} MB",
+            row.domain[0],
+            row.domain[1],
+            row.agent_ticks_per_second,
+            row.ticks,
+            row.mean_wait_states_us,
+            row.mean_wait_commands_us,
+            row.cpu_seconds_all_processes,
+            row.cpu_seconds_per_agent,
+            row.shm_reserved_bytes as f64 / 1e6,
+            row.shm_resident_bytes as f64 / 1e6,
+            row.agent_rss_bytes as f64 / 1e6,
+        );
+        rows.push(row);
     }
     if let Some(json) = json {
         write_json(json, &rows)?;

@@ -64,6 +64,7 @@ pub fn run(args: &RunArgs) -> Result<()> {
         monitor_args: record.monitor_args(),
         kills,
         restart,
+        world_stats: None,
     };
     let outcome = launch::launch(&scenario, &id, out, &plan)?;
     let wall = started.elapsed().as_secs_f64();
