@@ -58,6 +58,20 @@ impl SwarmId {
         PathBuf::from(format!("/tmp/swarm/{}/", self.0))
     }
 
+    /// Creates the swarm's root folder if needed; the error names the folder and the
+    /// remedy (iceoryx2 itself says only `InternalError` when it cannot write there).
+    pub fn create_root(&self) -> Result<PathBuf, IpcError> {
+        let root = self.root();
+        std::fs::create_dir_all(&root).map_err(|e| {
+            IpcError(format!(
+                "cannot create the swarm's folder {} ({e}): /tmp/swarm must be a folder this \
+                 user can write (remove or fix it)",
+                root.display()
+            ))
+        })?;
+        Ok(root)
+    }
+
     /// The iceoryx2 configuration of this swarm.
     pub fn config(&self) -> Result<Config, IpcError> {
         let mut config = Config::default();

@@ -103,16 +103,8 @@ impl Swarm {
         // other while starting); IOX2_LOG_LEVEL turns them back on.
         set_log_level_from_env_or(LogLevel::Error);
         let node_name = try_ipc!(NodeName::new(name), "node name");
-        // iceoryx2 says only `InternalError` when it cannot write its files: look first,
-        // and name the folder and the remedy.
-        let root = id.root();
-        std::fs::create_dir_all(&root).map_err(|e| {
-            IpcError(format!(
-                "cannot create the swarm's folder {} ({e}): /tmp/swarm must be a folder this \
-                 user can write (remove or fix it)",
-                root.display()
-            ))
-        })?;
+        // iceoryx2 says only `InternalError` when it cannot write its files: look first.
+        let root = id.create_root()?;
         let node = NodeBuilder::new()
             .name(&node_name)
             .config(&id.config()?)

@@ -155,9 +155,10 @@ pub fn launch(scenario: &Scenario, id: &SwarmId, out: &Path, plan: &Plan) -> Res
     // Whatever returns early, the swarm's folder goes once no process of it is left.
     let _cleanup = protocol::LastOneOut(id.clone());
     let text = scenario.to_toml();
-    outcome::write_whole(&out.join("scenario.toml"), text.as_bytes())?;
-    let file = id.root().join("scenario.toml");
+    // The swarm's own folder first: a swarm that cannot start writes nothing into `out`.
+    let file = id.create_root().map_err(anyhow::Error::msg)?.join("scenario.toml");
     outcome::write_whole(&file, text.as_bytes())?;
+    outcome::write_whole(&out.join("scenario.toml"), text.as_bytes())?;
     let file = file.to_string_lossy().to_string();
     let swarm_exe = std::env::current_exe()?;
     let world = sibling_binary("world")?;
