@@ -506,6 +506,19 @@ fn hostile_messages_are_dropped_and_counted_and_change_nothing() {
     assert_eq!(leftovers(&id), 0);
 }
 
+/// The pid of the referee monitor that launcher `launcher` started for swarm `id`.
+fn referee_of(launcher: u32, id: &str) -> u32 {
+    processes()
+        .into_iter()
+        .find(|(_, ppid, args)| {
+            *ppid == launcher
+                && args.iter().any(|a| a == "monitor")
+                && value_of(args, "--swarm") == Some(id)
+        })
+        .map(|(pid, _, _)| pid)
+        .expect("the referee monitor")
+}
+
 /// A referee monitor frozen for seconds (SIGSTOP, then SIGCONT) is waited for: the run
 /// goes on when it resumes and gives exactly the in-process result.
 #[test]
@@ -514,15 +527,7 @@ fn a_referee_stopped_for_seconds_is_waited_for_and_the_run_completes() {
     let child = start_run(&dir, &["--agents", "4", "--seed", "3", "--realtime", "400"]);
     let id = swarm_of_run(child.id());
     std::thread::sleep(Duration::from_millis(800));
-    let monitor = processes()
-        .into_iter()
-        .find(|(_, ppid, args)| {
-            *ppid == child.id()
-                && args.iter().any(|a| a == "monitor")
-                && value_of(args, "--swarm") == Some(id.as_str())
-        })
-        .map(|(pid, _, _)| pid)
-        .expect("the referee monitor");
+    let monitor = referee_of(child.id(), &id);
     let signal = |name: &str| {
         let _ = Command::new("kill")
             .args([name, &monitor.to_string()])
@@ -561,15 +566,7 @@ fn a_killed_referee_leaves_the_run_until_its_last_checkpoint() {
     let id = swarm_of_run(child.id());
     // Past the first checkpoints (one a second).
     std::thread::sleep(Duration::from_millis(2500));
-    let monitor = processes()
-        .into_iter()
-        .find(|(_, ppid, args)| {
-            *ppid == child.id()
-                && args.iter().any(|a| a == "monitor")
-                && value_of(args, "--swarm") == Some(id.as_str())
-        })
-        .map(|(pid, _, _)| pid)
-        .expect("the referee monitor");
+    let monitor = referee_of(child.id(), &id);
     sigkill(monitor);
     let out = child.wait_with_output().unwrap();
     let err = stderr(&out);

@@ -156,7 +156,10 @@ pub fn launch(scenario: &Scenario, id: &SwarmId, out: &Path, plan: &Plan) -> Res
     let _cleanup = protocol::LastOneOut(id.clone());
     let text = scenario.to_toml();
     // The swarm's own folder first: a swarm that cannot start writes nothing into `out`.
-    let file = id.create_root().map_err(anyhow::Error::msg)?.join("scenario.toml");
+    let file = id
+        .create_root()
+        .map_err(anyhow::Error::msg)?
+        .join("scenario.toml");
     outcome::write_whole(&file, text.as_bytes())?;
     outcome::write_whole(&out.join("scenario.toml"), text.as_bytes())?;
     let file = file.to_string_lossy().to_string();

@@ -176,7 +176,11 @@ pub fn run(args: &BenchRunArgs) -> Result<()> {
                 let since = Instant::now();
                 while running.load(std::sync::atomic::Ordering::Relaxed) {
                     sample_footprint(&id, &mut f);
-                    let every = if since.elapsed().as_secs() < 1 { 20 } else { 200 };
+                    let every = if since.elapsed().as_secs() < 1 {
+                        20
+                    } else {
+                        200
+                    };
                     std::thread::sleep(std::time::Duration::from_millis(every));
                 }
                 f
