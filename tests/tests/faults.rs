@@ -506,13 +506,15 @@ fn hostile_messages_are_dropped_and_counted_and_change_nothing() {
     assert_eq!(leftovers(&id), 0);
 }
 
-/// The pid of the referee monitor that launcher `launcher` started for swarm `id`.
-fn referee_of(launcher: u32, id: &str) -> u32 {
+/// The pid of the referee monitor (or, with `standby`, of its standby) that launcher
+/// `launcher` started for swarm `id`.
+fn referee_of(launcher: u32, id: &str, standby: bool) -> u32 {
     processes()
         .into_iter()
         .find(|(_, ppid, args)| {
             *ppid == launcher
                 && args.iter().any(|a| a == "monitor")
+                && args.iter().any(|a| a == "--standby") == standby
                 && value_of(args, "--swarm") == Some(id)
         })
         .map(|(pid, _, _)| pid)
@@ -527,7 +529,7 @@ fn a_referee_stopped_for_seconds_is_waited_for_and_the_run_completes() {
     let child = start_run(&dir, &["--agents", "4", "--seed", "3", "--realtime", "400"]);
     let id = swarm_of_run(child.id());
     std::thread::sleep(Duration::from_millis(800));
-    let monitor = referee_of(child.id(), &id);
+    let monitor = referee_of(child.id(), &id, false);
     let signal = |name: &str| {
         let _ = Command::new("kill")
             .args([name, &monitor.to_string()])
@@ -555,19 +557,68 @@ fn a_referee_stopped_for_seconds_is_waited_for_and_the_run_completes() {
     assert_eq!(leftovers(&id), 0);
 }
 
-/// A referee monitor killed mid-run ends the run (nothing judges completion without it),
-/// but the run until the referee's last checkpoint, about a second before, is kept:
+/// The referee monitor killed mid-run: its standby, which followed the run beside it and
+/// gave the same verdicts, carries it on to the end and writes its outputs; the run gives
+/// exactly the in-process result and succeeds. The same with the standby killed instead.
+#[test]
+fn a_killed_referee_is_replaced_by_its_standby_and_the_run_is_exact() {
+    let sim_dir = TempDir::new("kill-referee-sim");
+    assert!(
+        swarm(&[
+            "simulate",
+            "--seed",
+            "3",
+            "--out",
+            sim_dir.path().to_str().unwrap()
+        ])
+        .status
+        .success()
+    );
+    let sim = read_json(&sim_dir.join("summary.json"));
+    for standby in [false, true] {
+        let dir = TempDir::new("kill-referee");
+        let child = start_run(&dir, &["--agents", "4", "--seed", "3", "--realtime", "400"]);
+        let id = swarm_of_run(child.id());
+        std::thread::sleep(Duration::from_millis(1500));
+        sigkill(referee_of(child.id(), &id, standby));
+        let out = child.wait_with_output().unwrap();
+        let err = stderr(&out);
+        assert!(out.status.success(), "standby killed: {standby}: {err}");
+        if !standby {
+            assert!(err.contains("its standby wrote the run's outputs"), "{err}");
+        }
+        let run = read_json(&dir.join("summary.json"));
+        for key in [
+            "completed",
+            "ended",
+            "t_complete",
+            "ticks",
+            "path_total",
+            "agents",
+        ] {
+            assert_eq!(run[key], sim[key], "standby killed: {standby}: {key}");
+        }
+        let rows = |d: &Path| std::fs::read_to_string(d.join("error.csv")).unwrap();
+        assert_eq!(rows(dir.path()), rows(sim_dir.path()), "error.csv");
+        std::thread::sleep(Duration::from_millis(200));
+        assert_eq!(leftovers(&id), 0);
+    }
+}
+
+/// Both referees killed mid-run end the run (nothing judges completion without them), but
+/// the run until the referee's last checkpoint, about a second before, is kept:
 /// `summary.json` says `referee_lost`, with the ticks, paths and `error.csv` rows until
 /// then; the launcher says what happened and fails; nothing is left behind.
 #[test]
-fn a_killed_referee_leaves_the_run_until_its_last_checkpoint() {
+fn killed_referees_leave_the_run_until_the_last_checkpoint() {
     let dir = TempDir::new("kill-monitor");
     let child = start_run(&dir, &["--agents", "4", "--seed", "3", "--realtime", "200"]);
     let id = swarm_of_run(child.id());
     // Past the first checkpoints (one a second).
     std::thread::sleep(Duration::from_millis(2500));
-    let monitor = referee_of(child.id(), &id);
-    sigkill(monitor);
+    // The standby first, so that it never stands in for the referee.
+    sigkill(referee_of(child.id(), &id, true));
+    sigkill(referee_of(child.id(), &id, false));
     let out = child.wait_with_output().unwrap();
     let err = stderr(&out);
     assert!(!out.status.success(), "{err}");

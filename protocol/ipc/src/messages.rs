@@ -70,6 +70,11 @@ pub mod report {
 pub const MONITOR: u32 = u32::MAX;
 /// The robot id the launcher reports under.
 pub const LAUNCHER: u32 = u32::MAX - 1;
+/// The robot id the standby referee monitor reports under (`swarm monitor --standby`).
+pub const STANDBY: u32 = u32::MAX - 2;
+
+/// The node names of the referee and of its standby.
+pub const REFEREE_NODES: [&str; 2] = ["monitor", "monitor-standby"];
 
 /// A report to the world: hello, state published, velocity command or verdict, a fault
 /// seen by the launcher. Each kind fills its own fields (see [`report`]); the others are 0.
@@ -128,12 +133,12 @@ impl Report {
         }
     }
 
-    /// The referee monitor's verdict on `tick`.
-    pub fn verdict(tick: u64, error: f64, complete: bool) -> Report {
+    /// A referee's verdict on `tick`; `referee` is [`MONITOR`] or [`STANDBY`].
+    pub fn verdict(referee: u32, tick: u64, error: f64, complete: bool) -> Report {
         Report {
             error,
             complete: u32::from(complete),
-            ..Report::new(MONITOR, report::COMMAND, tick)
+            ..Report::new(referee, report::COMMAND, tick)
         }
     }
 
@@ -232,7 +237,7 @@ pub fn check_clock(header: &ClockHeader, poses: &[RobotPose], team: usize) -> Re
 
 /// Checks a report against the team size.
 pub fn check_report(r: &Report, team: usize) -> Result<(), Invalid> {
-    if r.robot != MONITOR && r.robot != LAUNCHER && r.robot as usize >= team {
+    if r.robot != MONITOR && r.robot != STANDBY && r.robot != LAUNCHER && r.robot as usize >= team {
         return Err(Invalid::RobotOutOfRange(r.robot));
     }
     if !matches!(

@@ -47,7 +47,7 @@ proptest! {
                                  error in any_f64(), agent in any::<u32>(), amount in any_f64()) {
         let r = Report { tick: 1, robot, kind, velocity: [vx, vy], error, complete: 0, agent, amount, ..Report::default() };
         if check_report(&r, 4).is_ok() {
-            prop_assert!(robot < 4 || robot == MONITOR || robot == LAUNCHER);
+            prop_assert!(robot < 4 || robot == MONITOR || robot == STANDBY || robot == LAUNCHER);
             prop_assert!(vx.is_finite() && vy.is_finite() && error.is_finite() && amount.is_finite());
             prop_assert!(robot != LAUNCHER || !matches!(kind, report::KILLED | report::GONE) || agent < 4);
         }

@@ -128,6 +128,11 @@ pub struct MonitorArgs {
     /// and stops at completion (one per swarm; `swarm run` starts it).
     #[arg(long)]
     pub referee: bool,
+    /// A second referee that follows the run beside the first and gives the same verdicts:
+    /// if the first dies the run goes on with this one, which then writes the outputs
+    /// (`swarm run` starts one).
+    #[arg(long, requires = "referee")]
+    pub standby: bool,
     #[command(flatten)]
     pub seed: SeedArg,
     /// Write summary.json and error.csv here at the end of the run.

@@ -200,6 +200,7 @@ pub fn launch(scenario: &Scenario, id: &SwarmId, out: &Path, plan: &Plan) -> Res
         "--seed",
         &seed_s,
         "--referee",
+        "--standby",
         "--launcher",
     ]);
     if let Some(x) = plan.realtime {
@@ -212,25 +213,29 @@ pub fn launch(scenario: &Scenario, id: &SwarmId, out: &Path, plan: &Plan) -> Res
         world_cmd.arg("--stats").arg(stats);
     }
     let mut result = spawn(&mut members, "world".into(), None, &mut world_cmd);
-    if result.is_ok() {
-        result = spawn(
-            &mut members,
-            "monitor".into(),
-            None,
-            Command::new(&swarm_exe)
-                .args([
-                    "monitor",
-                    &file,
-                    "--swarm",
-                    id.as_str(),
-                    "--referee",
-                    "--seed",
-                    &seed_s,
-                    "--out",
-                    &out.to_string_lossy(),
-                ])
-                .args(&plan.monitor_args),
-        );
+    // Two referees: the run survives the death of either (the standby records no trace).
+    for (role, standby) in [("monitor", false), ("standby monitor", true)] {
+        if result.is_err() {
+            break;
+        }
+        let mut cmd = Command::new(&swarm_exe);
+        cmd.args([
+            "monitor",
+            &file,
+            "--swarm",
+            id.as_str(),
+            "--referee",
+            "--seed",
+            &seed_s,
+            "--out",
+            &out.to_string_lossy(),
+        ]);
+        if standby {
+            cmd.arg("--standby");
+        } else {
+            cmd.args(&plan.monitor_args);
+        }
+        result = spawn(&mut members, role.into(), None, &mut cmd);
     }
     for i in 0..team {
         if result.is_err() {

@@ -13,7 +13,7 @@ use nalgebra::Vector2;
 use outcome::trace::RobotRecord;
 use outcome::{Ending, RecordOptions, Recorder, RunSummary, Tally, Trace};
 use protocol::delta::{self, Delta};
-use protocol::messages::{MONITOR, check_clock, check_state};
+use protocol::messages::{MONITOR, REFEREE_NODES, STANDBY, check_clock, check_state};
 use protocol::services::Hello;
 use protocol::{Report, StateHeader, Swarm, SwarmId, phase, report};
 use scenario::Scenario;
@@ -51,24 +51,52 @@ pub struct Observed {
     pub errors: Vec<(f64, f64)>,
     pub alive: Vec<bool>,
     pub dropped: u64,
+    /// A standby referee's: the referee it stood by for was gone at the end (it then
+    /// writes the outputs).
+    pub promoted: bool,
 }
 
-/// Follows swarm `id` until the world announces the end; `referee` takes part in the lock
-/// step. `seed` only labels the summary.
+/// What a monitor is to its swarm.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Role {
+    /// Follows the run; the world does not wait for it.
+    Follower,
+    /// The referee: the world waits for its verdict every tick.
+    Referee,
+    /// The referee's standby: gives the same verdicts, and carries the run on if the
+    /// referee dies.
+    Standby,
+}
+
+impl Role {
+    /// Its node's name and the robot id its reports go under.
+    fn identity(self) -> (String, u32) {
+        match self {
+            Role::Follower => (format!("monitor-{}", std::process::id()), MONITOR),
+            Role::Referee => (REFEREE_NODES[0].to_string(), MONITOR),
+            Role::Standby => (REFEREE_NODES[1].to_string(), STANDBY),
+        }
+    }
+}
+
 /// What a monitor hands the run as seen so far to (to write it).
 pub type Checkpoint<'a> = &'a dyn Fn(&Observed) -> Result<()>;
+
+/// How long a standby waits at the end for the referee to write its outputs and end.
+const STANDBY_PATIENCE: Duration = Duration::from_secs(10);
 
 /// How often a monitor with a checkpoint writes the run as seen so far.
 const CHECKPOINT_EVERY: Duration = Duration::from_secs(1);
 
-/// Follows swarm `id` to its end and returns what it saw. With `checkpoint`, the run as seen
-/// so far is handed to it about every [`CHECKPOINT_EVERY`] (`ended`: `referee_lost`, which
-/// is what it is if this monitor dies before the end).
+/// Follows swarm `id` to its end, in role `role`, and returns what it saw (`seed` only labels
+/// the summary). With `checkpoint`, the run as seen so far is handed to it about every
+/// [`CHECKPOINT_EVERY`] (`ended`: `referee_lost`, which is what it is if this monitor dies
+/// before the end); a standby checkpoints only once the referee is gone.
 pub fn monitor(
     id: &SwarmId,
     scenario: &Scenario,
     seed: u64,
-    referee: bool,
+    role: Role,
     progress: bool,
     record: Option<RecordOptions>,
     checkpoint: Option<Checkpoint>,
@@ -76,11 +104,8 @@ pub fn monitor(
     let domain = scenario.build_domain();
     let team = scenario.team.robots;
     let tiles = domain.grid().tile_count();
-    let name = if referee {
-        "monitor".to_string()
-    } else {
-        format!("monitor-{}", std::process::id())
-    };
+    let referee = role != Role::Follower;
+    let (name, me) = role.identity();
     let _cleanup = protocol::LastOneOut(id.clone());
     let swarm = Swarm::join(id, &name, team, tiles)?;
     let clock = swarm.clock_subscriber()?;
@@ -122,7 +147,7 @@ pub fn monitor(
     loop {
         // A report sent before the world subscribed is lost: say hello until it answers.
         if referee && !clock_seen && hello.due() {
-            reporter(Report::hello(MONITOR, scenario.digest()))?;
+            reporter(Report::hello(me, scenario.digest()))?;
         }
         swarm.wait(
             &listener,
@@ -147,6 +172,14 @@ pub fn monitor(
                     bar.finish_and_clear();
                     let mut observed = agg.finish(&domain, scenario, seed);
                     observed.trace = recorder.map(|r| r.finish(observed.summary.t_complete));
+                    if role == Role::Standby {
+                        // The referee writes its outputs and ends: give it a while to.
+                        let until = Instant::now() + STANDBY_PATIENCE;
+                        while swarm.node_alive(REFEREE_NODES[0]) && Instant::now() < until {
+                            std::thread::sleep(Duration::from_millis(20));
+                        }
+                        observed.promoted = !swarm.node_alive(REFEREE_NODES[0]);
+                    }
                     return Ok(observed);
                 }
                 phase::STATES => {
@@ -199,7 +232,7 @@ pub fn monitor(
                     // Whole collections when maps are recorded next, or to catch up.
                     let wants_next = recorder.as_ref().is_some_and(|r| r.wants_maps(h.tick + 1));
                     if wants_next || std::mem::take(&mut agg.behind) {
-                        reporter(Report::new(MONITOR, report::SYNC, h.tick + 1))?;
+                        reporter(Report::new(me, report::SYNC, h.tick + 1))?;
                     }
                     let (error, complete) = agg.tick(&domain, h.tick, &poses);
                     if let Some(rec) = recorder.as_mut() {
@@ -233,13 +266,16 @@ pub fn monitor(
                     if let Some(save) = checkpoint
                         && checkpointed.is_none_or(|at| at.elapsed() >= CHECKPOINT_EVERY)
                     {
-                        let mut so_far = agg.snapshot(&domain, scenario, seed);
-                        so_far.summary.ended = Ending::RefereeLost;
-                        save(&so_far)?;
                         checkpointed = Some(Instant::now());
+                        // Looking up nodes costs: a standby asks once a period.
+                        if role != Role::Standby || !swarm.node_alive(REFEREE_NODES[0]) {
+                            let mut so_far = agg.snapshot(&domain, scenario, seed);
+                            so_far.summary.ended = Ending::RefereeLost;
+                            save(&so_far)?;
+                        }
                     }
                     if referee {
-                        reporter(Report::verdict(h.tick, error, complete))?;
+                        reporter(Report::verdict(me, h.tick, error, complete))?;
                     }
                     if h.tick % 50 == 0 {
                         bar.set_position(h.tick);
@@ -384,6 +420,7 @@ impl Aggregate {
             errors: Vec::new(),
             alive: self.tally.alive().to_vec(),
             dropped: self.dropped,
+            promoted: false,
         }
     }
 

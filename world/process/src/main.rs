@@ -10,7 +10,7 @@ use std::time::{Duration, Instant};
 
 use clap::Parser;
 use nalgebra::Vector2;
-use protocol::messages::{FULL_STATES, LAUNCHER, MONITOR, check_report};
+use protocol::messages::{FULL_STATES, LAUNCHER, MONITOR, REFEREE_NODES, STANDBY, check_report};
 use protocol::services::{ClockPublisher, IpcListener, IpcNotifier, ReportSubscriber};
 use protocol::{IpcError, Report, RobotPose, Swarm, SwarmId, phase, report};
 use scenario::Scenario;
@@ -34,6 +34,10 @@ struct Args {
     /// Wait for a referee monitor's verdict every tick and stop at completion.
     #[arg(long)]
     referee: bool,
+    /// A standby referee takes part too (`swarm monitor --referee --standby`): both are
+    /// waited for while alive, and the run goes on as long as one of them is.
+    #[arg(long, requires = "referee")]
+    standby: bool,
     /// Pace simulated time at this many times wall-clock, 0.001 to 1e6 (default: as fast
     /// as agents allow).
     #[arg(long, value_parser = protocol::bounds::realtime)]
@@ -82,8 +86,11 @@ struct Agents {
     hello: Vec<bool>,
     state_tick: Vec<Option<u64>>,
     command: Vec<Option<(u64, Vector2<f64>)>>,
-    monitor_hello: bool,
-    verdict: Option<(u64, bool)>,
+    /// Per referee (the monitor, its standby): said hello, its last verdict, and whether
+    /// it still takes part (it said hello at the start and its process is alive).
+    monitor_hello: [bool; 2],
+    verdict: [Option<(u64, bool)>; 2],
+    referee_live: [bool; 2],
     /// Ticks at which a monitor asked for whole collections (`report::SYNC`).
     sync: std::collections::BTreeSet<u64>,
     launcher_hello: bool,
@@ -109,10 +116,19 @@ struct Agents {
     refused: Option<String>,
 }
 
+impl Agents {
+    /// Whether every referee that takes part has given its verdict on `tick` (true without
+    /// referees).
+    fn verdicts_in(&self, tick: u64) -> bool {
+        (0..2).all(|k| !self.referee_live[k] || self.verdict[k].is_some_and(|v| v.0 == tick))
+    }
+}
+
 /// Who reports under `robot`, in words.
 fn who(robot: u32) -> String {
     match robot {
         MONITOR => "the monitor".into(),
+        STANDBY => "the standby monitor".into(),
         LAUNCHER => "the launcher".into(),
         i => format!("agent {i}"),
     }
@@ -142,8 +158,9 @@ fn run(args: &Args) -> Result<(), String> {
         hello: vec![false; team],
         state_tick: vec![None; team],
         command: vec![None; team],
-        monitor_hello: false,
-        verdict: None,
+        monitor_hello: [false; 2],
+        verdict: [None; 2],
+        referee_live: [false; 2],
         sync: Default::default(),
         launcher_hello: false,
         killed: Vec::new(),
@@ -165,7 +182,8 @@ fn run(args: &Args) -> Result<(), String> {
     let launcher = args.launcher || !args.kills.is_empty();
     wait_until(&ports, &mut agents, team, startup, |a| {
         a.hello.iter().all(|h| *h)
-            && (!args.referee || a.monitor_hello)
+            && (!args.referee || a.monitor_hello[0])
+            && (!args.standby || a.monitor_hello[1])
             && (!launcher || a.launcher_hello)
     })?;
     agents.alive = (0..team)
@@ -184,9 +202,14 @@ fn run(args: &Args) -> Result<(), String> {
             }
         ));
     }
-    if args.referee && !agents.monitor_hello {
+    agents.referee_live = [
+        args.referee && agents.monitor_hello[0],
+        args.standby && agents.monitor_hello[1],
+    ];
+    if (args.referee && !agents.monitor_hello[0]) || (args.standby && !agents.monitor_hello[1]) {
         return Err(format!(
-            "the referee monitor did not connect within {} s{}",
+            "the referee monitor{} did not connect within {} s{}",
+            if args.standby { " or its standby" } else { "" },
             args.startup_s,
             if ports.swarm.termination_requested() {
                 " (terminated by signal)"
@@ -273,10 +296,9 @@ fn run(args: &Args) -> Result<(), String> {
 
         publish(&ports, &world, &agents.alive, tick, phase::STATES)?;
         let entered = Instant::now();
-        let referee = args.referee;
         wait_until(&ports, &mut agents, team, entered + deadline, |a| {
             (0..team).all(|i| !a.alive[i] || a.command[i].is_some_and(|c| c.0 == tick))
-                && (!referee || a.verdict.is_some_and(|v| v.0 == tick))
+                && a.verdicts_in(tick)
         })?;
         agents.phase_wait[1] += entered.elapsed();
         if !close_phase(
@@ -289,33 +311,62 @@ fn run(args: &Args) -> Result<(), String> {
             break Ok("terminated by signal");
         }
         // A referee that is alive but late (stopped, swapped out, descheduled) is waited
-        // for, up to REFEREE_PATIENCE; only a dead one, or one later than that, ends the run.
+        // for, up to REFEREE_PATIENCE; a dead one is left out, and the run goes on with the
+        // other. Only the loss of both, or one later than that, ends the run.
         let late_since = Instant::now();
-        while args.referee
-            && agents.verdict.is_none_or(|v| v.0 != tick)
-            && late_since.elapsed() < REFEREE_PATIENCE
-            && ports.swarm.node_alive("monitor")
-            && !ports.swarm.termination_requested()
-        {
+        loop {
+            for (k, name) in REFEREE_NODES.iter().enumerate() {
+                if agents.referee_live[k]
+                    && agents.verdict[k].is_none_or(|v| v.0 != tick)
+                    && !ports.swarm.node_alive(name)
+                {
+                    agents.referee_live[k] = false;
+                    if agents.referee_live.iter().any(|l| *l) {
+                        eprintln!(
+                            "world: the {} died at tick {tick}; the run goes on with the other",
+                            ["referee monitor", "standby referee"][k]
+                        );
+                    }
+                }
+            }
+            if agents.verdicts_in(tick)
+                || late_since.elapsed() >= REFEREE_PATIENCE
+                || !agents.referee_live.iter().any(|l| *l)
+                || ports.swarm.termination_requested()
+            {
+                break;
+            }
             wait_until(
                 &ports,
                 &mut agents,
                 team,
                 Instant::now() + NODE_CHECK_EVERY,
-                |a| a.verdict.is_some_and(|v| v.0 == tick),
+                |a| a.verdicts_in(tick),
             )?;
         }
-        if args.referee && agents.verdict.is_none_or(|v| v.0 != tick) {
-            break Err(if ports.swarm.node_alive("monitor") {
-                format!(
-                    "the referee monitor gave no verdict on tick {tick} within {} s",
-                    REFEREE_PATIENCE.as_secs()
-                )
-            } else {
-                format!("the referee monitor died before its verdict on tick {tick}")
-            });
+        if args.referee && !agents.referee_live.iter().any(|l| *l) {
+            break Err(format!(
+                "the referee monitor{} died before {} verdict on tick {tick}",
+                if args.standby { " and its standby" } else { "" },
+                if args.standby { "their" } else { "its" }
+            ));
         }
-        if agents.verdict.is_some_and(|v| v.0 == tick && v.1) {
+        if !agents.verdicts_in(tick) {
+            break Err(format!(
+                "the referee monitor gave no verdict on tick {tick} within {} s",
+                REFEREE_PATIENCE.as_secs()
+            ));
+        }
+        let verdicts: Vec<bool> = (0..2)
+            .filter(|&k| agents.referee_live[k])
+            .filter_map(|k| agents.verdict[k].map(|v| v.1))
+            .collect();
+        if verdicts.windows(2).any(|w| w[0] != w[1]) {
+            break Err(format!(
+                "the referee monitor and its standby disagree on tick {tick}"
+            ));
+        }
+        if verdicts.first().copied().unwrap_or(false) {
             break Ok("coverage complete");
         }
         if tick >= max_ticks {
@@ -514,13 +565,17 @@ fn drain(reports: &ReportSubscriber, agents: &mut Agents, team: usize) {
                     agents.digest
                 ));
             }
-            (MONITOR, report::HELLO) => agents.monitor_hello = true,
-            (MONITOR, report::COMMAND) => agents.verdict = Some((r.tick, r.complete != 0)),
+            (MONITOR | STANDBY, report::HELLO) => {
+                agents.monitor_hello[usize::from(r.robot == STANDBY)] = true;
+            }
+            (MONITOR | STANDBY, report::COMMAND) => {
+                agents.verdict[usize::from(r.robot == STANDBY)] = Some((r.tick, r.complete != 0));
+            }
             // Bounded: a flood of requests cannot grow the world's memory.
-            (MONITOR, report::SYNC) if agents.sync.len() < 1024 => {
+            (MONITOR | STANDBY, report::SYNC) if agents.sync.len() < 1024 => {
                 agents.sync.insert(r.tick);
             }
-            (MONITOR, _) => agents.dropped += 1,
+            (MONITOR | STANDBY, _) => agents.dropped += 1,
             (LAUNCHER, report::HELLO) => agents.launcher_hello = true,
             // `check_report` keeps `agent` within the team.
             (LAUNCHER, report::KILLED) => agents.killed.push((r.tick, r.agent as usize)),

@@ -8,15 +8,29 @@ use anyhow::{Result, bail};
 use crate::flags::{MonitorArgs, create_dir};
 use crate::{monitor, say};
 
+/// Whether recording was asked for.
+fn options_asked(record: &crate::flags::RecordArgs) -> bool {
+    record.record
+}
+
 /// `swarm monitor`.
 pub fn run(args: &MonitorArgs) -> Result<()> {
     let MonitorArgs {
         swarm,
         referee,
+        standby,
         record,
         ..
     } = args;
-    let (out, referee) = (args.out.as_deref(), *referee);
+    let out = args.out.as_deref();
+    let role = match (*referee, *standby) {
+        (false, _) => monitor::Role::Follower,
+        (true, false) => monitor::Role::Referee,
+        (true, true) => monitor::Role::Standby,
+    };
+    if role == monitor::Role::Standby && options_asked(record) {
+        bail!("a standby referee records no trace (--record is the referee's)");
+    }
     let scenario = args.scenario.load()?;
     let options = record.options(&scenario)?;
     if options.is_some() && out.is_none() {
@@ -35,19 +49,41 @@ pub fn run(args: &MonitorArgs) -> Result<()> {
         }
         None => Ok(()),
     };
-    let checkpoint: Option<monitor::Checkpoint> = (referee && out.is_some()).then_some(&save);
+    let checkpoint: Option<monitor::Checkpoint> =
+        (role != monitor::Role::Follower && out.is_some()).then_some(&save);
     let observed = monitor::monitor(
         &id,
         &scenario,
         args.seed.or_scenario(&scenario),
-        referee,
-        true,
+        role,
+        role != monitor::Role::Standby,
         options,
         checkpoint,
     )?;
     let wall = started.elapsed().as_secs_f64();
+    // A standby writes only what the referee did not: the run's end when the referee died
+    // before it (its last checkpoint says `referee_lost`, or it wrote nothing).
+    let writes = match role {
+        monitor::Role::Standby => {
+            observed.promoted
+                && out.is_some_and(|o| {
+                    monitor::SwarmSummary::read(&o.join("summary.json"))
+                        .map_or(true, |s| s.run.ended == outcome::Ending::RefereeLost)
+                })
+        }
+        _ => true,
+    };
+    if !writes {
+        return Ok(());
+    }
     if let Some(out) = out {
         monitor::write_outputs(out, &observed, &scenario, wall, &id)?;
+    }
+    if role == monitor::Role::Standby {
+        eprintln!(
+            "swarm {}: the referee monitor was gone; its standby wrote the run's outputs",
+            id.as_str()
+        );
     }
     let s = &observed.summary;
     if s.ended == outcome::Ending::WorldDied {

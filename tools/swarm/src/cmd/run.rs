@@ -103,12 +103,17 @@ pub fn run(args: &RunArgs) -> Result<()> {
     if outcome.interrupted {
         bail!("interrupted");
     }
-    // Agents may die (that is what the swarm is built to survive); the world and the
-    // monitor may not.
+    // Agents may die (that is what the swarm is built to survive), and one of the two
+    // referees when the other judged the run to its end; the world may not.
+    let judged = !matches!(
+        written.run.ended,
+        Ending::RefereeLost | Ending::WorldDied | Ending::Interrupted
+    );
     let fatal: Vec<&(String, String)> = outcome
         .failures
         .iter()
         .filter(|(role, _)| !role.starts_with("agent"))
+        .filter(|(role, _)| !(judged && role.ends_with("monitor")))
         .collect();
     if written.run.ended == Ending::WorldDied {
         bail!(
