@@ -61,7 +61,8 @@ pub enum Command {
 #[derive(Subcommand)]
 pub enum BenchCommand {
     /// Lock-step ticks per second of a swarm of agent processes (`swarm run` for a fixed
-    /// number of ticks), for each team size given.
+    /// number of ticks, with one referee: without `swarm run`'s standby), for each team
+    /// size given.
     Run(BenchRunArgs),
     /// Map exchange throughput, every agent within r_c of every other: this project's
     /// iceoryx2 delta exchange between agent processes, the same deltas as postcard

@@ -95,6 +95,10 @@ pub struct Plan {
     pub restart: bool,
     /// Where the world writes the lock step's figures at the end (`world --stats`).
     pub world_stats: Option<PathBuf>,
+    /// Start a standby referee beside the referee, so that the run survives either's death
+    /// (it does the referee's work again: about a quarter of the lock step's rate at 16 to
+    /// 64 agents on two cores).
+    pub standby: bool,
 }
 
 /// One child process of the swarm.
@@ -200,9 +204,11 @@ pub fn launch(scenario: &Scenario, id: &SwarmId, out: &Path, plan: &Plan) -> Res
         "--seed",
         &seed_s,
         "--referee",
-        "--standby",
         "--launcher",
     ]);
+    if plan.standby {
+        world_cmd.arg("--standby");
+    }
     if let Some(x) = plan.realtime {
         world_cmd.args(["--realtime", &x.to_string()]);
     }
@@ -213,9 +219,10 @@ pub fn launch(scenario: &Scenario, id: &SwarmId, out: &Path, plan: &Plan) -> Res
         world_cmd.arg("--stats").arg(stats);
     }
     let mut result = spawn(&mut members, "world".into(), None, &mut world_cmd);
-    // Two referees: the run survives the death of either (the standby records no trace).
+    // Two referees (with a standby): the run survives the death of either (the standby
+    // records no trace).
     for (role, standby) in [("monitor", false), ("standby monitor", true)] {
-        if result.is_err() {
+        if result.is_err() || (standby && !plan.standby) {
             break;
         }
         let mut cmd = Command::new(&swarm_exe);

@@ -165,6 +165,8 @@ pub fn run(args: &BenchRunArgs) -> Result<()> {
             kills: Vec::new(),
             restart: false,
             world_stats: Some(world_stats.clone()),
+            // The lock step of the swarm itself, one referee (`swarm run` adds a standby).
+            standby: false,
         };
         let cpu_before = children_cpu_seconds();
         // A sampler of the swarm's footprint while it runs: every 20 ms in the first second

@@ -65,6 +65,7 @@ pub fn run(args: &RunArgs) -> Result<()> {
         kills,
         restart,
         world_stats: None,
+        standby: true,
     };
     let outcome = launch::launch(&scenario, &id, out, &plan)?;
     let wall = started.elapsed().as_secs_f64();
