@@ -64,11 +64,12 @@ pub struct Piece {
 }
 
 /// The lanes of a sweep (boustrophedon) over the domain: parallel lines along its longer
-/// side, at positions and one speed chosen so that a team sweeping every lane once at
-/// that speed brings every point to its target `Λ*` in the least time, eq. (1) integrated
-/// along straight lines with the actuator of (25). Lanes are cut where walls cross them
-/// (into runs of passable cells), and the runs, in boustrophedon order, are shared out
-/// in contiguous stretches of equal length, one per robot, cut mid-lane where needed.
+/// side, at positions and speeds chosen so that a team sweeping every lane once at its
+/// speed brings every point to its target `Λ*` in the least time, eq. (1) integrated along
+/// straight lines with the actuator of (25). Walls along the lanes cut the domain into
+/// slabs, each planned on its own (one speed per slab); walls across them cut lanes into
+/// runs of passable cells. The runs, in boustrophedon order, are shared out in contiguous
+/// stretches of equal length, one per robot, cut mid-lane where needed.
 ///
 /// Every robot computes the same plan from what it knows before the start (the domain,
 /// the actuator, the team's size): no communication is needed to share the work out.

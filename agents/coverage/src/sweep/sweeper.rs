@@ -183,12 +183,6 @@ impl Sweeper {
                     g
                 }
             };
-            if std::env::var("SWEEP_DEBUG").is_ok_and(|v| v == self.id.to_string()) {
-                eprintln!(
-                    "{:?} p={:.2},{:.2} {:?} {:?}",
-                    self.id, p.x, p.y, goal, self.progress
-                );
-            }
             let step = match goal {
                 Goal::Idle => return action(Vector2::zeros()),
                 Goal::Piece {
