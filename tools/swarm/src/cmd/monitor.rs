@@ -8,11 +8,6 @@ use anyhow::{Result, bail};
 use crate::flags::{MonitorArgs, create_dir};
 use crate::{monitor, say};
 
-/// Whether recording was asked for.
-fn options_asked(record: &crate::flags::RecordArgs) -> bool {
-    record.record
-}
-
 /// `swarm monitor`.
 pub fn run(args: &MonitorArgs) -> Result<()> {
     let MonitorArgs {
@@ -28,7 +23,7 @@ pub fn run(args: &MonitorArgs) -> Result<()> {
         (true, false) => monitor::Role::Referee,
         (true, true) => monitor::Role::Standby,
     };
-    if role == monitor::Role::Standby && options_asked(record) {
+    if role == monitor::Role::Standby && record.record {
         bail!("a standby referee records no trace (--record is the referee's)");
     }
     let scenario = args.scenario.load()?;
