@@ -323,8 +323,8 @@ fn run(args: &Args) -> Result<(), String> {
                     agents.referee_live[k] = false;
                     if agents.referee_live.iter().any(|l| *l) {
                         eprintln!(
-                            "world: the {} died at tick {tick}; the run goes on with the other",
-                            ["referee monitor", "standby referee"][k]
+                            "world: {} died at tick {tick}; the run goes on with the other referee",
+                            who([MONITOR, STANDBY][k])
                         );
                     }
                 }
@@ -418,11 +418,7 @@ fn run(args: &Args) -> Result<(), String> {
                     per_tick(agents.phase_wait[1]),
                     agents.longest_wait.0.as_secs_f64() * 1e3
                 );
-                // Whole or not at all: written beside, then renamed.
-                let beside = path.with_extension("partial");
-                std::fs::write(&beside, json)
-                    .and_then(|()| std::fs::rename(&beside, path))
-                    .map_err(|e| format!("writing {}: {e}", path.display()))?;
+                outcome::write_whole(path, json.as_bytes()).map_err(|e| e.to_string())?;
             }
             Ok(())
         }

@@ -71,17 +71,14 @@ fn agent_pids(id: &protocol::SwarmId) -> Vec<u32> {
 /// One sample of swarm `id`'s footprint, kept where larger.
 fn sample_footprint(id: &protocol::SwarmId, f: &mut Footprint) {
     use std::os::unix::fs::MetadataExt;
-    let prefix = id.prefix();
     let (mut reserved, mut resident) = (0, 0);
-    if let Ok(entries) = std::fs::read_dir("/dev/shm") {
-        for e in entries.flatten() {
-            if e.file_name().to_string_lossy().starts_with(&prefix)
-                && let Ok(m) = e.metadata()
-            {
-                reserved += m.size();
-                resident += m.blocks() * 512;
-            }
-        }
+    let in_shm = id
+        .leftovers()
+        .into_iter()
+        .filter(|p| p.starts_with("/dev/shm"));
+    for m in in_shm.filter_map(|p| std::fs::metadata(p).ok()) {
+        reserved += m.size();
+        resident += m.blocks() * 512;
     }
     f.shm_reserved = f.shm_reserved.max(reserved);
     f.shm_resident = f.shm_resident.max(resident);
