@@ -405,18 +405,22 @@ mod tests {
     /// options of the Fig. 7 study, change nothing in the paper's open square: these
     /// summaries were recorded from the build before the core knew walls (`swarm simulate
     /// --seed S --strategy K`, commit fbefdb0, whose default was the reading
-    /// `before-study`) and must stay equal to the last digit.
+    /// `before-study`) and must stay equal to the last digit. Re-recorded once, when the
+    /// physics changed: rapier's contact recycling was turned off (`World`'s clear ticks
+    /// need a tick's physics to depend on its start alone); the build before that change,
+    /// eb53f71, still gave fbefdb0's values, and three of the four moved in the last digits
+    /// (hierarchical seed 1: 888.2 -> 888.0).
     #[test]
     fn the_open_square_gives_the_results_recorded_before_walls_to_the_last_digit() {
         let recorded = [
             (
                 StrategyKind::Hierarchical,
                 1,
-                888.2,
-                1975.1825152738147,
-                4441,
-                1085,
-                332,
+                888.0,
+                1974.3268067882134,
+                4440,
+                1076,
+                329,
             ),
             (
                 StrategyKind::Hierarchical,
@@ -431,7 +435,7 @@ mod tests {
                 StrategyKind::Nearest,
                 1,
                 921.8000000000001,
-                2258.345881389931,
+                2258.326928728498,
                 4609,
                 128,
                 88,
@@ -439,11 +443,11 @@ mod tests {
             (
                 StrategyKind::Nearest,
                 3,
-                964.4000000000001,
-                2311.5181213431197,
-                4822,
-                431,
-                389,
+                964.2,
+                2310.8418427484066,
+                4821,
+                429,
+                387,
             ),
         ];
         for (kind, seed, t, path, ticks, selections, conflicts) in recorded {

@@ -13,6 +13,12 @@
 //! would pass straight through walls and each other. The paper's kinematics `ṗ_i = u_i`
 //! (Section II, eq. (18)) hold exactly while a robot is free; contacts with walls or other
 //! robots are what make the realised motion differ from the command.
+//!
+//! A tick in which every robot stays well clear of walls and of the others (most ticks of
+//! the paper's square) does not run rapier's pipeline: the robots are moved by the same
+//! `f32` steps rapier's solver takes for a body without contacts, to the bit. Rapier's
+//! contact recycling is off, so that a tick's physics depends on its start alone and the
+//! pipeline, taking over again, gives what it would have given had it run all along.
 
 #![forbid(unsafe_code)]
 

@@ -71,11 +71,30 @@ pub struct Robot {
 }
 
 /// A rapier2d world of velocity-commanded disc robots.
+///
+/// A tick in which no robot can come near a wall or another robot (see
+/// [`World::is_clear`]) is stepped without rapier's pipeline: each robot moves by the same
+/// `f32` operations rapier's solver applies to a body without contacts (its position
+/// integration, `translation += linvel * dt_substep`, once per solver substep), so the
+/// positions are rapier's to the bit (tested against rapier) at a fraction of the cost.
 pub struct World {
     physics: PhysicsWorld,
     robots: Vec<RigidBodyHandle>,
     substeps: u32,
+    /// Every box a robot can touch: the four boundary walls and the interior walls.
+    obstacles: Vec<Rect>,
+    robot_radius: f64,
+    dt: f64,
+    /// Ticks stepped by rapier and ticks moved in the clear, since the start.
+    ticks_in_contact: u64,
+    ticks_clear: u64,
 }
+
+/// How much farther than its travel in a tick a robot must be from every wall and other
+/// robot for the tick to be stepped without rapier: 25 times rapier's prediction distance
+/// (0.02, within which it makes contact points), so that no contact can arise in the tick,
+/// nor be about to when the pipeline takes over again.
+const CLEARANCE: f64 = 0.5;
 
 /// Thickness of the boundary walls: thick enough that no robot tunnels through.
 const BOUNDARY_THICKNESS: f64 = 10.0;
@@ -107,6 +126,11 @@ impl World {
         let mut physics = PhysicsWorld::new();
         physics.gravity = Vector::ZERO;
         physics.integration_parameters.dt = (config.dt / config.substeps as f64) as Real;
+        // A contact's points are computed from the poses of each step, never carried over
+        // from an earlier step (rapier's "contact recycling" keeps them while a pair moves
+        // less than 0.05): a tick's physics is then a function of the state at its start,
+        // which is what lets a clear tick skip the pipeline and still give rapier's bits.
+        physics.integration_parameters.contact_recycling = false;
 
         let (lx, ly, t) = (config.size.x, config.size.y, BOUNDARY_THICKNESS);
         let boundary = [
@@ -115,7 +139,8 @@ impl World {
             Rect::new(0.0, -t, lx, 0.0),       // bottom
             Rect::new(0.0, ly, lx, ly + t),    // top
         ];
-        for wall in boundary.iter().chain(&config.walls) {
+        let obstacles: Vec<Rect> = boundary.iter().chain(&config.walls).copied().collect();
+        for wall in &obstacles {
             let half = (wall.max - wall.min) / 2.0;
             let centre = (wall.min + wall.max) / 2.0;
             physics.insert(
@@ -150,6 +175,11 @@ impl World {
             physics,
             robots,
             substeps: config.substeps,
+            obstacles,
+            robot_radius: config.robot_radius,
+            dt: config.dt,
+            ticks_in_contact: 0,
+            ticks_clear: 0,
         })
     }
 
@@ -168,18 +198,82 @@ impl World {
     /// # Panics
     /// If `commands.len()` differs from the number of robots (a programming error).
     pub fn step(&mut self, commands: &[Vector2<f64>]) {
+        self.step_with(commands, true);
+    }
+
+    /// [`World::step`], moving a clear tick without the pipeline only if `skip_clear`.
+    fn step_with(&mut self, commands: &[Vector2<f64>], skip_clear: bool) {
         assert_eq!(commands.len(), self.robots.len(), "one command per robot");
-        for _ in 0..self.substeps {
-            for (handle, command) in self.robots.iter().zip(commands) {
-                let command = if command.x.is_finite() && command.y.is_finite() {
-                    *command
+        let commands: Vec<Vector2<f64>> = commands
+            .iter()
+            .map(|c| {
+                if c.x.is_finite() && c.y.is_finite() {
+                    *c
                 } else {
                     Vector2::zeros()
-                };
-                self.physics.bodies[*handle].set_linvel(vec2(command), true);
+                }
+            })
+            .collect();
+        if skip_clear && self.is_clear(&commands) {
+            self.ticks_clear += 1;
+            self.move_in_the_clear(&commands);
+            return;
+        }
+        self.ticks_in_contact += 1;
+        self.step_in_contact(&commands);
+    }
+
+    /// The tick stepped by rapier's pipeline, `substeps` times.
+    fn step_in_contact(&mut self, commands: &[Vector2<f64>]) {
+        for _ in 0..self.substeps {
+            for (handle, command) in self.robots.iter().zip(commands) {
+                self.physics.bodies[*handle].set_linvel(vec2(*command), true);
             }
             self.physics.step();
         }
+    }
+
+    /// Whether, moving at `commands` through the tick, every robot stays more than
+    /// [`CLEARANCE`] from every wall and every other robot: no contact can arise, and
+    /// rapier would move each robot exactly as commanded.
+    fn is_clear(&self, commands: &[Vector2<f64>]) -> bool {
+        let r = self.robot_radius;
+        let travel: Vec<f64> = commands.iter().map(|c| c.norm() * self.dt).collect();
+        let positions = self.positions();
+        positions.iter().enumerate().all(|(i, p)| {
+            let reach = r + travel[i] + CLEARANCE;
+            self.obstacles.iter().all(|w| w.distance(*p) > reach)
+                && positions[..i]
+                    .iter()
+                    .enumerate()
+                    .all(|(j, q)| (p - q).norm() > 2.0 * r + travel[i] + travel[j] + CLEARANCE)
+        })
+    }
+
+    /// Moves every robot as rapier's solver moves a body with no contact: per physics step
+    /// `num_solver_iterations` substeps of `translation += linvel * (dt / iterations)`, in
+    /// rapier's `f32`.
+    fn move_in_the_clear(&mut self, commands: &[Vector2<f64>]) {
+        let params = &self.physics.integration_parameters;
+        let iterations = params.num_solver_iterations;
+        let mut substep_dt = params.dt;
+        substep_dt /= iterations as Real;
+        let steps = self.substeps as usize * iterations;
+        for (handle, command) in self.robots.iter().zip(commands) {
+            let body = &mut self.physics.bodies[*handle];
+            let linvel = vec2(*command);
+            let mut translation = body.translation();
+            for _ in 0..steps {
+                translation += linvel * substep_dt;
+            }
+            body.set_linvel(linvel, false);
+            body.set_translation(translation, false);
+        }
+    }
+
+    /// Ticks stepped so far by rapier's pipeline, and ticks moved in the clear.
+    pub fn tick_counts(&self) -> (u64, u64) {
+        (self.ticks_in_contact, self.ticks_clear)
     }
 
     /// Robot `i` as it stands after the last tick.
@@ -306,6 +400,50 @@ mod tests {
             World::new(&config(overlapping)).err(),
             Some(WorldError::StartsOverlap { a: 0, b: 1 })
         );
+    }
+
+    /// Robots that run into walls, a corner and each other, and apart again, many times:
+    /// a world that moves clear ticks without the pipeline stays equal, to the bit, to one
+    /// stepped by rapier at every tick.
+    #[test]
+    fn clear_ticks_move_robots_exactly_as_rapier_does() {
+        let starts: Vec<_> = (0..6)
+            .map(|i| Vector2::new(6.0 + 13.0 * i as f64, 20.0 + 9.0 * i as f64))
+            .collect();
+        let mut config = config(starts);
+        config.dt = 0.2;
+        let mut fast = World::new(&config).unwrap();
+        let mut pipeline = World::new(&config).unwrap();
+        for k in 0..6000 {
+            let commands: Vec<_> = (0..6)
+                .map(|i| {
+                    // Headings that turn slowly; every third 150 ticks the robots aim at
+                    // one point, so they meet there. Speeds from 0.05 to 1.15: slow robots
+                    // pressed on or sliding along a wall are where rapier's contact
+                    // recycling would carry points across ticks (with it on, this fails).
+                    let a = (k as f64 * 0.004 + i as f64 * 1.1).sin() * 3.0;
+                    let towards =
+                        (Vector2::new(30.0, 40.0) - pipeline.robot(i).position).normalize();
+                    if (k / 150) % 3 == 2 {
+                        towards
+                    } else {
+                        Vector2::new(a.cos(), a.sin())
+                            * (0.05 + 1.1 * (k as f64 * 0.01 + i as f64).sin().abs())
+                    }
+                })
+                .collect();
+            fast.step(&commands);
+            pipeline.step_with(&commands, false);
+            for i in 0..6 {
+                assert_eq!(fast.robot(i), pipeline.robot(i), "robot {i} at tick {k}");
+            }
+        }
+        let (in_contact, clear) = fast.tick_counts();
+        assert!(
+            clear > 1000 && in_contact > 1000,
+            "both kinds of tick, many times: {clear} clear, {in_contact} in contact"
+        );
+        assert_eq!(pipeline.tick_counts(), (6000, 0));
     }
 
     #[test]
