@@ -26,6 +26,8 @@ use crate::navigation::{STEPS, allowed_moves, geodesic_diameter};
 #[derive(Clone, Debug, PartialEq)]
 pub struct FreeSpace {
     walls: Vec<Rect>,
+    /// The walls grown by half the clearance: what [`FreeSpace::clear_path`] tests.
+    path_walls: Vec<Rect>,
     line_of_sight: bool,
     clearance: f64,
     /// Per storage index: the cell's centre is not inside a wall (padding: false).
@@ -35,6 +37,8 @@ pub struct FreeSpace {
     passable: Vec<bool>,
     /// Per cell (row-major): the moves of a distance field allowed from it.
     moves: Vec<u16>,
+    /// Per cell (row-major): see [`FreeSpace::near_sight`]; empty in the open square.
+    near_sight: Vec<u16>,
     /// The largest geodesic distance between passable cells; `None` without interior walls.
     diameter: Option<f64>,
 }
@@ -74,6 +78,19 @@ pub fn crosses(wall: &Rect, a: Vector2<f64>, b: Vector2<f64>) -> bool {
     true
 }
 
+/// The 3 x 3 box of cells around a cell, row by row: `(dx, dy)`.
+pub(crate) const NEAR_BOX: [(isize, isize); 9] = [
+    (-1, -1),
+    (0, -1),
+    (1, -1),
+    (-1, 0),
+    (0, 0),
+    (1, 0),
+    (-1, 1),
+    (0, 1),
+    (1, 1),
+];
+
 /// Whether any of `walls` blocks the segment `a → b`.
 #[inline]
 pub fn blocked(walls: &[Rect], a: Vector2<f64>, b: Vector2<f64>) -> bool {
@@ -103,20 +120,57 @@ impl FreeSpace {
             passable[i] =
                 free[i] && border >= clearance && walls.iter().all(|w| w.distance(c) >= clearance);
         }
-        FreeSpace {
+        let mut space = FreeSpace {
             // No distance field is ever built in the open square.
             moves: if walls.is_empty() {
                 Vec::new()
             } else {
                 allowed_moves(grid, &passable)
             },
+            path_walls: walls.iter().map(|w| w.grown(0.5 * clearance)).collect(),
             walls,
             line_of_sight,
             clearance,
             free,
             passable,
+            near_sight: Vec::new(),
             diameter: None,
+        };
+        if !space.is_open() {
+            space.near_sight = grid
+                .all()
+                .cells()
+                .map(|(ix, iy)| {
+                    let c = grid.centre(ix, iy);
+                    let mut sight = 0u16;
+                    for (bit, (dx, dy)) in NEAR_BOX.iter().enumerate() {
+                        let (x, y) = (ix as isize + dx, iy as isize + dy);
+                        if x >= 0
+                            && y >= 0
+                            && x < grid.nx() as isize
+                            && y < grid.ny() as isize
+                            && space.passable[grid.index(x as usize, y as usize)]
+                            && space.clear_path(c, grid.centre(x as usize, y as usize))
+                        {
+                            sight |= 1 << bit;
+                        }
+                    }
+                    sight
+                })
+                .collect();
         }
+        space
+    }
+
+    /// Of the 3 x 3 box of cells around cell `(ix, iy)`, the passable ones whose centre a
+    /// robot at this cell's centre can move straight to: bit `k` for [`NEAR_BOX`]`[k]`
+    /// (the first ring of a distance field's entry, computed once; 0 in the open square).
+    #[inline]
+    pub(crate) fn near_sight(&self, grid: &Grid, ix: usize, iy: usize) -> u16 {
+        self.near_sight
+            .get(iy * grid.nx() + ix)
+            .copied()
+            .unwrap_or(0)
     }
 
     /// The same free space knowing its geodesic diameter (several distance fields: done
@@ -206,8 +260,7 @@ impl FreeSpace {
     /// wall (the walls grown by half the clearance: contact is allowed, cutting a corner
     /// is not).
     pub fn clear_path(&self, a: Vector2<f64>, b: Vector2<f64>) -> bool {
-        let grow = 0.5 * self.clearance;
-        !self.walls.iter().any(|w| crosses(&w.grown(grow), a, b))
+        !blocked(&self.path_walls, a, b)
     }
 
     /// The passable cells that cannot be reached from the largest passable region (rooms

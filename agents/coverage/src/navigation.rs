@@ -15,7 +15,7 @@ use nalgebra::Vector2;
 
 use crate::controller::global_direction;
 use crate::domain::Domain;
-use crate::free_space::FreeSpace;
+use crate::free_space::{FreeSpace, NEAR_BOX};
 use crate::grid::Grid;
 
 /// Geodesic distances from one source over the passable cells, with each cell's next step
@@ -97,6 +97,10 @@ const PULL_STEPS: usize = 96;
 pub const ANCHOR_BLOCK: usize = 3;
 /// Fields a navigator keeps (most recently used first).
 const CACHED_FIELDS: usize = 8;
+/// Rings of cells around a point looked through for its entry into a field.
+const ENTRY_RINGS: usize = 4;
+/// Cells of the largest box of [`ENTRY_RINGS`] rings.
+const ENTRY_BOX: usize = (2 * ENTRY_RINGS + 1) * (2 * ENTRY_RINGS + 1);
 
 impl DistanceField {
     /// The field of the passable cells nearest to `source` (the cell holding it if that
@@ -215,8 +219,21 @@ impl DistanceField {
     /// (straight path clear) with the least `|p − c| + D(c)`: that cell and that sum. The
     /// search goes on as far as that needs.
     fn entry(&mut self, grid: &Grid, free: &FreeSpace, p: Vector2<f64>) -> Option<(usize, f64)> {
-        let (px, py) = grid.cell_at(p);
-        for ring in 1..=4isize {
+        self.entry_from(grid, free, p, None)
+    }
+
+    /// [`DistanceField::entry`] of `p`; `centre_of`: the cell whose centre `p` is, whose
+    /// first ring is then read from [`FreeSpace::near_sight`] (the same cells, in the same
+    /// order, as the straight paths would give).
+    fn entry_from(
+        &mut self,
+        grid: &Grid,
+        free: &FreeSpace,
+        p: Vector2<f64>,
+        centre_of: Option<(usize, usize)>,
+    ) -> Option<(usize, f64)> {
+        let (px, py) = centre_of.unwrap_or_else(|| grid.cell_at(p));
+        for ring in 1..=ENTRY_RINGS as isize {
             let (x0, x1) = (
                 (px as isize - ring).max(0),
                 (px as isize + ring).min(grid.nx() as isize - 1),
@@ -225,15 +242,31 @@ impl DistanceField {
                 (py as isize - ring).max(0),
                 (py as isize + ring).min(grid.ny() as isize - 1),
             );
-            let seen: Vec<(usize, f64)> = (y0..=y1)
-                .flat_map(|y| (x0..=x1).map(move |x| (x as usize, y as usize)))
-                .filter(|&(x, y)| free.is_passable(grid.index(x, y)))
-                .filter_map(|(x, y)| {
-                    let c = grid.centre(x, y);
-                    free.clear_path(p, c)
-                        .then(|| (y * self.nx + x, (c - p).norm()))
-                })
-                .collect();
+            // The passable cells of the box that `p` sees, row by row (at most 9 x 9: on
+            // the stack, as this runs for every candidate cell of the nearest baseline).
+            let mut seen = [(0usize, 0.0f64); ENTRY_BOX];
+            let mut count = 0;
+            if ring == 1 && centre_of.is_some() {
+                let sight = free.near_sight(grid, px, py);
+                for (bit, (dx, dy)) in NEAR_BOX.iter().enumerate() {
+                    if sight & (1 << bit) != 0 {
+                        let (x, y) = ((px as isize + dx) as usize, (py as isize + dy) as usize);
+                        seen[count] = (y * self.nx + x, (grid.centre(x, y) - p).norm());
+                        count += 1;
+                    }
+                }
+            } else {
+                for y in y0 as usize..=y1 as usize {
+                    for x in x0 as usize..=x1 as usize {
+                        let c = grid.centre(x, y);
+                        if free.is_passable(grid.index(x, y)) && free.clear_path(p, c) {
+                            seen[count] = (y * self.nx + x, (c - p).norm());
+                            count += 1;
+                        }
+                    }
+                }
+            }
+            let seen = &seen[..count];
             if seen.is_empty() {
                 continue;
             }
@@ -303,6 +336,46 @@ pub fn geodesic_diameter(grid: &Grid, free: &FreeSpace) -> f64 {
     best.max(field.farthest().map_or(0.0, |f| f.0))
 }
 
+/// Geodesic distances to one point ([`Navigator::distances_to`]).
+pub struct DistancesTo<'a> {
+    nav: &'a mut Navigator,
+    domain: &'a Domain,
+    to: Vector2<f64>,
+    /// Once a path was blocked: the straight step from the anchor of `to` to `to`, the
+    /// anchored field being the first of the navigator's cache.
+    step: Option<f64>,
+}
+
+impl DistancesTo<'_> {
+    /// The geodesic distance from `from`: the straight one where a robot can move
+    /// straight, else along the field anchored near the destination.
+    pub fn from(&mut self, from: Vector2<f64>) -> f64 {
+        self.measure(from, None)
+    }
+
+    /// [`DistancesTo::from`] the centre of cell `(ix, iy)`.
+    pub fn from_cell(&mut self, ix: usize, iy: usize) -> f64 {
+        self.measure(self.domain.grid().centre(ix, iy), Some((ix, iy)))
+    }
+
+    fn measure(&mut self, from: Vector2<f64>, centre_of: Option<(usize, usize)>) -> f64 {
+        let (domain, to) = (self.domain, self.to);
+        let free = domain.free_space();
+        if free.is_open() || free.clear_path(from, to) {
+            return (to - from).norm();
+        }
+        let step = match self.step {
+            Some(step) => step,
+            None => *self.step.insert(self.nav.anchored(domain, to).1),
+        };
+        let field = &mut self.nav.fields[0].1;
+        match field.entry_from(domain.grid(), free, from, centre_of) {
+            Some((_, d)) => d + step,
+            None => (to - from).norm(),
+        }
+    }
+}
+
 /// One robot's geodesic measurements, with a small cache of distance fields keyed by the
 /// grid cell of their source (a field depends on that cell alone, so caching changes no
 /// result).
@@ -364,14 +437,17 @@ impl Navigator {
     /// straight, else along the field anchored near `to` (the centre of its block of
     /// [`ANCHOR_BLOCK`]² cells, when `to` can move straight to it).
     pub fn distance(&mut self, domain: &Domain, from: Vector2<f64>, to: Vector2<f64>) -> f64 {
-        let free = domain.free_space();
-        if free.is_open() || free.clear_path(from, to) {
-            return (to - from).norm();
-        }
-        let (field, step) = self.anchored(domain, to);
-        match field.entry(domain.grid(), free, from) {
-            Some((_, d)) => d + step,
-            None => (to - from).norm(),
+        self.distances_to(domain, to).from(from)
+    }
+
+    /// [`Navigator::distance`] from many points to one `to`, its field looked up once
+    /// (the nearest baseline measures every candidate cell's distance to the robot).
+    pub fn distances_to<'a>(&'a mut self, domain: &'a Domain, to: Vector2<f64>) -> DistancesTo<'a> {
+        DistancesTo {
+            nav: self,
+            domain,
+            to,
+            step: None,
         }
     }
 

@@ -357,10 +357,13 @@ impl ObjectiveSelector {
         self.point = None;
         let free = domain.free_space();
         // The nearest point is the least (distance, leaf, row, column): the first found
-        // in leaf order, then row order. In the open, distances are straight and no point
-        // of a leaf is nearer than the box of its cells' centres, so leaves are visited
-        // nearest box first and the search stops at a box farther than the best point
-        // (the same point as a full scan). Among walls every leaf is scanned.
+        // in leaf order, then row order. No point of a leaf is nearer, straight, than the
+        // box of its cells' centres, and a geodesic distance is never shorter than the
+        // straight one, so leaves are visited nearest box first and the search stops at a
+        // box farther than the best point (the same point as a full scan). Among walls the
+        // geodesic distance sums f32 steps: the stop then waits for a box 0.1 % (+ 0.001)
+        // farther, far more than their rounding.
+        let mut distances = nav.distances_to(domain, p);
         let mut pick = |allow_excluded: bool| {
             let mut open: Vec<(f64, usize)> = Vec::new();
             for (k, &leaf) in leaves.iter().enumerate() {
@@ -369,19 +372,22 @@ impl ObjectiveSelector {
                 {
                     continue;
                 }
-                let bound = if free.is_open() {
-                    let r = h.grid_cells(grid, leaf);
-                    let (lo, hi) = (grid.centre(r.x0, r.y0), grid.centre(r.x1 - 1, r.y1 - 1));
-                    (lo - p).sup(&(p - hi)).sup(&Vector2::zeros()).norm()
-                } else {
-                    0.0
-                };
+                let r = h.grid_cells(grid, leaf);
+                let (lo, hi) = (grid.centre(r.x0, r.y0), grid.centre(r.x1 - 1, r.y1 - 1));
+                let bound = (lo - p).sup(&(p - hi)).sup(&Vector2::zeros()).norm();
                 open.push((bound, k));
             }
             open.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
             let mut best: Option<(f64, usize, (usize, usize))> = None;
+            let beyond = |bound: f64, d: f64| {
+                if free.is_open() {
+                    bound > d
+                } else {
+                    bound > d * 1.001 + 0.001
+                }
+            };
             for (bound, k) in open {
-                if best.is_some_and(|(d, _, _)| bound > d) {
+                if best.is_some_and(|(d, _, _)| beyond(bound, d)) {
                     break;
                 }
                 let leaf = leaves[k];
@@ -393,7 +399,7 @@ impl ObjectiveSelector {
                     {
                         continue;
                     }
-                    let d = nav.distance(domain, grid.centre(x, y), p);
+                    let d = distances.from_cell(x, y);
                     let better = best.is_none_or(|(bd, bk, (bx, by))| {
                         d.total_cmp(&bd)
                             .then(k.cmp(&bk))
