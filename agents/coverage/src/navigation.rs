@@ -38,6 +38,9 @@ pub struct DistanceField {
     /// The next bucket to take.
     bucket: usize,
     delta: f32,
+    /// Per move of [`STEPS`]: its length and its offset in the row-major index.
+    lengths: [f32; 16],
+    offsets: [isize; 16],
 }
 
 /// The moves of [`STEPS`] allowed from each cell (row-major, bit `k` for `STEPS[k]`): the
@@ -126,6 +129,9 @@ impl DistanceField {
             buckets: Vec::new(),
             bucket: 0,
             delta: w.x.min(w.y) as f32,
+            lengths: STEPS
+                .map(|(dx, dy)| Vector2::new(dx as f64 * w.x, dy as f64 * w.y).norm() as f32),
+            offsets: STEPS.map(|(dx, dy)| dy * grid.nx() as isize + dx),
         };
         let centre = grid.centre(sx, sy);
         let widest = grid.nx().max(grid.ny()) as isize;
@@ -166,10 +172,7 @@ impl DistanceField {
         if self.finished() || (self.bucket as f32) * self.delta > limit {
             return;
         }
-        let w = grid.cell_size();
-        let lengths =
-            STEPS.map(|(dx, dy)| Vector2::new(dx as f64 * w.x, dy as f64 * w.y).norm() as f32);
-        let offsets = STEPS.map(|(dx, dy)| dy * grid.nx() as isize + dx);
+        let (lengths, offsets) = (self.lengths, self.offsets);
         let moves = free.moves(grid);
         while !self.finished() && (self.bucket as f32) * self.delta <= limit {
             let b = self.bucket;
