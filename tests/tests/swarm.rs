@@ -299,9 +299,30 @@ fn ctrl_c_ends_every_process_and_leaves_nothing() {
 
 #[test]
 fn a_recorded_process_run_gives_the_same_trace_as_in_one_process() {
+    recorded_run_equals_simulate(&[]);
+}
+
+/// State samples that start small and grow (`--state-memory grown`) lose nothing when a
+/// sample must be larger than its room: the recording's snapshots ask every agent for its
+/// whole collection, four maps of 169 tiles, beyond the 256 tiles a grown sample starts
+/// with (with fixed samples that size, the agents could not loan them and the run would
+/// fail).
+#[test]
+fn grown_state_samples_carry_whole_collections_and_change_nothing() {
+    let scenario = scenario::Scenario::load(None).unwrap();
+    let tiles = scenario.build_domain().grid().tile_count();
+    assert!(
+        4 * tiles > protocol::services::GROWN_INITIAL_TILES,
+        "{tiles}"
+    );
+    recorded_run_equals_simulate(&["--state-memory", "grown"]);
+}
+
+fn recorded_run_equals_simulate(extra: &[&str]) {
     let (run, sim) = (TempDir::new("rec-run"), TempDir::new("rec-sim"));
     let mut args = run_args(run.path(), 4, 3, "hierarchical");
     args.extend(["--record", "--snapshots", "1,100,400"].map(String::from));
+    args.extend(extra.iter().map(|a| a.to_string()));
     let args: Vec<&str> = args.iter().map(String::as_str).collect();
     let out = swarm(&args);
     assert!(

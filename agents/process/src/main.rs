@@ -21,7 +21,7 @@ use protocol::services::{
     ClockSubscriber, Hello, IpcListener, IpcNotifier, ReportPublisher, StatePublisher, StateSample,
     StateSubscriber,
 };
-use protocol::{IpcError, Report, RobotPose, Swarm, SwarmId, phase, report};
+use protocol::{IpcError, Report, RobotPose, StateMemory, Swarm, SwarmId, phase, report};
 use scenario::Scenario;
 
 #[derive(Parser)]
@@ -51,6 +51,11 @@ struct Args {
     /// 3600).
     #[arg(long, default_value_t = 1.0, value_parser = protocol::bounds::seconds)]
     world_timeout_s: f64,
+    /// Shared memory of this agent's state samples: `reserved` (sized for the longest
+    /// delta up front), `grown` (growing with what is sent) or `auto` (reserved while the
+    /// swarm's reservation stays within 2 GiB).
+    #[arg(long, default_value_t = StateMemory::Auto, value_parser = str::parse::<StateMemory>)]
+    state_memory: StateMemory,
 }
 
 fn main() -> ExitCode {
@@ -75,11 +80,17 @@ struct Ports {
     swarm: Swarm,
 }
 
-fn open(id: &SwarmId, me: usize, team: usize, tiles: usize) -> Result<Ports, IpcError> {
+fn open(
+    id: &SwarmId,
+    me: usize,
+    team: usize,
+    tiles: usize,
+    memory: StateMemory,
+) -> Result<Ports, IpcError> {
     let swarm = Swarm::join(id, &format!("agent-{me}"), team, tiles)?;
     Ok(Ports {
         clock: swarm.clock_subscriber()?,
-        state_out: swarm.state_publisher()?,
+        state_out: swarm.state_publisher(memory)?,
         states_in: swarm.state_subscriber()?,
         reports: swarm.report_publisher()?,
         wake_world: swarm.to_world_notifier()?,
@@ -105,7 +116,7 @@ fn run(args: &Args) -> Result<(), String> {
     let domain = scenario.build_domain();
     let tiles = domain.grid().tile_count();
     let _cleanup = protocol::LastOneOut(id.clone());
-    let ports = open(&id, args.id, team, tiles).map_err(|e| e.to_string())?;
+    let ports = open(&id, args.id, team, tiles, args.state_memory).map_err(|e| e.to_string())?;
     let mut robot = Robot {
         me: args.id,
         team,

@@ -8,6 +8,7 @@ use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::prelude::*;
 use iceoryx2::service::ipc;
 
+use crate::delta::TILE_WORDS;
 use crate::messages::{ClockHeader, Report, RobotPose, StateHeader};
 use crate::namespace::SwarmId;
 
@@ -85,6 +86,80 @@ macro_rules! try_ipc {
 /// State samples in an agent's pool: in lock step at most the sample of this tick and of
 /// the last are alive, with room for readers that hold them a little longer.
 pub const STATE_POOL: usize = 6;
+
+/// Reservations of state samples up to this many bytes in all are made up front by
+/// [`StateMemory::Auto`]; larger ones grow with what is sent.
+pub const RESERVE_LIMIT: u64 = 2 << 30;
+
+/// Tiles a grown state sample has room for at first (with the labels and every map's
+/// two words): a robot's own changes of a tick and a few relayed ones.
+pub const GROWN_INITIAL_TILES: usize = 256;
+
+/// Where an agent's state samples get their shared memory.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum StateMemory {
+    /// `reserved` while the swarm's whole reservation stays within [`RESERVE_LIMIT`]
+    /// (64 agents of the paper's square: 1.1 GB), else `grown`.
+    #[default]
+    Auto,
+    /// Every sample of an agent's pool sized for the longest delta (every tile of every
+    /// map), up front: nothing to map later, but the reservation grows as the team squared
+    /// times the map.
+    Reserved,
+    /// Samples start with room for [`GROWN_INITIAL_TILES`] tiles and grow (iceoryx2's
+    /// power-of-two reallocation) when a delta is longer: the reservation follows what is
+    /// sent; a reader maps a publisher's new segment when it first meets it.
+    Grown,
+}
+
+impl StateMemory {
+    pub const NAMES: [&'static str; 3] = ["auto", "reserved", "grown"];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            StateMemory::Auto => "auto",
+            StateMemory::Reserved => "reserved",
+            StateMemory::Grown => "grown",
+        }
+    }
+
+    /// `Reserved` or `Grown`: what `self` means for a team of `team` with `tiles` tiles
+    /// per map.
+    pub fn resolve(self, team: usize, tiles: usize) -> StateMemory {
+        match self {
+            StateMemory::Auto
+                if Swarm::state_reservation_bytes(team, tiles, StateMemory::Reserved)
+                    <= RESERVE_LIMIT =>
+            {
+                StateMemory::Reserved
+            }
+            StateMemory::Auto => StateMemory::Grown,
+            chosen => chosen,
+        }
+    }
+}
+
+impl std::str::FromStr for StateMemory {
+    type Err = String;
+
+    fn from_str(s: &str) -> Result<StateMemory, String> {
+        match s {
+            "auto" => Ok(StateMemory::Auto),
+            "reserved" => Ok(StateMemory::Reserved),
+            "grown" => Ok(StateMemory::Grown),
+            other => Err(format!(
+                "unknown state memory {other:?}: one of {}",
+                StateMemory::NAMES.join(", ")
+            )),
+        }
+    }
+}
+
+impl std::fmt::Display for StateMemory {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
 
 /// One process's connection to a swarm: its node, and builders for every port.
 pub struct Swarm {
@@ -270,10 +345,20 @@ impl Swarm {
     }
 
     /// The shared memory a swarm of `team` agents with `tiles` tiles per map reserves for
-    /// state samples: every agent's pool of [`STATE_POOL`] samples, each sized for the
-    /// longest delta.
-    pub fn state_reservation_bytes(team: usize, tiles: usize) -> u64 {
-        (team * STATE_POOL * 4 * crate::delta::max_words(team, tiles)) as u64
+    /// state samples at the start: every agent's pool of [`STATE_POOL`] samples, each
+    /// sized for the longest delta (`memory` reserved) or for [`GROWN_INITIAL_TILES`]
+    /// tiles (grown; more as deltas need).
+    pub fn state_reservation_bytes(team: usize, tiles: usize, memory: StateMemory) -> u64 {
+        (team * STATE_POOL * 4 * Swarm::initial_state_words(team, tiles, memory)) as u64
+    }
+
+    /// The payload, in words, an agent's state samples have room for at the start.
+    fn initial_state_words(team: usize, tiles: usize, memory: StateMemory) -> usize {
+        let longest = crate::delta::max_words(team, tiles);
+        match memory.resolve(team, tiles) {
+            StateMemory::Grown => longest.min(team * 3 + GROWN_INITIAL_TILES * TILE_WORDS),
+            _ => longest,
+        }
     }
 
     /// The longest payload of a state sample, in words: a delta with every tile of every map
@@ -285,17 +370,21 @@ impl Swarm {
     /// An agent's state: position, objective cell and its collection of maps as a delta.
     /// In lock step at most the sample of this tick and of the last are alive, so the pool
     /// is a few samples, not the worst case iceoryx2 would preallocate for every
-    /// subscriber. Each slot is sized for the longest delta, but shared memory is touched
-    /// (and becomes resident) only as far as a sample is written.
-    pub fn state_publisher(&self) -> Result<StatePublisher, IpcError> {
-        Ok(try_ipc!(
-            self.states()?
-                .publisher_builder()
-                .initial_max_slice_len(self.max_state_words())
-                .override_sample_preallocation(|_| STATE_POOL)
-                .create(),
-            "creating the state publisher"
-        ))
+    /// subscriber. Each slot is sized as `memory` says (the longest delta, or room to
+    /// grow from); shared memory is touched (and becomes resident) only as far as a sample
+    /// is written.
+    pub fn state_publisher(&self, memory: StateMemory) -> Result<StatePublisher, IpcError> {
+        let words = Swarm::initial_state_words(self.team, self.tiles, memory);
+        let states = self.states()?;
+        let builder = states
+            .publisher_builder()
+            .initial_max_slice_len(words)
+            .override_sample_preallocation(|_| STATE_POOL);
+        let builder = match memory.resolve(self.team, self.tiles) {
+            StateMemory::Grown => builder.allocation_strategy(AllocationStrategy::PowerOfTwo),
+            _ => builder,
+        };
+        Ok(try_ipc!(builder.create(), "creating the state publisher"))
     }
 
     pub fn state_subscriber(&self) -> Result<StateSubscriber, IpcError> {

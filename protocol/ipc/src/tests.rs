@@ -395,3 +395,47 @@ fn the_delta_exchange_gives_exactly_the_whole_collection_exchange() {
         );
     }
 }
+
+/// `auto` reserves what fits in 2 GiB and grows the rest: 64 agents of the paper's square
+/// (169 tiles per map) reserve their 1.1 GB up front, 64 and 256 agents of the weak-scaled
+/// square (2500 and 10000 tiles) start from a few hundred tiles per sample, 256 within
+/// 2 GB at the start.
+#[test]
+fn auto_state_memory_reserves_what_fits_and_grows_the_rest() {
+    use crate::Swarm;
+    use crate::services::{RESERVE_LIMIT, StateMemory};
+    let auto = StateMemory::Auto;
+    assert_eq!(auto.resolve(64, 169), StateMemory::Reserved);
+    let reserved = Swarm::state_reservation_bytes(64, 169, auto);
+    assert!(
+        (1.0e9..RESERVE_LIMIT as f64).contains(&(reserved as f64)),
+        "{reserved}"
+    );
+    for (team, tiles) in [(64, 2500), (256, 10000)] {
+        assert_eq!(auto.resolve(team, tiles), StateMemory::Grown);
+        let grown = Swarm::state_reservation_bytes(team, tiles, auto);
+        let whole = Swarm::state_reservation_bytes(team, tiles, StateMemory::Reserved);
+        assert!(
+            grown < 2_000_000_000 && grown * 100 < whole,
+            "{grown} vs {whole}"
+        );
+    }
+    // An explicit choice is kept; a tiny team's whole collection is its grown room too.
+    assert_eq!(StateMemory::Grown.resolve(4, 169), StateMemory::Grown);
+    assert_eq!(
+        StateMemory::Reserved.resolve(256, 10000),
+        StateMemory::Reserved
+    );
+    assert_eq!(
+        Swarm::state_reservation_bytes(1, 4, StateMemory::Grown),
+        Swarm::state_reservation_bytes(1, 4, StateMemory::Reserved)
+    );
+    for name in StateMemory::NAMES {
+        assert_eq!(name.parse::<StateMemory>().unwrap().name(), name);
+    }
+    let err = "big".parse::<StateMemory>().unwrap_err();
+    assert!(
+        err.contains("\"big\"") && err.contains("auto, reserved, grown"),
+        "{err}"
+    );
+}

@@ -104,7 +104,8 @@ pub(crate) fn iceoryx_worker(args: &WorkerArgs, agent: &mut ExchangeAgent) -> Re
     let tiles = agent.tiles();
     let swarm = Swarm::join(&id, &format!("agent-{}", args.id), team, tiles)?;
     let clock = swarm.clock_subscriber()?;
-    let states_out = swarm.state_publisher()?;
+    // Sized for whole collections: the benchmark also sends them.
+    let states_out = swarm.state_publisher(protocol::StateMemory::Reserved)?;
     let states_in = swarm.state_subscriber()?;
     let reports = swarm.report_publisher()?;
     let wake = swarm.to_world_notifier()?;

@@ -116,6 +116,19 @@ pub struct RunArgs {
     pub restart: bool,
     #[command(flatten)]
     pub record: RecordArgs,
+    #[command(flatten)]
+    pub state_memory: StateMemoryArg,
+}
+
+/// Shared memory of the agents' state samples.
+#[derive(clap::Args)]
+pub struct StateMemoryArg {
+    /// Shared memory of the agents' state samples: `reserved` (each sized for the longest
+    /// delta, every tile of every map, up front: the reservation grows as the team squared
+    /// times the map), `grown` (room for a few hundred tiles, growing with what is sent)
+    /// or `auto` (reserved while the swarm's reservation stays within 2 GiB).
+    #[arg(long, default_value_t = protocol::StateMemory::Auto, value_parser = str::parse::<protocol::StateMemory>)]
+    pub state_memory: protocol::StateMemory,
 }
 
 #[derive(clap::Args)]
@@ -261,6 +274,8 @@ pub struct BenchRunArgs {
     /// resolution unchanged.
     #[arg(long)]
     pub weak: bool,
+    #[command(flatten)]
+    pub state_memory: StateMemoryArg,
     #[command(flatten)]
     pub json: JsonArg,
 }

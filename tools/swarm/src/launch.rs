@@ -11,14 +11,14 @@ use std::time::{Duration, Instant};
 use anyhow::{Context, Result, bail};
 use protocol::messages::{LAUNCHER, check_clock};
 use protocol::services::Hello;
-use protocol::{Report, Swarm, SwarmId, phase, report};
+use protocol::{Report, StateMemory, Swarm, SwarmId, phase, report};
 use scenario::{Death, Scenario};
 
 /// Refuses up front a team this machine cannot start, naming the limit: the processes the
 /// user may run, the files the world may open (measured: about 47 + 5 per agent; agents
-/// need fewer), and the shared memory the swarm reserves (every agent's pool of state
-/// samples, each sized for a whole collection) against the size of `/dev/shm`.
-pub fn check_capacity(team: usize, tiles: usize) -> Result<()> {
+/// need fewer), and the shared memory the swarm reserves at the start (every agent's pool
+/// of state samples, each sized as `memory` says) against the size of `/dev/shm`.
+pub fn check_capacity(team: usize, tiles: usize, memory: StateMemory) -> Result<()> {
     let limit = |resource| {
         let mut l = libc::rlimit {
             rlim_cur: 0,
@@ -47,7 +47,7 @@ pub fn check_capacity(team: usize, tiles: usize) -> Result<()> {
              is {n} (ulimit -n)"
         );
     }
-    let reserved = Swarm::state_reservation_bytes(team, tiles);
+    let reserved = Swarm::state_reservation_bytes(team, tiles, memory);
     let c = std::ffi::CString::new("/dev/shm").expect("no NUL in the path");
     // SAFETY: statvfs only writes the struct it is given; the path is NUL-terminated.
     #[allow(unsafe_code)]
@@ -58,10 +58,18 @@ pub fn check_capacity(team: usize, tiles: usize) -> Result<()> {
     if let Some(size) = shm
         && reserved > size
     {
+        let how = match memory.resolve(team, tiles) {
+            StateMemory::Grown => "each agent's state samples have room for a few hundred \
+                                   tiles to start with"
+                .to_string(),
+            _ => format!(
+                "each agent's state samples are sized for the whole collection of {team} \
+                 maps of {tiles} tiles; `--state-memory grown` sizes them by what is sent"
+            ),
+        };
         bail!(
-            "a team of {team} reserves about {:.1} GB of shared memory (each agent's state \
-             samples are sized for the whole collection of {team} maps of {tiles} tiles); \
-             /dev/shm holds {:.1} GB",
+            "a team of {team} reserves about {:.1} GB of shared memory ({how}); /dev/shm \
+             holds {:.1} GB",
             reserved as f64 / 1e9,
             size as f64 / 1e9
         );
@@ -95,6 +103,8 @@ pub struct Plan {
     pub restart: bool,
     /// Where the world writes the lock step's figures at the end (`world --stats`).
     pub world_stats: Option<PathBuf>,
+    /// Shared memory of the agents' state samples (`agent --state-memory`).
+    pub state_memory: StateMemory,
     /// Start a standby referee beside the referee, so that the run survives either's death
     /// (it does the referee's work again: about a quarter of the lock step's rate at 16 to
     /// 64 agents on two cores).
@@ -190,6 +200,8 @@ pub fn launch(scenario: &Scenario, id: &SwarmId, out: &Path, plan: &Plan) -> Res
             &i.to_string(),
             "--strategy",
             strategy,
+            "--state-memory",
+            plan.state_memory.name(),
         ]);
         if rejoin {
             c.arg("--rejoin");

@@ -35,6 +35,8 @@ struct RunBench {
     /// second, every 200 ms after): reserved (file sizes) and resident (blocks).
     shm_reserved_bytes: u64,
     shm_resident_bytes: u64,
+    /// How the agents' state samples got their shared memory: `reserved` or `grown`.
+    state_memory: &'static str,
     /// The agents' mean resident set, at its largest sample.
     agent_rss_bytes: u64,
 }
@@ -128,6 +130,7 @@ fn children_cpu_seconds() -> f64 {
 /// `swarm bench run`.
 pub fn run(args: &BenchRunArgs) -> Result<()> {
     let (agents, ticks, json) = (&args.agents, args.ticks, args.json.json.as_deref());
+    let state_memory = args.state_memory.state_memory;
     if ticks == 0 || agents.contains(&0) {
         bail!("--ticks and every --agents value must be at least 1");
     }
@@ -148,7 +151,7 @@ pub fn run(args: &BenchRunArgs) -> Result<()> {
         scenario
             .validate()
             .map_err(|e| anyhow::anyhow!("--agents {n}: {e}"))?;
-        launch::check_capacity(n, scenario.build_domain().grid().tile_count())
+        launch::check_capacity(n, scenario.build_domain().grid().tile_count(), state_memory)
             .map_err(|e| anyhow::anyhow!("--agents {n}: {e}"))?;
         let dir = std::env::temp_dir().join(format!("swarm-bench-{}-{n}", std::process::id()));
         create_dir(&dir)?;
@@ -162,6 +165,7 @@ pub fn run(args: &BenchRunArgs) -> Result<()> {
             kills: Vec::new(),
             restart: false,
             world_stats: Some(world_stats.clone()),
+            state_memory,
             // The lock step of the swarm itself, one referee (`swarm run` adds a standby).
             standby: false,
         };
@@ -230,13 +234,16 @@ pub fn run(args: &BenchRunArgs) -> Result<()> {
             cpu_seconds_per_agent: cpu_per_agent,
             shm_reserved_bytes: footprint.shm_reserved,
             shm_resident_bytes: footprint.shm_resident,
+            state_memory: state_memory
+                .resolve(n, scenario.build_domain().grid().tile_count())
+                .name(),
             agent_rss_bytes: footprint.agent_rss,
         };
         say!(
             "{n:>4} agent processes ({:.0} x {:.0}): {rate:>8.0} lock-step ticks/s, {:>9.0} agent-ticks/s \
              ({} ticks; {wall:.1} s with start-up); world's mean wait per tick {:.0} us (states) / \
              {:.0} us (commands); CPU {:.1} s in all, {:.2} s per agent; shared memory {:.0} MB \
-             reserved, {:.0} MB resident; agent RSS {:.1} MB",
+             reserved, {:.0} MB resident (state samples {}); agent RSS {:.1} MB",
             row.domain[0],
             row.domain[1],
             row.agent_ticks_per_second,
@@ -247,6 +254,7 @@ pub fn run(args: &BenchRunArgs) -> Result<()> {
             row.cpu_seconds_per_agent,
             row.shm_reserved_bytes as f64 / 1e6,
             row.shm_resident_bytes as f64 / 1e6,
+            row.state_memory,
             row.agent_rss_bytes as f64 / 1e6,
         );
         rows.push(row);

@@ -44,7 +44,8 @@ pub fn run(args: &RunArgs) -> Result<()> {
         .map_err(|e| anyhow::anyhow!("{e}"))?;
     let kills = faults.plan(&scenario, seed)?;
     let tiles = scenario.build_domain().grid().tile_count();
-    launch::check_capacity(scenario.team.robots, tiles)
+    let state_memory = args.state_memory.state_memory;
+    launch::check_capacity(scenario.team.robots, tiles, state_memory)
         .map_err(|e| anyhow::anyhow!("--agents {}: {e}", scenario.team.robots))?;
     let claimed = args.out.claim(
         "run",
@@ -65,6 +66,7 @@ pub fn run(args: &RunArgs) -> Result<()> {
         kills,
         restart,
         world_stats: None,
+        state_memory,
         standby: true,
     };
     let outcome = launch::launch(&scenario, &id, out, &plan)?;
