@@ -73,7 +73,7 @@ pub struct Robot {
 /// A rapier2d world of velocity-commanded disc robots.
 ///
 /// A tick in which no robot can come near a wall or another robot (see
-/// [`World::is_clear`]) is stepped without rapier's pipeline: each robot moves by the same
+/// `World::is_clear`) is stepped without rapier's pipeline: each robot moves by the same
 /// `f32` operations rapier's solver applies to a body without contacts (its position
 /// integration, `translation += linvel * dt_substep`, once per solver substep), so the
 /// positions are rapier's to the bit (tested against rapier) at a fraction of the cost.
