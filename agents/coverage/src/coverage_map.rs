@@ -20,12 +20,31 @@ pub struct Tile(pub [f32; TILE_CELLS]);
 /// are snapshots of the same history (only the owner writes, everyone else copies), so a
 /// copy labelled `t` differs from a newer one only in the tiles whose version exceeds `t`:
 /// bringing a copy up to date moves just those tiles. Tiles are shared (`Arc`) between
-/// copies in one process and cloned only when the owner writes one that others hold.
-#[derive(Clone, Debug, PartialEq)]
+/// copies in one process and cloned only when the owner writes one that others hold. A map
+/// nothing was ever written to holds no tile at all (a robot knows the maps of the whole
+/// team from the start: hundreds of robots' maps cost nothing until they are met).
+#[derive(Clone, Debug)]
 pub struct CoverageMap {
     label: u64,
+    /// Per tile; both empty while nothing was written (every value 0, every version 0).
     versions: Vec<u64>,
     tiles: Vec<Arc<Tile>>,
+    tile_count: usize,
+}
+
+/// The values of a tile nothing was written to.
+static ZERO_TILE: [f32; TILE_CELLS] = [0.0; TILE_CELLS];
+
+/// Two maps are equal when they hold the same label, values and versions, whether or not
+/// their unwritten tiles are stored.
+impl PartialEq for CoverageMap {
+    fn eq(&self, other: &CoverageMap) -> bool {
+        self.label == other.label
+            && self.tile_count == other.tile_count
+            && (0..self.tile_count).all(|t| {
+                self.tile_version(t) == other.tile_version(t) && self.tile(t) == other.tile(t)
+            })
+    }
 }
 
 /// The actuator's reach, squared, for the loops of [`CoverageMap::integrate_step`]: `α` is
@@ -62,11 +81,20 @@ fn action_at(
 impl CoverageMap {
     /// `Λ_i(0, x) = 0` everywhere, label 0 (Section II: at the start nothing is serviced).
     pub fn new(grid: &Grid) -> CoverageMap {
-        let zero = Arc::new(Tile([0.0; TILE_CELLS]));
         CoverageMap {
             label: 0,
-            versions: vec![0; grid.tile_count()],
-            tiles: vec![zero; grid.tile_count()],
+            versions: Vec::new(),
+            tiles: Vec::new(),
+            tile_count: grid.tile_count(),
+        }
+    }
+
+    /// Stores every tile (zeros, sharing one), before the first write.
+    fn stored(&mut self) {
+        if self.tiles.is_empty() && self.tile_count > 0 {
+            let zero = Arc::new(Tile(ZERO_TILE));
+            self.versions = vec![0; self.tile_count];
+            self.tiles = vec![zero; self.tile_count];
         }
     }
 
@@ -78,22 +106,32 @@ impl CoverageMap {
     /// Coverage at storage index `index` (see [`Grid::index`]).
     #[inline]
     pub fn value(&self, index: usize) -> f32 {
-        self.tiles[index / TILE_CELLS].0[index % TILE_CELLS]
+        debug_assert!(index / TILE_CELLS < self.tile_count, "index {index}");
+        self.tiles
+            .get(index / TILE_CELLS)
+            .map_or(0.0, |tile| tile.0[index % TILE_CELLS])
     }
 
     /// Number of tiles.
     pub fn tile_count(&self) -> usize {
+        self.tile_count
+    }
+
+    /// Tiles held in memory: none until something is written, then all of them.
+    pub fn stored_tiles(&self) -> usize {
         self.tiles.len()
     }
 
     /// The label at which tile `t` last changed.
     pub fn tile_version(&self, t: usize) -> u64 {
-        self.versions[t]
+        debug_assert!(t < self.tile_count, "tile {t}");
+        self.versions.get(t).copied().unwrap_or(0)
     }
 
     /// The values of tile `t`.
     pub fn tile(&self, t: usize) -> &[f32; TILE_CELLS] {
-        &self.tiles[t].0
+        debug_assert!(t < self.tile_count, "tile {t}");
+        self.tiles.get(t).map_or(&ZERO_TILE, |tile| &tile.0)
     }
 
     /// The tiles that changed after label `since`.
@@ -202,6 +240,7 @@ impl CoverageMap {
         gains: impl Fn(usize, usize, std::ops::Range<usize>, &mut [f64; ROW]),
     ) -> CellSet {
         let mut written = CellSet::with_capacity(grid.tiles_of(rect).count());
+        self.stored();
         let mut g = [0.0; ROW];
         for (t, clip) in grid.tile_clips(rect) {
             let tile = &mut Arc::make_mut(&mut self.tiles[t]).0;
@@ -233,6 +272,9 @@ impl CoverageMap {
             return Vec::new();
         }
         let changed: Vec<usize> = newer.tiles_changed_since(self.label).collect();
+        if !changed.is_empty() {
+            self.stored();
+        }
         for &t in &changed {
             self.tiles[t] = Arc::clone(&newer.tiles[t]);
             self.versions[t] = newer.versions[t];
@@ -248,12 +290,14 @@ impl CoverageMap {
             label: self.label,
             versions: self.versions.clone(),
             tiles: self.tiles.iter().map(|t| Arc::new((**t).clone())).collect(),
+            tile_count: self.tile_count,
         }
     }
 
     /// Writes tile `t` as received from a newer copy (e.g. read from shared memory).
     pub fn write_tile(&mut self, t: usize, version: u64, values: &[f32; TILE_CELLS]) {
         // In place unless the tile is shared (the zero tile of a new map is).
+        self.stored();
         Arc::make_mut(&mut self.tiles[t]).0 = *values;
         self.versions[t] = version;
     }
@@ -271,6 +315,33 @@ mod tests {
 
     fn grid() -> Grid {
         Grid::new(Vector2::new(100.0, 100.0), 1.0)
+    }
+
+    #[test]
+    fn a_map_nothing_was_written_to_stores_no_tile_and_reads_as_zeros() {
+        let g = Grid::new(Vector2::new(800.0, 800.0), 1.0);
+        let blank = CoverageMap::new(&g);
+        assert_eq!((blank.stored_tiles(), blank.tile_count()), (0, 10_000));
+        assert_eq!(blank.value(g.index(799, 799)), 0.0);
+        assert_eq!(blank.tile(9_999), &[0.0; TILE_CELLS]);
+        assert_eq!(blank.tile_version(5), 0);
+        assert_eq!(blank.tiles_changed_since(0).count(), 0);
+        // Taking nothing stores nothing; a written tile stores the map, equal to the blank
+        // one while what it holds is the same.
+        let mut copy = blank.clone();
+        assert!(copy.update_from(&blank).is_empty());
+        assert_eq!(copy.stored_tiles(), 0);
+        let mut written = blank.clone();
+        written.write_tile(3, 0, &[0.0; TILE_CELLS]);
+        assert_eq!(written.stored_tiles(), 10_000);
+        assert_eq!(written, blank);
+        written.write_tile(3, 2, &[1.0; TILE_CELLS]);
+        written.set_label(2);
+        assert_ne!(written, blank);
+        // A blank copy brought up to a written one takes its tiles.
+        assert_eq!(copy.update_from(&written), vec![3]);
+        assert_eq!((copy.value(3 * TILE_CELLS + 5), copy.label()), (1.0, 2));
+        assert_eq!(copy, written);
     }
 
     #[test]
