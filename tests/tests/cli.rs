@@ -276,9 +276,9 @@ fn plot_draws_every_figure_from_a_trace_and_fig7_from_an_experiment() {
     assert_eq!(out.status.code(), Some(1));
 }
 
-/// A team this machine cannot start is refused at once, naming the limit (here the shared
-/// memory 1000 agents reserve, or the processes or files they need), before anything is
-/// started or written.
+/// A team this machine cannot start is refused at once, naming the limit (here the memory
+/// 1000 agents' copies of every map come to, or the shared memory they reserve, or the
+/// processes or files they need), before anything is started or written.
 #[test]
 fn a_team_the_machine_cannot_start_is_refused_up_front() {
     let dir = TempDir::new("too-big");
@@ -288,7 +288,7 @@ fn a_team_the_machine_cannot_start_is_refused_up_front() {
     let err = String::from_utf8_lossy(&o.stderr);
     assert_eq!(o.status.code(), Some(1), "{err}");
     assert!(
-        ["shared memory", "(ulimit -u)", "(ulimit -n)"]
+        ["GB of memory", "shared memory", "(ulimit -u)", "(ulimit -n)"]
             .iter()
             .any(|limit| err.contains(limit)),
         "{err}"

@@ -9,6 +9,7 @@ use std::sync::atomic::Ordering;
 use std::time::{Duration, Instant};
 
 use anyhow::{Context, Result, bail};
+use coverage::grid::TILE_CELLS;
 use protocol::messages::{LAUNCHER, check_clock};
 use protocol::services::Hello;
 use protocol::{Report, StateMemory, Swarm, SwarmId, phase, report};
@@ -16,8 +17,9 @@ use scenario::{Death, Scenario};
 
 /// Refuses up front a team this machine cannot start, naming the limit: the processes the
 /// user may run, the files the world may open (measured: about 47 + 5 per agent; agents
-/// need fewer), and the shared memory the swarm reserves at the start (every agent's pool
-/// of state samples, each sized as `memory` says) against the size of `/dev/shm`.
+/// need fewer), the memory its agents' copies of every map come to against the machine's,
+/// and the shared memory the swarm reserves at the start (every agent's pool of state
+/// samples, each sized as `memory` says) against the size of `/dev/shm`.
 pub fn check_capacity(team: usize, tiles: usize, memory: StateMemory) -> Result<()> {
     let limit = |resource| {
         let mut l = libc::rlimit {
@@ -45,6 +47,20 @@ pub fn check_capacity(team: usize, tiles: usize, memory: StateMemory) -> Result<
         bail!(
             "a team of {team} needs about {files} open files in the world process; the limit \
              is {n} (ulimit -n)"
+        );
+    }
+    // Every agent ends up holding a copy of every robot's map (the paper's sharing rule
+    // spreads them all), tile by tile: values, version, pointer and the tile's header.
+    let per_tile = (TILE_CELLS * 4 + 8 + 8 + 16) as u64;
+    let maps = team as u64 * team as u64 * tiles as u64 * per_tile;
+    if let Some(total) = memory_total_bytes()
+        && maps > total
+    {
+        bail!(
+            "a team of {team} needs about {:.1} GB of memory (every agent holds a copy of \
+             every robot's map: {team} maps of {tiles} tiles each); this machine has {:.1} GB",
+            maps as f64 / 1e9,
+            total as f64 / 1e9
         );
     }
     let reserved = Swarm::state_reservation_bytes(team, tiles, memory);
@@ -75,6 +91,14 @@ pub fn check_capacity(team: usize, tiles: usize, memory: StateMemory) -> Result<
         );
     }
     Ok(())
+}
+
+/// The machine's memory (`MemTotal` of /proc/meminfo), if it can be read.
+fn memory_total_bytes() -> Option<u64> {
+    let info = std::fs::read_to_string("/proc/meminfo").ok()?;
+    let line = info.lines().find(|l| l.starts_with("MemTotal:"))?;
+    let kib: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kib * 1024)
 }
 
 /// A binary of this workspace, next to the running `swarm`.
