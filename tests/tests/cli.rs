@@ -288,9 +288,14 @@ fn a_team_the_machine_cannot_start_is_refused_up_front() {
     let err = String::from_utf8_lossy(&o.stderr);
     assert_eq!(o.status.code(), Some(1), "{err}");
     assert!(
-        ["GB of memory", "shared memory", "(ulimit -u)", "(ulimit -n)"]
-            .iter()
-            .any(|limit| err.contains(limit)),
+        [
+            "GB of memory",
+            "shared memory",
+            "(ulimit -u)",
+            "(ulimit -n)"
+        ]
+        .iter()
+        .any(|limit| err.contains(limit)),
         "{err}"
     );
     assert!(err.contains("--agents 1000"), "{err}");
