@@ -256,8 +256,7 @@ impl World {
     fn move_in_the_clear(&mut self, commands: &[Vector2<f64>]) {
         let params = &self.physics.integration_parameters;
         let iterations = params.num_solver_iterations;
-        let mut substep_dt = params.dt;
-        substep_dt /= iterations as Real;
+        let substep_dt = params.dt / iterations as Real;
         let steps = self.substeps as usize * iterations;
         for (handle, command) in self.robots.iter().zip(commands) {
             let body = &mut self.physics.bodies[*handle];
