@@ -120,7 +120,7 @@ impl FreeSpace {
             passable[i] =
                 free[i] && border >= clearance && walls.iter().all(|w| w.distance(c) >= clearance);
         }
-        let mut space = FreeSpace {
+        FreeSpace {
             // No distance field is ever built in the open square.
             moves: if walls.is_empty() {
                 Vec::new()
@@ -135,9 +135,24 @@ impl FreeSpace {
             passable,
             near_sight: Vec::new(),
             diameter: None,
-        };
-        if !space.is_open() {
-            space.near_sight = grid
+        }
+    }
+
+    /// Of the 3 x 3 box of cells around cell `(ix, iy)`, the passable ones whose centre a
+    /// robot at this cell's centre can move straight to: bit `k` for [`NEAR_BOX`]`[k]`
+    /// (the first ring of a distance field's entry); `None` before
+    /// [`FreeSpace::measured`] and in the open square.
+    #[inline]
+    pub(crate) fn near_sight(&self, grid: &Grid, ix: usize, iy: usize) -> Option<u16> {
+        self.near_sight.get(iy * grid.nx() + ix).copied()
+    }
+
+    /// The same free space knowing its geodesic diameter (several distance fields) and
+    /// every cell's first ring of sight (`near_sight`): done once, by [`crate::Domain::among`], not
+    /// by every check of a scenario.
+    pub fn measured(mut self, grid: &Grid) -> FreeSpace {
+        if !self.is_open() {
+            self.near_sight = grid
                 .all()
                 .cells()
                 .map(|(ix, iy)| {
@@ -149,8 +164,8 @@ impl FreeSpace {
                             && y >= 0
                             && x < grid.nx() as isize
                             && y < grid.ny() as isize
-                            && space.passable[grid.index(x as usize, y as usize)]
-                            && space.clear_path(c, grid.centre(x as usize, y as usize))
+                            && self.passable[grid.index(x as usize, y as usize)]
+                            && self.clear_path(c, grid.centre(x as usize, y as usize))
                         {
                             sight |= 1 << bit;
                         }
@@ -158,25 +173,6 @@ impl FreeSpace {
                     sight
                 })
                 .collect();
-        }
-        space
-    }
-
-    /// Of the 3 x 3 box of cells around cell `(ix, iy)`, the passable ones whose centre a
-    /// robot at this cell's centre can move straight to: bit `k` for [`NEAR_BOX`]`[k]`
-    /// (the first ring of a distance field's entry, computed once; 0 in the open square).
-    #[inline]
-    pub(crate) fn near_sight(&self, grid: &Grid, ix: usize, iy: usize) -> u16 {
-        self.near_sight
-            .get(iy * grid.nx() + ix)
-            .copied()
-            .unwrap_or(0)
-    }
-
-    /// The same free space knowing its geodesic diameter (several distance fields: done
-    /// once, by [`crate::Domain::among`], not by every check of a scenario).
-    pub fn measured(mut self, grid: &Grid) -> FreeSpace {
-        if !self.is_open() {
             self.diameter = Some(geodesic_diameter(grid, &self));
         }
         self

@@ -226,8 +226,8 @@ impl DistanceField {
     }
 
     /// [`DistanceField::entry`] of `p`; `centre_of`: the cell whose centre `p` is, whose
-    /// first ring is then read from [`FreeSpace::near_sight`] (the same cells, in the same
-    /// order, as the straight paths would give).
+    /// first ring is then read from [`FreeSpace::near_sight`] when measured (the same
+    /// cells, in the same order, as the straight paths would give).
     fn entry_from(
         &mut self,
         grid: &Grid,
@@ -249,8 +249,9 @@ impl DistanceField {
             // the stack, as this runs for every candidate cell of the nearest baseline).
             let mut seen = [(0usize, 0.0f64); ENTRY_BOX];
             let mut count = 0;
-            if ring == 1 && centre_of.is_some() {
-                let sight = free.near_sight(grid, px, py);
+            if ring == 1
+                && let Some(sight) = centre_of.and_then(|(x, y)| free.near_sight(grid, x, y))
+            {
                 for (bit, (dx, dy)) in NEAR_BOX.iter().enumerate() {
                     if sight & (1 << bit) != 0 {
                         let (x, y) = ((px as isize + dx) as usize, (py as isize + dy) as usize);
