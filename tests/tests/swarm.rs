@@ -457,7 +457,13 @@ fn another_scenario_or_a_second_process_for_one_robot_is_refused_by_name() {
         ),
     ] {
         let id = format!("{case}{}", std::process::id() % 100_000);
-        let world = spawn("world", &["--swarm", &id, "--startup-s", "20"]);
+        // Paced so that the run outlasts the wait below: an unpaced world with clear ticks
+        // reaches its time cap in seconds, and a duplicate agent started late on a loaded
+        // machine could find the run already over (seen once in CI).
+        let world = spawn(
+            "world",
+            &["--swarm", &id, "--startup-s", "20", "--realtime", "100"],
+        );
         let mut children = vec![world];
         for (scenario, robot) in agents {
             let mut args = vec!["--swarm", id.as_str(), "--id", robot];
