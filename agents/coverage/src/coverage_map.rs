@@ -19,17 +19,53 @@ pub struct Tile(pub [f32; TILE_CELLS]);
 /// Every tile carries the label at which it last changed. Two copies of robot `i`'s map
 /// are snapshots of the same history (only the owner writes, everyone else copies), so a
 /// copy labelled `t` differs from a newer one only in the tiles whose version exceeds `t`:
-/// bringing a copy up to date moves just those tiles. Tiles are shared (`Arc`) between
-/// copies in one process and cloned only when the owner writes one that others hold. A map
-/// nothing was ever written to holds no tile at all (a robot knows the maps of the whole
-/// team from the start: hundreds of robots' maps cost nothing until they are met).
+/// bringing a copy up to date moves just those tiles.
+///
+/// Tiles are stored in chunks of [`CHUNK_TILES`] consecutive tiles, and only where
+/// something was written: a robot's map covers the part of the domain it has been near,
+/// and every robot holds a copy of every other's (hundreds of robots' maps of a large
+/// domain cost what they hold, not the domain's size each). Chunks and tiles are shared
+/// (`Arc`) between copies in one process and cloned only when the owner writes one that
+/// others hold.
 #[derive(Clone, Debug)]
 pub struct CoverageMap {
     label: u64,
-    /// Per tile; both empty while nothing was written (every value 0, every version 0).
-    versions: Vec<u64>,
-    tiles: Vec<Arc<Tile>>,
+    /// Per chunk of tiles; empty while nothing was written, `None` for a chunk nothing
+    /// was written to (every value 0, every version 0).
+    chunks: Vec<Option<Arc<Chunk>>>,
     tile_count: usize,
+}
+
+/// Tiles per chunk of a [`CoverageMap`]'s storage.
+pub const CHUNK_TILES: usize = 64;
+
+/// [`CHUNK_TILES`] consecutive tiles of a map, each stored only once written.
+#[derive(Clone, Debug)]
+struct Chunk {
+    /// At least the newest of `versions`: a chunk with `newest <= t` has no tile newer
+    /// than `t`.
+    newest: u64,
+    versions: [u64; CHUNK_TILES],
+    /// `None`: never written (zeros).
+    tiles: [Option<Arc<Tile>>; CHUNK_TILES],
+}
+
+impl Chunk {
+    fn new() -> Chunk {
+        Chunk {
+            newest: 0,
+            versions: [0; CHUNK_TILES],
+            tiles: std::array::from_fn(|_| None),
+        }
+    }
+
+    /// Tile `s` to write at version `version` (created as zeros if never written; cloned
+    /// first if a copy shares it).
+    fn tile_mut(&mut self, s: usize, version: u64) -> &mut [f32; TILE_CELLS] {
+        self.versions[s] = version;
+        self.newest = self.newest.max(version);
+        &mut Arc::make_mut(self.tiles[s].get_or_insert_with(|| Arc::new(Tile([0.0; TILE_CELLS])))).0
+    }
 }
 
 /// The values of a tile nothing was written to.
@@ -83,19 +119,23 @@ impl CoverageMap {
     pub fn new(grid: &Grid) -> CoverageMap {
         CoverageMap {
             label: 0,
-            versions: Vec::new(),
-            tiles: Vec::new(),
+            chunks: Vec::new(),
             tile_count: grid.tile_count(),
         }
     }
 
-    /// Stores every tile (zeros, sharing one), before the first write.
-    fn stored(&mut self) {
-        if self.tiles.is_empty() && self.tile_count > 0 {
-            let zero = Arc::new(Tile(ZERO_TILE));
-            self.versions = vec![0; self.tile_count];
-            self.tiles = vec![zero; self.tile_count];
+    /// Chunk `c`, to write into (created if never written; cloned first if a copy shares it).
+    fn chunk_mut(&mut self, c: usize) -> &mut Chunk {
+        if self.chunks.is_empty() {
+            self.chunks = vec![None; self.tile_count.div_ceil(CHUNK_TILES)];
         }
+        Arc::make_mut(self.chunks[c].get_or_insert_with(|| Arc::new(Chunk::new())))
+    }
+
+    /// Chunk `c`, if anything was written to it.
+    #[inline]
+    fn chunk(&self, c: usize) -> Option<&Chunk> {
+        self.chunks.get(c).and_then(|c| c.as_deref())
     }
 
     /// The time label `t_i`: the tick of the owner's last update.
@@ -107,8 +147,9 @@ impl CoverageMap {
     #[inline]
     pub fn value(&self, index: usize) -> f32 {
         debug_assert!(index / TILE_CELLS < self.tile_count, "index {index}");
-        self.tiles
-            .get(index / TILE_CELLS)
+        let t = index / TILE_CELLS;
+        self.chunk(t / CHUNK_TILES)
+            .and_then(|c| c.tiles[t % CHUNK_TILES].as_ref())
             .map_or(0.0, |tile| tile.0[index % TILE_CELLS])
     }
 
@@ -117,32 +158,53 @@ impl CoverageMap {
         self.tile_count
     }
 
-    /// Tiles held in memory: none until something is written, then all of them.
+    /// Tiles held in memory: the ones written to.
     pub fn stored_tiles(&self) -> usize {
-        self.tiles.len()
+        self.chunks
+            .iter()
+            .flatten()
+            .map(|c| c.tiles.iter().flatten().count())
+            .sum()
     }
 
     /// The label at which tile `t` last changed.
+    #[inline]
     pub fn tile_version(&self, t: usize) -> u64 {
         debug_assert!(t < self.tile_count, "tile {t}");
-        self.versions.get(t).copied().unwrap_or(0)
+        self.chunk(t / CHUNK_TILES)
+            .map_or(0, |c| c.versions[t % CHUNK_TILES])
     }
 
     /// The values of tile `t`.
+    #[inline]
     pub fn tile(&self, t: usize) -> &[f32; TILE_CELLS] {
         debug_assert!(t < self.tile_count, "tile {t}");
-        self.tiles.get(t).map_or(&ZERO_TILE, |tile| &tile.0)
+        self.chunk(t / CHUNK_TILES)
+            .and_then(|c| c.tiles[t % CHUNK_TILES].as_ref())
+            .map_or(&ZERO_TILE, |tile| &tile.0)
     }
 
-    /// The tiles that changed after label `since`.
-    pub fn tiles_changed_since(&self, since: u64) -> impl Iterator<Item = usize> + '_ {
+    /// The chunks holding a tile that changed after label `since`, with their indices.
+    fn chunks_changed_since(&self, since: u64) -> impl Iterator<Item = (usize, &Chunk)> + '_ {
         // No tile is newer than the map's label.
-        let tiles = if since >= self.label {
-            0
+        let chunks = if since >= self.label {
+            &self.chunks[..0]
         } else {
-            self.versions.len()
+            &self.chunks[..]
         };
-        (0..tiles).filter(move |&t| self.versions[t] > since)
+        chunks.iter().enumerate().filter_map(move |(c, chunk)| {
+            Some((c, chunk.as_deref()?)).filter(|(_, k)| k.newest > since)
+        })
+    }
+
+    /// The tiles that changed after label `since`, in increasing order.
+    pub fn tiles_changed_since(&self, since: u64) -> impl Iterator<Item = usize> + '_ {
+        self.chunks_changed_since(since)
+            .flat_map(move |(c, chunk)| {
+                (0..CHUNK_TILES)
+                    .filter(move |&s| chunk.versions[s] > since)
+                    .map(move |s| c * CHUNK_TILES + s)
+            })
     }
 
     /// Integrates eq. (1) over one tick: the robot moved from `from` to `to` during `dt`,
@@ -240,10 +302,11 @@ impl CoverageMap {
         gains: impl Fn(usize, usize, std::ops::Range<usize>, &mut [f64; ROW]),
     ) -> CellSet {
         let mut written = CellSet::with_capacity(grid.tiles_of(rect).count());
-        self.stored();
         let mut g = [0.0; ROW];
         for (t, clip) in grid.tile_clips(rect) {
-            let tile = &mut Arc::make_mut(&mut self.tiles[t]).0;
+            let tile = self
+                .chunk_mut(t / CHUNK_TILES)
+                .tile_mut(t % CHUNK_TILES, label);
             let mut cells = TileCells::NONE;
             let ix0 = clip.x0 - clip.x0 % ROW;
             for iy in clip.y0..clip.y1 {
@@ -258,7 +321,6 @@ impl CoverageMap {
                     }
                 }
             }
-            self.versions[t] = label;
             written.push(t, cells);
         }
         written
@@ -266,40 +328,55 @@ impl CoverageMap {
 
     /// Brings this copy up to the newer copy `newer` of the same robot's map: takes the
     /// tiles that changed after this copy's label, and the newer label. Returns the tiles
-    /// taken (nothing if `newer` is not newer).
+    /// taken (nothing if `newer` is not newer), in increasing order.
     pub fn update_from(&mut self, newer: &CoverageMap) -> Vec<usize> {
         if newer.label <= self.label {
             return Vec::new();
         }
         let changed: Vec<usize> = newer.tiles_changed_since(self.label).collect();
-        if !changed.is_empty() {
-            self.stored();
-        }
         for &t in &changed {
-            self.tiles[t] = Arc::clone(&newer.tiles[t]);
-            self.versions[t] = newer.versions[t];
+            let (c, s) = (t / CHUNK_TILES, t % CHUNK_TILES);
+            let from = newer.chunk(c).expect("a changed tile is stored");
+            let into = self.chunk_mut(c);
+            into.versions[s] = from.versions[s];
+            into.newest = into.newest.max(from.versions[s]);
+            into.tiles[s].clone_from(&from.tiles[s]);
         }
         self.label = newer.label;
         changed
     }
 
-    /// A copy that shares no tile with this one, as a process that received the map through
-    /// shared memory holds it.
+    /// A copy that shares no chunk or tile with this one, as a process that received the
+    /// map through shared memory holds it.
     pub fn detached(&self) -> CoverageMap {
+        let chunks = self
+            .chunks
+            .iter()
+            .map(|c| {
+                c.as_ref().map(|c| {
+                    let mut copy = Chunk::new();
+                    copy.newest = c.newest;
+                    copy.versions = c.versions;
+                    for (to, from) in copy.tiles.iter_mut().zip(&c.tiles) {
+                        *to = from.as_ref().map(|t| Arc::new((**t).clone()));
+                    }
+                    Arc::new(copy)
+                })
+            })
+            .collect();
         CoverageMap {
             label: self.label,
-            versions: self.versions.clone(),
-            tiles: self.tiles.iter().map(|t| Arc::new((**t).clone())).collect(),
+            chunks,
             tile_count: self.tile_count,
         }
     }
 
     /// Writes tile `t` as received from a newer copy (e.g. read from shared memory).
     pub fn write_tile(&mut self, t: usize, version: u64, values: &[f32; TILE_CELLS]) {
-        // In place unless the tile is shared (the zero tile of a new map is).
-        self.stored();
-        Arc::make_mut(&mut self.tiles[t]).0 = *values;
-        self.versions[t] = version;
+        // In place unless a copy shares the chunk or the tile.
+        *self
+            .chunk_mut(t / CHUNK_TILES)
+            .tile_mut(t % CHUNK_TILES, version) = *values;
     }
 
     /// Sets the label after the tiles of a newer copy have been written.
@@ -326,14 +403,14 @@ mod tests {
         assert_eq!(blank.tile(9_999), &[0.0; TILE_CELLS]);
         assert_eq!(blank.tile_version(5), 0);
         assert_eq!(blank.tiles_changed_since(0).count(), 0);
-        // Taking nothing stores nothing; a written tile stores the map, equal to the blank
-        // one while what it holds is the same.
+        // Taking nothing stores nothing; a written tile is stored alone, and the map is
+        // equal to the blank one while what it holds is the same.
         let mut copy = blank.clone();
         assert!(copy.update_from(&blank).is_empty());
         assert_eq!(copy.stored_tiles(), 0);
         let mut written = blank.clone();
         written.write_tile(3, 0, &[0.0; TILE_CELLS]);
-        assert_eq!(written.stored_tiles(), 10_000);
+        assert_eq!(written.stored_tiles(), 1);
         assert_eq!(written, blank);
         written.write_tile(3, 2, &[1.0; TILE_CELLS]);
         written.set_label(2);
@@ -342,6 +419,15 @@ mod tests {
         assert_eq!(copy.update_from(&written), vec![3]);
         assert_eq!((copy.value(3 * TILE_CELLS + 5), copy.label()), (1.0, 2));
         assert_eq!(copy, written);
+        // A robot's step stores the tiles of the box around its disc and nothing else (the
+        // 4 x 4 tiles round a disc of radius 10 at a tile corner), and so does a copy of it.
+        let mut owner = CoverageMap::new(&g);
+        let p = Vector2::new(400.0, 400.0);
+        owner.integrate_step(&g, &ACT, &[], p, p, 1.0, 1, 1);
+        assert_eq!(owner.stored_tiles(), 16);
+        let mut far = CoverageMap::new(&g);
+        assert_eq!(far.update_from(&owner).len(), 16);
+        assert_eq!(far.stored_tiles(), 16);
     }
 
     #[test]
