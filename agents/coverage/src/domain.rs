@@ -16,12 +16,12 @@ pub struct Domain {
     grid: Grid,
     free: FreeSpace,
     hierarchy: HierarchicalGrid,
-    target: Vec<f64>,
+    target: SlotValues,
     /// `1 / Λ*(x)`, so that the lack is a multiplication.
-    inverse_target: Vec<f64>,
-    priority: Vec<f64>,
+    inverse_target: SlotValues,
+    priority: SlotValues,
     /// `Λ*(x) (1 − covered_lack)`: the coverage at which a point counts as covered.
-    cover_level: Vec<f64>,
+    cover_level: SlotValues,
     /// `∫ Φ dx` over each last-level cell of the hierarchy.
     leaf_priority: Vec<f64>,
 }
@@ -48,13 +48,13 @@ impl Domain {
         let hierarchy = HierarchicalGrid::new(&grid, levels);
         let leaf_priority = leaf_priorities(&grid, &hierarchy, &p);
         Domain {
-            inverse_target: t.iter().map(|t| 1.0 / t).collect(),
+            inverse_target: SlotValues::new(t.iter().map(|t| 1.0 / t).collect()),
             hierarchy,
             free: FreeSpace::open(&grid),
             grid,
-            target: t,
-            priority: p,
-            cover_level,
+            target: SlotValues::new(t),
+            priority: SlotValues::new(p),
+            cover_level: SlotValues::new(cover_level),
             leaf_priority,
         }
     }
@@ -166,8 +166,60 @@ impl Domain {
     }
 }
 
+/// A value per storage slot of the grid, held once when it is the same at every slot (a
+/// uniform target or priority over a grid of whole tiles: a domain of 640,000 cells is
+/// built by every agent process, and four such maps would be 20 MB each).
+#[derive(Clone, Debug, PartialEq)]
+enum SlotValues {
+    /// The value of every slot, and how many there are.
+    Same(f64, usize),
+    PerSlot(Vec<f64>),
+}
+
+impl SlotValues {
+    fn new(values: Vec<f64>) -> SlotValues {
+        match values.first() {
+            Some(&v) if values.iter().all(|x| x.to_bits() == v.to_bits()) => {
+                SlotValues::Same(v, values.len())
+            }
+            _ => SlotValues::PerSlot(values),
+        }
+    }
+}
+
+impl std::ops::Index<usize> for SlotValues {
+    type Output = f64;
+    #[inline]
+    fn index(&self, i: usize) -> &f64 {
+        match self {
+            SlotValues::Same(v, n) => {
+                debug_assert!(i < *n, "slot {i} of {n}");
+                v
+            }
+            SlotValues::PerSlot(values) => &values[i],
+        }
+    }
+}
+
+impl std::ops::IndexMut<usize> for SlotValues {
+    /// Stores every slot first if they were held once.
+    fn index_mut(&mut self, i: usize) -> &mut f64 {
+        if let SlotValues::Same(v, n) = *self {
+            *self = SlotValues::PerSlot(vec![v; n]);
+        }
+        match self {
+            SlotValues::PerSlot(values) => &mut values[i],
+            SlotValues::Same(..) => unreachable!("stored per slot above"),
+        }
+    }
+}
+
 /// `∫ Φ dx` over each last-level cell of the hierarchy (its grid cells taken row by row).
-fn leaf_priorities(grid: &Grid, hierarchy: &HierarchicalGrid, priority: &[f64]) -> Vec<f64> {
+fn leaf_priorities(
+    grid: &Grid,
+    hierarchy: &HierarchicalGrid,
+    priority: &impl std::ops::Index<usize, Output = f64>,
+) -> Vec<f64> {
     let levels = hierarchy.levels();
     let mut sums = vec![0.0; hierarchy.count_at(levels)];
     for (ix, iy) in grid.all().cells() {

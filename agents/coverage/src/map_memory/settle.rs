@@ -104,8 +104,8 @@ impl MapMemory {
             }
             covered[i] = now;
             let (ix, iy) = Grid::cell_of_local(corner.x0, corner.y0, local);
-            for level in 1..=h.levels() {
-                let n = &mut noncovered[level as usize - 1][h.cell_of(i, level)];
+            for (level, k) in h.cells_of(i) {
+                let n = &mut noncovered[level as usize - 1][k];
                 if now {
                     n.count -= 1;
                     n.sum_ix -= ix as u64;
