@@ -1,7 +1,7 @@
 //! `swarm simulate`, `swarm experiment` and `swarm scenario` as a user runs them: real
 //! processes, real files.
 
-use integration_tests::{CONTRACT_KEYS, TempDir, edited, ok, read_json, swarm};
+use integration_tests::{CONTRACT_KEYS, TempDir, edited, edited_default, ok, read_json, swarm};
 use serde_json::Value;
 
 fn simulate(dir: &TempDir, extra: &[&str]) -> Value {
@@ -277,14 +277,28 @@ fn plot_draws_every_figure_from_a_trace_and_fig7_from_an_experiment() {
 }
 
 /// A team this machine cannot start is refused at once, naming the limit (here the memory
-/// 1000 agents' copies of every map come to, or the shared memory they reserve, or the
-/// processes or files they need), before anything is started or written.
+/// 1000 agents need at the least in a domain of 4096 x 4096 cells, about 280 GB, or the
+/// shared memory they reserve, or the processes or files they need), before anything is
+/// started or written.
 #[test]
 fn a_team_the_machine_cannot_start_is_refused_up_front() {
     let dir = TempDir::new("too-big");
     let out = dir.join("out");
+    let big = edited_default(
+        &dir,
+        "big.toml",
+        "size = [100.0, 100.0]",
+        "size = [4096.0, 4096.0]",
+    );
     let started = std::time::Instant::now();
-    let o = swarm(&["run", "--agents", "1000", "--out", out.to_str().unwrap()]);
+    let o = swarm(&[
+        "run",
+        big.to_str().unwrap(),
+        "--agents",
+        "1000",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
     let err = String::from_utf8_lossy(&o.stderr);
     assert_eq!(o.status.code(), Some(1), "{err}");
     assert!(

@@ -418,7 +418,7 @@ fn hostile_messages_are_dropped_and_counted_and_change_nothing() {
     let rogue = Swarm::join(&SwarmId::new(&id).unwrap(), "rogue", 4, tiles).unwrap();
     let reports = rogue.report_publisher().unwrap();
     let states = rogue
-        .state_publisher(protocol::StateMemory::Reserved)
+        .state_publisher(1, protocol::StateMemory::Reserved)
         .unwrap();
     let clock = rogue.clock_publisher().unwrap();
     let words = rogue.max_state_words();

@@ -19,9 +19,10 @@ use protocol::delta::{self, Delta, PeerDeltas};
 use protocol::messages::{FULL_STATES, check_clock, check_state};
 use protocol::services::{
     ClockSubscriber, Hello, IpcListener, IpcNotifier, ReportPublisher, StatePublisher, StateSample,
-    StateSubscriber,
 };
-use protocol::{IpcError, Report, RobotPose, StateMemory, Swarm, SwarmId, phase, report};
+use protocol::{
+    IpcError, Report, RobotPose, StateInbox, StateMemory, Swarm, SwarmId, phase, report,
+};
 use scenario::Scenario;
 
 #[derive(Parser)]
@@ -72,7 +73,6 @@ fn main() -> ExitCode {
 struct Ports {
     clock: ClockSubscriber,
     state_out: StatePublisher,
-    states_in: StateSubscriber,
     reports: ReportPublisher,
     wake_world: IpcNotifier,
     listener: IpcListener,
@@ -90,8 +90,7 @@ fn open(
     let swarm = Swarm::join(id, &format!("agent-{me}"), team, tiles)?;
     Ok(Ports {
         clock: swarm.clock_subscriber()?,
-        state_out: swarm.state_publisher(memory)?,
-        states_in: swarm.state_subscriber()?,
+        state_out: swarm.state_publisher(me, memory)?,
         reports: swarm.report_publisher()?,
         wake_world: swarm.to_world_notifier()?,
         listener: swarm.from_world_listener()?,
@@ -117,6 +116,7 @@ fn run(args: &Args) -> Result<(), String> {
     let tiles = domain.grid().tile_count();
     let _cleanup = protocol::LastOneOut(id.clone());
     let ports = open(&id, args.id, team, tiles, args.state_memory).map_err(|e| e.to_string())?;
+    let follow_radius = follow_radius(&scenario, &domain);
     let mut robot = Robot {
         me: args.id,
         team,
@@ -130,6 +130,9 @@ fn run(args: &Args) -> Result<(), String> {
         dropped: 0,
         writer: delta::Writer::new(team, args.id),
         unreachable: 0,
+        inbox: StateInbox::new(team),
+        follow_radius,
+        missed: 0,
     };
     let timeout = Duration::from_secs_f64(args.world_timeout_s);
     let mut heard = Instant::now();
@@ -162,6 +165,12 @@ fn run(args: &Args) -> Result<(), String> {
                         eprintln!(
                             "agent {}: dropped {} invalid messages",
                             robot.me, robot.dropped
+                        );
+                    }
+                    if robot.missed > 0 {
+                        eprintln!(
+                            "agent {}: {} samples of peers in range did not arrive",
+                            robot.me, robot.missed
                         );
                     }
                     if robot.unreachable > 0 {
@@ -224,7 +233,36 @@ struct Robot {
     writer: delta::Writer,
     /// Newer maps of peers that could not be taken (see `coverage::Taken::unreachable`).
     unreachable: u64,
+    /// The peers whose states this agent follows ([`follow_radius`]).
+    inbox: StateInbox,
+    follow_radius: f64,
+    /// Samples of live peers in range that did not arrive after tick 0.
+    missed: u64,
 }
+
+/// How near a peer must be for its states to be followed: whatever the next ticks' meetings
+/// and plans can read. A sample is read by the peers within `r_c`, and its plan uses the
+/// labels of those readers' own peers: `2 r_c` round the writer, plus what robots travel in
+/// the ticks between subscribing and reading (a subscriber made at the poses of tick `k`
+/// receives from the samples of `k + 1` on) and their discs. Peers are dropped only a few
+/// ticks of travel farther out, so that robots at the edge do not churn subscriptions.
+fn follow_radius(scenario: &Scenario, domain: &Domain) -> f64 {
+    let team = scenario.team.robots;
+    let fastest = (0..team)
+        .map(|i| scenario.agent_params(i, domain).gains.max_speed)
+        .fold(0.0, f64::max);
+    2.0 * scenario.team.comm_radius
+        + FOLLOW_TICKS * fastest * scenario.time.dt
+        + 4.0 * scenario.team.radius
+}
+
+/// Ticks of travel, of the fastest robot, that [`follow_radius`] allows beyond `2 r_c`
+/// (two are needed: the peer's and this robot's between subscribing and reading).
+const FOLLOW_TICKS: f64 = 8.0;
+
+/// How much farther than [`follow_radius`] a followed peer may go before it is dropped
+/// (a length).
+const UNFOLLOW_SLACK: f64 = 8.0;
 
 fn v2(v: Option<Vector2<f64>>) -> [f64; 2] {
     v.map_or([0.0; 2], |v| [v.x, v.y])
@@ -280,6 +318,15 @@ impl Robot {
             .iter()
             .map(|p| (p.alive != 0).then(|| position(p)))
             .collect();
+        // Follow the live peers near enough for the next ticks (from the samples of the
+        // next tick on: the peers' samples of this one may be out already).
+        let (me, reach) = (self.me, self.follow_radius);
+        self.inbox
+            .follow(&ports.swarm, |j, followed| {
+                let slack = if followed { UNFOLLOW_SLACK } else { 0.0 };
+                j != me && positions[j].is_some_and(|p| (p - here).norm() <= reach + slack)
+            })
+            .map_err(|e| e.to_string())?;
         let meetings = delta::Meetings {
             positions: &positions,
             comm_radius: agent.params().comm_radius,
@@ -356,18 +403,16 @@ impl Robot {
         }
         let mut cells: Vec<Option<CellId>> = vec![None; self.team];
         let mut samples: Vec<(usize, StateSample)> = Vec::new();
-        while let Some(sample) = ports
-            .states_in
-            .receive()
-            .map_err(|e| format!("reading states: {e:?}"))?
-        {
+        for (owner, sample) in self.inbox.drain().map_err(|e| e.to_string())? {
             let h = *sample.user_header();
-            if check_state(&h, sample.payload().len(), self.team, self.tiles).is_err() {
+            if check_state(&h, sample.payload().len(), self.team, self.tiles).is_err()
+                || h.robot as usize != owner
+            {
                 self.dropped += 1;
                 continue;
             }
-            let j = h.robot as usize;
-            if h.tick != tick || j == self.me {
+            let j = owner;
+            if h.tick != tick {
                 continue;
             }
             let Ok(labels) = delta::labels(sample.payload(), self.team, tick) else {
@@ -387,6 +432,11 @@ impl Robot {
                 cells[j] = cell.filter(|c| self.domain.hierarchy().index(*c).is_some());
                 samples.push((j, sample));
             }
+        }
+        // Tick 0's samples carry nothing (no map is labelled yet, no objective chosen) and
+        // the peers were followed from its poses on.
+        if tick > 0 {
+            self.missed += wanted.iter().filter(|w| **w).count() as u64;
         }
         let mut deltas = PeerDeltas::new(self.team);
         for (j, sample) in &samples {

@@ -21,7 +21,7 @@ pub mod services;
 
 pub use messages::{ClockHeader, Invalid, Report, RobotPose, StateHeader, phase, report};
 pub use namespace::{LastOneOut, SwarmId};
-pub use services::{IpcError, StateMemory, Swarm};
+pub use services::{IpcError, StateInbox, StateMemory, Swarm};
 
 #[cfg(test)]
 mod tests;

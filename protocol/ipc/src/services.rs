@@ -316,8 +316,14 @@ impl Swarm {
         ))
     }
 
+    /// Robot `owner`'s state service: every robot publishes on its own, so that a reader
+    /// subscribes to (and drains) only the peers it follows ([`StateInbox`]). With one
+    /// service for all, every reader was connected to every writer: N^2 deliveries a tick,
+    /// and with grown samples about 290 KB of an iceoryx2 segment view per connection (256
+    /// agents: 75 MB per agent before any map).
     fn states(
         &self,
+        owner: usize,
     ) -> Result<
         iceoryx2::service::port_factory::publish_subscribe::PortFactory<
             ipc::Service,
@@ -328,19 +334,22 @@ impl Swarm {
     > {
         Ok(try_ipc!(
             self.node
-                .service_builder(&self.name("swarm/state")?)
+                .service_builder(&self.name(&format!("swarm/state/{owner}"))?)
                 .publish_subscribe::<[u32]>()
                 .user_header::<StateHeader>()
-                .max_publishers(self.processes())
+                // The owner, a restarted owner while the killed one's port lingers, and
+                // others (a rogue process in the fault tests).
+                .max_publishers(1 + EXTRA_PROCESSES)
                 .max_subscribers(self.processes())
                 .max_nodes(self.processes() + 1)
                 .history_size(0)
                 .subscriber_max_buffer_size(1)
-                // A reader holds the samples of every peer it meets at once.
-                .subscriber_max_borrowed_samples(self.team.max(1))
+                // A reader holds a peer's sample of this tick until its meeting has read
+                // it (and one more it looks at meanwhile: an older one is dropped at once).
+                .subscriber_max_borrowed_samples(2)
                 .enable_safe_overflow(true)
                 .open_or_create(),
-            "opening the state service"
+            "opening a state service"
         ))
     }
 
@@ -373,9 +382,13 @@ impl Swarm {
     /// subscriber. Each slot is sized as `memory` says (the longest delta, or room to
     /// grow from); shared memory is touched (and becomes resident) only as far as a sample
     /// is written.
-    pub fn state_publisher(&self, memory: StateMemory) -> Result<StatePublisher, IpcError> {
+    pub fn state_publisher(
+        &self,
+        owner: usize,
+        memory: StateMemory,
+    ) -> Result<StatePublisher, IpcError> {
         let words = Swarm::initial_state_words(self.team, self.tiles, memory);
-        let states = self.states()?;
+        let states = self.states(owner)?;
         let builder = states
             .publisher_builder()
             .initial_max_slice_len(words)
@@ -387,10 +400,11 @@ impl Swarm {
         Ok(try_ipc!(builder.create(), "creating the state publisher"))
     }
 
-    pub fn state_subscriber(&self) -> Result<StateSubscriber, IpcError> {
+    /// A subscriber to robot `owner`'s states (see [`StateInbox`]).
+    pub fn state_subscriber(&self, owner: usize) -> Result<StateSubscriber, IpcError> {
         Ok(try_ipc!(
-            self.states()?.subscriber_builder().create(),
-            "creating the state subscriber"
+            self.states(owner)?.subscriber_builder().create(),
+            "creating a state subscriber"
         ))
     }
 
@@ -475,5 +489,59 @@ impl Swarm {
     /// Whether a live node named `name` is in the swarm.
     pub fn node_alive(&self, name: &str) -> bool {
         self.alive_node_names().contains(name)
+    }
+}
+
+/// The robots whose states a process follows: a subscriber to each one's state service. An
+/// agent follows the peers near it (whose samples its meeting and its plan can use), a
+/// monitor the whole team.
+pub struct StateInbox {
+    followed: Vec<Option<StateSubscriber>>,
+}
+
+impl StateInbox {
+    /// Following nobody yet, in a team of `team`.
+    pub fn new(team: usize) -> StateInbox {
+        StateInbox {
+            followed: (0..team).map(|_| None).collect(),
+        }
+    }
+
+    /// Follows exactly the robots `j` for which `keep(j, followed)` holds (`followed`:
+    /// whether `j` is followed now), subscribing to the new ones and dropping the others.
+    /// A new subscriber receives a robot's samples from its next one on.
+    pub fn follow(
+        &mut self,
+        swarm: &Swarm,
+        mut keep: impl FnMut(usize, bool) -> bool,
+    ) -> Result<(), IpcError> {
+        for (j, slot) in self.followed.iter_mut().enumerate() {
+            match (keep(j, slot.is_some()), slot.is_some()) {
+                (true, false) => *slot = Some(swarm.state_subscriber(j)?),
+                (false, true) => *slot = None,
+                _ => {}
+            }
+        }
+        Ok(())
+    }
+
+    /// How many robots are followed.
+    pub fn following(&self) -> usize {
+        self.followed.iter().flatten().count()
+    }
+
+    /// Every sample waiting, robot by robot, with the robot whose service it came from (a
+    /// sample that says it is another robot's is hostile or corrupt).
+    pub fn drain(&self) -> Result<Vec<(usize, StateSample)>, IpcError> {
+        let mut samples = Vec::new();
+        for (j, subscriber) in self.followed.iter().enumerate() {
+            let Some(subscriber) = subscriber else {
+                continue;
+            };
+            while let Some(sample) = try_ipc!(subscriber.receive(), "reading states") {
+                samples.push((j, sample));
+            }
+        }
+        Ok(samples)
     }
 }

@@ -33,11 +33,16 @@ impl Scenario {
         self.team.overrides.iter().rev().find(|o| o.id == id)
     }
 
+    /// The grid of the domain (cheap: no map or hierarchy is built).
+    pub fn grid(&self) -> Grid {
+        Grid::new(self.size(), self.domain.resolution)
+    }
+
     /// The domain with its grid, maps and hierarchy. `J` of (20) is computed from the
     /// smallest actuator range in the team, so that every robot can cover a last-level
     /// cell from its centroid.
     pub fn build_domain(&self) -> Domain {
-        let grid = Grid::new(self.size(), self.domain.resolution);
+        let grid = self.grid();
         let min_range = (0..self.team.robots)
             .map(|i| self.actuator_of(i).range())
             .fold(f64::INFINITY, f64::min);

@@ -105,8 +105,10 @@ pub(crate) fn iceoryx_worker(args: &WorkerArgs, agent: &mut ExchangeAgent) -> Re
     let swarm = Swarm::join(&id, &format!("agent-{}", args.id), team, tiles)?;
     let clock = swarm.clock_subscriber()?;
     // Sized for whole collections: the benchmark also sends them.
-    let states_out = swarm.state_publisher(protocol::StateMemory::Reserved)?;
-    let states_in = swarm.state_subscriber()?;
+    let states_out = swarm.state_publisher(args.id, protocol::StateMemory::Reserved)?;
+    // Every peer is in range of every other here: each follows all.
+    let mut states_in = protocol::StateInbox::new(team);
+    states_in.follow(&swarm, |j, _| j != args.id)?;
     let reports = swarm.report_publisher()?;
     let wake = swarm.to_world_notifier()?;
     let listener = swarm.from_world_listener()?;
@@ -160,7 +162,7 @@ pub(crate) fn iceoryx_worker(args: &WorkerArgs, agent: &mut ExchangeAgent) -> Re
                 }
                 phase::STATES => {
                     let mut held = Vec::with_capacity(team);
-                    while let Some(s) = states_in.receive().map_err(|e| anyhow!("{e:?}"))? {
+                    for (_, s) in states_in.drain()? {
                         let sh = *s.user_header();
                         if check_state(&sh, s.payload().len(), team, tiles).is_ok()
                             && sh.tick == h.tick

@@ -118,6 +118,34 @@ pub struct RunArgs {
     pub record: RecordArgs,
     #[command(flatten)]
     pub state_memory: StateMemoryArg,
+    #[command(flatten)]
+    pub patience: PatienceArgs,
+}
+
+/// How long the world waits for the swarm's processes (`world --startup-s`,
+/// `--deadline-ms`). A team of hundreds of processes on a few cores starts and steps more
+/// slowly: the defaults grow with the team.
+#[derive(clap::Args)]
+pub struct PatienceArgs {
+    /// Seconds the world waits for every process to connect before tick 0, 1 to 3600
+    /// (default: 30, or a quarter of a second per agent when that is more).
+    #[arg(long, value_parser = clap::value_parser!(u64).range(1..=3600))]
+    pub startup_s: Option<u64>,
+    /// Milliseconds an agent may take for one phase of a tick before it is declared dead,
+    /// 1 to 3600000 (default: 2000, or 20 per agent when that is more).
+    #[arg(long, value_parser = clap::value_parser!(u64).range(1..=3_600_000))]
+    pub deadline_ms: Option<u64>,
+}
+
+impl PatienceArgs {
+    /// The world's start-up wait (s) and phase deadline (ms) for a team of `team`.
+    pub fn resolve(&self, team: usize) -> (u64, u64) {
+        let team = team as u64;
+        (
+            self.startup_s.unwrap_or((team / 4).max(30)),
+            self.deadline_ms.unwrap_or((team * 20).max(2000)),
+        )
+    }
 }
 
 /// Shared memory of the agents' state samples.
@@ -276,6 +304,8 @@ pub struct BenchRunArgs {
     pub weak: bool,
     #[command(flatten)]
     pub state_memory: StateMemoryArg,
+    #[command(flatten)]
+    pub patience: PatienceArgs,
     #[command(flatten)]
     pub json: JsonArg,
 }

@@ -15,12 +15,37 @@ use protocol::services::Hello;
 use protocol::{Report, StateMemory, Swarm, SwarmId, phase, report};
 use scenario::{Death, Scenario};
 
+/// What an agent process holds at the least, in bytes, besides its maps: the program and
+/// its ports (measured: 6-7 MB of RSS for an agent of the paper's square).
+const AGENT_BASE_BYTES: u64 = 6 << 20;
+
+/// What an agent process holds per storage slot of the grid at the least: the merged
+/// coverage (4 bytes), its "covered" flags, the free space, the hierarchy's cell (4).
+const AGENT_BYTES_PER_SLOT: u64 = 12;
+
+/// What a stored tile of a map costs: its values, its version, its pointer and the
+/// allocation's header.
+const BYTES_PER_TILE: u64 = (TILE_CELLS * 4 + 8 + 8 + 16) as u64;
+
+/// The memory a swarm of `team` agent processes on `grid` needs at the least, in bytes:
+/// each holds its per-cell state and, by the end of a run, a copy of every robot's map
+/// (the paper's sharing rule spreads them all), which together hold every tile of the
+/// domain at least once. Maps store only what was written, so a run needs more than this
+/// (each tile as many times as robots wrote it) but not team x team whole maps.
+pub fn least_memory_bytes(team: usize, grid: &coverage::grid::Grid) -> u64 {
+    let per_agent = AGENT_BASE_BYTES
+        + grid.storage_len() as u64 * AGENT_BYTES_PER_SLOT
+        + grid.tile_count() as u64 * BYTES_PER_TILE;
+    team as u64 * per_agent
+}
+
 /// Refuses up front a team this machine cannot start, naming the limit: the processes the
 /// user may run, the files the world may open (measured: about 47 + 5 per agent; agents
-/// need fewer), the memory its agents' copies of every map come to against the machine's,
-/// and the shared memory the swarm reserves at the start (every agent's pool of state
-/// samples, each sized as `memory` says) against the size of `/dev/shm`.
-pub fn check_capacity(team: usize, tiles: usize, memory: StateMemory) -> Result<()> {
+/// need fewer), the memory its agents need at the least ([`least_memory_bytes`]) against
+/// the machine's, and the shared memory the swarm reserves at the start (every agent's
+/// pool of state samples, each sized as `memory` says) against the size of `/dev/shm`.
+pub fn check_capacity(team: usize, grid: &coverage::grid::Grid, memory: StateMemory) -> Result<()> {
+    let tiles = grid.tile_count();
     let limit = |resource| {
         let mut l = libc::rlimit {
             rlim_cur: 0,
@@ -49,17 +74,16 @@ pub fn check_capacity(team: usize, tiles: usize, memory: StateMemory) -> Result<
              is {n} (ulimit -n)"
         );
     }
-    // Every agent ends up holding a copy of every robot's map (the paper's sharing rule
-    // spreads them all), tile by tile: values, version, pointer and the tile's header.
-    let per_tile = (TILE_CELLS * 4 + 8 + 8 + 16) as u64;
-    let maps = team as u64 * team as u64 * tiles as u64 * per_tile;
+    let least = least_memory_bytes(team, grid);
     if let Some(total) = memory_total_bytes()
-        && maps > total
+        && least > total
     {
         bail!(
-            "a team of {team} needs about {:.1} GB of memory (every agent holds a copy of \
-             every robot's map: {team} maps of {tiles} tiles each); this machine has {:.1} GB",
-            maps as f64 / 1e9,
+            "a team of {team} needs at least {:.1} GB of memory (each agent process holds \
+             state for each of the {} cells and, by the end, a copy of every robot's map: \
+             {tiles} tiles at the least); this machine has {:.1} GB",
+            least as f64 / 1e9,
+            grid.cell_count(),
             total as f64 / 1e9
         );
     }
@@ -133,6 +157,10 @@ pub struct Plan {
     /// (it does the referee's work again: about a quarter of the lock step's rate at 16 to
     /// 64 agents on two cores).
     pub standby: bool,
+    /// The world's wait for every process before tick 0, in seconds (`world --startup-s`).
+    pub startup_s: u64,
+    /// The time an agent may take for one phase, in milliseconds (`world --deadline-ms`).
+    pub deadline_ms: u64,
 }
 
 /// One child process of the swarm.
@@ -210,7 +238,7 @@ pub fn launch(scenario: &Scenario, id: &SwarmId, out: &Path, plan: &Plan) -> Res
     let interrupted = crate::interrupt::flag();
     // The launcher follows the run to inject faults and to tell the world at once when an
     // agent process ends unexpectedly (even before it could connect).
-    let faults = FaultPorts::open(id, team, scenario.build_domain().grid().tile_count())?;
+    let faults = FaultPorts::open(id, team, scenario.grid().tile_count())?;
 
     let mut members: Vec<Member> = Vec::new();
     let seed_s = plan.seed.to_string();
@@ -241,6 +269,10 @@ pub fn launch(scenario: &Scenario, id: &SwarmId, out: &Path, plan: &Plan) -> Res
         &seed_s,
         "--referee",
         "--launcher",
+        "--startup-s",
+        &plan.startup_s.to_string(),
+        "--deadline-ms",
+        &plan.deadline_ms.to_string(),
     ]);
     if plan.standby {
         world_cmd.arg("--standby");

@@ -109,7 +109,9 @@ pub fn monitor(
     let _cleanup = protocol::LastOneOut(id.clone());
     let swarm = Swarm::join(id, &name, team, tiles)?;
     let clock = swarm.clock_subscriber()?;
-    let states = swarm.state_subscriber()?;
+    // Every robot's states (the referee sums every own map; a follower draws them all).
+    let mut inbox = protocol::StateInbox::new(team);
+    inbox.follow(&swarm, |_, _| true)?;
     let listener = swarm.from_world_listener()?;
     // Every monitor may ask for whole collections (`SYNC`); only the referee says hello and
     // gives verdicts.
@@ -193,16 +195,14 @@ pub fn monitor(
                     let wants_maps = recorder.as_ref().is_some_and(|r| r.wants_maps(h.tick));
                     let mut headers: Vec<Option<StateHeader>> = vec![None; team];
                     let mut merged: Vec<Vec<f32>> = vec![Vec::new(); team];
-                    while let Some(s) = states
-                        .receive()
-                        .map_err(|e| anyhow!("reading states: {e:?}"))?
-                    {
+                    for (owner, s) in inbox.drain()? {
                         let sh = *s.user_header();
                         if check_state(&sh, s.payload().len(), team, tiles).is_err()
                             || sh.tick != h.tick
+                            || sh.robot as usize != owner
                         {
                             agg.dropped +=
-                                u64::from(sh.tick != h.tick || sh.robot as usize >= team);
+                                u64::from(sh.tick != h.tick || sh.robot as usize != owner);
                             continue;
                         }
                         let r = sh.robot as usize;

@@ -151,13 +151,14 @@ pub fn run(args: &BenchRunArgs) -> Result<()> {
         scenario
             .validate()
             .map_err(|e| anyhow::anyhow!("--agents {n}: {e}"))?;
-        launch::check_capacity(n, scenario.build_domain().grid().tile_count(), state_memory)
+        launch::check_capacity(n, &scenario.grid(), state_memory)
             .map_err(|e| anyhow::anyhow!("--agents {n}: {e}"))?;
         let dir = std::env::temp_dir().join(format!("swarm-bench-{}-{n}", std::process::id()));
         create_dir(&dir)?;
         let id = protocol::SwarmId::fresh();
         let started = Instant::now();
         let world_stats = dir.join("world-stats.json");
+        let (startup_s, deadline_ms) = args.patience.resolve(n);
         let plan = launch::Plan {
             seed: scenario.team.seed,
             realtime: None,
@@ -168,6 +169,8 @@ pub fn run(args: &BenchRunArgs) -> Result<()> {
             state_memory,
             // The lock step of the swarm itself, one referee (`swarm run` adds a standby).
             standby: false,
+            startup_s,
+            deadline_ms,
         };
         let cpu_before = children_cpu_seconds();
         // A sampler of the swarm's footprint while it runs: every 20 ms in the first second

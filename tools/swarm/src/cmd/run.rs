@@ -43,9 +43,8 @@ pub fn run(args: &RunArgs) -> Result<()> {
         .start_positions(seed)
         .map_err(|e| anyhow::anyhow!("{e}"))?;
     let kills = faults.plan(&scenario, seed)?;
-    let tiles = scenario.build_domain().grid().tile_count();
     let state_memory = args.state_memory.state_memory;
-    launch::check_capacity(scenario.team.robots, tiles, state_memory)
+    launch::check_capacity(scenario.team.robots, &scenario.grid(), state_memory)
         .map_err(|e| anyhow::anyhow!("--agents {}: {e}", scenario.team.robots))?;
     let claimed = args.out.claim(
         "run",
@@ -59,6 +58,7 @@ pub fn run(args: &RunArgs) -> Result<()> {
     let out = claimed.path();
     let id = protocol::SwarmId::fresh();
     let started = Instant::now();
+    let (startup_s, deadline_ms) = args.patience.resolve(scenario.team.robots);
     let plan = launch::Plan {
         seed,
         realtime,
@@ -68,6 +68,8 @@ pub fn run(args: &RunArgs) -> Result<()> {
         world_stats: None,
         state_memory,
         standby: true,
+        startup_s,
+        deadline_ms,
     };
     let outcome = launch::launch(&scenario, &id, out, &plan)?;
     let wall = started.elapsed().as_secs_f64();
