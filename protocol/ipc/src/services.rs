@@ -32,6 +32,10 @@ pub type IpcListener = Listener<ipc::Service>;
 /// monitors, launchers.
 const EXTRA_PROCESSES: usize = 8;
 
+/// Ports for the world's side of its event services: the world, and room for one that
+/// tries to start beside it (it is refused by name, not by a full service).
+const WORLDS: usize = 2;
+
 /// How often a process repeats its hello to the world until the world's first clock
 /// sample (a report sent before the world subscribed is lost), and how long it waits for
 /// a word from the world meanwhile. Short: start-up waits on it.
@@ -408,16 +412,22 @@ impl Swarm {
         ))
     }
 
+    /// An event service with room for `notifiers` and `listeners` ports. Only the world (or
+    /// a coordinator in its place) listens to `swarm/to-world` and notifies on
+    /// `swarm/from-world`: a notify visits every listener slot of its service, so room for
+    /// the whole team on the one side made each of an agent's notifies O(team).
     fn event(
         &self,
         name: &str,
+        notifiers: usize,
+        listeners: usize,
     ) -> Result<iceoryx2::service::port_factory::event::PortFactory<ipc::Service>, IpcError> {
         Ok(try_ipc!(
             self.node
                 .service_builder(&self.name(name)?)
                 .event()
-                .max_notifiers(self.processes())
-                .max_listeners(self.processes())
+                .max_notifiers(notifiers)
+                .max_listeners(listeners)
                 .max_nodes(self.processes() + 1)
                 .open_or_create(),
             "opening an event service"
@@ -427,14 +437,18 @@ impl Swarm {
     /// Wakes the world (agents and monitor notify after a report).
     pub fn to_world_notifier(&self) -> Result<IpcNotifier, IpcError> {
         Ok(try_ipc!(
-            self.event("swarm/to-world")?.notifier_builder().create(),
+            self.event("swarm/to-world", self.processes(), WORLDS)?
+                .notifier_builder()
+                .create(),
             "creating a notifier"
         ))
     }
 
     pub fn to_world_listener(&self) -> Result<IpcListener, IpcError> {
         Ok(try_ipc!(
-            self.event("swarm/to-world")?.listener_builder().create(),
+            self.event("swarm/to-world", self.processes(), WORLDS)?
+                .listener_builder()
+                .create(),
             "creating a listener"
         ))
     }
@@ -442,14 +456,18 @@ impl Swarm {
     /// Wakes agents and monitors (the world notifies after each clock sample).
     pub fn from_world_notifier(&self) -> Result<IpcNotifier, IpcError> {
         Ok(try_ipc!(
-            self.event("swarm/from-world")?.notifier_builder().create(),
+            self.event("swarm/from-world", WORLDS, self.processes())?
+                .notifier_builder()
+                .create(),
             "creating a notifier"
         ))
     }
 
     pub fn from_world_listener(&self) -> Result<IpcListener, IpcError> {
         Ok(try_ipc!(
-            self.event("swarm/from-world")?.listener_builder().create(),
+            self.event("swarm/from-world", WORLDS, self.processes())?
+                .listener_builder()
+                .create(),
             "creating a listener"
         ))
     }

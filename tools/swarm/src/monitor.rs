@@ -54,6 +54,17 @@ pub struct Observed {
     /// A standby referee's: the referee it stood by for was gone at the end (it then
     /// writes the outputs).
     pub promoted: bool,
+    /// The monitor's node, kept until its outputs are written: a standby takes the
+    /// referee's node going away for its end (with 256 agents a referee's last write was
+    /// seen as its death, and both wrote). Dropped after the node, the swarm's cleanup.
+    pub attachment: Option<Attachment>,
+}
+
+/// A monitor's node in its swarm and the swarm's cleanup if it is the last one out, in the
+/// order they go.
+pub struct Attachment {
+    _swarm: Swarm,
+    _cleanup: protocol::LastOneOut,
 }
 
 /// What a monitor is to its swarm.
@@ -106,7 +117,7 @@ pub fn monitor(
     let tiles = domain.grid().tile_count();
     let referee = role != Role::Follower;
     let (name, me) = role.identity();
-    let _cleanup = protocol::LastOneOut(id.clone());
+    let cleanup = protocol::LastOneOut(id.clone());
     let swarm = Swarm::join(id, &name, team, tiles)?;
     let clock = swarm.clock_subscriber()?;
     // Every robot's states (the referee sums every own map; a follower draws them all).
@@ -182,6 +193,10 @@ pub fn monitor(
                         }
                         observed.promoted = !swarm.node_alive(REFEREE_NODES[0]);
                     }
+                    observed.attachment = Some(Attachment {
+                        _swarm: swarm,
+                        _cleanup: cleanup,
+                    });
                     return Ok(observed);
                 }
                 phase::STATES => {
@@ -303,6 +318,10 @@ pub fn monitor(
                 let mut observed = agg.finish(&domain, scenario, seed);
                 observed.summary.ended = Ending::WorldDied;
                 observed.trace = recorder.map(|r| r.finish(observed.summary.t_complete));
+                observed.attachment = Some(Attachment {
+                    _swarm: swarm,
+                    _cleanup: cleanup,
+                });
                 return Ok(observed);
             }
             heard = Instant::now();
@@ -421,6 +440,7 @@ impl Aggregate {
             alive: self.tally.alive().to_vec(),
             dropped: self.dropped,
             promoted: false,
+            attachment: None,
         }
     }
 
