@@ -123,6 +123,43 @@ fn process_runs_equal_simulate_for_1_4_and_8_agents() {
     check_run(&TempDir::new("run-sweep"), 8, 9, "sweep");
 }
 
+/// Agents follow only the peers near them (within `2 r_c` and a few ticks of travel): in
+/// a square four times the paper's with 16 robots most pairs are out of that reach at any
+/// time and come into it and leave as they move. The run still equals `simulate`, and no
+/// sample of a peer in range went missing (an agent says so when it ends).
+#[test]
+fn agents_that_follow_only_near_peers_still_equal_simulate() {
+    let dir = TempDir::new("run-follow");
+    let file = edited_default(
+        &dir,
+        "wide.toml",
+        "size = [100.0, 100.0]",
+        "size = [200.0, 200.0]",
+    );
+    let out = swarm(&[
+        "run",
+        file.to_str().unwrap(),
+        "--agents",
+        "16",
+        "--seed",
+        "2",
+        "--out",
+        dir.join("out").to_str().unwrap(),
+    ]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{stderr}");
+    assert!(!stderr.contains("did not arrive"), "{stderr}");
+    let run = read_json(&dir.join("out/summary.json"));
+    assert_eq!(run["completed"], true);
+    assert_same_run(
+        &run,
+        &simulate_like(&dir.join("out"), 2, "hierarchical"),
+        "16 agents in 200 x 200",
+    );
+    let id = run["swarm"].as_str().unwrap();
+    assert_eq!(leftovers(id), Vec::<String>::new(), "files left behind");
+}
+
 /// Every shipped scenario among walls (`scenarios/`) runs as processes exactly as it
 /// simulates, with an agent killed mid-run, for every strategy, and completes.
 #[test]
