@@ -44,6 +44,11 @@ struct Args {
     /// Coverage strategy: the paper's two, or the sweep (default: the scenario's strategy.kind).
     #[arg(long, value_parser = str::parse::<StrategyKind>)]
     strategy: Option<StrategyKind>,
+    /// Seed of the start positions, the world's (default: the scenario's team.seed): the
+    /// agent follows the peers near its start before tick 0 (with another seed than the
+    /// world's it follows them from tick 0's poses, which only takes longer).
+    #[arg(long)]
+    seed: Option<u64>,
     /// This robot's agent died and this process takes over: it records no coverage until
     /// it has recovered its own map from a peer (the paper's sharing rule).
     #[arg(long)]
@@ -117,6 +122,9 @@ fn run(args: &Args) -> Result<(), String> {
     let _cleanup = protocol::LastOneOut(id.clone());
     let ports = open(&id, args.id, team, tiles, args.state_memory).map_err(|e| e.to_string())?;
     let follow_radius = follow_radius(&scenario, &domain);
+    let starts = scenario
+        .start_positions(args.seed.unwrap_or(scenario.team.seed))
+        .map_err(|e| e.to_string())?;
     let mut robot = Robot {
         me: args.id,
         team,
@@ -134,6 +142,15 @@ fn run(args: &Args) -> Result<(), String> {
         follow_radius,
         missed: 0,
     };
+    // Subscribing takes a while (a service opened, a connection made to its publisher):
+    // done before the hello, within the world's start-up wait, it is not in tick 0's.
+    let me = args.id;
+    robot
+        .inbox
+        .follow(&ports.swarm, |j, _| {
+            j != me && (starts[j] - starts[me]).norm() <= follow_radius
+        })
+        .map_err(|e| e.to_string())?;
     let timeout = Duration::from_secs_f64(args.world_timeout_s);
     let mut heard = Instant::now();
     let mut hello = Hello::default();

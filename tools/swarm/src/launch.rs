@@ -254,6 +254,8 @@ pub fn launch(scenario: &Scenario, id: &SwarmId, out: &Path, plan: &Plan) -> Res
             strategy,
             "--state-memory",
             plan.state_memory.name(),
+            "--seed",
+            &seed_s,
         ]);
         if rejoin {
             c.arg("--rejoin");
