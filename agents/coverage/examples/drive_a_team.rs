@@ -74,8 +74,8 @@ fn main() {
             })
             .collect();
         // The team's true coverage, eq. (4), from every robot's own map.
-        for written in &changed {
-            coverage.update(&domain, agents.iter().map(|a| a.memory().own()), written);
+        for (i, written) in changed.iter().enumerate() {
+            coverage.update(&domain, i, |j| agents[j].memory().own(), written);
         }
         if tick % 200 == 0 || coverage.noncovered() == 0 {
             let e = coverage.error(&domain);

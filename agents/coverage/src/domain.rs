@@ -168,21 +168,29 @@ impl Domain {
 
 /// A value per storage slot of the grid, held once when it is the same at every slot (a
 /// uniform target or priority over a grid of whole tiles: a domain of 640,000 cells is
-/// built by every agent process, and four such maps would be 20 MB each).
+/// built by every agent process, and four such maps would be 20 MB each). Read without a
+/// branch: slot `i` is `values[i & mask]`, the mask 0 when one value is held.
 #[derive(Clone, Debug, PartialEq)]
-enum SlotValues {
-    /// The value of every slot, and how many there are.
-    Same(f64, usize),
-    PerSlot(Vec<f64>),
+struct SlotValues {
+    values: Vec<f64>,
+    mask: usize,
+    len: usize,
 }
 
 impl SlotValues {
     fn new(values: Vec<f64>) -> SlotValues {
+        let len = values.len();
         match values.first() {
-            Some(&v) if values.iter().all(|x| x.to_bits() == v.to_bits()) => {
-                SlotValues::Same(v, values.len())
-            }
-            _ => SlotValues::PerSlot(values),
+            Some(&v) if values.iter().all(|x| x.to_bits() == v.to_bits()) => SlotValues {
+                values: vec![v],
+                mask: 0,
+                len,
+            },
+            _ => SlotValues {
+                values,
+                mask: usize::MAX,
+                len,
+            },
         }
     }
 }
@@ -191,26 +199,19 @@ impl std::ops::Index<usize> for SlotValues {
     type Output = f64;
     #[inline]
     fn index(&self, i: usize) -> &f64 {
-        match self {
-            SlotValues::Same(v, n) => {
-                debug_assert!(i < *n, "slot {i} of {n}");
-                v
-            }
-            SlotValues::PerSlot(values) => &values[i],
-        }
+        debug_assert!(i < self.len, "slot {i} of {}", self.len);
+        &self.values[i & self.mask]
     }
 }
 
 impl std::ops::IndexMut<usize> for SlotValues {
     /// Stores every slot first if they were held once.
     fn index_mut(&mut self, i: usize) -> &mut f64 {
-        if let SlotValues::Same(v, n) = *self {
-            *self = SlotValues::PerSlot(vec![v; n]);
+        if self.mask == 0 {
+            self.values = vec![self.values[0]; self.len];
+            self.mask = usize::MAX;
         }
-        match self {
-            SlotValues::PerSlot(values) => &mut values[i],
-            SlotValues::Same(..) => unreachable!("stored per slot above"),
-        }
+        &mut self.values[i]
     }
 }
 

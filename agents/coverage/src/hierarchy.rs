@@ -25,10 +25,9 @@ pub const MAX_LEVELS: u8 = 10;
 pub struct HierarchicalGrid {
     size: Vector2<f64>,
     levels: u8,
-    /// For every storage index of the [`Grid`]: its last-level cell's index, or `u32::MAX`
-    /// on padding slots (the levels above follow `parent`: one list per level would be 15
-    /// MB in a domain of 640,000 cells, built by every agent process).
-    leaf_of: Vec<u32>,
+    /// For every storage index of the [`Grid`]: its cell's index at each level,
+    /// `[level - 1]`, or `u32::MAX` on padding slots.
+    cell_of: Vec<Vec<u32>>,
     /// `[level - 1]`: the cells of the level, ordered by square (row-major) then part, so
     /// that in the open square a cell's index is its square's linear index.
     cells: Vec<Vec<CellId>>,
@@ -91,15 +90,13 @@ impl HierarchicalGrid {
         let mut h = HierarchicalGrid {
             size: grid.size(),
             levels,
-            leaf_of: Vec::new(),
+            cell_of: vec![vec![u32::MAX; grid.storage_len()]; levels as usize],
             cells: Vec::new(),
             first_part: Vec::new(),
             children: Vec::new(),
             parent: Vec::new(),
             leaves: Vec::new(),
         };
-        // Every level's cell of every slot, while building.
-        let mut cell_of = vec![vec![u32::MAX; grid.storage_len()]; levels as usize];
         for level in 1..=levels {
             let side = 1u32 << level;
             let mut cells = Vec::new();
@@ -111,7 +108,7 @@ impl HierarchicalGrid {
                 let parts = pieces(grid, &rect, &free);
                 for (part, members) in parts.iter().enumerate() {
                     for &i in members {
-                        cell_of[level as usize - 1][i] = cells.len() as u32;
+                        h.cell_of[level as usize - 1][i] = cells.len() as u32;
                     }
                     cells.push(CellId {
                         level,
@@ -136,10 +133,10 @@ impl HierarchicalGrid {
                     let members = || {
                         rect.cells()
                             .map(|(x, y)| grid.index(x, y))
-                            .filter(|&i| cell_of[l][i] == k as u32)
+                            .filter(|&i| h.cell_of[l][i] == k as u32)
                     };
                     let mine = members().find(|&i| free(i)).or_else(|| members().next());
-                    parent[k] = mine.map_or(0, |i| cell_of[l - 1][i]);
+                    parent[k] = mine.map_or(0, |i| h.cell_of[l - 1][i]);
                 }
             }
             h.parent.push(parent);
@@ -175,7 +172,6 @@ impl HierarchicalGrid {
             }
         }
         h.leaves = leaves;
-        h.leaf_of = cell_of.pop().expect("at least one level");
         h
     }
 
@@ -281,30 +277,10 @@ impl HierarchicalGrid {
         grid.rect_between(lo, hi)
     }
 
-    /// Index at `level` of the cell holding grid storage index `index` (among walls, a cell
-    /// that is not free is with its last-level square's first piece and that piece's
-    /// ancestors). Padding slots have none: `u32::MAX`.
+    /// Index at `level` of the cell holding grid storage index `index`.
     #[inline]
     pub fn cell_of(&self, index: usize, level: u8) -> usize {
-        let leaf = self.leaf_of[index];
-        if leaf == u32::MAX {
-            return u32::MAX as usize;
-        }
-        (level + 1..=self.levels).rev().fold(leaf as usize, |k, l| {
-            self.parent[l as usize - 1][k] as usize
-        })
-    }
-
-    /// The cells holding grid storage index `index` (not a padding slot), from the last
-    /// level up: `(level, index at that level)`.
-    #[inline]
-    pub fn cells_of(&self, index: usize) -> impl Iterator<Item = (u8, usize)> + '_ {
-        let mut k = self.leaf_of[index] as usize;
-        (1..=self.levels).rev().map(move |level| {
-            let at = k;
-            k = self.parent[level as usize - 1][k] as usize;
-            (level, at)
-        })
+        self.cell_of[level as usize - 1][index] as usize
     }
 }
 

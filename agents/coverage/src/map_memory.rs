@@ -160,6 +160,10 @@ pub struct MapMemory {
     pending: Vec<usize>,
     /// Per tile, its cells changed since last settled (empty: the tile is settled).
     changed: Vec<TileCells>,
+    /// Per tile, the maps that covered it (version above 0), in robot order: the merged
+    /// sum over a tile visits them, not the whole team (with hundreds of robots a tile is
+    /// covered by a few).
+    covering: Vec<Vec<u32>>,
 }
 
 impl MapMemory {
@@ -187,6 +191,7 @@ impl MapMemory {
             leaf_dirty: vec![true; h.count_at(h.levels())],
             pending: Vec::new(),
             changed: vec![TileCells::NONE; grid.tile_count()],
+            covering: vec![Vec::new(); grid.tile_count()],
         };
         for t in 0..grid.tile_count() {
             memory.refresh(domain, t, TileCells::ALL);
@@ -279,6 +284,7 @@ impl MapMemory {
         // The robot acts on these cells next: settled at once (with whatever else changed
         // in their tiles).
         for &(t, cells) in written.tiles() {
+            self.note_covering(self.owner, t);
             self.mark(t, cells);
         }
         for &(t, _) in written.tiles() {
@@ -303,6 +309,7 @@ impl MapMemory {
         }
         let held: Vec<u64> = self.maps.iter().map(CoverageMap::label).collect();
         let (chosen, taken) = meeting::choose_newest(peers, met, &held);
+        let mut taken_tiles = Vec::new();
         for (m, peer) in chosen {
             let acts_on = self.sources.objective == LackSource::Memory || m == self.owner;
             let MapMemory {
@@ -311,14 +318,30 @@ impl MapMemory {
                 changed,
                 ..
             } = self;
+            taken_tiles.clear();
             peers.copy_into(peer, m, &mut maps[m], &mut |t| {
+                taken_tiles.push(t);
                 if acts_on {
                     mark(pending, changed, t, TileCells::ALL);
                 }
             });
+            for &t in &taken_tiles {
+                self.note_covering(m, t);
+            }
         }
         self.compact();
         taken
+    }
+
+    /// Map `m` changed over tile `t`: listed among the tile's covering maps if it covers
+    /// it now (versions only grow, so a map once listed stays).
+    fn note_covering(&mut self, m: usize, t: usize) {
+        let covering = &mut self.covering[t];
+        if self.maps[m].tile_version(t) != 0
+            && let Err(k) = covering.binary_search(&(m as u32))
+        {
+            covering.insert(k, m as u32);
+        }
     }
 
     /// [`MapMemory::take_newest`] from one peer's whole collection. Returns how many maps

@@ -27,6 +27,10 @@ pub struct TeamCoverage {
     evaluated: f64,
     /// `Σ ΔΛ Φ / Λ*` over every change since the last evaluation.
     lack_drop: f64,
+    /// Per tile, the robots whose own map covered it (version above 0), in robot order:
+    /// the team's sum over a tile visits them, not the whole team (with hundreds of robots
+    /// a tile is covered by a few).
+    covering: Vec<Vec<u32>>,
 }
 
 impl TeamCoverage {
@@ -41,6 +45,7 @@ impl TeamCoverage {
             total_priority: domain.total_priority(),
             evaluated: 1.0,
             lack_drop: 0.0,
+            covering: vec![Vec::new(); grid.tile_count()],
         };
         for (ix, iy) in grid.all().cells() {
             team.noncovered += usize::from(!domain.is_covered(grid.index(ix, iy), 0.0));
@@ -49,18 +54,27 @@ impl TeamCoverage {
         team
     }
 
-    /// Recomputes the cells `cells` from the robots' own maps (`own[i]` is robot `i`'s):
-    /// the cells a robot's step wrote ([`crate::CoverageMap::integrate_step`]), or whole
-    /// tiles received ([`CellSet::whole_tiles`]).
+    /// Recomputes the cells `cells` of robot `writer`'s own map from the robots' own maps
+    /// (`own(i)` is robot `i`'s): the cells its step wrote
+    /// ([`crate::CoverageMap::integrate_step`]), or whole tiles received
+    /// ([`CellSet::whole_tiles`]). Every change of an own map must come through here.
     pub fn update<'a>(
         &mut self,
         domain: &Domain,
-        own: impl Iterator<Item = &'a CoverageMap> + Clone,
+        writer: usize,
+        own: impl Fn(usize) -> &'a CoverageMap,
         cells: &CellSet,
     ) {
         let mut sum = [0.0f32; TILE_CELLS];
         for &(t, changed) in cells.tiles() {
-            sum_tiles(own.clone(), t, &mut sum);
+            let covering = &mut self.covering[t];
+            if own(writer).tile_version(t) != 0
+                && let Err(k) = covering.binary_search(&(writer as u32))
+            {
+                covering.insert(k, writer as u32);
+            }
+            // The maps that ever covered `t`, in robot order: the sum of all of them.
+            sum_tiles(covering.iter().map(|&m| own(m as usize)), t, &mut sum);
             let base = t * TILE_CELLS;
             for local in changed.locals() {
                 let (i, value) = (base + local, sum[local]);
@@ -163,7 +177,7 @@ mod tests {
                 let written = maps[r].integrate_step(d.grid(), &act, &[], p[r], q, 1.0, 2, k);
                 p[r] = q;
                 let before = team.error(&d);
-                team.update(&d, maps.iter(), &written);
+                team.update(&d, r, |j| &maps[j], &written);
                 let bound = team.error_lower_bound();
                 let after = team.error(&d);
                 assert!(

@@ -198,14 +198,21 @@ impl Simulation {
         let positions = self.world.positions();
         self.tally.moved(&positions);
         let mut changed = Vec::with_capacity(self.agents.len());
-        for ((agent, to), alive) in self.agents.iter_mut().zip(&positions).zip(&self.alive) {
+        for (i, ((agent, to), alive)) in self
+            .agents
+            .iter_mut()
+            .zip(&positions)
+            .zip(&self.alive)
+            .enumerate()
+        {
             if *alive {
-                changed.push(agent.advance(&self.domain, *to, dt, samples, label));
+                changed.push((i, agent.advance(&self.domain, *to, dt, samples, label)));
             }
         }
-        for written in &changed {
-            let own = self.agents.iter().map(|a| a.memory().own());
-            self.team.update(&self.domain, own, written);
+        for (i, written) in &changed {
+            let agents = &self.agents;
+            self.team
+                .update(&self.domain, *i, |j| agents[j].memory().own(), written);
         }
         // The exact error is needed when it is reported, or when it may have crossed a
         // level of interest; otherwise its lower bound shows that it has not.

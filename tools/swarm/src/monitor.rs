@@ -385,7 +385,8 @@ impl Aggregate {
         match delta::own_map_into(&mut self.own[robot], delta, robot) {
             Ok(changed) => {
                 let changed = CellSet::whole_tiles(domain.grid(), changed);
-                self.team.update(domain, self.own.iter(), &changed);
+                let own = &self.own;
+                self.team.update(domain, robot, |j| &own[j], &changed);
                 self.selections[robot] = sel;
                 self.yields[robot] = yields;
             }

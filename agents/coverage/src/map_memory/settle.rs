@@ -2,7 +2,7 @@
 //! brought up to date tile by tile where read, not after every write, and within a tile
 //! only over the cells that changed.
 
-use super::{MapMemory, acted_on_tile};
+use super::{LackSource, MapMemory, sum_tiles};
 use crate::domain::Domain;
 use crate::grid::{CellRect, Grid, TILE_CELLS, TileCells};
 
@@ -82,10 +82,18 @@ impl MapMemory {
             covered,
             noncovered,
             leaf_dirty,
+            covering,
             ..
         } = self;
         let mut sum = [0.0f32; TILE_CELLS];
-        acted_on_tile(maps, sources.objective, *owner, t, &mut sum);
+        // `acted_on_tile`, the sum visiting the maps that cover the tile (in robot order:
+        // the same sum to the bit).
+        match sources.objective {
+            LackSource::Own => sum.copy_from_slice(maps[*owner].tile(t)),
+            LackSource::Memory => {
+                sum_tiles(covering[t].iter().map(|&m| &maps[m as usize]), t, &mut sum)
+            }
+        }
         let base = t * TILE_CELLS;
         let corner = grid.tile_rect(t);
         let held: &mut [f32; TILE_CELLS] = (&mut merged[base..base + TILE_CELLS])
@@ -104,8 +112,8 @@ impl MapMemory {
             }
             covered[i] = now;
             let (ix, iy) = Grid::cell_of_local(corner.x0, corner.y0, local);
-            for (level, k) in h.cells_of(i) {
-                let n = &mut noncovered[level as usize - 1][k];
+            for level in 1..=h.levels() {
+                let n = &mut noncovered[level as usize - 1][h.cell_of(i, level)];
                 if now {
                     n.count -= 1;
                     n.sum_ix -= ix as u64;
