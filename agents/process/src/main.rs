@@ -152,7 +152,7 @@ fn run(args: &Args) -> Result<(), String> {
         })
         .map_err(|e| e.to_string())?;
     let timeout = Duration::from_secs_f64(args.world_timeout_s);
-    let mut heard = Instant::now();
+    let (started, mut heard, mut world_seen) = (Instant::now(), Instant::now(), false);
     let mut hello = Hello::default();
     loop {
         // A report sent before the world subscribed is lost: say hello until it answers.
@@ -211,9 +211,20 @@ fn run(args: &Args) -> Result<(), String> {
         }
         if any {
             heard = Instant::now();
+            world_seen = true;
         } else if heard.elapsed() > timeout {
-            if !ports.swarm.node_alive("world") {
+            if ports.swarm.node_alive("world") {
+                world_seen = true;
+            } else if world_seen {
                 return Err("the world process is gone; stopping".into());
+            } else if started.elapsed() > WORLD_APPEARS_WITHIN {
+                // Started beside a world that is still starting (hundreds of processes on
+                // a few cores start slowly) it waits a while, not for ever.
+                return Err(format!(
+                    "no world process of swarm {} appeared within {} s",
+                    id.as_str(),
+                    WORLD_APPEARS_WITHIN.as_secs()
+                ));
             }
             heard = Instant::now();
         }
@@ -272,6 +283,9 @@ fn follow_radius(scenario: &Scenario, domain: &Domain) -> f64 {
         + FOLLOW_TICKS * fastest * scenario.time.dt
         + 4.0 * scenario.team.radius
 }
+
+/// How long an agent waits for its world's node to appear before it gives up.
+const WORLD_APPEARS_WITHIN: Duration = Duration::from_secs(20);
 
 /// Ticks of travel, of the fastest robot, that [`follow_radius`] allows beyond `2 r_c`
 /// (two are needed: the peer's and this robot's between subscribing and reading).
