@@ -54,7 +54,7 @@ struct Args {
     #[arg(long)]
     rejoin: bool,
     /// Seconds without a word from the world before checking whether it is gone (at most
-    /// 3600).
+    /// 3600); a world not seen yet (still starting) is given 20 such checks.
     #[arg(long, default_value_t = 1.0, value_parser = protocol::bounds::seconds)]
     world_timeout_s: f64,
     /// Shared memory of this agent's state samples: `reserved` (sized for the longest
@@ -217,13 +217,13 @@ fn run(args: &Args) -> Result<(), String> {
                 world_seen = true;
             } else if world_seen {
                 return Err("the world process is gone; stopping".into());
-            } else if started.elapsed() > WORLD_APPEARS_WITHIN {
+            } else if started.elapsed() > timeout * WORLD_CHECKS {
                 // Started beside a world that is still starting (hundreds of processes on
                 // a few cores start slowly) it waits a while, not for ever.
                 return Err(format!(
-                    "no world process of swarm {} appeared within {} s",
+                    "no world process of swarm {} appeared within {:.1} s",
                     id.as_str(),
-                    WORLD_APPEARS_WITHIN.as_secs()
+                    (timeout * WORLD_CHECKS).as_secs_f64()
                 ));
             }
             heard = Instant::now();
@@ -284,8 +284,9 @@ fn follow_radius(scenario: &Scenario, domain: &Domain) -> f64 {
         + 4.0 * scenario.team.radius
 }
 
-/// How long an agent waits for its world's node to appear before it gives up.
-const WORLD_APPEARS_WITHIN: Duration = Duration::from_secs(20);
+/// How many `--world-timeout-s` an agent waits for its world's node to appear before it
+/// gives up (20 s by default).
+const WORLD_CHECKS: u32 = 20;
 
 /// Ticks of travel, of the fastest robot, that [`follow_radius`] allows beyond `2 r_c`
 /// (two are needed: the peer's and this robot's between subscribing and reading).

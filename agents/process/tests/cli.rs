@@ -34,7 +34,13 @@ fn without_a_world_an_agent_stops_with_a_clear_message() {
     let out = agent(&["--swarm", &id, "--id", "0", "--world-timeout-s", "0.3"]);
     assert_eq!(out.status.code(), Some(1));
     let err = String::from_utf8_lossy(&out.stderr);
-    assert!(err.contains("world process is gone"), "{err}");
+    // It waits 20 checks for a world that may still be starting (6 s here), then says so.
+    assert!(
+        err.contains(&format!(
+            "no world process of swarm {id} appeared within 6.0 s"
+        )),
+        "{err}"
+    );
     assert!(started.elapsed().as_secs_f64() < 10.0);
     // It cleaned up after itself.
     let leftovers = std::fs::read_dir("/dev/shm")
