@@ -352,20 +352,21 @@ impl MapMemory {
     }
 }
 
-/// The coverage robot `owner`'s objective terms act on over tile `t` of its collection `maps`
-/// when they read `source` (see [`LackSources`]): its own map, or the sum of every map in robot order. The one sum of
-/// maps in the system: the settle cache and a monitor's record of what a robot sees both
-/// use it, so they agree to the bit.
-pub fn acted_on_tile(
-    maps: &[CoverageMap],
+/// The coverage a robot's objective terms act on over tile `t` when they read `source`
+/// (see [`LackSources`]): its own map `own`, or the sum of `maps`, the maps of its
+/// collection in robot order (all of them, or only those that covered tile `t`: maps at
+/// version 0 there add nothing, see [`sum_tiles`]). The settle cache and a monitor's
+/// record of what a robot sees both use it, so they agree to the bit.
+pub fn acted_on_tile<'a>(
+    own: &CoverageMap,
+    maps: impl Iterator<Item = &'a CoverageMap>,
     source: LackSource,
-    owner: usize,
     t: usize,
     sum: &mut [f32; TILE_CELLS],
 ) {
     match source {
-        LackSource::Own => sum.copy_from_slice(maps[owner].tile(t)),
-        LackSource::Memory => sum_tiles(maps.iter(), t, sum),
+        LackSource::Own => sum.copy_from_slice(own.tile(t)),
+        LackSource::Memory => sum_tiles(maps, t, sum),
     }
 }
 
@@ -406,7 +407,7 @@ pub fn acted_on_row_major(
     let mut by_storage = vec![0f32; grid.storage_len()];
     let mut sum = [0f32; TILE_CELLS];
     for t in 0..grid.tile_count() {
-        acted_on_tile(maps, source, owner, t, &mut sum);
+        acted_on_tile(&maps[owner], maps.iter(), source, t, &mut sum);
         by_storage[t * TILE_CELLS..(t + 1) * TILE_CELLS].copy_from_slice(&sum);
     }
     grid.all()

@@ -2,7 +2,7 @@
 //! brought up to date tile by tile where read, not after every write, and within a tile
 //! only over the cells that changed.
 
-use super::{LackSource, MapMemory, sum_tiles};
+use super::{MapMemory, acted_on_tile};
 use crate::domain::Domain;
 use crate::grid::{CellRect, Grid, TILE_CELLS, TileCells};
 
@@ -86,14 +86,13 @@ impl MapMemory {
             ..
         } = self;
         let mut sum = [0.0f32; TILE_CELLS];
-        // `acted_on_tile`, the sum visiting the maps that cover the tile (in robot order:
-        // the same sum to the bit).
-        match sources.objective {
-            LackSource::Own => sum.copy_from_slice(maps[*owner].tile(t)),
-            LackSource::Memory => {
-                sum_tiles(covering[t].iter().map(|&m| &maps[m as usize]), t, &mut sum)
-            }
-        }
+        acted_on_tile(
+            &maps[*owner],
+            covering[t].iter().map(|&m| &maps[m as usize]),
+            sources.objective,
+            t,
+            &mut sum,
+        );
         let base = t * TILE_CELLS;
         let corner = grid.tile_rect(t);
         let held: &mut [f32; TILE_CELLS] = (&mut merged[base..base + TILE_CELLS])
