@@ -6,7 +6,7 @@ use std::hint::black_box;
 
 use coverage::{
     ActuatorModel, Agent, AgentParams, ConflictExclusion, ConflictMemory, ControlGains, Domain,
-    GlobalGain, Grid, LackSource, Meeting, NearestTarget, PolynomialActuator, Reselect,
+    Exchange, GlobalGain, Grid, LackSource, Meeting, NearestTarget, PolynomialActuator, Reselect,
     StrategyKind, SweepParams,
 };
 use criterion::{BatchSize, Criterion, criterion_group, criterion_main};
@@ -42,6 +42,7 @@ fn params() -> AgentParams {
         nearest_target: NearestTarget::Cell,
         comm_radius: 20.0,
         meeting: Meeting::WhileInRange,
+        exchange: Exchange::SameTick,
         conflict_memory: ConflictMemory::OneSelection,
         sweep: SweepParams::new(
             ActuatorModel::Polynomial(PolynomialActuator {

@@ -10,7 +10,7 @@
 use coverage::hierarchy::levels_for;
 use coverage::{
     ActuatorModel, Agent, AgentParams, ConflictExclusion, ConflictMemory, ControlGains, Domain,
-    GlobalGain, Grid, LackSource, Meeting, NearestTarget, PolynomialActuator, Reselect,
+    Exchange, GlobalGain, Grid, LackSource, Meeting, NearestTarget, PolynomialActuator, Reselect,
     StrategyKind, SweepParams, TeamCoverage, meet_team,
 };
 use nalgebra::Vector2;
@@ -45,6 +45,7 @@ fn main() {
         nearest_target: NearestTarget::Cell,
         comm_radius: 20.0,
         meeting: Meeting::WhileInRange,
+        exchange: Exchange::SameTick,
         conflict_memory: ConflictMemory::OneSelection,
         sweep: SweepParams::new(ActuatorModel::Polynomial(actuator), 1.0, 0.5, 0.2),
     };

@@ -10,7 +10,7 @@ use crate::controller::{Action, ControlGains, control, local_terms};
 use crate::domain::Domain;
 use crate::grid::CellSet;
 use crate::map_memory::{LackSources, MapMemory};
-use crate::meeting::{Meeting, MeetingReport, PeerMaps, PeerState, within_range};
+use crate::meeting::{Exchange, Meeting, MeetingReport, PeerMaps, PeerState, within_range};
 use crate::navigation::Navigator;
 use crate::objective::{
     ConflictExclusion, ConflictMemory, NearestTarget, Objective, ObjectiveSelector, Reselect,
@@ -83,6 +83,8 @@ pub struct AgentParams {
     /// `r_c`, the communication radius.
     pub comm_radius: f64,
     pub meeting: Meeting,
+    /// When the states sent reach the peers that meet them.
+    pub exchange: Exchange,
     /// How long a cell yielded in a conflict stays barred.
     pub conflict_memory: ConflictMemory,
     /// The sweep strategy's plan parameters (read only by it).
@@ -97,6 +99,8 @@ pub struct Agent {
     memory: MapMemory,
     selector: ObjectiveSelector,
     position: Vector2<f64>,
+    /// The position at the start of the last tick (none at the first).
+    last_position: Option<Vector2<f64>>,
     objective: Option<Objective>,
     in_range: Vec<bool>,
     navigator: Navigator,
@@ -128,6 +132,7 @@ impl Agent {
                 .aiming_at(params.nearest_target),
             params,
             position: start,
+            last_position: None,
             objective: None,
             in_range: vec![false; team],
             navigator: Navigator::new(),
@@ -167,14 +172,16 @@ impl Agent {
     }
 
     /// The meeting of Sections II and IV, the only place it is composed. `peers` are the
-    /// other robots' states of this tick (the robot itself is skipped) and `maps` their
-    /// collections as of the start of the tick; those within `r_c` are met, according to
-    /// [`Meeting`]. Of each robot's map the newest copy among the peers met is kept
+    /// other robots' states as sent (the robot itself is skipped) and `maps` their
+    /// collections as they sent them: at the start of this tick, or of the last under
+    /// [`Exchange::NextTick`], where this robot is then taken to be where it was at the
+    /// last tick (and meets nobody at its first). Those within `r_c` are met, according
+    /// to [`Meeting`]. Of each robot's map the newest copy among the peers met is kept
     /// (Section II, [`MapMemory::take_newest`]), and if a met peer heads for the same
     /// last-level cell and is nearer to it, this robot yields the cell and selects again
     /// from level 1 (Section IV).
     ///
-    /// Only what is passed in is read, so the outcome depends on the tick's states alone,
+    /// Only what is passed in is read, so the outcome depends on the states sent alone,
     /// not on the order in which robots meet.
     pub fn meet(
         &mut self,
@@ -182,10 +189,13 @@ impl Agent {
         peers: &[PeerState],
         maps: &dyn PeerMaps,
     ) -> MeetingReport {
-        let met = self.contacts(peers);
+        let Some(at) = self.meeting_position() else {
+            return MeetingReport::default();
+        };
+        let met = self.contacts(at, peers);
         let ids: Vec<usize> = met.iter().map(|&k| peers[k].id).collect();
         let taken = self.memory.take_newest(maps, &ids);
-        let yielded = self.resolve_conflicts(domain, peers, &met);
+        let yielded = self.resolve_conflicts(domain, at, peers, &met);
         MeetingReport {
             met: met.len(),
             taken,
@@ -193,16 +203,25 @@ impl Agent {
         }
     }
 
-    /// Which of `peers` this robot meets at this tick (as indices into `peers`). It
+    /// Where this robot was when the states it meets were sent (see [`Exchange`]): here,
+    /// or at the start of the last tick (nowhere before its first tick).
+    pub fn meeting_position(&self) -> Option<Vector2<f64>> {
+        match self.params.exchange {
+            Exchange::SameTick => Some(self.position),
+            Exchange::NextTick => self.last_position,
+        }
+    }
+
+    /// Which of `peers` this robot, at `at`, meets (as indices into `peers`). It
     /// remembers who was in range, for [`Meeting::OnEntry`].
-    fn contacts(&mut self, peers: &[PeerState]) -> Vec<usize> {
+    fn contacts(&mut self, at: Vector2<f64>, peers: &[PeerState]) -> Vec<usize> {
         let team = self.in_range.len();
         let mut met = Vec::new();
         for (k, peer) in peers.iter().enumerate() {
             if peer.id == self.id || peer.id >= team {
                 continue;
             }
-            let within = within_range(self.position, peer.position, self.params.comm_radius);
+            let within = within_range(at, peer.position, self.params.comm_radius);
             let entered = within && !self.in_range[peer.id];
             self.in_range[peer.id] = within;
             let meets = match self.params.meeting {
@@ -217,15 +236,21 @@ impl Agent {
     }
 
     /// The conflict rule of Section IV: if a met peer (`met` indexes `peers`) heads for
-    /// this robot's last-level cell and is nearer to it, this robot yields the cell.
-    /// Returns whether it yielded.
-    fn resolve_conflicts(&mut self, domain: &Domain, peers: &[PeerState], met: &[usize]) -> bool {
+    /// this robot's last-level cell and is nearer to it than this robot, at `at`, this
+    /// robot yields the cell. Returns whether it yielded.
+    fn resolve_conflicts(
+        &mut self,
+        domain: &Domain,
+        at: Vector2<f64>,
+        peers: &[PeerState],
+        met: &[usize],
+    ) -> bool {
         let Some(cell) = self.selector.current_cell() else {
             return false;
         };
         let centre = domain.hierarchy().centre(cell);
         let nav = &mut self.navigator;
-        let mine = nav.distance(domain, self.position, centre);
+        let mine = nav.distance(domain, at, centre);
         let yielded = met.iter().map(|&k| &peers[k]).any(|peer| {
             peer.objective_cell == Some(cell)
                 && yields_to(
@@ -283,6 +308,7 @@ impl Agent {
     /// has not recovered its own map yet must not publish a fresh one, or its peers would
     /// replace the old map with it and coverage done before the restart would be lost.
     pub fn move_without_covering(&mut self, to: Vector2<f64>) {
+        self.last_position = Some(self.position);
         self.position = to;
     }
 
@@ -297,6 +323,7 @@ impl Agent {
         label: u64,
     ) -> CellSet {
         let from = self.position;
+        self.last_position = Some(from);
         self.position = to;
         self.memory
             .integrate_own(domain, &self.params.actuator, from, to, dt, samples, label)
@@ -331,6 +358,7 @@ mod tests {
             nearest_target: NearestTarget::Cell,
             comm_radius: 20.0,
             meeting,
+            exchange: Exchange::SameTick,
             conflict_memory: ConflictMemory::OneSelection,
             sweep: SweepParams::new(
                 ActuatorModel::Polynomial(crate::test_support::ACT),
@@ -394,6 +422,58 @@ mod tests {
         let (rx, ry) = meet_both(&d, &mut x, &mut y);
         assert_eq!((rx.met, ry.met), (0, 0));
         assert_eq!(y.memory().maps()[0].label(), 0);
+    }
+
+    #[test]
+    fn at_the_next_tick_robots_meet_what_was_sent_a_tick_before_where_it_was_sent() {
+        let d = domain();
+        let team = |exchange| {
+            let p = AgentParams {
+                exchange,
+                ..params(Meeting::WhileInRange)
+            };
+            vec![
+                Agent::new(&d, 2, 0, Vector2::new(10.0, 10.0), p),
+                Agent::new(&d, 2, 1, Vector2::new(25.0, 10.0), p),
+            ]
+        };
+        let alive = [true, true];
+        let (mut same, mut next) = (team(Exchange::SameTick), team(Exchange::NextTick));
+        let mut same_meeting = crate::TeamMeeting::new(Exchange::SameTick);
+        let mut next_meeting = crate::TeamMeeting::new(Exchange::NextTick);
+        // Tick 1: in range (15 apart). Robot 0 covers and labels its map 1.
+        for agents in [&mut same, &mut next] {
+            agents[0].advance(&d, Vector2::new(10.0, 10.0), 1.0, 1, 1);
+            agents[1].move_without_covering(Vector2::new(25.0, 10.0));
+        }
+        let s = same_meeting.meet(&d, &mut same, &alive);
+        let n = next_meeting.meet(&d, &mut next, &alive);
+        assert_eq!((s[1].met, n[1].met), (1, 0), "nobody meets at the first tick");
+        assert_eq!(same[1].memory().maps()[0].label(), 1);
+        assert_eq!(next[1].memory().maps()[0].label(), 0);
+        // Tick 2: robot 1 has gone out of range (35 apart), robot 0 labels its map 2.
+        for agents in [&mut same, &mut next] {
+            agents[0].advance(&d, Vector2::new(10.0, 10.0), 1.0, 1, 2);
+            agents[1].move_without_covering(Vector2::new(45.0, 10.0));
+        }
+        let s = same_meeting.meet(&d, &mut same, &alive);
+        let n = next_meeting.meet(&d, &mut next, &alive);
+        assert_eq!(s[1].met, 0, "out of range now");
+        assert_eq!(same[1].memory().maps()[0].label(), 1);
+        assert_eq!(n[1].met, 1, "in range where the states were sent");
+        assert_eq!(
+            next[1].memory().maps()[0].label(),
+            1,
+            "the copy sent at tick 1, not robot 0's map of now"
+        );
+        assert_eq!(next[1].memory().maps()[0], same[1].memory().maps()[0]);
+        // A robot that has died since it sent is not read.
+        let mut next_meeting = crate::TeamMeeting::new(Exchange::NextTick);
+        let mut next = team(Exchange::NextTick);
+        next[0].advance(&d, Vector2::new(10.0, 10.0), 1.0, 1, 1);
+        next_meeting.meet(&d, &mut next, &alive);
+        let n = next_meeting.meet(&d, &mut next, &[false, true]);
+        assert_eq!((n[1].met, next[1].memory().maps()[0].label()), (0, 0));
     }
 
     #[test]

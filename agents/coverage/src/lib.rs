@@ -67,7 +67,8 @@ pub use grid::{CellRect, CellSet, Grid, TileCells};
 pub use hierarchy::{CellId, HierarchicalGrid};
 pub use map_memory::{LackSource, LackSources, MapMemory};
 pub use meeting::{
-    HeldMaps, Meeting, MeetingReport, PeerMaps, PeerState, Taken, meet_team, within_range,
+    Exchange, HeldMaps, Meeting, MeetingReport, PeerMaps, PeerState, Taken, TeamMeeting, meet_team,
+    within_range,
 };
 pub use navigation::{DistanceField, Navigator};
 pub use objective::{

@@ -28,6 +28,25 @@ pub enum Meeting {
     OnEntry,
 }
 
+/// When the states robots send (positions, objective cells, maps) reach the peers that
+/// meet them.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum Exchange {
+    /// At the tick they are sent, as the paper has it (Section II: robots that meet share
+    /// their maps at once). A swarm of processes needs two barriers a tick for it: the
+    /// states of tick `k` are all out before any robot meets them.
+    #[default]
+    SameTick,
+    /// One tick later: the meeting of tick `k` reads the states sent at tick `k − 1` and
+    /// is the meeting of `k − 1` (who is within `r_c`, who is nearer a contested cell:
+    /// the positions of `k − 1`, the sender's and the reader's) applied to the reader's
+    /// memory and objective of tick `k`; nobody meets at the first tick. A swarm of
+    /// processes then needs one barrier a tick (a robot's states of `k − 1` are out once
+    /// it has commanded at `k − 1`).
+    NextTick,
+}
+
 /// Whether robots at `a` and `b` are within the communication radius `r_c` of each other
 /// (Section II: "two robots meet if their distance is lower than ... `r_c`"). The one range
 /// test of the system: the meeting, the delta writer's readers and an agent process's
@@ -212,6 +231,91 @@ pub fn meet_team(domain: &Domain, agents: &mut [Agent], alive: &[bool]) -> Vec<M
             me.meet(domain, &peers, &view)
         })
         .collect()
+}
+
+/// The meeting stage of a team held in one process, under either [`Exchange`]: at the
+/// same tick it is [`meet_team`]; at the next tick each robot meets the states the team
+/// sent at the last tick ([`SentStates`], taken at the start of each tick, before the
+/// meeting).
+#[derive(Clone, Debug)]
+pub struct TeamMeeting {
+    exchange: Exchange,
+    sent: Option<SentStates>,
+}
+
+impl TeamMeeting {
+    pub fn new(exchange: Exchange) -> TeamMeeting {
+        TeamMeeting {
+            exchange,
+            sent: None,
+        }
+    }
+
+    /// Every live robot meets its live peers in range (see [`Exchange`]). Dead robots
+    /// neither read nor are read, whenever their states were sent. Returns each robot's
+    /// report (the default for dead ones).
+    pub fn meet(
+        &mut self,
+        domain: &Domain,
+        agents: &mut [Agent],
+        alive: &[bool],
+    ) -> Vec<MeetingReport> {
+        match self.exchange {
+            Exchange::SameTick => meet_team(domain, agents, alive),
+            Exchange::NextTick => {
+                let now = SentStates::of(agents, alive);
+                match self.sent.replace(now) {
+                    None => vec![MeetingReport::default(); agents.len()],
+                    Some(sent) => {
+                        let peers: Vec<PeerState> =
+                            sent.peers.iter().filter(|p| alive[p.id]).copied().collect();
+                        let maps = HeldMaps(
+                            sent.maps
+                                .iter()
+                                .enumerate()
+                                .map(|(j, m)| m.as_deref().filter(|_| alive[j]))
+                                .collect(),
+                        );
+                        agents
+                            .iter_mut()
+                            .zip(alive)
+                            .map(|(a, &live)| {
+                                if live {
+                                    a.meet(domain, &peers, &maps)
+                                } else {
+                                    MeetingReport::default()
+                                }
+                            })
+                            .collect()
+                    }
+                }
+            }
+        }
+    }
+}
+
+/// What a team's live robots sent at one tick: their states and their collections as they
+/// were at the start of it.
+#[derive(Clone, Debug)]
+struct SentStates {
+    peers: Vec<PeerState>,
+    maps: Vec<Option<Vec<CoverageMap>>>,
+}
+
+impl SentStates {
+    fn of(agents: &[Agent], alive: &[bool]) -> SentStates {
+        SentStates {
+            peers: agents
+                .iter()
+                .filter(|a| alive[a.id()])
+                .map(Agent::peer_state)
+                .collect(),
+            maps: agents
+                .iter()
+                .map(|a| alive[a.id()].then(|| a.memory().maps().to_vec()))
+                .collect(),
+        }
+    }
 }
 
 /// The labels of every live robot's copies at the start of a tick, and the copies that the

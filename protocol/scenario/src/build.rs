@@ -144,6 +144,7 @@ impl Scenario {
             nearest_target: self.strategy.nearest.target,
             comm_radius: self.team.comm_radius,
             meeting: self.team.meeting,
+            exchange: self.team.exchange,
             conflict_memory: self.conflict_memory(),
             sweep: SweepParams {
                 speed_margin: self.strategy.sweep.speed_margin,

@@ -1,7 +1,7 @@
 //! What a scenario file holds: one struct per table of the TOML file.
 
 use coverage::{
-    ActuatorModel, ConflictExclusion, ConflictMemory, GlobalGain, LackSources, Meeting,
+    ActuatorModel, ConflictExclusion, ConflictMemory, Exchange, GlobalGain, LackSources, Meeting,
     NearestTarget, Rect, Reselect, StrategyKind,
 };
 use serde::{Deserialize, Serialize};
@@ -91,6 +91,9 @@ pub struct TeamSpec {
     pub comm_radius: f64,
     #[serde(default)]
     pub meeting: Meeting,
+    /// When the states sent reach the peers that meet them; unset: the paper's same tick.
+    #[serde(default, skip_serializing_if = "is_default")]
+    pub exchange: Exchange,
     #[serde(default)]
     pub seed: u64,
     #[serde(default, skip_serializing_if = "Option::is_none")]

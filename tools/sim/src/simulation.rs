@@ -1,4 +1,4 @@
-use coverage::{Action, Agent, Domain, TeamCoverage};
+use coverage::{Action, Agent, Domain, TeamCoverage, TeamMeeting};
 use nalgebra::Vector2;
 use scenario::{Scenario, ScenarioError};
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -51,6 +51,9 @@ pub struct Simulation {
     domain: Domain,
     world: World,
     agents: Vec<Agent>,
+    /// The meeting stage, holding the states of the last tick under `team.exchange =
+    /// "next_tick"`.
+    meeting: TeamMeeting,
     team: TeamCoverage,
     tick: u64,
     /// Path lengths, crossings, completion, deaths (the same tally as a swarm's monitor).
@@ -89,6 +92,7 @@ impl Simulation {
             .collect();
         Ok(Simulation {
             team: TeamCoverage::new(&domain),
+            meeting: TeamMeeting::new(scenario.team.exchange),
             scenario: scenario.clone(),
             seed,
             domain,
@@ -228,9 +232,10 @@ impl Simulation {
         }
     }
 
-    /// Phase 1: every live robot meets the live peers in range ([`coverage::meet_team`]).
+    /// Phase 1: every live robot meets the live peers in range ([`TeamMeeting::meet`]).
     fn meet(&mut self) {
-        coverage::meet_team(&self.domain, &mut self.agents, &self.alive);
+        self.meeting
+            .meet(&self.domain, &mut self.agents, &self.alive);
     }
 
     /// Runs to completion or the time cap; `observe` sees every tick.
