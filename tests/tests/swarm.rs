@@ -160,6 +160,95 @@ fn agents_that_follow_only_near_peers_still_equal_simulate() {
     assert_eq!(leftovers(id), Vec::<String>::new(), "files left behind");
 }
 
+/// With the states met one tick after they are sent (`team.exchange = "next_tick"`), a
+/// swarm runs one lock-step phase a tick (the world waits for no states) and still equals
+/// `simulate`: 4 agents; 8 with one killed mid-run; 16 in a square four times the paper's,
+/// following only the peers near them, with no sample of a peer in range missing and no
+/// newer map that could not be taken.
+#[test]
+fn at_the_next_tick_process_runs_equal_simulate_faults_included() {
+    for (agents, seed, strategy, side, kill) in [
+        (4, 1, "hierarchical", 100, None),
+        (8, 3, "nearest", 100, Some("2@700")),
+        (16, 2, "hierarchical", 200, None),
+    ] {
+        let dir = TempDir::new("run-next-tick");
+        let default = String::from_utf8(swarm(&["scenario"]).stdout).unwrap();
+        let edited = default
+            .replacen(
+                "size = [100.0, 100.0]",
+                &format!("size = [{side}.0, {side}.0]"),
+                1,
+            )
+            .replacen(
+                "# exchange = \"same_tick\"",
+                "exchange = \"next_tick\" #",
+                1,
+            );
+        assert!(edited.contains("\nexchange = \"next_tick\""));
+        let file = dir.join("next_tick.toml");
+        std::fs::write(&file, edited).unwrap();
+        let out_dir = dir.join("out");
+        let (agents_s, seed_s) = (agents.to_string(), seed.to_string());
+        let mut args = vec![
+            "run",
+            file.to_str().unwrap(),
+            "--agents",
+            &agents_s,
+            "--seed",
+            &seed_s,
+            "--strategy",
+            strategy,
+            "--out",
+            out_dir.to_str().unwrap(),
+        ];
+        if let Some(kill) = kill {
+            args.extend(["--kill", kill]);
+        }
+        let out = swarm(&args);
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        let what = format!("next tick, {agents} agents, seed {seed}, {strategy}");
+        assert!(out.status.success(), "{what}: {stderr}");
+        assert!(
+            stderr.contains("mean wait per tick: 0 us for states"),
+            "{what}: {stderr}"
+        );
+        assert!(!stderr.contains("did not arrive"), "{what}: {stderr}");
+        assert!(!stderr.contains("could not be taken"), "{what}: {stderr}");
+        let run = read_json(&out_dir.join("summary.json"));
+        assert_eq!(run["completed"], true, "{what}");
+        if kill.is_some() {
+            assert_eq!(
+                run["agents"][2]["alive"], false,
+                "{what}: agent 2 was killed"
+            );
+        }
+        // `simulate` of the scenario the run wrote (its team), the same flags.
+        let sim_dir = TempDir::new("sim-next-tick");
+        let scenario_file = out_dir.join("scenario.toml");
+        args[1] = scenario_file.to_str().unwrap();
+        args[0] = "simulate";
+        args.drain(2..4); // --agents N
+        let at = args.iter().position(|a| *a == "--out").unwrap();
+        args[at + 1] = sim_dir.path().to_str().unwrap();
+        let out = swarm(&args);
+        assert!(
+            out.status.success(),
+            "{what}: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let sim = read_json(&sim_dir.join("summary.json"));
+        assert_same_run(&run, &sim, &what);
+        assert_eq!(run["agents"], sim["agents"], "{what}");
+        let id = run["swarm"].as_str().unwrap();
+        assert_eq!(
+            leftovers(id),
+            Vec::<String>::new(),
+            "{what}: files left behind"
+        );
+    }
+}
+
 /// Every shipped scenario among walls (`scenarios/`) runs as processes exactly as it
 /// simulates, with an agent killed mid-run, for every strategy, and completes.
 #[test]

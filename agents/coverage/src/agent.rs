@@ -448,7 +448,11 @@ mod tests {
         }
         let s = same_meeting.meet(&d, &mut same, &alive);
         let n = next_meeting.meet(&d, &mut next, &alive);
-        assert_eq!((s[1].met, n[1].met), (1, 0), "nobody meets at the first tick");
+        assert_eq!(
+            (s[1].met, n[1].met),
+            (1, 0),
+            "nobody meets at the first tick"
+        );
         assert_eq!(same[1].memory().maps()[0].label(), 1);
         assert_eq!(next[1].memory().maps()[0].label(), 0);
         // Tick 2: robot 1 has gone out of range (35 apart), robot 0 labels its map 2.

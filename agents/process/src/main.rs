@@ -13,7 +13,7 @@ use std::process::ExitCode;
 use std::time::{Duration, Instant};
 
 use clap::Parser;
-use coverage::{Agent, CellId, Domain, Meeting, PeerState, StrategyKind, within_range};
+use coverage::{Agent, CellId, Domain, Exchange, Meeting, PeerState, StrategyKind, within_range};
 use nalgebra::Vector2;
 use protocol::delta::{self, Delta, PeerDeltas};
 use protocol::messages::{FULL_STATES, check_clock, check_state};
@@ -129,6 +129,7 @@ fn run(args: &Args) -> Result<(), String> {
         me: args.id,
         team,
         tiles,
+        exchange: scenario.team.exchange,
         scenario,
         domain,
         agent: None,
@@ -141,6 +142,8 @@ fn run(args: &Args) -> Result<(), String> {
         inbox: StateInbox::new(team),
         follow_radius,
         missed: 0,
+        early: Vec::new(),
+        sent_positions: Vec::new(),
     };
     // Subscribing takes a while (a service opened, a connection made to its publisher):
     // done before the hello, within the world's start-up wait, it is not in tick 0's.
@@ -250,6 +253,9 @@ struct Robot {
     me: usize,
     team: usize,
     tiles: usize,
+    /// When the peers' states are met: at the tick they are sent (two phases a tick) or at
+    /// the next (one phase: everything is done at the poses).
+    exchange: Exchange,
     scenario: Scenario,
     domain: Domain,
     agent: Option<Agent>,
@@ -266,6 +272,12 @@ struct Robot {
     follow_radius: f64,
     /// Samples of live peers in range that did not arrive after tick 0.
     missed: u64,
+    /// Under [`Exchange::NextTick`]: peers' samples of this tick already out when this
+    /// agent read those of the last, held until the next tick's meeting.
+    early: Vec<(usize, StateSample)>,
+    /// Under [`Exchange::NextTick`]: where the robots were at the last tick (`None`: not
+    /// alive then), where the samples met at this one were sent from.
+    sent_positions: Vec<Option<Vector2<f64>>>,
 }
 
 /// How near a peer must be for its states to be followed: whatever the next ticks' meetings
@@ -345,11 +357,18 @@ impl Robot {
         if !alive {
             return Ok(()); // not (or no longer) part of the run: the world ignores this robot
         }
-        let agent = self.agent.as_ref().expect("created above");
         let positions: Vec<Option<Vector2<f64>>> = poses
             .iter()
             .map(|p| (p.alive != 0).then(|| position(p)))
             .collect();
+        // At the next tick, the samples of the last are met at this one: every peer's is out
+        // (it was published before the peer's command). Read before this tick's sample is
+        // planned, so that the plan knows what its readers held then.
+        let sent = match (self.exchange, tick) {
+            (Exchange::NextTick, 1..) => self.collect(tick - 1)?,
+            _ => Vec::new(),
+        };
+        let agent = self.agent.as_ref().expect("created above");
         // Follow the live peers near enough for the next ticks (from the samples of the
         // next tick on: the peers' samples of this one may be out already).
         let (me, reach) = (self.me, self.follow_radius);
@@ -362,7 +381,10 @@ impl Robot {
         let meetings = delta::Meetings {
             positions: &positions,
             comm_radius: agent.params().comm_radius,
-            certain: agent.params().meeting == Meeting::WhileInRange,
+            // At the next tick a peer may die before its sample is read: where a reader
+            // takes a map from is then not certain either.
+            certain: agent.params().meeting == Meeting::WhileInRange
+                && self.exchange == Exchange::SameTick,
         };
         let maps = agent.memory().maps();
         let from = self.writer.plan(maps, tick, &meetings, full);
@@ -401,41 +423,35 @@ impl Robot {
         sample
             .send()
             .map_err(|e| format!("publishing the state: {e:?}"))?;
-        ports.report(Report::new(self.me as u32, report::STATE, tick))
+        match self.exchange {
+            Exchange::SameTick => ports.report(Report::new(self.me as u32, report::STATE, tick)),
+            Exchange::NextTick => {
+                let from = std::mem::replace(&mut self.sent_positions, positions.clone());
+                // Met: the live peers of now that were alive at the last tick, where they
+                // were then.
+                let sent_from: Vec<Option<Vector2<f64>>> = (0..self.team)
+                    .map(|j| {
+                        from.get(j)
+                            .copied()
+                            .flatten()
+                            .filter(|_| positions[j].is_some())
+                    })
+                    .collect();
+                self.meet_and_act(ports, tick, tick.saturating_sub(1), &sent_from, sent)
+            }
+        }
     }
 
-    /// Phase 2 of tick `k`: meet the peers in range from their states of `k`, act, command.
-    fn on_states(&mut self, ports: &Ports, tick: u64, poses: &[RobotPose]) -> Result<(), String> {
-        let Some(agent) = self.agent.as_mut() else {
-            return Ok(()); // joined between the phases: wait for the next tick
-        };
-        if self.last_tick != Some(tick) {
-            return Err(format!("states of tick {tick} before its poses"));
-        }
-        if poses[self.me].alive == 0 {
-            return Ok(());
-        }
-        // Dead agents neither read nor are read. The objective cells come with the samples.
-        let mut peers: Vec<PeerState> = poses
-            .iter()
-            .enumerate()
-            .filter(|(_, p)| p.alive != 0)
-            .map(|(j, p)| PeerState {
-                id: j,
-                position: position(p),
-                objective_cell: None,
-            })
-            .collect();
-        // The samples of the peers in range (those the meeting may read), held until the
-        // meeting has taken what it needs of them.
-        let r_c = agent.params().comm_radius;
-        let mut wanted: Vec<bool> = vec![false; self.team];
-        for p in &peers {
-            wanted[p.id] = p.id != self.me && within_range(agent.position(), p.position, r_c);
-        }
-        let mut cells: Vec<Option<CellId>> = vec![None; self.team];
-        let mut samples: Vec<(usize, StateSample)> = Vec::new();
-        for (owner, sample) in self.inbox.drain().map_err(|e| e.to_string())? {
+    /// Every valid sample waiting (and those held from the last tick) of the tick `sent`,
+    /// one per peer: what the meeting may read; what their labels say their writers hold
+    /// is noted for the plan. Under [`Exchange::NextTick`] the samples of the tick after
+    /// are held for the next meeting; any other is dropped.
+    fn collect(&mut self, sent: u64) -> Result<Vec<(usize, StateSample)>, String> {
+        let mut waiting = std::mem::take(&mut self.early);
+        waiting.extend(self.inbox.drain().map_err(|e| e.to_string())?);
+        let mut taken = vec![false; self.team];
+        let mut samples = Vec::new();
+        for (owner, sample) in waiting {
             let h = *sample.user_header();
             if check_state(&h, sample.payload().len(), self.team, self.tiles).is_err()
                 || h.robot as usize != owner
@@ -443,36 +459,102 @@ impl Robot {
                 self.dropped += 1;
                 continue;
             }
-            let j = owner;
-            if h.tick != tick {
+            if h.tick == sent + 1 && self.exchange == Exchange::NextTick {
+                self.early.push((owner, sample));
                 continue;
             }
-            let Ok(labels) = delta::labels(sample.payload(), self.team, tick) else {
+            if h.tick != sent {
+                continue;
+            }
+            let Ok(labels) = delta::labels(sample.payload(), self.team, sent) else {
                 self.dropped += 1;
                 continue;
             };
-            self.writer.heard(j, tick, labels);
-            if std::mem::take(&mut wanted[j]) {
-                let cell =
-                    (h.cell_level > 0 && h.cell_level <= u32::from(u8::MAX)).then(|| CellId {
-                        level: h.cell_level as u8,
-                        ix: h.cell_ix,
-                        iy: h.cell_iy,
-                        part: h.cell_part.min(u32::from(u16::MAX)) as u16,
-                    });
-                // A cell the hierarchy does not have (hostile or corrupt) is no objective.
-                cells[j] = cell.filter(|c| self.domain.hierarchy().index(*c).is_some());
-                samples.push((j, sample));
+            self.writer.heard(owner, sent, labels);
+            if !std::mem::replace(&mut taken[owner], true) {
+                samples.push((owner, sample));
             }
+        }
+        Ok(samples)
+    }
+
+    /// Phase 2 of tick `k` (at the same tick only): meet the peers in range from their
+    /// states of `k`, act, command.
+    fn on_states(&mut self, ports: &Ports, tick: u64, poses: &[RobotPose]) -> Result<(), String> {
+        if self.exchange == Exchange::NextTick || self.agent.is_none() {
+            return Ok(()); // met at the poses; or joined between the phases: wait for the next tick
+        }
+        if self.last_tick != Some(tick) {
+            return Err(format!("states of tick {tick} before its poses"));
+        }
+        if poses[self.me].alive == 0 {
+            return Ok(());
+        }
+        let positions: Vec<Option<Vector2<f64>>> = poses
+            .iter()
+            .map(|p| (p.alive != 0).then(|| position(p)))
+            .collect();
+        let samples = self.collect(tick)?;
+        self.meet_and_act(ports, tick, tick, &positions, samples)
+    }
+
+    /// Tick `tick`'s meeting and action, then the command: the live peers in range
+    /// (`sent_from`: where each robot sent its sample of tick `sent` from, `None` if it is
+    /// not to be met) from `samples`, their samples of `sent`.
+    fn meet_and_act(
+        &mut self,
+        ports: &Ports,
+        tick: u64,
+        sent: u64,
+        sent_from: &[Option<Vector2<f64>>],
+        samples: Vec<(usize, StateSample)>,
+    ) -> Result<(), String> {
+        let agent = self.agent.as_mut().expect("on the poses of this tick");
+        // Dead agents neither read nor are read. The objective cells come with the samples.
+        let mut peers: Vec<PeerState> = sent_from
+            .iter()
+            .enumerate()
+            .filter_map(|(j, p)| {
+                p.map(|position| PeerState {
+                    id: j,
+                    position,
+                    objective_cell: None,
+                })
+            })
+            .collect();
+        // The samples of the peers in range (those the meeting may read), held until the
+        // meeting has taken what it needs of them.
+        let r_c = agent.params().comm_radius;
+        let mut wanted: Vec<bool> = vec![false; self.team];
+        if let Some(at) = agent.meeting_position() {
+            for p in &peers {
+                wanted[p.id] = p.id != self.me && within_range(at, p.position, r_c);
+            }
+        }
+        let mut cells: Vec<Option<CellId>> = vec![None; self.team];
+        let samples: Vec<(usize, StateSample)> = samples
+            .into_iter()
+            .filter(|(j, _)| std::mem::take(&mut wanted[*j]))
+            .collect();
+        for (j, sample) in &samples {
+            let h = sample.user_header();
+            let cell = (h.cell_level > 0 && h.cell_level <= u32::from(u8::MAX)).then(|| CellId {
+                level: h.cell_level as u8,
+                ix: h.cell_ix,
+                iy: h.cell_iy,
+                part: h.cell_part.min(u32::from(u16::MAX)) as u16,
+            });
+            // A cell the hierarchy does not have (hostile or corrupt) is no objective.
+            cells[*j] = cell.filter(|c| self.domain.hierarchy().index(*c).is_some());
         }
         // Tick 0's samples carry nothing (no map is labelled yet, no objective chosen) and
         // the peers were followed from its poses on.
-        if tick > 0 {
+        if sent > 0 {
             self.missed += wanted.iter().filter(|w| **w).count() as u64;
         }
         let mut deltas = PeerDeltas::new(self.team);
         for (j, sample) in &samples {
-            match Delta::parse(sample.payload(), self.team, self.tiles, tick) {
+            match Delta::parse(sample.payload(), self.team, self.tiles, sent) {
                 Ok(d) => deltas.insert(*j, d),
                 Err(_) => {
                     self.dropped += 1; // corrupt or hostile: nothing of it is taken

@@ -159,9 +159,10 @@ impl Writer {
 pub struct Meetings<'a> {
     pub positions: &'a [Option<Vector2<f64>>],
     pub comm_radius: f64,
-    /// Every live pair within `r_c` meets (the scenario's `meeting = "while_in_range"`).
-    /// Otherwise (`"on_entry"`) pairs within `r_c` only may meet, and
-    /// [`Writer::plan`] assumes nothing of where a reader takes its maps.
+    /// Every live pair within `r_c` meets, at this tick (the scenario's `meeting =
+    /// "while_in_range"` and `exchange = "same_tick"`). Otherwise pairs within `r_c` only
+    /// may meet (`"on_entry"`, or `"next_tick"`, where a peer may die before its sample is
+    /// read), and [`Writer::plan`] assumes nothing of where a reader takes its maps.
     pub certain: bool,
 }
 

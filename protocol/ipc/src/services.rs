@@ -347,9 +347,12 @@ impl Swarm {
                 .max_subscribers(self.processes())
                 .max_nodes(self.processes() + 1)
                 .history_size(0)
-                .subscriber_max_buffer_size(1)
+                // Room for the sample of this tick and of the last: at the next tick
+                // (`team.exchange = "next_tick"`) a peer may publish its sample of this
+                // tick before this reader has read that of the last.
+                .subscriber_max_buffer_size(2)
                 // A reader holds a peer's sample of this tick until its meeting has read
-                // it (and one more it looks at meanwhile: an older one is dropped at once).
+                // it, and at the next tick one more, early, for the next meeting.
                 .subscriber_max_borrowed_samples(2)
                 .enable_safe_overflow(true)
                 .open_or_create(),

@@ -9,6 +9,7 @@ use std::process::ExitCode;
 use std::time::{Duration, Instant};
 
 use clap::Parser;
+use coverage::Exchange;
 use nalgebra::Vector2;
 use protocol::messages::{FULL_STATES, LAUNCHER, MONITOR, REFEREE_NODES, STANDBY, check_report};
 use protocol::services::{ClockPublisher, IpcListener, IpcNotifier, ReportSubscriber};
@@ -104,8 +105,9 @@ struct Agents {
     dropped: u64,
     /// The longest wait of one lock-step phase after start-up: (duration, tick).
     longest_wait: (Duration, u64),
-    /// Time spent waiting in each lock-step phase (states, commands) after start-up.
-    phase_wait: [Duration; 2],
+    /// Time spent waiting in each lock-step phase after start-up: for the states, the
+    /// commands, and the referees' verdicts once every command was in.
+    phase_wait: [Duration; 3],
     last_tick: u64,
     /// The digest of the world's scenario, which every hello must carry.
     digest: u64,
@@ -169,7 +171,7 @@ fn run(args: &Args) -> Result<(), String> {
         started: false,
         dropped: 0,
         longest_wait: (Duration::ZERO, 0),
-        phase_wait: [Duration::ZERO; 2],
+        phase_wait: [Duration::ZERO; 3],
         last_tick: 0,
         digest: scenario.digest(),
         pid: vec![None; team],
@@ -224,6 +226,7 @@ fn run(args: &Args) -> Result<(), String> {
     }
 
     let deadline = Duration::from_millis(args.deadline_ms);
+    let exchange = scenario.team.exchange;
     let max_ticks = scenario.max_ticks();
     let started = Instant::now();
     let mut tick = 0u64;
@@ -279,26 +282,30 @@ fn run(args: &Args) -> Result<(), String> {
             0,
             flags,
         )?;
-        let entered = Instant::now();
-        wait_until(&ports, &mut agents, team, entered + deadline, |a| {
-            (0..team).all(|i| !a.alive[i] || a.state_tick[i] == Some(tick))
-        })?;
-        agents.phase_wait[0] += entered.elapsed();
-        if !close_phase(
-            &ports,
-            &mut agents,
-            tick,
-            |a, i| a.state_tick[i] != Some(tick),
-            "state",
-        ) {
-            break Ok("terminated by signal");
+        // At the same tick, every state is out before anybody meets them: a phase of its
+        // own. At the next tick an agent meets the states of the last at the poses, and
+        // its state of this tick is out once it has commanded.
+        if exchange == Exchange::SameTick {
+            let entered = Instant::now();
+            wait_until(&ports, &mut agents, team, entered + deadline, |a| {
+                (0..team).all(|i| !a.alive[i] || a.state_tick[i] == Some(tick))
+            })?;
+            agents.phase_wait[0] += entered.elapsed();
+            if !close_phase(
+                &ports,
+                &mut agents,
+                tick,
+                |a, i| a.state_tick[i] != Some(tick),
+                "state",
+            ) {
+                break Ok("terminated by signal");
+            }
+            publish(&ports, &world, &agents.alive, tick, phase::STATES)?;
         }
-
-        publish(&ports, &world, &agents.alive, tick, phase::STATES)?;
         let entered = Instant::now();
         wait_until(&ports, &mut agents, team, entered + deadline, |a| {
             (0..team).all(|i| !a.alive[i] || a.command[i].is_some_and(|c| c.0 == tick))
-                && a.verdicts_in(tick)
+                && (exchange == Exchange::NextTick || a.verdicts_in(tick))
         })?;
         agents.phase_wait[1] += entered.elapsed();
         if !close_phase(
@@ -310,13 +317,23 @@ fn run(args: &Args) -> Result<(), String> {
         ) {
             break Ok("terminated by signal");
         }
+        // At the next tick the referees read the states of this tick once every agent has
+        // commanded (and so published); the agents ignore this phase.
+        if exchange == Exchange::NextTick && agents.referee_live.iter().any(|l| *l) {
+            publish(&ports, &world, &agents.alive, tick, phase::STATES)?;
+        }
         // A referee that is alive but late (stopped, swapped out, descheduled) is waited
         // for, up to REFEREE_PATIENCE; a dead one is left out, and the run goes on with the
         // other. Only the loss of both, or one later than that, ends the run.
+        // Looking nodes up costs about a millisecond: only a referee still silent after a
+        // wait is looked for.
         let late_since = Instant::now();
+        let mut waited = false;
+        let verdicts_wait = Instant::now();
         loop {
             for (k, name) in REFEREE_NODES.iter().enumerate() {
-                if agents.referee_live[k]
+                if waited
+                    && agents.referee_live[k]
                     && agents.verdict[k].is_none_or(|v| v.0 != tick)
                     && !ports.swarm.node_alive(name)
                 {
@@ -343,7 +360,9 @@ fn run(args: &Args) -> Result<(), String> {
                 Instant::now() + NODE_CHECK_EVERY,
                 |a| a.verdicts_in(tick),
             )?;
+            waited = true;
         }
+        agents.phase_wait[2] += verdicts_wait.elapsed();
         if args.referee && !agents.referee_live.iter().any(|l| *l) {
             break Err(format!(
                 "the referee monitor{} died before {} verdict on tick {tick}",
@@ -403,19 +422,22 @@ fn run(args: &Args) -> Result<(), String> {
             let per_tick = |d: Duration| d.as_secs_f64() * 1e6 / (tick + 1) as f64;
             eprintln!(
                 "world: run over at tick {tick}: {why} (mean wait per tick: {:.0} us for states, \
-                 {:.0} us for commands; longest wait of a phase: {:.0} ms, at tick {})",
+                 {:.0} us for commands, {:.0} us for verdicts after them; longest wait of a \
+                 phase: {:.0} ms, at tick {})",
                 per_tick(agents.phase_wait[0]),
                 per_tick(agents.phase_wait[1]),
+                per_tick(agents.phase_wait[2]),
                 agents.longest_wait.0.as_secs_f64() * 1e3,
                 agents.longest_wait.1
             );
             if let Some(path) = &args.stats {
                 let json = format!(
                     "{{\"ticks\": {}, \"mean_wait_states_us\": {}, \"mean_wait_commands_us\": {}, \
-                     \"longest_wait_ms\": {}}}\n",
+                     \"mean_wait_verdicts_us\": {}, \"longest_wait_ms\": {}}}\n",
                     tick,
                     per_tick(agents.phase_wait[0]),
                     per_tick(agents.phase_wait[1]),
+                    per_tick(agents.phase_wait[2]),
                     agents.longest_wait.0.as_secs_f64() * 1e3
                 );
                 outcome::write_whole(path, json.as_bytes()).map_err(|e| e.to_string())?;

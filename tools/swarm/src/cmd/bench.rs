@@ -24,9 +24,14 @@ struct RunBench {
     lockstep_ticks_per_second: f64,
     agent_ticks_per_second: f64,
     wall_seconds_with_startup: f64,
-    /// The world's mean wait per tick in each phase of the lock step, in microseconds.
+    /// When the states sent are met: `same_tick` (two phases a tick) or `next_tick` (one).
+    exchange: coverage::Exchange,
+    /// The world's mean wait per tick in each phase of the lock step, in microseconds: for
+    /// the states (0 at the next tick: no such phase), the commands, and the referee's
+    /// verdict after them.
     mean_wait_states_us: f64,
     mean_wait_commands_us: f64,
+    mean_wait_verdicts_us: f64,
     /// CPU time (user + system) of the swarm's processes, all of them, and per agent at its
     /// last sample (null if none was sampled).
     cpu_seconds_all_processes: f64,
@@ -233,6 +238,8 @@ pub fn run(args: &BenchRunArgs) -> Result<()> {
             wall_seconds_with_startup: wall,
             mean_wait_states_us: wait("mean_wait_states_us"),
             mean_wait_commands_us: wait("mean_wait_commands_us"),
+            mean_wait_verdicts_us: wait("mean_wait_verdicts_us"),
+            exchange: scenario.team.exchange,
             cpu_seconds_all_processes: cpu_all,
             cpu_seconds_per_agent: cpu_per_agent,
             shm_reserved_bytes: footprint.shm_reserved,
@@ -245,7 +252,7 @@ pub fn run(args: &BenchRunArgs) -> Result<()> {
         say!(
             "{n:>4} agent processes ({:.0} x {:.0}): {rate:>8.0} lock-step ticks/s, {:>9.0} agent-ticks/s \
              ({} ticks; {wall:.1} s with start-up); world's mean wait per tick {:.0} us (states) / \
-             {:.0} us (commands); CPU {:.1} s in all, {:.2} s per agent; shared memory {:.0} MB \
+             {:.0} us (commands) / {:.0} us (verdict); CPU {:.1} s in all, {:.2} s per agent; shared memory {:.0} MB \
              reserved, {:.0} MB resident (state samples {}); agent RSS {:.1} MB",
             row.domain[0],
             row.domain[1],
@@ -253,6 +260,7 @@ pub fn run(args: &BenchRunArgs) -> Result<()> {
             row.ticks,
             row.mean_wait_states_us,
             row.mean_wait_commands_us,
+            row.mean_wait_verdicts_us,
             row.cpu_seconds_all_processes,
             row.cpu_seconds_per_agent,
             row.shm_reserved_bytes as f64 / 1e6,
