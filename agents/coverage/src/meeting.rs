@@ -215,7 +215,7 @@ pub fn meet_team(domain: &Domain, agents: &mut [Agent], alive: &[bool]) -> Vec<M
         .filter(|a| alive[a.id()])
         .map(Agent::peer_state)
         .collect();
-    let start = StartOfTick::new(agents, alive);
+    let start = StartOfTick::new(agents, alive, true);
     (0..agents.len())
         .map(|i| {
             if !alive[i] {
@@ -269,13 +269,12 @@ impl TeamMeeting {
                     Some(sent) => {
                         let peers: Vec<PeerState> =
                             sent.peers.iter().filter(|p| alive[p.id]).copied().collect();
-                        let maps = HeldMaps(
-                            sent.maps
-                                .iter()
-                                .enumerate()
-                                .map(|(j, m)| m.as_deref().filter(|_| alive[j]))
-                                .collect(),
-                        );
+                        // Every copy is set aside: no robot's map is read where it is held.
+                        let maps = TeamView {
+                            start: &sent.start,
+                            before: &[],
+                            after: &[],
+                        };
                         agents
                             .iter_mut()
                             .zip(alive)
@@ -294,12 +293,13 @@ impl TeamMeeting {
     }
 }
 
-/// What a team's live robots sent at one tick: their states and their collections as they
-/// were at the start of it.
+/// What a team's live robots sent at one tick: their states, and of their collections as
+/// they were at the start of it every copy a live robot in range may take (robots that
+/// die before the next tick neither read nor are read, so these are all it can need).
 #[derive(Clone, Debug)]
 struct SentStates {
     peers: Vec<PeerState>,
-    maps: Vec<Option<Vec<CoverageMap>>>,
+    start: StartOfTick,
 }
 
 impl SentStates {
@@ -310,10 +310,7 @@ impl SentStates {
                 .filter(|a| alive[a.id()])
                 .map(Agent::peer_state)
                 .collect(),
-            maps: agents
-                .iter()
-                .map(|a| alive[a.id()].then(|| a.memory().maps().to_vec()))
-                .collect(),
+            start: StartOfTick::new(agents, alive, false),
         }
     }
 }
@@ -324,6 +321,7 @@ impl SentStates {
 /// a newer copy of it (a robot that lost its map). Copies of one map with one label are
 /// equal (they are snapshots of one history), so one is set aside per label, and only a
 /// label that some live robot within range of a holder lacks (no other can be taken).
+#[derive(Clone, Debug)]
 struct StartOfTick {
     team: usize,
     /// `[holder * team + m]`; 0 for dead holders (they are not read).
@@ -335,7 +333,10 @@ struct StartOfTick {
 }
 
 impl StartOfTick {
-    fn new(agents: &[Agent], alive: &[bool]) -> StartOfTick {
+    /// `owners_in_place`: the owners' copies are read where they are held (the meeting
+    /// of this tick); otherwise they are set aside too (states read a tick later, when
+    /// the owners have written their maps since).
+    fn new(agents: &[Agent], alive: &[bool], owners_in_place: bool) -> StartOfTick {
         let team = agents.len();
         let mut labels = vec![0; team * team];
         for (h, a) in agents.iter().enumerate().filter(|(h, _)| alive[*h]) {
@@ -347,7 +348,7 @@ impl StartOfTick {
             .map(|m| {
                 let own = agents[m].memory().maps()[m].label();
                 let stays = (0..team).all(|h| labels[h * team + m] <= own);
-                stays.then_some(own)
+                (owners_in_place && stays).then_some(own)
             })
             .collect();
         // `(m, label, holder)` of every copy a live robot in range of its holder may take.
