@@ -475,6 +475,27 @@ impl Swarm {
         ))
     }
 
+    /// Wakes the monitors (the world notifies after each clock sample). They have an event
+    /// of their own so that a phase only they read (`STATES` when the agents meet the
+    /// states at the next tick) does not wake every agent.
+    pub fn to_monitors_notifier(&self) -> Result<IpcNotifier, IpcError> {
+        Ok(try_ipc!(
+            self.event("swarm/to-monitors", WORLDS, EXTRA_PROCESSES)?
+                .notifier_builder()
+                .create(),
+            "creating a notifier"
+        ))
+    }
+
+    pub fn to_monitors_listener(&self) -> Result<IpcListener, IpcError> {
+        Ok(try_ipc!(
+            self.event("swarm/to-monitors", WORLDS, EXTRA_PROCESSES)?
+                .listener_builder()
+                .create(),
+            "creating a listener"
+        ))
+    }
+
     /// Waits up to `timeout` for an event on `listener` (draining it). A signal that
     /// interrupts the wait is no error: it is latched for [`Swarm::termination_requested`].
     pub fn wait(

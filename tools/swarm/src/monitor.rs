@@ -123,7 +123,7 @@ pub fn monitor(
     // Every robot's states (the referee sums every own map; a follower draws them all).
     let mut inbox = protocol::StateInbox::new(team);
     inbox.follow(&swarm, |_, _| true)?;
-    let listener = swarm.from_world_listener()?;
+    let listener = swarm.to_monitors_listener()?;
     // Every monitor may ask for whole collections (`SYNC`); only the referee says hello and
     // gives verdicts.
     let reporter = {

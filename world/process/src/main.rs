@@ -139,7 +139,12 @@ fn who(robot: u32) -> String {
 struct Ports {
     clock: ClockPublisher,
     reports: ReportSubscriber,
+    /// Wakes the agents (and the launcher) and, apart, the monitors.
     wake: IpcNotifier,
+    wake_monitors: IpcNotifier,
+    /// Whether the agents read the `STATES` phase (they do not when they meet the states
+    /// at the next tick: it is then the monitors' alone, and wakes only them).
+    agents_read_states: bool,
     listener: IpcListener,
     /// Last: the node outlives its ports.
     swarm: Swarm,
@@ -154,7 +159,7 @@ fn run(args: &Args) -> Result<(), String> {
     let team = world.len();
     let tiles = scenario.build_domain().grid().tile_count();
     let _cleanup = protocol::LastOneOut(id.clone());
-    let ports = open(&id, team, tiles).map_err(|e| e.to_string())?;
+    let ports = open(&id, team, tiles, scenario.team.exchange).map_err(|e| e.to_string())?;
     let mut agents = Agents {
         alive: vec![false; team],
         hello: vec![false; team],
@@ -448,12 +453,14 @@ fn run(args: &Args) -> Result<(), String> {
     }
 }
 
-fn open(id: &SwarmId, team: usize, tiles: usize) -> Result<Ports, IpcError> {
+fn open(id: &SwarmId, team: usize, tiles: usize, exchange: Exchange) -> Result<Ports, IpcError> {
     let swarm = Swarm::join(id, "world", team, tiles)?;
     Ok(Ports {
         clock: swarm.clock_publisher()?,
         reports: swarm.report_subscriber()?,
         wake: swarm.from_world_notifier()?,
+        wake_monitors: swarm.to_monitors_notifier()?,
+        agents_read_states: exchange == Exchange::SameTick,
         listener: swarm.to_world_listener()?,
         swarm,
     })
@@ -499,10 +506,16 @@ fn publish_subject(
     sample
         .send()
         .map_err(|e| format!("sending the clock: {e:?}"))?;
+    if phase != phase::STATES || ports.agents_read_states {
+        ports
+            .wake
+            .notify()
+            .map_err(|e| format!("waking the swarm: {e:?}"))?;
+    }
     ports
-        .wake
+        .wake_monitors
         .notify()
-        .map_err(|e| format!("waking the swarm: {e:?}"))?;
+        .map_err(|e| format!("waking the monitors: {e:?}"))?;
     Ok(())
 }
 
