@@ -282,8 +282,10 @@ struct Robot {
 
 /// How near a peer must be for its states to be followed: whatever the next ticks' meetings
 /// and plans can read. A sample is read by the peers within `r_c`, and its plan uses the
-/// labels of those readers' own peers: `2 r_c` round the writer, plus what robots travel in
-/// the ticks between subscribing and reading (a subscriber made at the poses of tick `k`
+/// labels of those readers and, at the same tick, of the readers' own peers (which maps a
+/// reader surely takes elsewhere): `2 r_c` round the writer (`r_c` at the next tick, whose
+/// plan assumes nothing of where a reader takes a map), plus what robots travel in the
+/// ticks between subscribing and reading (a subscriber made at the poses of tick `k`
 /// receives from the samples of `k + 1` on) and their discs. Peers are dropped only a few
 /// ticks of travel farther out, so that robots at the edge do not churn subscriptions.
 fn follow_radius(scenario: &Scenario, domain: &Domain) -> f64 {
@@ -291,7 +293,11 @@ fn follow_radius(scenario: &Scenario, domain: &Domain) -> f64 {
     let fastest = (0..team)
         .map(|i| scenario.agent_params(i, domain).gains.max_speed)
         .fold(0.0, f64::max);
-    2.0 * scenario.team.comm_radius
+    let hops = match scenario.team.exchange {
+        Exchange::SameTick => 2.0,
+        Exchange::NextTick => 1.0,
+    };
+    hops * scenario.team.comm_radius
         + FOLLOW_TICKS * fastest * scenario.time.dt
         + 4.0 * scenario.team.radius
 }
