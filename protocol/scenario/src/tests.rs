@@ -544,3 +544,33 @@ fn the_sweep_speed_margin_is_a_fraction_of_the_planned_speed() {
         coverage::SweepParams::DEFAULT_SPEED_MARGIN
     );
 }
+
+#[test]
+fn the_exchange_is_the_papers_same_tick_unless_asked_and_a_bad_one_is_named() {
+    use coverage::Exchange;
+    let base = Scenario::default();
+    assert_eq!(base.team.exchange, Exchange::SameTick);
+    assert!(
+        !base.to_toml().contains("exchange"),
+        "the default is not written, so existing scenarios keep their digest"
+    );
+    let s = Scenario::from_toml(&with(
+        "team",
+        "meeting",
+        "\"while_in_range\"\nexchange = \"next_tick\"",
+    ))
+    .unwrap();
+    assert_eq!(s.team.exchange, Exchange::NextTick);
+    assert_eq!(
+        s.agent_params(1, &s.build_domain()).exchange,
+        Exchange::NextTick
+    );
+    assert_eq!(Scenario::from_toml(&s.to_toml()).unwrap(), s);
+    assert_ne!(s.digest(), base.digest());
+    let e = rejects(&with(
+        "team",
+        "meeting",
+        "\"while_in_range\"\nexchange = \"later\"",
+    ));
+    assert!(e.to_string().contains("later"), "{e}");
+}
