@@ -371,14 +371,28 @@ fn a_restarted_agent_rejoins_and_the_run_completes() {
 
 /// A rogue process floods a running swarm with malformed messages on every service: NaN
 /// poses and positions, unknown robot ids and kinds, wrong payload lengths, map labels
-/// from the future. The swarm drops and counts them, and its result does not change.
+/// from the future, well-formed headers of the next ticks over garbage. The swarm drops
+/// and counts them, and its result does not change: under either exchange (at the next
+/// tick an agent holds a sample of the coming tick; the rogue's must not crowd out the
+/// real one).
 #[test]
 fn hostile_messages_are_dropped_and_counted_and_change_nothing() {
+    hostile_run("same_tick");
+    hostile_run("next_tick");
+}
+
+fn hostile_run(exchange: &str) {
     use protocol::{ClockHeader, Report, RobotPose, StateHeader, Swarm, SwarmId};
     let dir = TempDir::new("hostile");
     let file = edited_default(&dir, "short.toml", "max_time = 5000.0", "max_time = 60.0");
+    let text = std::fs::read_to_string(&file).unwrap().replacen(
+        "meeting = \"while_in_range\"",
+        &format!("exchange = \"{exchange}\"\nmeeting = \"while_in_range\""),
+        1,
+    );
+    std::fs::write(&file, text).unwrap();
     let file = file.to_str().unwrap().to_string();
-    let id = format!("rogue{}", std::process::id());
+    let id = format!("r{}{}", &exchange[..1], std::process::id() % 1_000_000);
     let out = dir.join("out");
     let world = spawn(
         "world",
@@ -421,6 +435,8 @@ fn hostile_messages_are_dropped_and_counted_and_change_nothing() {
         .state_publisher(1, protocol::StateMemory::Reserved)
         .unwrap();
     let clock = rogue.clock_publisher().unwrap();
+    let ticks = rogue.clock_subscriber().unwrap();
+    let mut now = 0;
     let words = rogue.max_state_words();
     let started = Instant::now();
     let mut sent = 0;
@@ -444,10 +460,19 @@ fn hostile_messages_are_dropped_and_counted_and_change_nothing() {
             velocity: [f64::NAN, 0.0],
             ..Report::default()
         });
-        for (len, x, team) in [(words, f64::NAN, 4), (10, 1.0, 4), (words, 1.0, 9)] {
+        while let Ok(Some(c)) = ticks.receive() {
+            now = now.max(c.user_header().tick);
+        }
+        for (len, x, team, tick) in [
+            (words, f64::NAN, 4, 1),
+            (10, 1.0, 4, 1),
+            (words, 1.0, 9, 1),
+            (words, 1.0, 4, now + 1),
+            (words, 1.0, 4, now + 2),
+        ] {
             if let Ok(mut s) = states.loan_slice_uninit(len) {
                 *s.user_header_mut() = StateHeader {
-                    tick: 1,
+                    tick,
                     robot: 1,
                     team,
                     x,
@@ -478,7 +503,7 @@ fn hostile_messages_are_dropped_and_counted_and_change_nothing() {
         sent += 1;
         std::thread::sleep(Duration::from_millis(5));
     }
-    drop((reports, states, clock, rogue));
+    drop((reports, states, clock, ticks, rogue));
     let mut children = vec![("world", world)];
     children.extend(agents.into_iter().map(|c| ("agent", c)));
     children.push(("monitor", monitor));
@@ -502,7 +527,10 @@ fn hostile_messages_are_dropped_and_counted_and_change_nothing() {
     assert_eq!(sim_out.status.code(), Some(1), "{}", stderr(&sim_out));
     let sim = read_json(&sim_dir.join("summary.json"));
     for key in ["ticks", "path_total", "final_error", "conflicts", "agents"] {
-        assert_eq!(observed[key], sim[key], "{key} changed under attack");
+        assert_eq!(
+            observed[key], sim[key],
+            "{exchange}: {key} changed under attack"
+        );
     }
     std::thread::sleep(Duration::from_millis(200));
     assert_eq!(leftovers(&id), 0);

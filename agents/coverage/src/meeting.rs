@@ -235,7 +235,7 @@ pub fn meet_team(domain: &Domain, agents: &mut [Agent], alive: &[bool]) -> Vec<M
 
 /// The meeting stage of a team held in one process, under either [`Exchange`]: at the
 /// same tick it is [`meet_team`]; at the next tick each robot meets the states the team
-/// sent at the last tick ([`SentStates`], taken at the start of each tick, before the
+/// sent at the last tick (`SentStates`, taken at the start of each tick, before the
 /// meeting).
 #[derive(Clone, Debug)]
 pub struct TeamMeeting {

@@ -466,7 +466,13 @@ impl Robot {
                 continue;
             }
             if h.tick == sent + 1 && self.exchange == Exchange::NextTick {
-                self.early.push((owner, sample));
+                // One per peer whose labels hold (any other is hostile or corrupt), so that
+                // what is held stays bounded and a bad one does not crowd out the real one.
+                if delta::labels(sample.payload(), self.team, h.tick).is_err() {
+                    self.dropped += 1;
+                } else if self.early.iter().all(|(j, _)| *j != owner) {
+                    self.early.push((owner, sample));
+                }
                 continue;
             }
             if h.tick != sent {

@@ -352,8 +352,10 @@ impl Swarm {
                 // tick before this reader has read that of the last.
                 .subscriber_max_buffer_size(2)
                 // A reader holds a peer's sample of this tick until its meeting has read
-                // it, and at the next tick one more, early, for the next meeting.
-                .subscriber_max_borrowed_samples(2)
+                // it; at the next tick one more, early, for the next meeting, and while it
+                // sorts them one more it receives (with a rogue publisher on the service
+                // the buffer may hold two besides the early one).
+                .subscriber_max_borrowed_samples(3)
                 .enable_safe_overflow(true)
                 .open_or_create(),
             "opening a state service"
