@@ -6,7 +6,9 @@
 //! shared memory and merges them, applies the control law and sends its velocity command.
 //!
 //! Which copy of a peer's map is merged at tick `k` is the one the peer published for tick
-//! `k`, whatever the scheduling: every sample is labelled with its tick.
+//! `k` (for tick `k − 1` under the scenario's `team.exchange = "next_tick"`, where the
+//! whole tick is done at the poses, in one lock-step phase), whatever the scheduling: every
+//! sample is labelled with its tick.
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -325,7 +327,9 @@ fn position(p: &RobotPose) -> Vector2<f64> {
 impl Robot {
     /// Phase 1 of tick `k`: integrate coverage up to the pose of `k`, publish the state.
     /// Its delta reaches back to what the live peers within `r_c` (the readers of this
-    /// tick) held at the last tick; `full` asks for every tile.
+    /// tick) held at the last tick; `full` asks for every tile. Under
+    /// [`Exchange::NextTick`] the whole tick: the peers' samples of `k − 1` read first,
+    /// then the state published, the meeting, the action and the command.
     fn on_poses(
         &mut self,
         ports: &Ports,
