@@ -7,10 +7,12 @@ use iceoryx2::prelude::ZeroCopySend;
 /// Phases of a lock-step tick, announced by the world in [`ClockHeader::phase`].
 pub mod phase {
     /// Poses of tick `k` are out: every agent integrates its coverage up to them and
-    /// publishes its state of tick `k`.
+    /// publishes its state of tick `k` (under `team.exchange = "next_tick"` it also meets
+    /// the states of `k − 1`, acts and sends its command).
     pub const POSES: u32 = 1;
     /// Every live agent's state of tick `k` is out: agents meet, act and send commands; the
-    /// referee monitor aggregates and sends its verdict.
+    /// referee monitor aggregates and sends its verdict. (Under `"next_tick"` it comes once
+    /// every command is in, for the monitors alone.)
     pub const STATES: u32 = 2;
     /// The run is over; every process ends.
     pub const OVER: u32 = 3;

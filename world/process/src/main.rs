@@ -2,6 +2,9 @@
 //! it in lock step with one agent process per robot over iceoryx2: publish the poses of
 //! tick `k`, wait (woken by events) until every live agent has published its state, say so,
 //! wait for every live agent's command (and the referee monitor's verdict), step, repeat.
+//! Under the scenario's `team.exchange = "next_tick"` the agents do the whole tick at the
+//! poses: the world waits for their commands, then tells the monitors alone that the states
+//! are out and waits for the verdict.
 //! An agent that misses a deadline is marked dead and its robot stops; the rest go on.
 
 use std::path::PathBuf;
