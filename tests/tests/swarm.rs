@@ -172,6 +172,9 @@ fn at_the_next_tick_process_runs_equal_simulate_faults_included() {
         (8, 3, "nearest", 100, Some("2@700")),
         (16, 2, "hierarchical", 200, None),
     ] {
+        // The 4-agent run is recorded, maps every tick: the referee asks for whole states
+        // ahead while the world already runs the next tick.
+        let record = agents == 4;
         let dir = TempDir::new("run-next-tick");
         let default = String::from_utf8(swarm(&["scenario"]).stdout).unwrap();
         let edited = default
@@ -204,6 +207,9 @@ fn at_the_next_tick_process_runs_equal_simulate_faults_included() {
         ];
         if let Some(kill) = kill {
             args.extend(["--kill", kill]);
+        }
+        if record {
+            args.extend(["--record", "--frame-every", "0.2"]);
         }
         let out = swarm(&args);
         let stderr = String::from_utf8_lossy(&out.stderr);
@@ -240,6 +246,13 @@ fn at_the_next_tick_process_runs_equal_simulate_faults_included() {
         let sim = read_json(&sim_dir.join("summary.json"));
         assert_same_run(&run, &sim, &what);
         assert_eq!(run["agents"], sim["agents"], "{what}");
+        if record {
+            let trace = |d: &Path| std::fs::read(d.join("trace.postcard")).unwrap();
+            assert!(
+                trace(&out_dir) == trace(sim_dir.path()),
+                "{what}: the recorded traces differ"
+            );
+        }
         let id = run["swarm"].as_str().unwrap();
         assert_eq!(
             leftovers(id),

@@ -157,6 +157,7 @@ pub fn monitor(
     let mut clock_seen = false;
     // The first tick is checkpointed at once.
     let mut checkpointed: Option<Instant> = None;
+    let mut early: Vec<(usize, protocol::services::StateSample)> = Vec::new();
     loop {
         // A report sent before the world subscribed is lost: say hello until it answers.
         if referee && !clock_seen && hello.due() {
@@ -210,8 +211,24 @@ pub fn monitor(
                     let wants_maps = recorder.as_ref().is_some_and(|r| r.wants_maps(h.tick));
                     let mut headers: Vec<Option<StateHeader>> = vec![None; team];
                     let mut merged: Vec<Vec<f32>> = vec![Vec::new(); team];
-                    for (owner, s) in inbox.drain()? {
+                    // Under the next-tick exchange the agents may be at the next tick
+                    // already: their samples of it are held for its STATES.
+                    let mut waiting = std::mem::take(&mut early);
+                    waiting.extend(inbox.drain()?);
+                    for (owner, s) in waiting {
                         let sh = *s.user_header();
+                        // One per robot, well formed (a hostile one must not crowd out
+                        // the real one).
+                        if sh.tick == h.tick + 1
+                            && sh.robot as usize == owner
+                            && check_state(&sh, s.payload().len(), team, tiles).is_ok()
+                            && delta::labels(s.payload(), team, sh.tick).is_ok()
+                        {
+                            if early.iter().all(|(j, _)| *j != owner) {
+                                early.push((owner, s));
+                            }
+                            continue;
+                        }
                         if check_state(&sh, s.payload().len(), team, tiles).is_err()
                             || sh.tick != h.tick
                             || sh.robot as usize != owner
@@ -244,10 +261,15 @@ pub fn monitor(
                         }
                         headers[r] = Some(sh);
                     }
-                    // Whole collections when maps are recorded next, or to catch up.
-                    let wants_next = recorder.as_ref().is_some_and(|r| r.wants_maps(h.tick + 1));
-                    if wants_next || std::mem::take(&mut agg.behind) {
+                    // Whole collections when maps are recorded next, or to catch up. Asked
+                    // two ticks ahead too: under the next-tick exchange the world may have
+                    // sent the next tick's poses before this request reaches it.
+                    let wants = |k: u64| recorder.as_ref().is_some_and(|r| r.wants_maps(k));
+                    if wants(h.tick + 1) || std::mem::take(&mut agg.behind) {
                         reporter(Report::new(me, report::SYNC, h.tick + 1))?;
+                    }
+                    if wants(h.tick + 2) {
+                        reporter(Report::new(me, report::SYNC, h.tick + 2))?;
                     }
                     let (error, complete) = agg.tick(&domain, h.tick, &poses);
                     if let Some(rec) = recorder.as_mut() {

@@ -238,6 +238,7 @@ fn run(args: &Args) -> Result<(), String> {
     let max_ticks = scenario.max_ticks();
     let started = Instant::now();
     let mut tick = 0u64;
+    let mut pending_verdict: Option<u64> = None;
     let outcome = loop {
         agents.last_tick = tick;
         // Agents started again since the last tick take part from this one.
@@ -313,7 +314,10 @@ fn run(args: &Args) -> Result<(), String> {
         let entered = Instant::now();
         wait_until(&ports, &mut agents, team, entered + deadline, |a| {
             (0..team).all(|i| !a.alive[i] || a.command[i].is_some_and(|c| c.0 == tick))
-                && (exchange == Exchange::NextTick || a.verdicts_in(tick))
+                && match exchange {
+                    Exchange::SameTick => a.verdicts_in(tick),
+                    Exchange::NextTick => pending_verdict.is_none_or(|v| a.verdicts_in(v)),
+                }
         })?;
         agents.phase_wait[1] += entered.elapsed();
         if !close_phase(
@@ -325,76 +329,38 @@ fn run(args: &Args) -> Result<(), String> {
         ) {
             break Ok("terminated by signal");
         }
+        // The verdict of the last tick, when it was left to come during this one.
+        if let Some(v) = pending_verdict.take() {
+            match referee_verdict(&ports, &mut agents, team, v, args) {
+                Err(e) => break Err(e),
+                Ok(true) => {
+                    tick = v; // this tick's work is dropped: the run ended at the last
+                    break Ok("coverage complete");
+                }
+                Ok(false) => {}
+            }
+        }
         // At the next tick the referees read the states of this tick once every agent has
-        // commanded (and so published); the agents ignore this phase.
+        // commanded (and so published); the agents ignore this phase. Their verdict may
+        // then come during the next tick (the monitor's work beside the agents'), except at
+        // the first tick (a monitor recording maps asks for whole states of the next), at
+        // the time cap, before kills and when no agent is left.
         if exchange == Exchange::NextTick && agents.referee_live.iter().any(|l| *l) {
             publish(&ports, &world, &agents.alive, tick, phase::STATES)?;
         }
-        // A referee that is alive but late (stopped, swapped out, descheduled) is waited
-        // for, up to REFEREE_PATIENCE; a dead one is left out, and the run goes on with the
-        // other. Only the loss of both, or one later than that, ends the run.
-        // Looking nodes up costs about a millisecond: only a referee still silent after a
-        // wait is looked for.
-        let late_since = Instant::now();
-        let mut waited = false;
-        let verdicts_wait = Instant::now();
-        loop {
-            for (k, name) in REFEREE_NODES.iter().enumerate() {
-                if waited
-                    && agents.referee_live[k]
-                    && agents.verdict[k].is_none_or(|v| v.0 != tick)
-                    && !ports.swarm.node_alive(name)
-                {
-                    agents.referee_live[k] = false;
-                    if agents.referee_live.iter().any(|l| *l) {
-                        eprintln!(
-                            "world: {} died at tick {tick}; the run goes on with the other referee",
-                            who([MONITOR, STANDBY][k])
-                        );
-                    }
-                }
+        let pipelined = exchange == Exchange::NextTick
+            && tick >= 1
+            && tick < max_ticks
+            && agents.alive.iter().any(|a| *a)
+            && !args.kills.iter().any(|k| k.tick == tick + 1);
+        if pipelined && agents.referee_live.iter().any(|l| *l) {
+            pending_verdict = Some(tick);
+        } else {
+            match referee_verdict(&ports, &mut agents, team, tick, args) {
+                Err(e) => break Err(e),
+                Ok(true) => break Ok("coverage complete"),
+                Ok(false) => {}
             }
-            if agents.verdicts_in(tick)
-                || late_since.elapsed() >= REFEREE_PATIENCE
-                || !agents.referee_live.iter().any(|l| *l)
-                || ports.swarm.termination_requested()
-            {
-                break;
-            }
-            wait_until(
-                &ports,
-                &mut agents,
-                team,
-                Instant::now() + NODE_CHECK_EVERY,
-                |a| a.verdicts_in(tick),
-            )?;
-            waited = true;
-        }
-        agents.phase_wait[2] += verdicts_wait.elapsed();
-        if args.referee && !agents.referee_live.iter().any(|l| *l) {
-            break Err(format!(
-                "the referee monitor{} died before {} verdict on tick {tick}",
-                if args.standby { " and its standby" } else { "" },
-                if args.standby { "their" } else { "its" }
-            ));
-        }
-        if !agents.verdicts_in(tick) {
-            break Err(format!(
-                "the referee monitor gave no verdict on tick {tick} within {} s",
-                REFEREE_PATIENCE.as_secs()
-            ));
-        }
-        let verdicts: Vec<bool> = (0..2)
-            .filter(|&k| agents.referee_live[k])
-            .filter_map(|k| agents.verdict[k].map(|v| v.1))
-            .collect();
-        if verdicts.windows(2).any(|w| w[0] != w[1]) {
-            break Err(format!(
-                "the referee monitor and its standby disagree on tick {tick}"
-            ));
-        }
-        if verdicts.first().copied().unwrap_or(false) {
-            break Ok("coverage complete");
         }
         if tick >= max_ticks {
             break Ok("time cap reached");
@@ -681,4 +647,78 @@ fn mark_dead(agents: &mut Agents, tick: u64, missed: impl Fn(&Agents, usize) -> 
             );
         }
     }
+}
+
+/// The referees' verdict on `tick`: whether coverage is complete. A referee that is alive
+/// but late (stopped, swapped out, descheduled) is waited for, up to REFEREE_PATIENCE; a
+/// dead one is left out, and the run goes on with the other. Only the loss of both, one
+/// later than that, or a disagreement ends the run (the error).
+fn referee_verdict(
+    ports: &Ports,
+    agents: &mut Agents,
+    team: usize,
+    tick: u64,
+    args: &Args,
+) -> Result<bool, String> {
+    // Looking nodes up costs about a millisecond: only a referee still silent after a
+    // wait is looked for.
+    let late_since = Instant::now();
+    let mut waited = false;
+    let verdicts_wait = Instant::now();
+    loop {
+        for (k, name) in REFEREE_NODES.iter().enumerate() {
+            if waited
+                && agents.referee_live[k]
+                && agents.verdict[k].is_none_or(|v| v.0 != tick)
+                && !ports.swarm.node_alive(name)
+            {
+                agents.referee_live[k] = false;
+                if agents.referee_live.iter().any(|l| *l) {
+                    eprintln!(
+                        "world: {} died at tick {tick}; the run goes on with the other referee",
+                        who([MONITOR, STANDBY][k])
+                    );
+                }
+            }
+        }
+        if agents.verdicts_in(tick)
+            || late_since.elapsed() >= REFEREE_PATIENCE
+            || !agents.referee_live.iter().any(|l| *l)
+            || ports.swarm.termination_requested()
+        {
+            break;
+        }
+        wait_until(
+            ports,
+            agents,
+            team,
+            Instant::now() + NODE_CHECK_EVERY,
+            |a| a.verdicts_in(tick),
+        )?;
+        waited = true;
+    }
+    agents.phase_wait[2] += verdicts_wait.elapsed();
+    if args.referee && !agents.referee_live.iter().any(|l| *l) {
+        return Err(format!(
+            "the referee monitor{} died before {} verdict on tick {tick}",
+            if args.standby { " and its standby" } else { "" },
+            if args.standby { "their" } else { "its" }
+        ));
+    }
+    if !agents.verdicts_in(tick) {
+        return Err(format!(
+            "the referee monitor gave no verdict on tick {tick} within {} s",
+            REFEREE_PATIENCE.as_secs()
+        ));
+    }
+    let verdicts: Vec<bool> = (0..2)
+        .filter(|&k| agents.referee_live[k])
+        .filter_map(|k| agents.verdict[k].map(|v| v.1))
+        .collect();
+    if verdicts.windows(2).any(|w| w[0] != w[1]) {
+        return Err(format!(
+            "the referee monitor and its standby disagree on tick {tick}"
+        ));
+    }
+    Ok(verdicts.first().copied().unwrap_or(false))
 }
