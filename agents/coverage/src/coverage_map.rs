@@ -50,13 +50,30 @@ struct Chunk {
     tiles: [Option<Arc<Tile>>; CHUNK_TILES],
 }
 
+/// A chunk nothing was written to.
+static EMPTY_CHUNK: Chunk = Chunk::new();
+
 impl Chunk {
-    fn new() -> Chunk {
+    const fn new() -> Chunk {
         Chunk {
             newest: 0,
             versions: [0; CHUNK_TILES],
-            tiles: std::array::from_fn(|_| None),
+            tiles: [const { None }; CHUNK_TILES],
         }
+    }
+
+    /// Whether tile `s` holds the same version and values as in `other` (a tile never
+    /// written equals one written with zeros).
+    fn same_tile(&self, other: &Chunk, s: usize) -> bool {
+        fn values(tile: &Option<Arc<Tile>>) -> &[f32; TILE_CELLS] {
+            tile.as_ref().map_or(&ZERO_TILE, |tile| &tile.0)
+        }
+        self.versions[s] == other.versions[s]
+            && match (&self.tiles[s], &other.tiles[s]) {
+                (None, None) => true,
+                (Some(a), Some(b)) if Arc::ptr_eq(a, b) => true,
+                (a, b) => values(a) == values(b),
+            }
     }
 
     /// Tile `s` to write at version `version` (created as zeros if never written; cloned
@@ -329,18 +346,28 @@ impl CoverageMap {
     /// Brings this copy up to the newer copy `newer` of the same robot's map: takes the
     /// tiles that changed after this copy's label, and the newer label. Returns the tiles
     /// taken (nothing if `newer` is not newer), in increasing order.
+    ///
+    /// Both copies are snapshots of one history, so a chunk of `newer` with a tile newer
+    /// than this copy's label equals this copy's chunk in every other tile: the chunk is
+    /// shared as a whole (one reference count), not rebuilt tile by tile. (Should a copy
+    /// have diverged, an older tile that differs is taken and returned too.)
     pub fn update_from(&mut self, newer: &CoverageMap) -> Vec<usize> {
         if newer.label <= self.label {
             return Vec::new();
         }
-        let changed: Vec<usize> = newer.tiles_changed_since(self.label).collect();
-        for &t in &changed {
-            let (c, s) = (t / CHUNK_TILES, t % CHUNK_TILES);
-            let from = newer.chunk(c).expect("a changed tile is stored");
-            let into = self.chunk_mut(c);
-            into.versions[s] = from.versions[s];
-            into.newest = into.newest.max(from.versions[s]);
-            into.tiles[s].clone_from(&from.tiles[s]);
+        let since = self.label;
+        if self.chunks.is_empty() {
+            self.chunks = vec![None; self.tile_count.div_ceil(CHUNK_TILES)];
+        }
+        let mut changed = Vec::new();
+        for (c, chunk) in newer.chunks_changed_since(since) {
+            let own = self.chunk(c).unwrap_or(&EMPTY_CHUNK);
+            changed.extend(
+                (0..CHUNK_TILES)
+                    .filter(|&s| chunk.versions[s] > since || !own.same_tile(chunk, s))
+                    .map(|s| c * CHUNK_TILES + s),
+            );
+            self.chunks[c].clone_from(&newer.chunks[c]);
         }
         self.label = newer.label;
         changed
@@ -526,6 +553,30 @@ mod tests {
         );
         // The moved tiles are exactly those that changed after label 20.
         assert!(moved.iter().all(|&t| owner.tile_version(t) > 20));
+    }
+
+    #[test]
+    fn a_diverged_copy_takes_the_newer_chunk_whole_and_says_which_tiles_changed() {
+        let g = grid();
+        let mut owner = CoverageMap::new(&g);
+        let (p, q) = (Vector2::new(20.0, 20.0), Vector2::new(45.0, 20.0));
+        owner.integrate_step(&g, &ACT, &[], p, p, 1.0, 1, 1);
+        let mut copy = owner.clone();
+        // A tile of the copy written by someone other than the owner (as a corrupt peer
+        // would), at an old version, next to one the owner writes later.
+        let old = g.index(20, 20) / TILE_CELLS;
+        copy.write_tile(old, 1, &[7.0; TILE_CELLS]);
+        owner.integrate_step(&g, &ACT, &[], q, q, 1.0, 1, 2);
+        let newer: Vec<usize> = owner.tiles_changed_since(1).collect();
+        let moved = copy.update_from(&owner);
+        assert_eq!(copy, owner);
+        assert!(!newer.contains(&old) && newer.iter().all(|t| t / CHUNK_TILES == 0));
+        let mut expected = [newer, vec![old]].concat();
+        expected.sort_unstable();
+        assert_eq!(
+            moved, expected,
+            "the repaired old tile is listed with the newer ones"
+        );
     }
 
     #[test]
