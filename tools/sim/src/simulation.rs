@@ -63,6 +63,9 @@ pub struct Simulation {
     /// Fault injection: which agents are alive, who is to die at which tick.
     alive: Vec<bool>,
     kills: Vec<Death>,
+    /// Per agent, its objective selections and yields as its state of this tick says them
+    /// (counted before it meets and acts): what a monitor last read of an agent that died.
+    published: Vec<(u64, u64)>,
 }
 
 impl Simulation {
@@ -104,6 +107,7 @@ impl Simulation {
             recorder: None,
             alive: vec![true; team],
             kills: Vec::new(),
+            published: vec![(0, 0); team],
         })
     }
 
@@ -171,6 +175,12 @@ impl Simulation {
     /// One tick, top to bottom: the same four stages as a swarm's lock-step tick.
     fn step_with(&mut self, meet: fn(&mut Simulation)) -> TickReport {
         let dt = self.scenario.time.dt;
+        for ((agent, alive), counts) in self.agents.iter().zip(&self.alive).zip(&mut self.published)
+        {
+            if *alive {
+                *counts = (agent.selector().selections(), agent.selector().yields());
+            }
+        }
         self.record_maps();
         // 1. Meet: maps shared and the conflict rule applied, from the start of the tick.
         meet(self);
@@ -268,9 +278,23 @@ impl Simulation {
             self.scenario.strategy.kind,
             self.team.error(&self.domain),
             CoverageFigures::of(&self.scenario, &self.domain, &self.team),
-            self.agents.iter().map(|a| a.selector().selections()).sum(),
-            self.agents.iter().map(|a| a.selector().yields()).sum(),
+            self.counts().map(|c| c.0).sum(),
+            self.counts().map(|c| c.1).sum(),
         )
+    }
+
+    /// Per agent, its selections and yields as the team's monitor knows them: a live
+    /// agent's now, a dead one's as its last state said (a swarm's agent killed at tick
+    /// `k` last published at `k - 1`, before its last act).
+    fn counts(&self) -> impl Iterator<Item = (u64, u64)> + '_ {
+        self.agents
+            .iter()
+            .zip(&self.alive)
+            .zip(&self.published)
+            .map(|((agent, alive), published)| match alive {
+                true => (agent.selector().selections(), agent.selector().yields()),
+                false => *published,
+            })
     }
 }
 
