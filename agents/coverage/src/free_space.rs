@@ -22,12 +22,17 @@ use crate::geometry::Rect;
 use crate::grid::Grid;
 use crate::navigation::{STEPS, allowed_moves, geodesic_diameter};
 
+/// The share of the clearance by which [`FreeSpace::clear_for_disc`] grows the walls.
+pub const DISC_MARGIN: f64 = 0.95;
+
 /// Which cells of a grid are free, which are passable, and the walls that occlude.
 #[derive(Clone, Debug, PartialEq)]
 pub struct FreeSpace {
     walls: Vec<Rect>,
     /// The walls grown by half the clearance: what [`FreeSpace::clear_path`] tests.
     path_walls: Vec<Rect>,
+    /// The walls grown by nearly the clearance: what [`FreeSpace::clear_for_disc`] tests.
+    disc_walls: Vec<Rect>,
     line_of_sight: bool,
     clearance: f64,
     /// Per storage index: the cell's centre is not inside a wall (padding: false).
@@ -128,6 +133,10 @@ impl FreeSpace {
                 allowed_moves(grid, &passable)
             },
             path_walls: walls.iter().map(|w| w.grown(0.5 * clearance)).collect(),
+            disc_walls: walls
+                .iter()
+                .map(|w| w.grown(DISC_MARGIN * clearance))
+                .collect(),
             walls,
             line_of_sight,
             clearance,
@@ -257,6 +266,13 @@ impl FreeSpace {
     /// is not).
     pub fn clear_path(&self, a: Vector2<f64>, b: Vector2<f64>) -> bool {
         !blocked(&self.path_walls, a, b)
+    }
+
+    /// Whether a robot's whole disc can move straight from `a` to `b` without touching a
+    /// wall (the walls grown by [`DISC_MARGIN`] of the clearance: a segment between
+    /// passable cells along a wall, at the clearance from it, still counts).
+    pub fn clear_for_disc(&self, a: Vector2<f64>, b: Vector2<f64>) -> bool {
+        !blocked(&self.disc_walls, a, b)
     }
 
     /// The passable cells that cannot be reached from the largest passable region (rooms

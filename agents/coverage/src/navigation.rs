@@ -7,9 +7,10 @@
 //! [`DistanceField`] (Dijkstra on the passable cells, 16 moves, no corner cutting)
 //! gives the geodesic distance to its source, and the heading is towards the farthest
 //! point of the field's next steps of descent that the robot can reach in a straight line
-//! ("string pulling", as any-angle planners such as Theta* smooth grid paths): a robot
-//! heads for the corner it must go round or the door it must go through, never into a
-//! wall.
+//! ("string pulling", as any-angle planners such as Theta* smooth grid paths), with its
+//! whole disc clear of the walls where some step allows it: a robot heads for the corner
+//! it must go round or the door it must go through, never into a wall, and does not rub
+//! a corner on the way.
 
 use nalgebra::Vector2;
 
@@ -458,7 +459,9 @@ impl Navigator {
     /// The global law (7) among walls: the direction `û_i^G` from `p` towards `target` and
     /// the geodesic distance `d_i^obj` to it. Where the robot can move straight this is
     /// [`global_direction`] (the paper's `f(v) = −v`); otherwise the heading is the
-    /// farthest visible point of the descent path of `target`'s (anchored) distance field.
+    /// farthest step of the descent path of `target`'s (anchored) distance field that the
+    /// robot's whole disc reaches straight ([`FreeSpace::clear_for_disc`]), or, if none,
+    /// the farthest it reaches touching a wall ([`FreeSpace::clear_path`]).
     pub fn heading(
         &mut self,
         domain: &Domain,
@@ -474,24 +477,30 @@ impl Navigator {
         }
         let grid = domain.grid();
         let (field, last_step) = self.anchored(domain, t);
-        let Some((mut r, _)) = field.entry(grid, free, p) else {
+        let Some((r, _)) = field.entry(grid, free, p) else {
             return global_direction(p, target);
         };
         let centre = |r: usize| grid.centre(r % grid.nx(), r / grid.nx());
         // The farthest of the next steps of the descent path that the robot can move to
         // straight (not only up to the first it cannot: right beside a wall's end the
         // path's next cell may be hidden while a later one, round the end, is not).
-        let mut step = r;
+        let (mut step, mut touching) = (r, None);
+        let mut clear = free.clear_for_disc(p, centre(r)).then_some(r);
         for _ in 0..PULL_STEPS {
             let next = field.next[step];
             if next == u32::MAX {
                 break;
             }
             step = next as usize;
-            if free.clear_path(p, centre(step)) {
-                r = step;
+            if free.clear_for_disc(p, centre(step)) {
+                clear = Some(step);
+            } else if free.clear_path(p, centre(step)) {
+                touching = Some(step);
             }
         }
+        // A step the whole disc reaches straight, if any: one reached only by touching a
+        // wall sends the robot along a segment that grazes a corner its disc hits.
+        let r = clear.or(touching).unwrap_or(r);
         let waypoint = centre(r);
         let (direction, to_waypoint) = global_direction(p, Some(waypoint));
         let rest = field.at(r % grid.nx(), r / grid.nx());
@@ -541,6 +550,31 @@ mod tests {
         let g = nav.distance(&d, Vector2::new(10.5, 2.5), Vector2::new(30.5, 2.5));
         assert!(g >= round && g - round < 0.5, "{g} vs {round}");
         assert_eq!(nav.fields_built(), 1, "one field, cached");
+    }
+
+    #[test]
+    fn round_a_wall_end_the_heading_keeps_the_disc_off_the_corner() {
+        let d = rooms();
+        let free = d.free_space();
+        let corner = Vector2::new(21.0, 16.0);
+        let mut nav = Navigator::new();
+        // Beside the wall, below its end, for points in the other room: every heading
+        // clears the corner by the robot's radius (give or take DISC_MARGIN) until it is
+        // past it. A heading that only touched the wall (half the radius) would rub the
+        // disc against the corner, which rapier then holds it on.
+        let mut checked = 0;
+        for (i, j) in (0..12).flat_map(|i| (0..16).map(move |j| (i, j))) {
+            let p = Vector2::new(21.55 + 0.2 * i as f64, 13.0 + 0.2 * j as f64);
+            if p.y > 16.0 || !free.clear_for_disc(p, p) {
+                continue;
+            }
+            let (u, _) = nav.heading(&d, p, Some(Vector2::new(5.5, 2.5)));
+            let past = (corner - p).norm() + 0.5;
+            assert!(u.y > 0.0, "up towards the door from {p:?}: {u:?}");
+            assert!(free.clear_for_disc(p, p + u * past), "from {p:?}: {u:?}");
+            checked += 1;
+        }
+        assert!(checked > 100, "{checked}");
     }
 
     #[test]

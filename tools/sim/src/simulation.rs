@@ -509,20 +509,24 @@ mod tests {
 
     /// In the maze, seed 197 once left four robots in a room swapping two cells they
     /// could not see (an L-shaped piece's centroid fell in the room, behind a wall) until
-    /// the time cap; the objective now moves into the piece.
+    /// the time cap; the objective now moves into the piece. With the nearest baseline,
+    /// seed 12 held a robot against the corner (79, 80) of a wall's end for 16,000 ticks:
+    /// its heading's segment cleared the wall by half its radius, so its disc rubbed the
+    /// corner; headings now keep the whole disc clear where they can.
     #[test]
     fn the_maze_completes_where_robots_once_sat_swapping_cells_behind_a_wall() {
         let file = concat!(env!("CARGO_MANIFEST_DIR"), "/../../scenarios/maze.toml");
         let s = Scenario::load(Some(std::path::Path::new(file))).unwrap();
-        for (kind, seed) in [
-            (StrategyKind::Hierarchical, 197),
-            (StrategyKind::Nearest, 165),
+        for (kind, seed, within) in [
+            (StrategyKind::Hierarchical, 197, 1500.0),
+            (StrategyKind::Nearest, 165, 1500.0),
+            (StrategyKind::Nearest, 12, 2000.0),
         ] {
             let mut s = s.clone();
             s.strategy.kind = kind;
             let r = Simulation::new(&s, seed).unwrap().run(|_| {});
             assert!(r.completed, "{kind}, seed {seed}: {r:?}");
-            assert!(r.t_complete.unwrap() < 1500.0, "{kind}: {:?}", r.t_complete);
+            assert!(r.t_complete.unwrap() < within, "{kind}: {:?}", r.t_complete);
         }
     }
 
