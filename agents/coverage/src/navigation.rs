@@ -494,7 +494,8 @@ impl Navigator {
             step = next as usize;
             if free.clear_for_disc(p, centre(step)) {
                 clear = Some(step);
-            } else if free.clear_path(p, centre(step)) {
+            } else if clear.is_none() && free.clear_path(p, centre(step)) {
+                // (Only needed while no step is clear for the disc.)
                 touching = Some(step);
             }
         }
