@@ -144,7 +144,6 @@ fn run(args: &Args) -> Result<(), String> {
         inbox: StateInbox::new(team),
         follow_radius,
         missed: 0,
-        early: Vec::new(),
         sent_positions: Vec::new(),
     };
     // Subscribing takes a while (a service opened, a connection made to its publisher):
@@ -274,9 +273,6 @@ struct Robot {
     follow_radius: f64,
     /// Samples of live peers in range that did not arrive after tick 0.
     missed: u64,
-    /// Under [`Exchange::NextTick`]: peers' samples of this tick already out when this
-    /// agent read those of the last, held until the next tick's meeting.
-    early: Vec<(usize, StateSample)>,
     /// Under [`Exchange::NextTick`]: where the robots were at the last tick (`None`: not
     /// alive then), where the samples met at this one were sent from.
     sent_positions: Vec<Option<Vector2<f64>>>,
@@ -455,28 +451,23 @@ impl Robot {
     /// Every valid sample waiting (and those held from the last tick) of the tick `sent`,
     /// one per peer: what the meeting may read; what their labels say their writers hold
     /// is noted for the plan. Under [`Exchange::NextTick`] the samples of the tick after
-    /// are held for the next meeting; any other is dropped.
+    /// are held for the next meeting (by the inbox, [`StateInbox::drain_for`]); any other
+    /// is dropped.
     fn collect(&mut self, sent: u64) -> Result<Vec<(usize, StateSample)>, String> {
-        let mut waiting = std::mem::take(&mut self.early);
-        waiting.extend(self.inbox.drain().map_err(|e| e.to_string())?);
+        // At the next tick a peer's sample of `sent + 1` may be out already: held for then.
+        let drained = self
+            .inbox
+            .drain_for(sent, self.exchange == Exchange::NextTick, self.tiles)
+            .map_err(|e| e.to_string())?;
+        self.dropped += drained.refused;
         let mut taken = vec![false; self.team];
         let mut samples = Vec::new();
-        for (owner, sample) in waiting {
+        for (owner, sample) in drained.samples {
             let h = *sample.user_header();
             if check_state(&h, sample.payload().len(), self.team, self.tiles).is_err()
                 || h.robot as usize != owner
             {
                 self.dropped += 1;
-                continue;
-            }
-            if h.tick == sent + 1 && self.exchange == Exchange::NextTick {
-                // One per peer whose labels hold (any other is hostile or corrupt), so that
-                // what is held stays bounded and a bad one does not crowd out the real one.
-                if delta::labels(sample.payload(), self.team, h.tick).is_err() {
-                    self.dropped += 1;
-                } else if self.early.iter().all(|(j, _)| *j != owner) {
-                    self.early.push((owner, sample));
-                }
                 continue;
             }
             if h.tick != sent {

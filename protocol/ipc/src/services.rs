@@ -541,6 +541,19 @@ impl Swarm {
 /// monitor the whole team.
 pub struct StateInbox {
     followed: Vec<Option<StateSubscriber>>,
+    /// Samples of the tick after the one last drained for, held for the next drain (see
+    /// [`StateInbox::drain_for`]).
+    held: Vec<(usize, StateSample)>,
+}
+
+/// What [`StateInbox::drain_for`] gives a reader.
+pub struct Drained {
+    /// The samples to read, robot by robot, those held at the last drain first: of the
+    /// tick drained for, and any the reader must judge itself (of another tick, malformed,
+    /// or saying they are another robot's).
+    pub samples: Vec<(usize, StateSample)>,
+    /// Samples of the next tick refused because their labels do not hold.
+    pub refused: u64,
 }
 
 impl StateInbox {
@@ -548,7 +561,45 @@ impl StateInbox {
     pub fn new(team: usize) -> StateInbox {
         StateInbox {
             followed: (0..team).map(|_| None).collect(),
+            held: Vec::new(),
         }
+    }
+
+    /// [`StateInbox::drain`] for a reader of the samples of tick `tick` (maps of `tiles`
+    /// tiles), with the samples held at the last call. With `hold_next` (a peer may be a
+    /// tick ahead: `team.exchange = "next_tick"`), a well-formed sample of tick `tick + 1`
+    /// (its robot's own service, header and labels valid) is held for the next call
+    /// instead, one per robot: a second is dropped, so that what is held stays bounded and
+    /// a hostile one does not crowd out the real one; one whose labels do not hold is
+    /// refused.
+    pub fn drain_for(
+        &mut self,
+        tick: u64,
+        hold_next: bool,
+        tiles: usize,
+    ) -> Result<Drained, IpcError> {
+        let team = self.followed.len();
+        let mut waiting = std::mem::take(&mut self.held);
+        waiting.extend(self.drain()?);
+        let mut drained = Drained {
+            samples: Vec::with_capacity(waiting.len()),
+            refused: 0,
+        };
+        for (owner, sample) in waiting {
+            let h = *sample.user_header();
+            let next = hold_next
+                && h.tick == tick + 1
+                && h.robot as usize == owner
+                && crate::messages::check_state(&h, sample.payload().len(), team, tiles).is_ok();
+            if !next {
+                drained.samples.push((owner, sample));
+            } else if crate::delta::labels(sample.payload(), team, h.tick).is_err() {
+                drained.refused += 1;
+            } else if self.held.iter().all(|(j, _)| *j != owner) {
+                self.held.push((owner, sample));
+            }
+        }
+        Ok(drained)
     }
 
     /// Follows exactly the robots `j` for which `keep(j, followed)` holds (`followed`:

@@ -439,3 +439,63 @@ fn auto_state_memory_reserves_what_fits_and_grows_the_rest() {
         "{err}"
     );
 }
+
+/// A reader's inbox holds a well-formed sample of the next tick for its next read (one
+/// per robot, a duplicate dropped, one with labels beyond its tick refused), and holds
+/// nothing when not asked to; nothing is left of the swarm after.
+#[test]
+fn the_inbox_holds_one_good_sample_of_the_next_tick_per_robot() {
+    use crate::services::{StateInbox, StateMemory, Swarm};
+    let (team, tiles) = (2, domain().grid().tile_count());
+    let id = crate::SwarmId::fresh();
+    {
+        let swarm = Swarm::join(&id, "inbox_test", team, tiles).unwrap();
+        let publisher = swarm.state_publisher(1, StateMemory::Grown).unwrap();
+        let mut inbox = StateInbox::new(team);
+        inbox.follow(&swarm, |j, _| j == 1).unwrap();
+        let maps = vec![CoverageMap::new(domain().grid()); team];
+        let payload = delta::payload(&maps, &[0; 2]);
+        let send = |tick: u64, bad_labels: bool| {
+            let mut sample = publisher.loan_slice(payload.len()).unwrap();
+            *sample.user_header_mut() = StateHeader {
+                tick,
+                robot: 1,
+                team: team as u32,
+                tiles_per_map: tiles as u32,
+                ..StateHeader::default()
+            };
+            sample.payload_mut().copy_from_slice(&payload);
+            if bad_labels {
+                sample.payload_mut()[0] = tick as u32 + 5;
+            }
+            sample.send().unwrap();
+        };
+        let ticks = |d: &crate::services::Drained| -> Vec<u64> {
+            d.samples
+                .iter()
+                .map(|(_, s)| s.user_header().tick)
+                .collect()
+        };
+        send(5, false);
+        send(6, false);
+        let d = inbox.drain_for(5, true, tiles).unwrap();
+        assert_eq!((ticks(&d), d.refused), (vec![5], 0), "6 is held");
+        drop(d);
+        send(6, false);
+        send(6, true);
+        let d = inbox.drain_for(5, true, tiles).unwrap();
+        assert_eq!(
+            (ticks(&d), d.refused),
+            (vec![], 1),
+            "a duplicate dropped, a bad one refused"
+        );
+        let d = inbox.drain_for(6, true, tiles).unwrap();
+        assert_eq!((ticks(&d), d.refused), (vec![6], 0), "the held one, once");
+        drop(d);
+        send(7, false);
+        let d = inbox.drain_for(6, false, tiles).unwrap();
+        assert_eq!(ticks(&d), vec![7], "not held unless asked");
+    }
+    id.remove_leftovers();
+    assert!(id.leftovers().is_empty(), "{:?}", id.leftovers());
+}

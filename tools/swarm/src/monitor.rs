@@ -157,7 +157,6 @@ pub fn monitor(
     let mut clock_seen = false;
     // The first tick is checkpointed at once.
     let mut checkpointed: Option<Instant> = None;
-    let mut early: Vec<(usize, protocol::services::StateSample)> = Vec::new();
     loop {
         // A report sent before the world subscribed is lost: say hello until it answers.
         if referee && !clock_seen && hello.due() {
@@ -213,22 +212,10 @@ pub fn monitor(
                     let mut merged: Vec<Vec<f32>> = vec![Vec::new(); team];
                     // Under the next-tick exchange the agents may be at the next tick
                     // already: their samples of it are held for its STATES.
-                    let mut waiting = std::mem::take(&mut early);
-                    waiting.extend(inbox.drain()?);
-                    for (owner, s) in waiting {
+                    let drained = inbox.drain_for(h.tick, true, tiles)?;
+                    agg.dropped += drained.refused;
+                    for (owner, s) in drained.samples {
                         let sh = *s.user_header();
-                        // One per robot, well formed (a hostile one must not crowd out
-                        // the real one).
-                        if sh.tick == h.tick + 1
-                            && sh.robot as usize == owner
-                            && check_state(&sh, s.payload().len(), team, tiles).is_ok()
-                            && delta::labels(s.payload(), team, sh.tick).is_ok()
-                        {
-                            if early.iter().all(|(j, _)| *j != owner) {
-                                early.push((owner, s));
-                            }
-                            continue;
-                        }
                         if check_state(&sh, s.payload().len(), team, tiles).is_err()
                             || sh.tick != h.tick
                             || sh.robot as usize != owner
