@@ -590,6 +590,8 @@ fn a_referee_stopped_for_seconds_is_waited_for_and_the_run_completes() {
 /// The referee monitor killed mid-run: its standby, which followed the run beside it and
 /// gave the same verdicts, carries it on to the end and writes its outputs; the run gives
 /// exactly the in-process result and succeeds. The same with the standby killed instead.
+/// With a trace asked for (which only the referee records), the same run fails, saying the
+/// trace was lost, its summary still the standby's.
 #[test]
 fn a_killed_referee_is_replaced_by_its_standby_and_the_run_is_exact() {
     let sim_dir = TempDir::new("kill-referee-sim");
@@ -605,17 +607,33 @@ fn a_killed_referee_is_replaced_by_its_standby_and_the_run_is_exact() {
         .success()
     );
     let sim = read_json(&sim_dir.join("summary.json"));
-    for standby in [false, true] {
+    for (standby, record) in [(false, false), (true, false), (false, true)] {
         let dir = TempDir::new("kill-referee");
-        let child = start_run(&dir, &["--agents", "4", "--seed", "3", "--realtime", "400"]);
+        let mut flags = vec!["--agents", "4", "--seed", "3", "--realtime", "400"];
+        if record {
+            flags.push("--record");
+        }
+        let child = start_run(&dir, &flags);
         let id = swarm_of_run(child.id());
         std::thread::sleep(Duration::from_millis(1500));
         sigkill(referee_of(child.id(), &id, standby));
         let out = child.wait_with_output().unwrap();
         let err = stderr(&out);
-        assert!(out.status.success(), "standby killed: {standby}: {err}");
+        assert_eq!(
+            out.status.success(),
+            !record,
+            "standby killed: {standby}: {err}"
+        );
         if !standby {
             assert!(err.contains("its standby wrote the run's outputs"), "{err}");
+        }
+        if record {
+            assert!(
+                err.contains("the trace asked for (--record) was not written")
+                    && err.contains("signal: 9"),
+                "{err}"
+            );
+            assert!(!dir.join("trace.postcard").exists());
         }
         let run = read_json(&dir.join("summary.json"));
         for key in [

@@ -144,6 +144,23 @@ pub fn run(args: &RunArgs) -> Result<()> {
             written.run.ticks,
         );
     }
+    // Only the referee records: a standby that took over judged the run, but the trace is
+    // lost with the referee, and what was asked for was not written.
+    let trace = out.join("trace.postcard");
+    if record.record && !trace.is_file() {
+        bail!(
+            "the trace asked for (--record) was not written to {}: the referee monitor that \
+             records it {} (summary.json and error.csv are its standby's)",
+            trace.display(),
+            outcome
+                .failures
+                .iter()
+                .find(|(r, _)| r == "monitor")
+                .map_or("ended without it".to_string(), |(_, status)| format!(
+                    "ended with {status}"
+                ))
+        );
+    }
     if !fatal.is_empty() {
         bail!(
             "the swarm's {} failed",
