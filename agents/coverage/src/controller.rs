@@ -125,9 +125,16 @@ fn terms_seen(
     lack: impl LackWeights,
 ) -> LocalTerms {
     if occluders.is_empty() {
-        terms_over(domain, actuator, p, |_| true, lack)
+        terms_over(domain, actuator, p, |_| true, |_| true, lack)
     } else {
-        terms_over(domain, actuator, p, |x| !blocked(occluders, p, x), lack)
+        terms_over(
+            domain,
+            actuator,
+            p,
+            |swept| !occluders.iter().any(|w| w.overlaps(&swept)),
+            |x| !blocked(occluders, p, x),
+            lack,
+        )
     }
 }
 
@@ -211,6 +218,7 @@ fn terms_over(
     domain: &Domain,
     actuator: &(impl Actuator + ?Sized),
     p: Vector2<f64>,
+    clear: impl Fn(crate::Rect) -> bool,
     sees: impl Fn(Vector2<f64>) -> bool,
     lack: impl LackWeights,
 ) -> LocalTerms {
@@ -223,18 +231,29 @@ fn terms_over(
     let flat2 = flat_disc_squared(actuator);
     let w = grid.cell_size();
     let rect = grid.rect_around_segment(p, p, range);
+    let (x_first, x_last) = (
+        (rect.x0 as f64 + 0.5) * w.x,
+        (rect.x1.max(rect.x0 + 1) as f64 - 0.5) * w.x,
+    );
     for iy in rect.y0..rect.y1 {
-        let dy = p.y - (iy as f64 + 0.5) * w.y;
+        let y = (iy as f64 + 0.5) * w.y;
+        let dy = p.y - y;
         if dy * dy > r2 {
             continue;
         }
+        // The half rows left and right of the robot that no wall can shadow (every segment
+        // from the robot to one of their cells lies in its box): seen without a test.
+        let (y_lo, y_hi) = (y.min(p.y), y.max(p.y));
+        let left = clear(crate::Rect::new(x_first, y_lo, p.x, y_hi));
+        let right = clear(crate::Rect::new(p.x, y_lo, x_last, y_hi));
         for ix in rect.x0..rect.x1 {
             let dx = p.x - (ix as f64 + 0.5) * w.x;
             let d2 = dx * dx + dy * dy;
             if d2 > r2 {
                 continue;
             }
-            if !sees(p - Vector2::new(dx, dy)) {
+            let clear = if dx >= 0.0 { left } else { right };
+            if !clear && !sees(p - Vector2::new(dx, dy)) {
                 continue;
             }
             let i = grid.index(ix, iy);
@@ -328,7 +347,48 @@ pub fn control(
 mod tests {
     use super::*;
     use crate::map_memory::LackSource;
-    use crate::test_support::{ACT, domain};
+    use crate::test_support::{ACT, domain, walled};
+
+    #[test]
+    fn half_rows_no_wall_can_shadow_are_seen_as_with_a_test_per_cell() {
+        let d = walled(true); // a wall x in [40, 42] up to y = 60
+        let mut m = MapMemory::new(&d, 1, 0, LackSource::Memory);
+        let at = Vector2::new(44.0, 52.0);
+        m.integrate_own(&d, &ACT, at, at + Vector2::new(3.0, 1.0), 4.0, 2, 1);
+        m.flush(&d);
+        for (x, y) in [
+            (38.0, 50.0),
+            (44.5, 50.0),
+            (43.0, 58.0),
+            (41.0, 63.5),
+            (36.0, 66.0),
+        ] {
+            let p = Vector2::new(x, y);
+            let occluders = d.free_space().occluders(p, p, ACT.range());
+            assert!(!occluders.is_empty(), "{p:?}");
+            // (5) and (6) over the disc's cells in row order, each tested for a wall.
+            let (mut num, mut den, mut gradient) = (0.0, 0.0, Vector2::zeros());
+            for (ix, iy) in d.grid().all().cells() {
+                let (x, i) = (d.grid().centre(ix, iy), d.grid().index(ix, iy));
+                let r = (p - x).norm();
+                if (p - x).norm_squared() > 100.0 || blocked(&occluders, p, x) {
+                    continue;
+                }
+                let wp = d.weighted_penalty(i, m.coverage(i));
+                num += wp;
+                den += d.priority(i);
+                if r >= 5.0 && wp > 0.0 {
+                    gradient += (p - x) * (wp * ACT.action_slope(r));
+                }
+            }
+            let terms = local_terms(&d, &m, &ACT, p);
+            assert_eq!(
+                (terms.error, terms.gradient),
+                (num / den, gradient),
+                "{p:?}"
+            );
+        }
+    }
 
     const GAINS: ControlGains = ControlGains {
         beta: 0.5,

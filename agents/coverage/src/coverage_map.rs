@@ -131,6 +131,37 @@ fn action_at(
     action
 }
 
+/// The gains `weight Σ_p α(||x − p||)` of the cells `(ix0 + k, iy)` of one row of a tile
+/// (cells of edge `w`), from the sample positions `points`, with no wall in the way.
+#[inline(always)]
+fn open_row(
+    w: Vector2<f64>,
+    ix0: usize,
+    iy: usize,
+    actuator: &(impl Actuator + ?Sized),
+    points: &[Vector2<f64>],
+    weight: f64,
+    gains: &mut [f64; ROW],
+) {
+    let y = (iy as f64 + 0.5) * w.y;
+    let mut d2 = [0.0; ROW];
+    let mut action = [0.0; ROW];
+    gains.fill(0.0);
+    for p in points {
+        for (k, d2) in d2.iter_mut().enumerate() {
+            let c = Vector2::new(((ix0 + k) as f64 + 0.5) * w.x, y);
+            *d2 = (c - p).norm_squared();
+        }
+        actuator.actions(&d2, &mut action);
+        for (g, a) in gains.iter_mut().zip(&action) {
+            *g += *a;
+        }
+    }
+    for g in gains.iter_mut() {
+        *g *= weight;
+    }
+}
+
 impl CoverageMap {
     /// `Λ_i(0, x) = 0` everywhere, label 0 (Section II: at the start nothing is serviced).
     pub fn new(grid: &Grid) -> CoverageMap {
@@ -249,17 +280,34 @@ impl CoverageMap {
             .map(|s| from + (to - from) * ((s as f64 + 0.5) / samples as f64))
             .collect();
         let weight = dt / samples as f64;
+        let w = grid.cell_size();
         // Two instances: in the open square a row of a tile at a time, without a branch per
-        // cell (so that it vectorizes); among walls, cell by cell with the wall test.
+        // cell (so that it vectorizes); among walls, a row that no wall near the robot can
+        // shadow the same way, the others cell by cell with the wall test (the same values:
+        // `action_at` is the row's arithmetic, lane by lane).
         let written = if occluders.is_empty() {
-            self.accumulate_open(grid, &rect, label, actuator, &points, weight)
+            self.accumulate(grid, &rect, label, |ix0, iy, _, gains| {
+                open_row(w, ix0, iy, actuator, &points, weight, gains)
+            })
         } else {
             let reach = Reach {
                 r2: range * range,
                 flat2: flat_disc_squared(actuator),
                 flat_action: actuator.action(0.0),
             };
+            let sources = Rect::around(&points).expect("at least one sample");
             self.accumulate(grid, &rect, label, |ix0, iy, lanes, gains| {
+                // Every segment from a sample to a cell of the row lies in this box.
+                let (first, last) = (grid.centre(ix0 + lanes.start, iy), {
+                    grid.centre((ix0 + lanes.end).saturating_sub(1), iy)
+                });
+                let swept = Rect {
+                    min: sources.min.inf(&first),
+                    max: sources.max.sup(&last),
+                };
+                if !occluders.iter().any(|wall| wall.overlaps(&swept)) {
+                    return open_row(w, ix0, iy, actuator, &points, weight, gains);
+                }
                 for k in lanes {
                     let c = grid.centre(ix0 + k, iy);
                     gains[k] =
@@ -270,40 +318,6 @@ impl CoverageMap {
         };
         self.label = label;
         written
-    }
-
-    /// [`CoverageMap::accumulate`] of `weight Σ_p α(||x − p||)` over the sample positions
-    /// `points`, with no wall in the way.
-    #[inline(always)]
-    fn accumulate_open(
-        &mut self,
-        grid: &Grid,
-        rect: &CellRect,
-        label: u64,
-        actuator: &(impl Actuator + ?Sized),
-        points: &[Vector2<f64>],
-        weight: f64,
-    ) -> CellSet {
-        let w = grid.cell_size();
-        self.accumulate(grid, rect, label, |ix0, iy, _, gains| {
-            let y = (iy as f64 + 0.5) * w.y;
-            let mut d2 = [0.0; ROW];
-            let mut action = [0.0; ROW];
-            gains.fill(0.0);
-            for p in points {
-                for (k, d2) in d2.iter_mut().enumerate() {
-                    let c = Vector2::new(((ix0 + k) as f64 + 0.5) * w.x, y);
-                    *d2 = (c - p).norm_squared();
-                }
-                actuator.actions(&d2, &mut action);
-                for (g, a) in gains.iter_mut().zip(&action) {
-                    *g += *a;
-                }
-            }
-            for g in gains.iter_mut() {
-                *g *= weight;
-            }
-        })
     }
 
     /// Adds the gains to every cell of `rect` where they are positive, and labels the

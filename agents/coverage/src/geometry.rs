@@ -23,6 +23,29 @@ impl Rect {
         p.x >= self.min.x && p.x <= self.max.x && p.y >= self.min.y && p.y <= self.max.y
     }
 
+    /// Whether the interiors of the two rectangles meet (touching borders do not).
+    pub fn overlaps(&self, other: &Rect) -> bool {
+        self.min.x < other.max.x
+            && other.min.x < self.max.x
+            && self.min.y < other.max.y
+            && other.min.y < self.max.y
+    }
+
+    /// The smallest rectangle holding `points` (`None` if there are none).
+    pub fn around(points: &[Vector2<f64>]) -> Option<Rect> {
+        let first = *points.first()?;
+        Some(points.iter().fold(
+            Rect {
+                min: first,
+                max: first,
+            },
+            |r, p| Rect {
+                min: r.min.inf(p),
+                max: r.max.sup(p),
+            },
+        ))
+    }
+
     /// The rectangle grown by `margin` on every side.
     pub fn grown(&self, margin: f64) -> Rect {
         Rect {
