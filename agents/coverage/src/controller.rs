@@ -235,6 +235,10 @@ fn terms_over(
         (rect.x0 as f64 + 0.5) * w.x,
         (rect.x1.max(rect.x0 + 1) as f64 - 0.5) * w.x,
     );
+    // The first column right of the robot.
+    let split = (rect.x0..rect.x1)
+        .find(|&ix| p.x - (ix as f64 + 0.5) * w.x < 0.0)
+        .unwrap_or(rect.x1);
     for iy in rect.y0..rect.y1 {
         let y = (iy as f64 + 0.5) * w.y;
         let dy = p.y - y;
@@ -246,29 +250,30 @@ fn terms_over(
         let (y_lo, y_hi) = (y.min(p.y), y.max(p.y));
         let left = clear(crate::Rect::new(x_first, y_lo, p.x, y_hi));
         let right = clear(crate::Rect::new(p.x, y_lo, x_last, y_hi));
-        for ix in rect.x0..rect.x1 {
-            let dx = p.x - (ix as f64 + 0.5) * w.x;
-            let d2 = dx * dx + dy * dy;
-            if d2 > r2 {
-                continue;
-            }
-            let clear = if dx >= 0.0 { left } else { right };
-            if !clear && !sees(p - Vector2::new(dx, dy)) {
-                continue;
-            }
-            let i = grid.index(ix, iy);
-            let wp_error = lack.error(i);
-            num += wp_error;
-            den += domain.priority(i);
-            if d2 < flat2 {
-                continue; // adds exactly 0 to (6)
-            }
-            let wp = lack.gradient(i, wp_error);
-            if wp > 0.0 {
-                let r = d2.sqrt();
-                let slope = actuator.action_slope(r);
-                gradient += Vector2::new(dx, dy) * (wp * slope);
-                scale += (wp * slope).abs() * r;
+        for (columns, clear) in [(rect.x0..split, left), (split..rect.x1, right)] {
+            for ix in columns {
+                let dx = p.x - (ix as f64 + 0.5) * w.x;
+                let d2 = dx * dx + dy * dy;
+                if d2 > r2 {
+                    continue;
+                }
+                if !clear && !sees(p - Vector2::new(dx, dy)) {
+                    continue;
+                }
+                let i = grid.index(ix, iy);
+                let wp_error = lack.error(i);
+                num += wp_error;
+                den += domain.priority(i);
+                if d2 < flat2 {
+                    continue; // adds exactly 0 to (6)
+                }
+                let wp = lack.gradient(i, wp_error);
+                if wp > 0.0 {
+                    let r = d2.sqrt();
+                    let slope = actuator.action_slope(r);
+                    gradient += Vector2::new(dx, dy) * (wp * slope);
+                    scale += (wp * slope).abs() * r;
+                }
             }
         }
     }
