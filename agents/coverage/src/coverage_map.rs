@@ -298,9 +298,8 @@ impl CoverageMap {
             let sources = Rect::around(&points).expect("at least one sample");
             self.accumulate(grid, &rect, label, |ix0, iy, lanes, gains| {
                 // Every segment from a sample to a cell of the row lies in this box.
-                let (first, last) = (grid.centre(ix0 + lanes.start, iy), {
-                    grid.centre((ix0 + lanes.end).saturating_sub(1), iy)
-                });
+                let first = grid.centre(ix0 + lanes.start, iy);
+                let last = grid.centre((ix0 + lanes.end).saturating_sub(1), iy);
                 let swept = Rect {
                     min: sources.min.inf(&first),
                     max: sources.max.sup(&last),

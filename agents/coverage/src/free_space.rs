@@ -54,11 +54,10 @@ pub struct FreeSpace {
 #[inline]
 pub fn crosses(wall: &Rect, a: Vector2<f64>, b: Vector2<f64>) -> bool {
     // Most segments miss the box's span on one axis: no division for them.
-    if a.x.max(b.x) <= wall.min.x
-        || a.x.min(b.x) >= wall.max.x
-        || a.y.max(b.y) <= wall.min.y
-        || a.y.min(b.y) >= wall.max.y
-    {
+    if !wall.overlaps(&Rect {
+        min: a.inf(&b),
+        max: a.sup(&b),
+    }) {
         return false;
     }
     let (mut t0, mut t1) = (0.0f64, 1.0f64);
