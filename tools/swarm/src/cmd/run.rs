@@ -131,16 +131,21 @@ pub fn run(args: &RunArgs) -> Result<()> {
                 .map_or("gone", |(_, status)| status.as_str())
         );
     }
+    // How the referee monitor ended, if it failed (`otherwise` if not).
+    let referee_end = |otherwise: &str| {
+        outcome
+            .failures
+            .iter()
+            .find(|(r, _)| r == "monitor")
+            .map_or(otherwise.to_string(), |(_, status)| {
+                format!("ended with {status}")
+            })
+    };
     if written.run.ended == Ending::RefereeLost {
         bail!(
             "the referee monitor {}: summary.json holds the run until its last checkpoint, \
              tick {} (\"ended\": \"referee_lost\")",
-            fatal
-                .iter()
-                .find(|(r, _)| r == "monitor")
-                .map_or("stopped answering".to_string(), |(_, status)| format!(
-                    "ended with {status}"
-                )),
+            referee_end("stopped answering"),
             written.run.ticks,
         );
     }
@@ -150,15 +155,9 @@ pub fn run(args: &RunArgs) -> Result<()> {
     if record.record && !trace.is_file() {
         bail!(
             "the trace asked for (--record) was not written to {}: the referee monitor that \
-             records it {} (summary.json and error.csv are its standby's)",
+             records it {} (summary.json and error.csv hold the run)",
             trace.display(),
-            outcome
-                .failures
-                .iter()
-                .find(|(r, _)| r == "monitor")
-                .map_or("ended without it".to_string(), |(_, status)| format!(
-                    "ended with {status}"
-                ))
+            referee_end("ended without it"),
         );
     }
     if !fatal.is_empty() {
