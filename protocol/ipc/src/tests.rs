@@ -446,10 +446,18 @@ fn auto_state_memory_reserves_what_fits_and_grows_the_rest() {
 #[test]
 fn the_inbox_holds_one_good_sample_of_the_next_tick_per_robot() {
     use crate::services::{StateInbox, StateMemory, Swarm};
+    /// Removes the swarm's files however the test ends (a failed assertion included).
+    struct Cleanup(crate::SwarmId);
+    impl Drop for Cleanup {
+        fn drop(&mut self) {
+            self.0.remove_leftovers();
+        }
+    }
     let (team, tiles) = (2, domain().grid().tile_count());
-    let id = crate::SwarmId::fresh();
+    let cleanup = Cleanup(crate::SwarmId::fresh());
+    let id = &cleanup.0;
     {
-        let swarm = Swarm::join(&id, "inbox_test", team, tiles).unwrap();
+        let swarm = Swarm::join(id, "inbox_test", team, tiles).unwrap();
         let publisher = swarm.state_publisher(1, StateMemory::Grown).unwrap();
         let mut inbox = StateInbox::new(team);
         inbox.follow(&swarm, |j, _| j == 1).unwrap();
