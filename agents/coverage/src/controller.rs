@@ -6,7 +6,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::actuator::{Actuator, flat_disc_squared};
 use crate::domain::Domain;
-use crate::free_space::blocked;
+use crate::free_space::{blocked, clear_of};
 use crate::map_memory::{LackSource, MapMemory};
 
 /// The gains of one robot's control law.
@@ -131,7 +131,7 @@ fn terms_seen(
             domain,
             actuator,
             p,
-            |swept| !occluders.iter().any(|w| w.overlaps(&swept)),
+            |swept| clear_of(occluders, &swept),
             |x| !blocked(occluders, p, x),
             lack,
         )

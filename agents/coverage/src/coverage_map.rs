@@ -5,7 +5,7 @@ use std::sync::Arc;
 use nalgebra::Vector2;
 
 use crate::actuator::{Actuator, ROW, flat_disc_squared};
-use crate::free_space::blocked;
+use crate::free_space::{blocked, clear_of};
 use crate::geometry::Rect;
 use crate::grid::{CellRect, CellSet, Grid, TILE_CELLS, TileCells};
 
@@ -304,7 +304,7 @@ impl CoverageMap {
                     min: sources.min.inf(&first),
                     max: sources.max.sup(&last),
                 };
-                if !occluders.iter().any(|wall| wall.overlaps(&swept)) {
+                if clear_of(occluders, &swept) {
                     return open_row(w, ix0, iy, actuator, &points, weight, gains);
                 }
                 for k in lanes {

@@ -95,6 +95,12 @@ pub(crate) const NEAR_BOX: [(isize, isize); 9] = [
     (1, 1),
 ];
 
+/// Whether no wall of `walls` can block a segment lying in `area` (none meets its interior).
+#[inline]
+pub fn clear_of(walls: &[Rect], area: &Rect) -> bool {
+    !walls.iter().any(|w| w.overlaps(area))
+}
+
 /// Whether any of `walls` blocks the segment `a → b`.
 #[inline]
 pub fn blocked(walls: &[Rect], a: Vector2<f64>, b: Vector2<f64>) -> bool {
