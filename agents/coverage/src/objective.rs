@@ -76,9 +76,12 @@ pub enum ConflictMemory {
     /// For its next selection only (the default in the open square).
     #[default]
     OneSelection,
-    /// Until the barred cell is covered, or a later conflict bars another (the default
-    /// among walls: there, robots that meet in a room while heading for two cells behind
-    /// a wall can otherwise swap them tick after tick and never set off).
+    /// Every cell it yielded, each until it is covered; and a cell whose non-covered
+    /// last-level cells are all barred is not chosen either while another is open (the
+    /// default among walls: there, robots that meet in a room while heading for cells
+    /// behind a wall can otherwise swap them tick after tick and never set off; in the
+    /// maze, two robots yielding two cells to two nearer ones took the one not barred in
+    /// turn, and yielded it again, at every tick).
     UntilCovered,
 }
 
@@ -146,8 +149,9 @@ pub struct ObjectiveSelector {
     /// Hierarchical: the selected cell of each level, `path[j - 1]` at level `j`.
     /// Nearest: at most one last-level cell.
     path: Vec<CellId>,
-    /// The cell the robot gave up in a conflict, barred from its next selection.
-    excluded: Option<CellId>,
+    /// The cells the robot gave up in conflicts and may not pick ([`ConflictMemory`]): the
+    /// last one, for its next selection, or every one not covered yet.
+    barred: Vec<CellId>,
     /// Cells selected so far (at any level) and conflicts yielded, for reports.
     selections: u64,
     yields: u64,
@@ -165,7 +169,7 @@ impl ObjectiveSelector {
             point: None,
             r_max,
             path: Vec::new(),
-            excluded: None,
+            barred: Vec::new(),
             selections: 0,
             yields: 0,
         }
@@ -193,13 +197,36 @@ impl ObjectiveSelector {
         self.kind
     }
 
-    /// The end of a selection: the barred cell is freed after one selection, or once it
-    /// is covered ([`ConflictMemory`]).
+    /// The end of a selection: a barred cell is freed after one selection, or once it is
+    /// covered ([`ConflictMemory`]).
     fn selected(&mut self, domain: &Domain, memory: &mut MapMemory) {
-        self.excluded = match (self.memory, self.excluded) {
-            (ConflictMemory::UntilCovered, Some(c)) if !memory.is_covered(domain, c) => Some(c),
-            _ => None,
-        };
+        match self.memory {
+            ConflictMemory::OneSelection => self.barred.clear(),
+            ConflictMemory::UntilCovered => self.barred.retain(|&c| !memory.is_covered(domain, c)),
+        }
+    }
+
+    /// Whether `cell` is barred: given up in a conflict, itself or a cell holding it
+    /// ([`ConflictExclusion::Branch`] bars a level-1 cell).
+    fn is_barred(&self, domain: &Domain, cell: CellId) -> bool {
+        self.barred.iter().any(|&b| {
+            b == cell || (b.level < cell.level && domain.hierarchy().ancestor(cell, b.level) == b)
+        })
+    }
+
+    /// Whether every non-covered last-level cell inside `cell` is barred, so that choosing
+    /// it could only end on a barred cell ([`ConflictMemory::UntilCovered`] only: after one
+    /// yield the open square's robots may choose such a cell, as the build before did).
+    fn leads_only_to_barred(&self, domain: &Domain, memory: &mut MapMemory, cell: CellId) -> bool {
+        if self.memory != ConflictMemory::UntilCovered || self.barred.is_empty() {
+            return false;
+        }
+        let h = domain.hierarchy();
+        let leaves = h.cells_at(h.levels());
+        h.leaves_of(cell).iter().all(|&k| {
+            let leaf = leaves[k as usize];
+            memory.is_covered(domain, leaf) || self.is_barred(domain, leaf)
+        })
     }
 
     /// The last-level cell of the current objective, if any.
@@ -216,12 +243,18 @@ impl ObjectiveSelector {
     /// level 1 (hierarchical) or from all cells (nearest), without the cell given up.
     pub fn yield_cell(&mut self, domain: &Domain) {
         if let Some(cell) = self.current_cell() {
-            self.excluded = Some(match (self.kind, self.exclusion) {
+            let barred = match (self.kind, self.exclusion) {
                 (StrategyKind::Hierarchical, ConflictExclusion::Branch) => {
                     domain.hierarchy().ancestor(cell, 1)
                 }
                 _ => cell,
-            });
+            };
+            if self.memory == ConflictMemory::OneSelection {
+                self.barred.clear();
+            }
+            if !self.barred.contains(&barred) {
+                self.barred.push(barred);
+            }
             self.path.clear();
             self.yields += 1;
         }
@@ -299,8 +332,9 @@ impl ObjectiveSelector {
         Some(())
     }
 
-    /// The candidate maximising (22) among the non-covered ones, avoiding the excluded cell
-    /// unless it is the only one left. Ties go to the first candidate.
+    /// The candidate maximising (22) among the non-covered ones, avoiding barred cells (and,
+    /// [`ConflictMemory::UntilCovered`], cells that hold only barred ones) unless nothing
+    /// else is left. Ties go to the first candidate.
     fn best_by_score(
         &self,
         domain: &Domain,
@@ -309,13 +343,15 @@ impl ObjectiveSelector {
         p: Vector2<f64>,
         candidates: &[CellId],
     ) -> Option<CellId> {
-        let mut pick = |allow_excluded: bool| {
+        let mut pick = |allow_barred: bool| {
             let mut best: Option<(f64, CellId)> = None;
             for c in candidates {
                 if memory.is_covered(domain, *c) {
                     continue;
                 }
-                if !allow_excluded && Some(*c) == self.excluded {
+                if !allow_barred
+                    && (self.is_barred(domain, *c) || self.leads_only_to_barred(domain, memory, *c))
+                {
                     continue;
                 }
                 let centroid = memory.objective_point(domain, *c)?;
@@ -364,11 +400,11 @@ impl ObjectiveSelector {
         // geodesic distance sums f32 steps: the stop then waits for a box 0.1 % (+ 0.001)
         // farther, far more than their rounding.
         let mut distances = nav.distances_to(domain, p);
-        let mut pick = |allow_excluded: bool| {
+        let mut pick = |allow_barred: bool| {
             let mut open: Vec<(f64, usize)> = Vec::new();
             for (k, &leaf) in leaves.iter().enumerate() {
                 if memory.is_covered(domain, leaf)
-                    || (!allow_excluded && Some(leaf) == self.excluded)
+                    || (!allow_barred && self.is_barred(domain, leaf))
                 {
                     continue;
                 }
@@ -442,10 +478,10 @@ impl ObjectiveSelector {
         }
         self.path.clear();
         let h = domain.hierarchy();
-        let mut pick = |allow_excluded: bool| {
+        let mut pick = |allow_barred: bool| {
             let mut best: Option<(f64, CellId)> = None;
             for &c in h.cells_at(h.levels()) {
-                if memory.is_covered(domain, c) || (!allow_excluded && Some(c) == self.excluded) {
+                if memory.is_covered(domain, c) || (!allow_barred && self.is_barred(domain, c)) {
                     continue;
                 }
                 let d = nav.distance(domain, memory.objective_point(domain, c)?, p);
@@ -623,7 +659,69 @@ mod tests {
             d.hierarchy().ancestor(second, 1),
             "branch exclusion leaves the quarter"
         );
-        assert_eq!(b.excluded, None, "the exclusion lasts one selection");
+        assert!(b.barred.is_empty(), "the exclusion lasts one selection");
+    }
+
+    #[test]
+    fn until_covered_bars_every_yielded_cell_and_the_parents_holding_only_those() {
+        let d = domain();
+        let h = d.hierarchy();
+        let mut m = MapMemory::new(&d, 1, 0, LackSource::Memory);
+        let mut s =
+            ObjectiveSelector::new(StrategyKind::Hierarchical, ConflictExclusion::Cell, 141.4)
+                .remembering(ConflictMemory::UntilCovered);
+        let p = Vector2::new(30.0, 70.0);
+        let mut nav = Navigator::new();
+        let mut given_up = Vec::new();
+        let first = s.objective(&d, &mut m, &mut nav, p).unwrap().cell;
+        let parent = h.ancestor(first, h.levels() - 1);
+        let siblings = h.children(parent).len();
+        // Yield every child of the first cell's parent in turn: each choice is a child not
+        // given up yet (one cell barred at a time would send the robot back to the first).
+        let mut cell = first;
+        for _ in 1..siblings {
+            given_up.push(cell);
+            s.yield_cell(&d);
+            cell = s.objective(&d, &mut m, &mut nav, p).unwrap().cell;
+            assert!(
+                !given_up.contains(&cell),
+                "{cell:?} was given up: {given_up:?}"
+            );
+            assert_eq!(
+                h.ancestor(cell, h.levels() - 1),
+                parent,
+                "the nearest: a sibling"
+            );
+        }
+        // With all its children barred, the parent itself is passed over.
+        s.yield_cell(&d);
+        let next = s.objective(&d, &mut m, &mut nav, p).unwrap().cell;
+        assert_ne!(
+            h.ancestor(next, h.levels() - 1),
+            parent,
+            "{next:?} is in the barred parent"
+        );
+
+        // Covering a barred cell frees it; with one selection of memory nothing stays.
+        let mut label = 1;
+        cover(&mut m, &d, first, &mut label);
+        s.objective(&d, &mut m, &mut nav, p);
+        assert!(
+            !s.barred.is_empty() && !s.barred.contains(&first),
+            "{:?}",
+            s.barred
+        );
+        let mut once =
+            ObjectiveSelector::new(StrategyKind::Hierarchical, ConflictExclusion::Cell, 141.4);
+        let a = once.objective(&d, &mut m, &mut nav, p).unwrap().cell;
+        once.yield_cell(&d);
+        let b = once.objective(&d, &mut m, &mut nav, p).unwrap().cell;
+        once.yield_cell(&d);
+        let c = once.objective(&d, &mut m, &mut nav, p).unwrap().cell;
+        assert!(
+            a != b && c == a,
+            "one selection of memory: {a:?} {b:?} {c:?}"
+        );
     }
 
     #[test]

@@ -119,7 +119,8 @@ pub struct StrategySpec {
     pub kind: StrategyKind,
     #[serde(default)]
     pub conflict_exclusion: ConflictExclusion,
-    /// How long a yielded cell stays barred; unset: `one_selection`.
+    /// How long a yielded cell stays barred; unset: `one_selection` in the open square,
+    /// `until_covered` among walls.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub conflict_memory: Option<ConflictMemory>,
     /// `r_max` of (22); unset: the domain's diameter.
