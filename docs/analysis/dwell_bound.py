@@ -94,6 +94,8 @@ def main():
     line_of_sight = actuator.get("line_of_sight", bool(walls))
     action, reach = polynomial_action(actuator)
     robots = int(scenario["team"]["robots"])
+    if any("range" in o for o in scenario["team"].get("overrides", [])):
+        fail("team.overrides: robots with their own actuator range are not supported")
     radius = float(scenario["team"].get("radius", 0.5))
     step = args.position_step or float(edge.min())
 
