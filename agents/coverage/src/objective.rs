@@ -214,19 +214,23 @@ impl ObjectiveSelector {
         })
     }
 
-    /// Whether every non-covered last-level cell inside `cell` is barred, so that choosing
-    /// it could only end on a barred cell ([`ConflictMemory::UntilCovered`] only: after one
-    /// yield the open square's robots may choose such a cell, as the build before did).
-    fn leads_only_to_barred(&self, domain: &Domain, memory: &mut MapMemory, cell: CellId) -> bool {
-        if self.memory != ConflictMemory::UntilCovered || self.barred.is_empty() {
-            return false;
+    /// Whether the hierarchical descent passes over `cell` while another is open: it is
+    /// barred, or ([`ConflictMemory::UntilCovered`]) every non-covered last-level cell
+    /// inside it is, so that choosing it could only end on a barred cell (after one yield
+    /// the open square's robots may choose such a cell, as the build before did).
+    fn passed_over(&self, domain: &Domain, memory: &mut MapMemory, cell: CellId) -> bool {
+        match self.memory {
+            _ if self.barred.is_empty() => false,
+            ConflictMemory::OneSelection => self.is_barred(domain, cell),
+            ConflictMemory::UntilCovered => {
+                let h = domain.hierarchy();
+                let leaves = h.cells_at(h.levels());
+                h.leaves_of(cell).iter().all(|&k| {
+                    let leaf = leaves[k as usize];
+                    memory.is_covered(domain, leaf) || self.is_barred(domain, leaf)
+                })
+            }
         }
-        let h = domain.hierarchy();
-        let leaves = h.cells_at(h.levels());
-        h.leaves_of(cell).iter().all(|&k| {
-            let leaf = leaves[k as usize];
-            memory.is_covered(domain, leaf) || self.is_barred(domain, leaf)
-        })
     }
 
     /// The last-level cell of the current objective, if any.
@@ -332,9 +336,9 @@ impl ObjectiveSelector {
         Some(())
     }
 
-    /// The candidate maximising (22) among the non-covered ones, avoiding barred cells (and,
-    /// [`ConflictMemory::UntilCovered`], cells that hold only barred ones) unless nothing
-    /// else is left. Ties go to the first candidate.
+    /// The candidate maximising (22) among the non-covered ones, avoiding those
+    /// [`ObjectiveSelector::passed_over`] unless nothing else is left. Ties go to the first
+    /// candidate.
     fn best_by_score(
         &self,
         domain: &Domain,
@@ -349,9 +353,7 @@ impl ObjectiveSelector {
                 if memory.is_covered(domain, *c) {
                     continue;
                 }
-                if !allow_barred
-                    && (self.is_barred(domain, *c) || self.leads_only_to_barred(domain, memory, *c))
-                {
+                if !allow_barred && self.passed_over(domain, memory, *c) {
                     continue;
                 }
                 let centroid = memory.objective_point(domain, *c)?;
