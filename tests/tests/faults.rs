@@ -496,7 +496,7 @@ fn hostile_run(exchange: &str) {
                     x: f64::NAN,
                     y: 0.0,
                     alive: 1,
-                    _reserved: 0,
+                    pid: 0,
                 })
                 .send();
         }

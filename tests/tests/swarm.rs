@@ -627,6 +627,51 @@ fn another_scenario_or_a_second_process_for_one_robot_is_refused_by_name() {
     }
 }
 
+/// A second process for a robot is refused even when its hellos were lost (said before
+/// the world listened) and the run started on the first one's: an agent says hello until a
+/// clock names its own pid, not merely until the run starts. The second process is frozen
+/// (SIGSTOP) between its lost hellos and the start, then let go (seen once in CI as a race
+/// of 10 ms: the world ran to its end with two processes for robot 0).
+#[test]
+fn a_second_process_for_a_robot_is_refused_even_if_its_hellos_were_lost() {
+    let id = format!("lost{}", std::process::id() % 100_000);
+    let mut agents = Vec::new();
+    for robot in ["0", "1", "2", "3"] {
+        agents.push(spawn("agent", &["--swarm", &id, "--id", robot]));
+    }
+    let second = spawn("agent", &["--swarm", &id, "--id", "0"]);
+    let signal = |sig: &str| {
+        let pid = second.id().to_string();
+        assert!(
+            Command::new("kill")
+                .args([sig, &pid])
+                .status()
+                .unwrap()
+                .success()
+        );
+    };
+    // Its hellos go to a world that is not there yet.
+    std::thread::sleep(Duration::from_millis(500));
+    signal("-STOP");
+    let world = spawn(
+        "world",
+        &["--swarm", &id, "--startup-s", "20", "--realtime", "100"],
+    );
+    // The world starts on the hellos of the four others (said every 10 ms).
+    std::thread::sleep(Duration::from_secs(3));
+    signal("-CONT");
+    let mut children = vec![world, second];
+    children.extend(agents);
+    let ended = wait_bounded(children, 40);
+    let (code, err) = &ended[0];
+    assert_eq!(*code, Some(1), "the world refuses: {err}");
+    assert!(err.contains("two agent processes claim robot 0"), "{err}");
+    for (code, err) in &ended[1..] {
+        assert!(code.is_some(), "an agent had to be killed: {err}");
+    }
+    assert_eq!(leftovers(&id), Vec::<String>::new());
+}
+
 /// An output folder belongs to one run at a time: a second run into it is refused by name
 /// while the first goes on; deleting the folder mid-run loses nothing (the children read
 /// their scenario from the launcher's own copy, outputs are written whole, the folder

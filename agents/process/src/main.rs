@@ -158,12 +158,17 @@ fn run(args: &Args) -> Result<(), String> {
     let timeout = Duration::from_secs_f64(args.world_timeout_s);
     let (started, mut heard, mut world_seen) = (Instant::now(), Instant::now(), false);
     let mut hello = Hello::default();
+    // Whether a clock has named this process as its robot's: until then it says hello.
+    let mut answered = false;
     loop {
-        // A report sent before the world subscribed is lost: say hello until it answers.
-        if robot.agent.is_none() && hello.due() {
+        // A report sent before the world subscribed is lost: say hello until the world
+        // answers this process by its pid. That the run started is not enough: it started
+        // on another process's hello if this one's were lost (a second process for one
+        // robot would run unnoticed), or on a dead process's (this one takes its robot).
+        if !answered && hello.due() {
             ports.report(Report::hello(args.id as u32, digest))?;
         }
-        let wait = Hello::wait(robot.agent.is_some(), Duration::from_millis(100));
+        let wait = Hello::wait(answered, Duration::from_millis(100));
         ports
             .swarm
             .wait(&ports.listener, wait)
@@ -180,6 +185,7 @@ fn run(args: &Args) -> Result<(), String> {
                 robot.dropped += 1;
                 continue;
             }
+            answered |= sample.payload()[args.id].pid == std::process::id();
             match header.phase {
                 phase::OVER => {
                     if robot.dropped > 0 {

@@ -40,7 +40,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         x: 10.0 + 30.0 * i as f64,
         y: 20.0,
         alive: 1,
-        _reserved: 0,
+        pid: 0,
     });
     let h = sample.user_header_mut();
     h.tick = 0;

@@ -39,7 +39,8 @@ pub struct ClockHeader {
 /// (a monitor asked for it, to record maps or to catch up).
 pub const FULL_STATES: u32 = 1;
 
-/// Where a robot is at a tick, and whether its agent is alive.
+/// Where a robot is at a tick, whether its agent is alive, and which process the world
+/// took for it.
 #[derive(Debug, Clone, Copy, Default, ZeroCopySend, PartialEq)]
 #[type_name("SwarmRobotPose")]
 #[repr(C)]
@@ -47,7 +48,10 @@ pub struct RobotPose {
     pub x: f64,
     pub y: f64,
     pub alive: u32,
-    pub _reserved: u32,
+    /// The pid of the agent process the world heard the hello of for this robot (0: none
+    /// yet). An agent says hello until a clock names its own pid: a hello lost before the
+    /// world listened must not let a second process for one robot run unnoticed.
+    pub pid: u32,
 }
 
 /// What an agent (or the referee monitor, `robot == MONITOR`) reports to the world.

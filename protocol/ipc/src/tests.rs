@@ -35,7 +35,7 @@ proptest! {
     fn clock_checks_never_panic(tick in any::<u64>(), phase in any::<u32>(), robots in 0u32..10,
                                 xs in proptest::collection::vec(any_f64(), 0..10)) {
         let h = ClockHeader { tick, phase, robots, subject: 0, flags: 0 };
-        let poses: Vec<RobotPose> = xs.iter().map(|x| RobotPose { x: *x, y: 1.0, alive: 1, _reserved: 0 }).collect();
+        let poses: Vec<RobotPose> = xs.iter().map(|x| RobotPose { x: *x, y: 1.0, alive: 1, pid: 0 }).collect();
         if check_clock(&h, &poses, 4).is_ok() {
             prop_assert_eq!(poses.len(), 4);
             prop_assert!(poses.iter().all(|p| p.x.is_finite()));

@@ -39,7 +39,7 @@ impl IceoryxLockStep {
                 x: 50.0,
                 y: 50.0,
                 alive: 1,
-                _reserved: 0,
+                pid: 0,
             })
             .send()
             .map_err(|e| anyhow!("{e:?}"))?;

@@ -256,7 +256,7 @@ fn run(args: &Args) -> Result<(), String> {
             publish_subject(
                 &ports,
                 &world,
-                &agents.alive,
+                &agents,
                 (tick, phase::KILL),
                 k.agent as u32,
                 0,
@@ -283,14 +283,7 @@ fn run(args: &Args) -> Result<(), String> {
         let later = agents.sync.split_off(&(tick + 1));
         let asked = std::mem::replace(&mut agents.sync, later);
         let flags = if asked.is_empty() { 0 } else { FULL_STATES };
-        publish_subject(
-            &ports,
-            &world,
-            &agents.alive,
-            (tick, phase::POSES),
-            0,
-            flags,
-        )?;
+        publish_subject(&ports, &world, &agents, (tick, phase::POSES), 0, flags)?;
         // At the same tick, every state is out before anybody meets them: a phase of its
         // own. At the next tick an agent meets the states of the last at the poses, and
         // its state of this tick is out once it has commanded.
@@ -309,7 +302,7 @@ fn run(args: &Args) -> Result<(), String> {
             ) {
                 break Ok("terminated by signal");
             }
-            publish(&ports, &world, &agents.alive, tick, phase::STATES)?;
+            publish(&ports, &world, &agents, tick, phase::STATES)?;
         }
         let entered = Instant::now();
         wait_until(&ports, &mut agents, team, entered + deadline, |a| {
@@ -346,7 +339,7 @@ fn run(args: &Args) -> Result<(), String> {
         // the first tick (a monitor recording maps asks for whole states of the next), at
         // the time cap, before kills and when no agent is left.
         if exchange == Exchange::NextTick && agents.referee_live.iter().any(|l| *l) {
-            publish(&ports, &world, &agents.alive, tick, phase::STATES)?;
+            publish(&ports, &world, &agents, tick, phase::STATES)?;
         }
         let pipelined = exchange == Exchange::NextTick
             && tick >= 1
@@ -387,7 +380,7 @@ fn run(args: &Args) -> Result<(), String> {
         }
     };
     // Whatever ended the run, tell everybody.
-    let _ = publish(&ports, &world, &agents.alive, tick, phase::OVER);
+    let _ = publish(&ports, &world, &agents, tick, phase::OVER);
     if agents.dropped > 0 {
         eprintln!("world: dropped {} invalid reports", agents.dropped);
     }
@@ -438,17 +431,17 @@ fn open(id: &SwarmId, team: usize, tiles: usize, exchange: Exchange) -> Result<P
 fn publish(
     ports: &Ports,
     world: &World,
-    alive: &[bool],
+    agents: &Agents,
     tick: u64,
     phase: u32,
 ) -> Result<(), String> {
-    publish_subject(ports, world, alive, (tick, phase), 0, 0)
+    publish_subject(ports, world, agents, (tick, phase), 0, 0)
 }
 
 fn publish_subject(
     ports: &Ports,
     world: &World,
-    alive: &[bool],
+    agents: &Agents,
     (tick, phase): (u64, u32),
     subject: u32,
     flags: u32,
@@ -468,8 +461,8 @@ fn publish_subject(
         RobotPose {
             x: p.x,
             y: p.y,
-            alive: u32::from(alive[i]),
-            _reserved: 0,
+            alive: u32::from(agents.alive[i]),
+            pid: agents.pid[i].unwrap_or(0),
         }
     });
     sample
