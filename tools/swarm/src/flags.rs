@@ -182,6 +182,11 @@ pub struct MonitorArgs {
     pub out: Option<PathBuf>,
     #[command(flatten)]
     pub record: RecordArgs,
+    /// How long to wait for the swarm's world process to appear before giving up, in
+    /// seconds (`swarm run` passes its start-up wait: hundreds of processes starting on a
+    /// few cores start the world slowly).
+    #[arg(long, value_name = "S", default_value_t = 1.0, value_parser = protocol::bounds::seconds)]
+    pub world_wait_s: f64,
 }
 
 #[derive(clap::Args)]

@@ -306,6 +306,8 @@ pub fn launch(scenario: &Scenario, id: &SwarmId, out: &Path, plan: &Plan) -> Res
             &seed_s,
             "--out",
             &out.to_string_lossy(),
+            "--world-wait-s",
+            &plan.startup_s.to_string(),
         ]);
         if standby {
             cmd.arg("--standby");

@@ -93,25 +93,36 @@ impl Role {
 /// What a monitor hands the run as seen so far to (to write it).
 pub type Checkpoint<'a> = &'a dyn Fn(&Observed) -> Result<()>;
 
+/// How a monitor follows its swarm (see [`monitor`]).
+pub struct Following<'a> {
+    pub role: Role,
+    /// Show a progress bar.
+    pub progress: bool,
+    pub record: Option<RecordOptions>,
+    pub checkpoint: Option<Checkpoint<'a>>,
+    /// How long a world not seen yet may take to appear.
+    pub world_wait: Duration,
+}
+
 /// How long a standby waits at the end for the referee to write its outputs and end.
 const STANDBY_PATIENCE: Duration = Duration::from_secs(10);
 
 /// How often a monitor with a checkpoint writes the run as seen so far.
 const CHECKPOINT_EVERY: Duration = Duration::from_secs(1);
 
-/// Follows swarm `id` to its end, in role `role`, and returns what it saw (`seed` only labels
-/// the summary). With `checkpoint`, the run as seen so far is handed to it about every
-/// [`CHECKPOINT_EVERY`] (`ended`: `referee_lost`, which is what it is if this monitor dies
-/// before the end); a standby checkpoints only once the referee is gone.
-pub fn monitor(
-    id: &SwarmId,
-    scenario: &Scenario,
-    seed: u64,
-    role: Role,
-    progress: bool,
-    record: Option<RecordOptions>,
-    checkpoint: Option<Checkpoint>,
-) -> Result<Observed> {
+/// Follows swarm `id` to its end, in role `how.role`, and returns what it saw (`seed` only
+/// labels the summary). With `how.checkpoint`, the run as seen so far is handed to it
+/// about every [`CHECKPOINT_EVERY`] (`ended`: `referee_lost`, which is what it is if this
+/// monitor dies before the end); a standby checkpoints only once the referee is gone. A
+/// world that has not appeared within `how.world_wait` is an error (no swarm is running).
+pub fn monitor(id: &SwarmId, scenario: &Scenario, seed: u64, how: Following) -> Result<Observed> {
+    let Following {
+        role,
+        progress,
+        record,
+        checkpoint,
+        world_wait,
+    } = how;
     let domain = scenario.build_domain();
     let team = scenario.team.robots;
     let tiles = domain.grid().tile_count();
@@ -152,7 +163,7 @@ pub fn monitor(
     let mut agg = Aggregate::new(&domain, scenario);
     let mut recorder = record.map(|o| Recorder::new(scenario, seed, o));
     let mut previous: Option<(Vec<[f64; 2]>, f64)> = None;
-    let mut heard = Instant::now();
+    let (joined, mut heard) = (Instant::now(), Instant::now());
     let mut hello = Hello::default();
     let mut clock_seen = false;
     // The first tick is checkpointed at once.
@@ -313,12 +324,15 @@ pub fn monitor(
         if any {
             heard = Instant::now();
         } else if heard.elapsed() > Duration::from_secs(1) {
-            if !swarm.node_alive("world") {
+            // A world not seen yet may still be starting, for `world_wait`.
+            let starting = !clock_seen && joined.elapsed() < world_wait;
+            if !starting && !swarm.node_alive("world") {
                 if !clock_seen {
                     bail!(
                         "no world process of swarm {} is running (nothing heard from one within \
-                         1 s): start the swarm first (swarm run, or world --swarm {})",
+                         {:.1} s): start the swarm first (swarm run, or world --swarm {})",
                         id.as_str(),
+                        world_wait.as_secs_f64().max(1.0),
                         id.as_str()
                     );
                 }

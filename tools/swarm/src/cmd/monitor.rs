@@ -50,10 +50,13 @@ pub fn run(args: &MonitorArgs) -> Result<()> {
         &id,
         &scenario,
         args.seed.or_scenario(&scenario),
-        role,
-        role != monitor::Role::Standby,
-        options,
-        checkpoint,
+        monitor::Following {
+            role,
+            progress: role != monitor::Role::Standby,
+            record: options,
+            checkpoint,
+            world_wait: std::time::Duration::from_secs_f64(args.world_wait_s),
+        },
     )?;
     let wall = started.elapsed().as_secs_f64();
     // A standby writes only what the referee did not: the run's end when the referee died
