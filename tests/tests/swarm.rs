@@ -126,7 +126,10 @@ fn process_runs_equal_simulate_for_1_4_and_8_agents() {
 /// Agents follow only the peers near them (within `2 r_c` and a few ticks of travel): in
 /// a square four times the paper's with 16 robots most pairs are out of that reach at any
 /// time and come into it and leave as they move. The run still equals `simulate`, and no
-/// sample of a peer in range went missing (an agent says so when it ends).
+/// sample of a peer in range went missing (an agent says so when it ends). The samples
+/// are grown (`--state-memory grown`): long deltas of first meetings grow them, and a few
+/// agents' publishers, grown far beyond what they send after, are made again smaller
+/// (`StateOutbox`; seven times in this run) with nothing lost.
 #[test]
 fn agents_that_follow_only_near_peers_still_equal_simulate() {
     let dir = TempDir::new("run-follow");
@@ -143,6 +146,8 @@ fn agents_that_follow_only_near_peers_still_equal_simulate() {
         "16",
         "--seed",
         "2",
+        "--state-memory",
+        "grown",
         "--out",
         dir.join("out").to_str().unwrap(),
     ]);

@@ -20,10 +20,11 @@ use nalgebra::Vector2;
 use protocol::delta::{self, Delta, PeerDeltas};
 use protocol::messages::{FULL_STATES, check_clock, check_state};
 use protocol::services::{
-    ClockSubscriber, Hello, IpcListener, IpcNotifier, ReportPublisher, StatePublisher, StateSample,
+    ClockSubscriber, Hello, IpcListener, IpcNotifier, ReportPublisher, StateSample,
 };
 use protocol::{
-    IpcError, Report, RobotPose, StateInbox, StateMemory, Swarm, SwarmId, phase, report,
+    IpcError, Report, RobotPose, StateInbox, StateMemory, StateOutbox, Swarm, SwarmId, phase,
+    report,
 };
 use scenario::Scenario;
 
@@ -79,7 +80,6 @@ fn main() -> ExitCode {
 
 struct Ports {
     clock: ClockSubscriber,
-    state_out: StatePublisher,
     reports: ReportPublisher,
     wake_world: IpcNotifier,
     listener: IpcListener,
@@ -87,17 +87,10 @@ struct Ports {
     swarm: Swarm,
 }
 
-fn open(
-    id: &SwarmId,
-    me: usize,
-    team: usize,
-    tiles: usize,
-    memory: StateMemory,
-) -> Result<Ports, IpcError> {
+fn open(id: &SwarmId, me: usize, team: usize, tiles: usize) -> Result<Ports, IpcError> {
     let swarm = Swarm::join(id, &format!("agent-{me}"), team, tiles)?;
     Ok(Ports {
         clock: swarm.clock_subscriber()?,
-        state_out: swarm.state_publisher(me, memory)?,
         reports: swarm.report_publisher()?,
         wake_world: swarm.to_world_notifier()?,
         listener: swarm.from_world_listener()?,
@@ -122,7 +115,11 @@ fn run(args: &Args) -> Result<(), String> {
     let domain = scenario.build_domain();
     let tiles = domain.grid().tile_count();
     let _cleanup = protocol::LastOneOut(id.clone());
-    let ports = open(&id, args.id, team, tiles, args.state_memory).map_err(|e| e.to_string())?;
+    let ports = open(&id, args.id, team, tiles).map_err(|e| e.to_string())?;
+    let outbox = ports
+        .swarm
+        .state_outbox(args.id, args.state_memory)
+        .map_err(|e| e.to_string())?;
     let follow_radius = follow_radius(&scenario, &domain);
     let starts = scenario
         .start_positions(args.seed.unwrap_or(scenario.team.seed))
@@ -142,6 +139,7 @@ fn run(args: &Args) -> Result<(), String> {
         writer: delta::Writer::new(team, args.id),
         unreachable: 0,
         inbox: StateInbox::new(team),
+        outbox,
         follow_radius,
         missed: 0,
         sent_positions: Vec::new(),
@@ -276,6 +274,8 @@ struct Robot {
     unreachable: u64,
     /// The peers whose states this agent follows ([`follow_radius`]).
     inbox: StateInbox,
+    /// Where this agent's states go out.
+    outbox: StateOutbox,
     follow_radius: f64,
     /// Samples of live peers in range that did not arrive after tick 0.
     missed: u64,
@@ -400,10 +400,10 @@ impl Robot {
         };
         let maps = agent.memory().maps();
         let from = self.writer.plan(maps, tick, &meetings, full);
-        let mut sample = ports
-            .state_out
-            .loan_slice_uninit(delta::words(maps, &from))
-            .map_err(|e| format!("loaning a state sample: {e:?}"))?;
+        let mut sample = self
+            .outbox
+            .loan(&ports.swarm, delta::words(maps, &from))
+            .map_err(|e| e.to_string())?;
         let cell = agent.selector().current_cell();
         *sample.user_header_mut() = protocol::StateHeader {
             tick,

@@ -21,7 +21,7 @@ pub mod services;
 
 pub use messages::{ClockHeader, Invalid, Report, RobotPose, StateHeader, phase, report};
 pub use namespace::{LastOneOut, SwarmId};
-pub use services::{IpcError, StateInbox, StateMemory, Swarm};
+pub use services::{IpcError, StateInbox, StateMemory, StateOutbox, Swarm};
 
 #[cfg(test)]
 mod tests;

@@ -409,6 +409,22 @@ impl Swarm {
         Ok(try_ipc!(builder.create(), "creating the state publisher"))
     }
 
+    /// Robot `owner`'s [`StateOutbox`]: its state publisher (see
+    /// [`Swarm::state_publisher`]), made again smaller when what it sends shrinks.
+    pub fn state_outbox(&self, owner: usize, memory: StateMemory) -> Result<StateOutbox, IpcError> {
+        let memory = memory.resolve(self.team, self.tiles);
+        let initial = Swarm::initial_state_words(self.team, self.tiles, memory);
+        Ok(StateOutbox {
+            owner,
+            memory,
+            initial,
+            publisher: self.state_publisher(owner, memory)?,
+            longest: initial,
+            recent: std::collections::VecDeque::with_capacity(SHRINK_WINDOW),
+            remade: 0,
+        })
+    }
+
     /// A subscriber to robot `owner`'s states (see [`StateInbox`]).
     pub fn state_subscriber(&self, owner: usize) -> Result<StateSubscriber, IpcError> {
         Ok(try_ipc!(
@@ -533,6 +549,74 @@ impl Swarm {
     /// Whether a live node named `name` is in the swarm.
     pub fn node_alive(&self, name: &str) -> bool {
         self.alive_node_names().contains(name)
+    }
+}
+
+/// An agent's state publisher, whose shared memory follows what it sends. A grown
+/// publisher's samples keep the size of the longest delta it ever sent (iceoryx2 grows a
+/// data segment, it never shrinks one), and one long delta (a first meeting late in a run
+/// carries every map the reader lacks) would hold [`STATE_POOL`] samples of its size for
+/// the rest of the run. So when the samples are more than [`SHRINK_RATIO`] times as long as
+/// every delta of the last [`SHRINK_WINDOW`] ticks, the publisher is made again at its
+/// initial size before the next loan (and grows again on demand). The samples readers
+/// hold or have not read yet stay valid: iceoryx2 delivers a departed publisher's samples
+/// and keeps its segment mapped in a reader until they are released.
+pub struct StateOutbox {
+    owner: usize,
+    memory: StateMemory,
+    /// The initial payload, in words, of the publisher's samples.
+    initial: usize,
+    publisher: StatePublisher,
+    /// The longest payload loaned since the publisher was made (at least `initial`).
+    longest: usize,
+    /// The payloads of the last [`SHRINK_WINDOW`] loans.
+    recent: std::collections::VecDeque<usize>,
+    remade: u64,
+}
+
+/// See [`StateOutbox`]: how many loans a publisher's need is judged over.
+pub const SHRINK_WINDOW: usize = 20;
+
+/// See [`StateOutbox`]: how much longer than the recent deltas samples may be before their
+/// publisher is made again.
+pub const SHRINK_RATIO: usize = 4;
+
+impl StateOutbox {
+    /// A sample with room for `words` words of payload, from a publisher made again first
+    /// if its samples have become much longer than what is sent (see [`StateOutbox`]).
+    pub fn loan(&mut self, swarm: &Swarm, words: usize) -> Result<StateSampleUninit, IpcError> {
+        if self.recent.len() == SHRINK_WINDOW {
+            self.recent.pop_front();
+        }
+        self.recent.push_back(words);
+        let need = self
+            .recent
+            .iter()
+            .copied()
+            .max()
+            .unwrap_or(0)
+            .max(self.initial);
+        if self.memory == StateMemory::Grown
+            && self.recent.len() == SHRINK_WINDOW
+            && self.longest > SHRINK_RATIO * need
+        {
+            // The old publisher goes once the new one is made (if that fails, nothing changed).
+            self.publisher = swarm
+                .state_publisher(self.owner, StateMemory::Grown)
+                .map_err(|e| IpcError(format!("making the state publisher again, smaller: {e}")))?;
+            self.longest = self.initial;
+            self.remade += 1;
+        }
+        self.longest = self.longest.max(words);
+        Ok(try_ipc!(
+            self.publisher.loan_slice_uninit(words),
+            "loaning a state sample"
+        ))
+    }
+
+    /// How many times the publisher was made again, smaller.
+    pub fn remade(&self) -> u64 {
+        self.remade
     }
 }
 

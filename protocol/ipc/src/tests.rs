@@ -507,3 +507,82 @@ fn the_inbox_holds_one_good_sample_of_the_next_tick_per_robot() {
     id.remove_leftovers();
     assert!(id.leftovers().is_empty(), "{:?}", id.leftovers());
 }
+
+/// A grown outbox whose samples became much longer than what it sends is made again at its
+/// initial size: the shared memory reserved falls back, a sample a reader holds across the
+/// remaking stays intact, and no sample is lost on either side of it; a long delta after
+/// it grows the new publisher as before.
+#[test]
+fn a_grown_outbox_is_made_again_smaller_and_loses_no_sample() {
+    use crate::services::{SHRINK_WINDOW, StateInbox, StateMemory, Swarm};
+    use std::os::unix::fs::MetadataExt;
+    struct Cleanup(crate::SwarmId);
+    impl Drop for Cleanup {
+        fn drop(&mut self) {
+            self.0.remove_leftovers();
+        }
+    }
+    // Maps of many tiles, so that a delta may be far longer than a grown sample at first.
+    let (team, tiles) = (2, 20_000);
+    let cleanup = Cleanup(crate::SwarmId::fresh());
+    let id = &cleanup.0;
+    let reserved = || -> u64 {
+        id.leftovers()
+            .iter()
+            .filter(|p| p.starts_with("/dev/shm"))
+            .filter_map(|p| std::fs::metadata(p).ok())
+            .map(|m| m.size())
+            .sum()
+    };
+    {
+        let swarm = Swarm::join(id, "outbox_test", team, tiles).unwrap();
+        let mut outbox = swarm.state_outbox(1, StateMemory::Grown).unwrap();
+        let mut inbox = StateInbox::new(team);
+        inbox.follow(&swarm, |j, _| j == 1).unwrap();
+        let at_first = reserved();
+        let initial = (Swarm::state_reservation_bytes(team, tiles, StateMemory::Grown)
+            / (team as u64 * crate::services::STATE_POOL as u64 * 4))
+            as usize;
+        let long = 16 * initial;
+        let send = |outbox: &mut crate::StateOutbox, tick: u64, words: usize| {
+            let sample = outbox.loan(&swarm, words).unwrap();
+            let mut sample = sample.write_from_fn(|i| (tick as u32) ^ (i as u32));
+            sample.user_header_mut().tick = tick;
+            sample.send().unwrap();
+        };
+        let intact = |s: &crate::services::StateSample, words: usize| {
+            let tick = s.user_header().tick;
+            s.payload().len() == words
+                && s.payload()
+                    .iter()
+                    .enumerate()
+                    .all(|(i, w)| *w == (tick as u32) ^ (i as u32))
+        };
+        send(&mut outbox, 0, long);
+        let held = inbox.drain().unwrap();
+        assert_eq!(held.len(), 1);
+        let grown = reserved();
+        assert!(
+            grown > at_first + 4 * long as u64 * 4,
+            "{at_first} -> {grown}"
+        );
+        for tick in 1..=SHRINK_WINDOW as u64 {
+            send(&mut outbox, tick, 10);
+            let d = inbox.drain().unwrap();
+            assert_eq!(d.len(), 1, "tick {tick}");
+            assert!(intact(&d[0].1, 10), "tick {tick}");
+            let remade = u64::from(tick == SHRINK_WINDOW as u64);
+            assert_eq!(outbox.remade(), remade, "tick {tick}");
+        }
+        assert!(intact(&held[0].1, long), "held across the remaking");
+        drop(held);
+        let shrunk = reserved();
+        assert!(shrunk < grown / 4, "{grown} -> {shrunk}");
+        send(&mut outbox, 99, long);
+        let d = inbox.drain().unwrap();
+        assert!(d.len() == 1 && intact(&d[0].1, long));
+        assert_eq!(outbox.remade(), 1);
+    }
+    id.remove_leftovers();
+    assert!(id.leftovers().is_empty(), "{:?}", id.leftovers());
+}
