@@ -586,3 +586,37 @@ fn a_grown_outbox_is_made_again_smaller_and_loses_no_sample() {
     id.remove_leftovers();
     assert!(id.leftovers().is_empty(), "{:?}", id.leftovers());
 }
+
+/// The swarm's events: a notify made before the listener waits is kept for it (the world
+/// wakes agents that are still busy with the last tick), one wait takes every notify made
+/// so far, and a wait with nothing to take ends at its timeout.
+#[test]
+fn an_event_notified_before_the_wait_is_not_lost() {
+    use crate::services::Swarm;
+    use std::time::{Duration, Instant};
+    let id = crate::SwarmId::fresh();
+    {
+        let world = Swarm::join(&id, "world", 2, 4).unwrap();
+        let agent = Swarm::join(&id, "agent-0", 2, 4).unwrap();
+        let listener = agent.from_world_listener().unwrap();
+        let notifier = world.from_world_notifier().unwrap();
+        notifier.notify().unwrap();
+        notifier.notify().unwrap();
+        let started = Instant::now();
+        agent.wait(&listener, Duration::from_secs(20)).unwrap();
+        assert!(
+            started.elapsed() < Duration::from_secs(10),
+            "{:?}",
+            started.elapsed()
+        );
+        let started = Instant::now();
+        agent.wait(&listener, Duration::from_millis(300)).unwrap();
+        assert!(
+            started.elapsed() >= Duration::from_millis(250),
+            "both notifies were taken by the first wait: {:?}",
+            started.elapsed()
+        );
+    }
+    id.remove_leftovers();
+    assert!(id.leftovers().is_empty(), "{:?}", id.leftovers());
+}
