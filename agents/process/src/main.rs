@@ -221,7 +221,7 @@ fn run(args: &Args) -> Result<(), String> {
             heard = Instant::now();
             world_seen = true;
         } else if heard.elapsed() > timeout {
-            if ports.swarm.node_alive("world") {
+            if !ports.swarm.node_gone("world") {
                 world_seen = true;
             } else if world_seen {
                 return Err("the world process is gone; stopping".into());

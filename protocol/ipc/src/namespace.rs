@@ -112,20 +112,14 @@ impl SwarmId {
         files
     }
 
-    /// Whether any process of the swarm still has a live node.
+    /// Whether any process of the swarm still has a live node, or may have: a listing that
+    /// fails (see [`live_node_names`]) counts as in use, so that nothing of a live swarm is
+    /// removed.
     pub fn in_use(&self) -> bool {
         let Ok(config) = self.config() else {
             return false;
         };
-        let mut alive = false;
-        let _ = Node::<iceoryx2::service::ipc::Service>::list(&config, |state| {
-            if let NodeState::Alive(_) = state {
-                alive = true;
-                return CallbackProgression::Stop;
-            }
-            CallbackProgression::Continue
-        });
-        alive
+        live_node_names(&config).is_none_or(|names| !names.is_empty())
     }
 
     /// Removes everything the swarm left (call once all its processes have exited).
@@ -135,6 +129,36 @@ impl SwarmId {
         }
         let _ = std::fs::remove_dir_all(self.root());
     }
+}
+
+/// How many times a node listing that failed is tried again before its answer is "cannot
+/// tell".
+const LISTING_TRIES: usize = 5;
+
+/// The names of the swarm's live nodes (`config`: the swarm's), or `None` when iceoryx2
+/// could not list them in [`LISTING_TRIES`] tries (its listing gives up whole when the node
+/// folder cannot be read or a signal interrupts it): an incomplete list must not pass for
+/// one in which a process is gone, nor a swarm that could not be listed for an empty one.
+pub fn live_node_names(config: &iceoryx2::config::Config) -> Option<Vec<String>> {
+    use iceoryx2::node::NodeView;
+    for _ in 0..LISTING_TRIES {
+        let mut names = Vec::new();
+        let listed = Node::<iceoryx2::service::ipc::Service>::list(config, |state| {
+            if let NodeState::Alive(view) = state {
+                // A live node whose details cannot be read yet is still a live node.
+                names.push(
+                    view.details()
+                        .as_ref()
+                        .map_or_else(String::new, |d| d.name().as_str().to_string()),
+                );
+            }
+            CallbackProgression::Continue
+        });
+        if listed.is_ok() {
+            return Some(names);
+        }
+    }
+    None
 }
 
 /// Removes a swarm's leftovers when dropped, if no live process of the swarm remains: the

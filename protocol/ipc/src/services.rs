@@ -531,24 +531,18 @@ impl Swarm {
         }
     }
 
-    /// The names of the swarm's live nodes.
-    pub fn alive_node_names(&self) -> std::collections::HashSet<String> {
-        use iceoryx2::node::NodeView;
-        let mut names = std::collections::HashSet::new();
-        let _ = Node::<ipc::Service>::list(self.node.config(), |state| {
-            if let NodeState::Alive(view) = state
-                && let Some(d) = view.details()
-            {
-                names.insert(d.name().as_str().to_string());
-            }
-            CallbackProgression::Continue
-        });
-        names
+    /// The names of the swarm's live nodes, or `None` when they could not all be listed
+    /// (see [`crate::namespace::live_node_names`]).
+    pub fn alive_node_names(&self) -> Option<std::collections::HashSet<String>> {
+        crate::namespace::live_node_names(self.node.config())
+            .map(|names| names.into_iter().collect())
     }
 
-    /// Whether a live node named `name` is in the swarm.
-    pub fn node_alive(&self, name: &str) -> bool {
-        self.alive_node_names().contains(name)
+    /// Whether the node named `name` is surely gone: a complete listing of the swarm's
+    /// nodes has no live one of that name (a listing that fails says nothing).
+    pub fn node_gone(&self, name: &str) -> bool {
+        self.alive_node_names()
+            .is_some_and(|names| !names.contains(name))
     }
 }
 

@@ -594,10 +594,18 @@ fn a_grown_outbox_is_made_again_smaller_and_loses_no_sample() {
 fn an_event_notified_before_the_wait_is_not_lost() {
     use crate::services::Swarm;
     use std::time::{Duration, Instant};
-    let id = crate::SwarmId::fresh();
+    /// Removes the swarm's files however the test ends (a failed assertion included).
+    struct Cleanup(crate::SwarmId);
+    impl Drop for Cleanup {
+        fn drop(&mut self) {
+            self.0.remove_leftovers();
+        }
+    }
+    let cleanup = Cleanup(crate::SwarmId::fresh());
+    let id = &cleanup.0;
     {
-        let world = Swarm::join(&id, "world", 2, 4).unwrap();
-        let agent = Swarm::join(&id, "agent-0", 2, 4).unwrap();
+        let world = Swarm::join(id, "world", 2, 4).unwrap();
+        let agent = Swarm::join(id, "agent-0", 2, 4).unwrap();
         let listener = agent.from_world_listener().unwrap();
         let notifier = world.from_world_notifier().unwrap();
         notifier.notify().unwrap();
@@ -616,6 +624,44 @@ fn an_event_notified_before_the_wait_is_not_lost() {
             "both notifies were taken by the first wait: {:?}",
             started.elapsed()
         );
+    }
+    id.remove_leftovers();
+    assert!(id.leftovers().is_empty(), "{:?}", id.leftovers());
+}
+
+/// A process is taken for gone only on a complete listing of the swarm's nodes: when
+/// iceoryx2 cannot list them (here its node folder replaced by a file; in a run, a signal
+/// that interrupts the listing) the listing says nothing, nobody is gone and the swarm is
+/// in use (its files stay).
+#[test]
+fn a_node_listing_that_fails_takes_nobody_for_gone() {
+    use crate::services::Swarm;
+    /// Removes the swarm's files however the test ends (a failed assertion included).
+    struct Cleanup(crate::SwarmId);
+    impl Drop for Cleanup {
+        fn drop(&mut self) {
+            self.0.remove_leftovers();
+        }
+    }
+    let cleanup = Cleanup(crate::SwarmId::fresh());
+    let id = &cleanup.0;
+    {
+        let swarm = Swarm::join(id, "lister", 1, 4).unwrap();
+        assert!(swarm.node_gone("world"));
+        assert!(!swarm.node_gone("lister"));
+        let (nodes, away) = (id.root().join("nodes"), id.root().join("nodes-away"));
+        std::fs::rename(&nodes, &away).unwrap();
+        std::fs::write(&nodes, b"").unwrap();
+        let (names, gone, in_use) = (
+            swarm.alive_node_names(),
+            swarm.node_gone("world"),
+            id.in_use(),
+        );
+        std::fs::remove_file(&nodes).unwrap();
+        std::fs::rename(&away, &nodes).unwrap();
+        assert!(names.is_none(), "{names:?}");
+        assert!(!gone && in_use);
+        assert!(swarm.node_gone("world"));
     }
     id.remove_leftovers();
     assert!(id.leftovers().is_empty(), "{:?}", id.leftovers());

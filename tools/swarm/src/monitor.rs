@@ -199,10 +199,10 @@ pub fn monitor(id: &SwarmId, scenario: &Scenario, seed: u64, how: Following) -> 
                     if role == Role::Standby {
                         // The referee writes its outputs and ends: give it a while to.
                         let until = Instant::now() + STANDBY_PATIENCE;
-                        while swarm.node_alive(REFEREE_NODES[0]) && Instant::now() < until {
+                        while !swarm.node_gone(REFEREE_NODES[0]) && Instant::now() < until {
                             std::thread::sleep(Duration::from_millis(20));
                         }
-                        observed.promoted = !swarm.node_alive(REFEREE_NODES[0]);
+                        observed.promoted = swarm.node_gone(REFEREE_NODES[0]);
                     }
                     observed.attachment = Some(Attachment {
                         _swarm: swarm,
@@ -303,7 +303,7 @@ pub fn monitor(id: &SwarmId, scenario: &Scenario, seed: u64, how: Following) -> 
                     {
                         checkpointed = Some(Instant::now());
                         // Looking up nodes costs: a standby asks once a period.
-                        if role != Role::Standby || !swarm.node_alive(REFEREE_NODES[0]) {
+                        if role != Role::Standby || swarm.node_gone(REFEREE_NODES[0]) {
                             let mut so_far = agg.snapshot(&domain, scenario, seed);
                             so_far.summary.ended = Ending::RefereeLost;
                             save(&so_far)?;
@@ -326,7 +326,7 @@ pub fn monitor(id: &SwarmId, scenario: &Scenario, seed: u64, how: Following) -> 
         } else if heard.elapsed() > Duration::from_secs(1) {
             // A world not seen yet may still be starting, for `world_wait`.
             let starting = !clock_seen && joined.elapsed() < world_wait;
-            if !starting && !swarm.node_alive("world") {
+            if !starting && swarm.node_gone("world") {
                 if !clock_seen {
                     bail!(
                         "no world process of swarm {} is running (nothing heard from one within \

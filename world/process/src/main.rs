@@ -521,11 +521,13 @@ fn wait_loop(
         // A wait this long may be a dead agent: iceoryx2 knows before the deadline does.
         if now - *checked > NODE_CHECK_EVERY {
             *checked = now;
-            let alive = ports.swarm.alive_node_names();
-            for i in 0..team {
-                if agents.alive[i] && !alive.contains(&format!("agent-{i}")) {
-                    agents.alive[i] = false;
-                    eprintln!("world: agent {i}'s process is gone: its robot stops");
+            // A listing that failed (a node being made or removed) says nothing.
+            if let Some(alive) = ports.swarm.alive_node_names() {
+                for i in 0..team {
+                    if agents.alive[i] && !alive.contains(&format!("agent-{i}")) {
+                        agents.alive[i] = false;
+                        eprintln!("world: agent {i}'s process is gone: its robot stops");
+                    }
                 }
             }
             if done(agents) {
@@ -663,7 +665,7 @@ fn referee_verdict(
             if waited
                 && agents.referee_live[k]
                 && agents.verdict[k].is_none_or(|v| v.0 != tick)
-                && !ports.swarm.node_alive(name)
+                && ports.swarm.node_gone(name)
             {
                 agents.referee_live[k] = false;
                 if agents.referee_live.iter().any(|l| *l) {
