@@ -133,7 +133,7 @@ impl SwarmId {
 
 /// How many times a node listing that failed is tried again before its answer is "cannot
 /// tell".
-const LISTING_TRIES: usize = 5;
+pub const LISTING_TRIES: usize = 5;
 
 /// The names of the swarm's live nodes (`config`: the swarm's), or `None` when iceoryx2
 /// could not list them in [`LISTING_TRIES`] tries (its listing gives up whole when the node

@@ -11,6 +11,22 @@ use proptest::prelude::*;
 use crate::delta::{self, Delta, PeerDeltas};
 use crate::messages::*;
 
+/// A fresh swarm id whose files are removed however the test ends (a failed assertion
+/// included).
+struct Cleanup(crate::SwarmId);
+
+impl Cleanup {
+    fn fresh() -> Cleanup {
+        Cleanup(crate::SwarmId::fresh())
+    }
+}
+
+impl Drop for Cleanup {
+    fn drop(&mut self) {
+        self.0.remove_leftovers();
+    }
+}
+
 fn domain() -> Domain {
     Domain::new(
         Grid::new(Vector2::new(20.0, 20.0), 1.0),
@@ -446,15 +462,8 @@ fn auto_state_memory_reserves_what_fits_and_grows_the_rest() {
 #[test]
 fn the_inbox_holds_one_good_sample_of_the_next_tick_per_robot() {
     use crate::services::{StateInbox, StateMemory, Swarm};
-    /// Removes the swarm's files however the test ends (a failed assertion included).
-    struct Cleanup(crate::SwarmId);
-    impl Drop for Cleanup {
-        fn drop(&mut self) {
-            self.0.remove_leftovers();
-        }
-    }
     let (team, tiles) = (2, domain().grid().tile_count());
-    let cleanup = Cleanup(crate::SwarmId::fresh());
+    let cleanup = Cleanup::fresh();
     let id = &cleanup.0;
     {
         let swarm = Swarm::join(id, "inbox_test", team, tiles).unwrap();
@@ -516,15 +525,9 @@ fn the_inbox_holds_one_good_sample_of_the_next_tick_per_robot() {
 fn a_grown_outbox_is_made_again_smaller_and_loses_no_sample() {
     use crate::services::{SHRINK_WINDOW, StateInbox, StateMemory, Swarm};
     use std::os::unix::fs::MetadataExt;
-    struct Cleanup(crate::SwarmId);
-    impl Drop for Cleanup {
-        fn drop(&mut self) {
-            self.0.remove_leftovers();
-        }
-    }
     // Maps of many tiles, so that a delta may be far longer than a grown sample at first.
     let (team, tiles) = (2, 20_000);
-    let cleanup = Cleanup(crate::SwarmId::fresh());
+    let cleanup = Cleanup::fresh();
     let id = &cleanup.0;
     let reserved = || -> u64 {
         id.leftovers()
@@ -594,14 +597,7 @@ fn a_grown_outbox_is_made_again_smaller_and_loses_no_sample() {
 fn an_event_notified_before_the_wait_is_not_lost() {
     use crate::services::Swarm;
     use std::time::{Duration, Instant};
-    /// Removes the swarm's files however the test ends (a failed assertion included).
-    struct Cleanup(crate::SwarmId);
-    impl Drop for Cleanup {
-        fn drop(&mut self) {
-            self.0.remove_leftovers();
-        }
-    }
-    let cleanup = Cleanup(crate::SwarmId::fresh());
+    let cleanup = Cleanup::fresh();
     let id = &cleanup.0;
     {
         let world = Swarm::join(id, "world", 2, 4).unwrap();
@@ -636,14 +632,7 @@ fn an_event_notified_before_the_wait_is_not_lost() {
 #[test]
 fn a_node_listing_that_fails_takes_nobody_for_gone() {
     use crate::services::Swarm;
-    /// Removes the swarm's files however the test ends (a failed assertion included).
-    struct Cleanup(crate::SwarmId);
-    impl Drop for Cleanup {
-        fn drop(&mut self) {
-            self.0.remove_leftovers();
-        }
-    }
-    let cleanup = Cleanup(crate::SwarmId::fresh());
+    let cleanup = Cleanup::fresh();
     let id = &cleanup.0;
     {
         let swarm = Swarm::join(id, "lister", 1, 4).unwrap();
