@@ -36,13 +36,14 @@ const EXTRA_PROCESSES: usize = 8;
 /// tries to start beside it (it is refused by name, not by a full service).
 const WORLDS: usize = 2;
 
-/// How often a process repeats its hello to the world until the world's first clock
-/// sample (a report sent before the world subscribed is lost), and how long it waits for
-/// a word from the world meanwhile. Short: start-up waits on it.
+/// How often a process repeats its hello to the world until the world answers (a
+/// report sent before the world subscribed is lost), and how long it waits for a word
+/// from the world meanwhile. Short: start-up waits on it.
 pub const HELLO_EVERY: std::time::Duration = std::time::Duration::from_millis(10);
 
 /// A process's hello to the world, said again every [`HELLO_EVERY`] until the world
-/// answers with its first clock sample.
+/// answers: for a monitor or launcher its first clock sample, for an agent a clock whose
+/// poses carry this process's pid as its robot's (`RobotPose::pid`).
 #[derive(Debug, Default)]
 pub struct Hello {
     said: Option<std::time::Instant>,

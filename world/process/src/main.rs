@@ -521,7 +521,7 @@ fn wait_loop(
         // A wait this long may be a dead agent: iceoryx2 knows before the deadline does.
         if now - *checked > NODE_CHECK_EVERY {
             *checked = now;
-            // A listing that failed (a node being made or removed) says nothing.
+            // A listing that failed (`protocol::namespace::live_node_names`) says nothing.
             if let Some(alive) = ports.swarm.alive_node_names() {
                 for i in 0..team {
                     if agents.alive[i] && !alive.contains(&format!("agent-{i}")) {
