@@ -10,7 +10,7 @@ use std::time::{Duration, Instant};
 
 use anyhow::{Context, Result, bail};
 use coverage::grid::TILE_CELLS;
-use protocol::messages::{LAUNCHER, check_clock};
+use protocol::messages::{LAUNCHER, MONITOR, STANDBY, check_clock};
 use protocol::services::Hello;
 use protocol::{Report, StateMemory, Swarm, SwarmId, phase, report};
 use scenario::{Death, Scenario};
@@ -316,6 +316,9 @@ pub fn launch(scenario: &Scenario, id: &SwarmId, out: &Path, plan: &Plan) -> Res
         }
         result = spawn(&mut members, role.into(), None, &mut cmd);
     }
+    if result.is_ok() {
+        result = referees_ready(&faults, scenario, plan, &mut members, interrupted);
+    }
     for i in 0..team {
         if result.is_err() {
             break;
@@ -455,6 +458,57 @@ pub fn launch(scenario: &Scenario, id: &SwarmId, out: &Path, plan: &Plan) -> Res
         deaths,
         restarts,
     })
+}
+
+/// How often the launcher looks for the referees' hellos before it starts the agents.
+const READY_POLL: Duration = Duration::from_millis(5);
+
+/// Waits until the referee (and its standby, if any) have said hello, which a referee does
+/// once it follows every robot's states, before the agents are started: started beside
+/// hundreds of agents, whose own start-up takes both cores, the referee's share was too
+/// small to subscribe to 256 robots' services within the world's start-up wait (seen at
+/// 256 agents: "the referee monitor did not connect within 64 s"). Bounded by the start-up
+/// wait; a referee that ends first, or a signal, stops it.
+fn referees_ready(
+    ports: &FaultPorts,
+    scenario: &Scenario,
+    plan: &Plan,
+    members: &mut [Member],
+    interrupted: &std::sync::atomic::AtomicBool,
+) -> Result<()> {
+    let reports = ports.swarm.report_subscriber()?;
+    let mut ready = [false, !plan.standby];
+    let until = Instant::now() + Duration::from_secs(plan.startup_s);
+    while !ready.iter().all(|r| *r) {
+        while let Ok(Some(sample)) = reports.receive() {
+            let r = *sample.payload();
+            if r.kind == report::HELLO && r.digest == scenario.digest() {
+                match r.robot {
+                    MONITOR => ready[0] = true,
+                    STANDBY => ready[1] = true,
+                    _ => {}
+                }
+            }
+        }
+        for m in members.iter_mut().filter(|m| m.role.contains("monitor")) {
+            if let Ok(Some(status)) = m.child.try_wait() {
+                m.status = Some(status);
+                bail!("the {} ended before it was ready ({status})", m.role);
+            }
+        }
+        if interrupted.load(Ordering::SeqCst) {
+            bail!("interrupted while the referee was starting");
+        }
+        if Instant::now() >= until {
+            bail!(
+                "the referee monitor{} did not follow every robot's states within {} s",
+                if plan.standby { " or its standby" } else { "" },
+                plan.startup_s
+            );
+        }
+        std::thread::sleep(READY_POLL);
+    }
+    Ok(())
 }
 
 /// The launcher's ports, when it injects faults: it follows the clock and reports kills.
