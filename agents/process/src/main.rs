@@ -155,6 +155,9 @@ fn run(args: &Args) -> Result<(), String> {
         .map_err(|e| e.to_string())?;
     let timeout = Duration::from_secs_f64(args.world_timeout_s);
     let (started, mut heard, mut world_seen) = (Instant::now(), Instant::now(), false);
+    // Looked at once per `timeout` of silence (the start-up wait is one): a watch, not a
+    // listing of every node each time.
+    let mut world = protocol::NodeWatch::new("world");
     let mut hello = Hello::default();
     // Whether a clock has named this process as its robot's: until then it says hello.
     let mut answered = false;
@@ -221,7 +224,7 @@ fn run(args: &Args) -> Result<(), String> {
             heard = Instant::now();
             world_seen = true;
         } else if heard.elapsed() > timeout {
-            if !ports.swarm.node_gone("world") {
+            if !world.gone(&ports.swarm) {
                 world_seen = true;
             } else if world_seen {
                 return Err("the world process is gone; stopping".into());

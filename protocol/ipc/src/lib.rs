@@ -17,10 +17,12 @@ pub mod bounds;
 pub mod delta;
 pub mod messages;
 pub mod namespace;
+pub mod node_watch;
 pub mod services;
 
 pub use messages::{ClockHeader, Invalid, Report, RobotPose, StateHeader, phase, report};
 pub use namespace::{LastOneOut, SwarmId};
+pub use node_watch::NodeWatch;
 pub use services::{IpcError, StateInbox, StateMemory, StateOutbox, Swarm};
 
 #[cfg(test)]

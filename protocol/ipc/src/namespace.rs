@@ -135,30 +135,10 @@ impl SwarmId {
 /// tell".
 pub const LISTING_TRIES: usize = 5;
 
-/// The names of the swarm's live nodes (`config`: the swarm's), or `None` when iceoryx2
-/// could not list them in [`LISTING_TRIES`] tries (its listing gives up whole when the node
-/// folder cannot be read or a signal interrupts it): an incomplete list must not pass for
-/// one in which a process is gone, nor a swarm that could not be listed for an empty one.
+/// The names of the swarm's live nodes (`config`: the swarm's), or `None` when they could
+/// not all be listed (see [`crate::node_watch::LiveNodes::of`]).
 pub fn live_node_names(config: &iceoryx2::config::Config) -> Option<Vec<String>> {
-    use iceoryx2::node::NodeView;
-    for _ in 0..LISTING_TRIES {
-        let mut names = Vec::new();
-        let listed = Node::<iceoryx2::service::ipc::Service>::list(config, |state| {
-            if let NodeState::Alive(view) = state {
-                // A live node whose details cannot be read yet is still a live node.
-                names.push(
-                    view.details()
-                        .as_ref()
-                        .map_or_else(String::new, |d| d.name().as_str().to_string()),
-                );
-            }
-            CallbackProgression::Continue
-        });
-        if listed.is_ok() {
-            return Some(names);
-        }
-    }
-    None
+    crate::node_watch::LiveNodes::of(config).map(|live| live.names().map(str::to_string).collect())
 }
 
 /// Removes a swarm's leftovers when dropped, if no live process of the swarm remains: the

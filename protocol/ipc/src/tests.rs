@@ -655,3 +655,69 @@ fn a_node_listing_that_fails_takes_nobody_for_gone() {
     id.remove_leftovers();
     assert!(id.leftovers().is_empty(), "{:?}", id.leftovers());
 }
+
+/// The environment variable that makes [`a_watched_node`] join a swarm (its id) and wait.
+const WATCHED_SWARM: &str = "PROTOCOL_TEST_WATCHED_SWARM";
+
+/// Not a test of its own: the process that
+/// [`a_watched_node_is_gone_once_its_process_ends_without_a_listing`] watches (a node named
+/// "watched" in the swarm named by [`WATCHED_SWARM`], alive for at most 30 s).
+#[test]
+#[ignore = "a helper process of another test"]
+fn a_watched_node() {
+    use std::time::Duration;
+    let Ok(id) = std::env::var(WATCHED_SWARM) else {
+        return;
+    };
+    let id = crate::SwarmId::new(&id).unwrap();
+    let _swarm = crate::Swarm::join(&id, "watched", 1, 4).unwrap();
+    std::thread::sleep(Duration::from_secs(30));
+}
+
+/// A watch lists the nodes until it finds its node alive, then watches its process: the
+/// node is gone once the process ends, told without a listing (here the node folder is
+/// replaced by a file, so that every listing fails and says nothing), and not before.
+#[test]
+fn a_watched_node_is_gone_once_its_process_ends_without_a_listing() {
+    use crate::{NodeWatch, Swarm};
+    use std::time::{Duration, Instant};
+    let cleanup = Cleanup::fresh();
+    let id = &cleanup.0;
+    {
+        let swarm = Swarm::join(id, "watcher", 1, 4).unwrap();
+        let mut watch = NodeWatch::new("watched");
+        assert!(watch.gone(&swarm), "not started yet");
+        let mut child = std::process::Command::new(std::env::current_exe().unwrap())
+            .args(["--exact", "tests::a_watched_node", "--ignored", "--quiet"])
+            .env(WATCHED_SWARM, id.as_str())
+            .stdout(std::process::Stdio::null())
+            .spawn()
+            .unwrap();
+        let started = Instant::now();
+        while watch.gone(&swarm) {
+            assert!(
+                started.elapsed() < Duration::from_secs(20),
+                "never seen alive"
+            );
+            std::thread::sleep(Duration::from_millis(20));
+        }
+        assert!(watch.watching());
+        let (nodes, away) = (id.root().join("nodes"), id.root().join("nodes-away"));
+        std::fs::rename(&nodes, &away).unwrap();
+        std::fs::write(&nodes, b"").unwrap();
+        let alive = !watch.gone(&swarm);
+        child.kill().unwrap();
+        let _ = child.wait();
+        let gone = watch.gone(&swarm);
+        let unlisted = NodeWatch::new("watched").gone(&swarm);
+        std::fs::remove_file(&nodes).unwrap();
+        std::fs::rename(&away, &nodes).unwrap();
+        assert!(alive, "taken for gone while its process lived");
+        assert!(gone, "its process ended, which the watch did not see");
+        assert!(
+            !unlisted,
+            "a watch that has to list says nothing when listing fails"
+        );
+    }
+    id.remove_leftovers();
+}

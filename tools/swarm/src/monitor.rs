@@ -166,6 +166,12 @@ pub fn monitor(id: &SwarmId, scenario: &Scenario, seed: u64, how: Following) -> 
     let (joined, mut heard) = (Instant::now(), Instant::now());
     let mut hello = Hello::default();
     let mut clock_seen = false;
+    // The world, and for a standby the referee: watched, not looked up in a listing of
+    // every node each time (protocol::NodeWatch).
+    let (mut world, mut referee_node) = (
+        protocol::NodeWatch::new("world"),
+        protocol::NodeWatch::new(REFEREE_NODES[0]),
+    );
     // The first tick is checkpointed at once.
     let mut checkpointed: Option<Instant> = None;
     loop {
@@ -199,10 +205,10 @@ pub fn monitor(id: &SwarmId, scenario: &Scenario, seed: u64, how: Following) -> 
                     if role == Role::Standby {
                         // The referee writes its outputs and ends: give it a while to.
                         let until = Instant::now() + STANDBY_PATIENCE;
-                        while !swarm.node_gone(REFEREE_NODES[0]) && Instant::now() < until {
+                        while !referee_node.gone(&swarm) && Instant::now() < until {
                             std::thread::sleep(Duration::from_millis(20));
                         }
-                        observed.promoted = swarm.node_gone(REFEREE_NODES[0]);
+                        observed.promoted = referee_node.gone(&swarm);
                     }
                     observed.attachment = Some(Attachment {
                         _swarm: swarm,
@@ -302,8 +308,7 @@ pub fn monitor(id: &SwarmId, scenario: &Scenario, seed: u64, how: Following) -> 
                         && checkpointed.is_none_or(|at| at.elapsed() >= CHECKPOINT_EVERY)
                     {
                         checkpointed = Some(Instant::now());
-                        // Looking up nodes costs: a standby asks once a period.
-                        if role != Role::Standby || swarm.node_gone(REFEREE_NODES[0]) {
+                        if role != Role::Standby || referee_node.gone(&swarm) {
                             let mut so_far = agg.snapshot(&domain, scenario, seed);
                             so_far.summary.ended = Ending::RefereeLost;
                             save(&so_far)?;
@@ -326,7 +331,7 @@ pub fn monitor(id: &SwarmId, scenario: &Scenario, seed: u64, how: Following) -> 
         } else if heard.elapsed() > Duration::from_secs(1) {
             // A world not seen yet may still be starting, for `world_wait`.
             let starting = !clock_seen && joined.elapsed() < world_wait;
-            if !starting && swarm.node_gone("world") {
+            if !starting && world.gone(&swarm) {
                 if !clock_seen {
                     bail!(
                         "no world process of swarm {} is running (nothing heard from one within \

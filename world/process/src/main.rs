@@ -16,7 +16,7 @@ use coverage::Exchange;
 use nalgebra::Vector2;
 use protocol::messages::{FULL_STATES, LAUNCHER, MONITOR, REFEREE_NODES, STANDBY, check_report};
 use protocol::services::{ClockPublisher, IpcListener, IpcNotifier, ReportSubscriber};
-use protocol::{IpcError, Report, RobotPose, Swarm, SwarmId, phase, report};
+use protocol::{IpcError, NodeWatch, Report, RobotPose, Swarm, SwarmId, phase, report};
 use scenario::Scenario;
 use world_physics::{World, WorldConfig};
 
@@ -116,6 +116,10 @@ struct Agents {
     digest: u64,
     /// The process id each robot's agent said hello from.
     pid: Vec<Option<u32>>,
+    /// Each robot's agent process and the referees', watched for their end (found in a
+    /// listing once, then a pidfd each: `protocol::NodeWatch`).
+    watch: Vec<NodeWatch>,
+    referee_watch: [NodeWatch; 2],
     /// Why a process was refused (another scenario, a second process for one robot): the
     /// run stops with it.
     refused: Option<String>,
@@ -183,6 +187,10 @@ fn run(args: &Args) -> Result<(), String> {
         last_tick: 0,
         digest: scenario.digest(),
         pid: vec![None; team],
+        watch: (0..team)
+            .map(|i| NodeWatch::new(&format!("agent-{i}")))
+            .collect(),
+        referee_watch: REFEREE_NODES.map(NodeWatch::new),
         refused: None,
     };
     scenario::faults::check_kills(&args.kills, team)?;
@@ -521,13 +529,13 @@ fn wait_loop(
         // A wait this long may be a dead agent: iceoryx2 knows before the deadline does.
         if now - *checked > NODE_CHECK_EVERY {
             *checked = now;
-            // A listing that failed (`protocol::namespace::live_node_names`) says nothing.
-            if let Some(alive) = ports.swarm.alive_node_names() {
-                for i in 0..team {
-                    if agents.alive[i] && !alive.contains(&format!("agent-{i}")) {
-                        agents.alive[i] = false;
-                        eprintln!("world: agent {i}'s process is gone: its robot stops");
-                    }
+            // At most one listing for all (and none once every live agent is watched); a
+            // listing that failed says nothing.
+            let mut listing = None;
+            for i in 0..team {
+                if agents.alive[i] && agents.watch[i].gone_in(&ports.swarm, &mut listing) {
+                    agents.alive[i] = false;
+                    eprintln!("world: agent {i}'s process is gone: its robot stops");
                 }
             }
             if done(agents) {
@@ -601,7 +609,12 @@ fn drain(reports: &ReportSubscriber, agents: &mut Agents, team: usize) {
                             r.pid
                         ));
                     }
-                    _ => agents.pid[i] = Some(r.pid),
+                    Some(p) if p == r.pid => {}
+                    _ => {
+                        // Another process takes the robot: it is the one to watch.
+                        agents.pid[i] = Some(r.pid);
+                        agents.watch[i] = NodeWatch::new(&format!("agent-{i}"));
+                    }
                 }
                 agents.hello[i] = true;
                 if agents.started && !agents.alive[i] {
@@ -655,17 +668,16 @@ fn referee_verdict(
     tick: u64,
     args: &Args,
 ) -> Result<bool, String> {
-    // Looking nodes up costs about a millisecond: only a referee still silent after a
-    // wait is looked for.
+    // Only a referee still silent after a wait is looked for.
     let late_since = Instant::now();
     let mut waited = false;
     let verdicts_wait = Instant::now();
     loop {
-        for (k, name) in REFEREE_NODES.iter().enumerate() {
+        for k in 0..REFEREE_NODES.len() {
             if waited
                 && agents.referee_live[k]
                 && agents.verdict[k].is_none_or(|v| v.0 != tick)
-                && ports.swarm.node_gone(name)
+                && agents.referee_watch[k].gone(&ports.swarm)
             {
                 agents.referee_live[k] = false;
                 if agents.referee_live.iter().any(|l| *l) {
