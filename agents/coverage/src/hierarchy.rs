@@ -288,6 +288,13 @@ impl HierarchicalGrid {
 /// their first cell (row by row): each a list of storage indices; the cells that are not
 /// free join the first piece (or make the only one when none is free).
 fn pieces(grid: &Grid, rect: &CellRect, free: &impl Fn(usize) -> bool) -> Vec<Vec<usize>> {
+    // A square whose cells are all free (every square of an open domain) is one piece: no
+    // fill (256 agents each building the 800 x 800 hierarchy spent 15 % of their start-up
+    // in the fill).
+    let indices = || rect.cells().map(|(x, y)| grid.index(x, y));
+    if indices().all(free) {
+        return vec![indices().collect()];
+    }
     let width = rect.x1 - rect.x0;
     let local = |x: usize, y: usize| (y - rect.y0) * width + (x - rect.x0);
     let mut label = vec![u32::MAX; width * (rect.y1 - rect.y0)];
