@@ -224,6 +224,39 @@ fn sigkill(pid: u32) {
         .status();
 }
 
+/// The agents start once the referee follows every robot's states: when the first agent
+/// process exists, every robot's state service is there already (the referee opens them
+/// all before it says hello, and the launcher waits for that hello). Started beside the
+/// agents, the referee of 256 got too small a share of the cores to subscribe within the
+/// world's start-up wait.
+#[test]
+fn the_agents_start_once_the_referee_follows_every_robot() {
+    let team = 32;
+    let dir = TempDir::new("referee-first");
+    let child = start_run(&dir, &["--agents", &team.to_string(), "--realtime", "2000"]);
+    let id = swarm_of_run(child.id());
+    let started = Instant::now();
+    while agent_pids(&id).is_empty() {
+        assert!(
+            started.elapsed() < Duration::from_secs(20),
+            "no agent started"
+        );
+        std::thread::sleep(Duration::from_millis(1));
+    }
+    let services = std::fs::read_dir(format!("/tmp/swarm/{id}/services")).map_or(0, |d| {
+        d.flatten()
+            .filter(|e| e.file_name().to_string_lossy().ends_with(".service"))
+            .count()
+    });
+    let out = child.wait_with_output().unwrap();
+    assert!(
+        services >= team,
+        "{services} services when the first agent started, fewer than the {team} robots' states"
+    );
+    let summary = read_json(&dir.join("summary.json"));
+    assert_eq!(summary["completed"], true, "{}", stderr(&out));
+}
+
 #[test]
 fn agents_killed_at_arbitrary_moments_and_while_starting() {
     // At random moments of the run (mid-exchange, holding samples, ...).
