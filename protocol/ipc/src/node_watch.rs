@@ -1,5 +1,5 @@
-//! Watching one process of a swarm (the world, the referee) for its end at a cost that does
-//! not grow with the swarm.
+//! Watching one process of a swarm (the world, a referee, an agent) for its end at a cost
+//! that does not grow with the swarm.
 //!
 //! iceoryx2 tells whether a node is alive only through a listing of every node, which reads
 //! each node's details and monitor: at 256 agents each agent looking for its world once a
@@ -9,9 +9,10 @@
 //! watches alive; from then on it holds a pidfd of that node's process, and "gone" is one
 //! `poll` of it (readable once the process has ended, reaped or not).
 //!
-//! The processes of a swarm share one pid namespace (as `swarm run` starts them); a pid
-//! that cannot be opened (the process just ended, or another namespace) leaves the watch on
-//! listings, as before.
+//! The processes of a swarm must share one pid namespace (as `swarm run` starts them: in
+//! another, the pid a node recorded may name another process). A pid that cannot be opened
+//! (the process just ended) leaves the watch on listings, so that the next check sees the
+//! node gone.
 
 use std::os::fd::OwnedFd;
 

@@ -540,7 +540,9 @@ impl Swarm {
     }
 
     /// Whether the node named `name` is surely gone: a complete listing of the swarm's
-    /// nodes has no live one of that name (a listing that fails says nothing).
+    /// nodes has no live one of that name (a listing that fails says nothing). Each call
+    /// reads every node of the swarm: a check repeated in a loop wants a
+    /// [`crate::NodeWatch`].
     pub fn node_gone(&self, name: &str) -> bool {
         self.alive_node_names()
             .is_some_and(|names| !names.contains(name))

@@ -526,7 +526,8 @@ fn wait_loop(
         if now >= until || ports.swarm.termination_requested() {
             return Ok(());
         }
-        // A wait this long may be a dead agent: iceoryx2 knows before the deadline does.
+        // A wait this long may be a dead agent: its ended process says so before the
+        // deadline does.
         if now - *checked > NODE_CHECK_EVERY {
             *checked = now;
             // At most one listing for all (and none once every live agent is watched); a
