@@ -88,7 +88,7 @@ struct Ports {
 }
 
 fn open(id: &SwarmId, me: usize, team: usize, tiles: usize) -> Result<Ports, IpcError> {
-    let swarm = Swarm::join(id, &format!("agent-{me}"), team, tiles)?;
+    let swarm = Swarm::join(id, &protocol::messages::agent_node(me), team, tiles)?;
     Ok(Ports {
         clock: swarm.clock_subscriber()?,
         reports: swarm.report_publisher()?,

@@ -82,6 +82,11 @@ pub const STANDBY: u32 = u32::MAX - 2;
 /// The node names of the referee and of its standby.
 pub const REFEREE_NODES: [&str; 2] = ["monitor", "monitor-standby"];
 
+/// The node name of robot `robot`'s agent (the world watches it by this name).
+pub fn agent_node(robot: usize) -> String {
+    format!("agent-{robot}")
+}
+
 /// A report to the world: hello, state published, velocity command or verdict, a fault
 /// seen by the launcher. Each kind fills its own fields (see [`report`]); the others are 0.
 #[derive(Debug, Clone, Copy, Default, ZeroCopySend, PartialEq)]

@@ -102,7 +102,7 @@ pub(crate) fn iceoryx_worker(args: &WorkerArgs, agent: &mut ExchangeAgent) -> Re
     let _cleanup = protocol::LastOneOut(id.clone());
     let team = args.workload.agents;
     let tiles = agent.tiles();
-    let swarm = Swarm::join(&id, &format!("agent-{}", args.id), team, tiles)?;
+    let swarm = Swarm::join(&id, &protocol::messages::agent_node(args.id), team, tiles)?;
     let clock = swarm.clock_subscriber()?;
     // Sized for whole collections: the benchmark also sends them.
     let states_out = swarm.state_publisher(args.id, protocol::StateMemory::Reserved)?;

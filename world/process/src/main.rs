@@ -14,7 +14,9 @@ use std::time::{Duration, Instant};
 use clap::Parser;
 use coverage::Exchange;
 use nalgebra::Vector2;
-use protocol::messages::{FULL_STATES, LAUNCHER, MONITOR, REFEREE_NODES, STANDBY, check_report};
+use protocol::messages::{
+    FULL_STATES, LAUNCHER, MONITOR, REFEREE_NODES, STANDBY, agent_node, check_report,
+};
 use protocol::services::{ClockPublisher, IpcListener, IpcNotifier, ReportSubscriber};
 use protocol::{IpcError, NodeWatch, Report, RobotPose, Swarm, SwarmId, phase, report};
 use scenario::Scenario;
@@ -187,9 +189,7 @@ fn run(args: &Args) -> Result<(), String> {
         last_tick: 0,
         digest: scenario.digest(),
         pid: vec![None; team],
-        watch: (0..team)
-            .map(|i| NodeWatch::new(&format!("agent-{i}")))
-            .collect(),
+        watch: (0..team).map(|i| NodeWatch::new(&agent_node(i))).collect(),
         referee_watch: REFEREE_NODES.map(NodeWatch::new),
         refused: None,
     };
@@ -614,7 +614,7 @@ fn drain(reports: &ReportSubscriber, agents: &mut Agents, team: usize) {
                     _ => {
                         // Another process takes the robot: it is the one to watch.
                         agents.pid[i] = Some(r.pid);
-                        agents.watch[i] = NodeWatch::new(&format!("agent-{i}"));
+                        agents.watch[i] = NodeWatch::new(&agent_node(i));
                     }
                 }
                 agents.hello[i] = true;
