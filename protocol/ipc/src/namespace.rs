@@ -6,6 +6,7 @@ use std::path::PathBuf;
 
 use iceoryx2::prelude::*;
 
+use crate::node_watch::LiveNodes;
 use crate::services::IpcError;
 
 /// Longest swarm id: iceoryx2's event sockets live at `<root>/<prefix><u128>.event`, and a
@@ -113,13 +114,13 @@ impl SwarmId {
     }
 
     /// Whether any process of the swarm still has a live node, or may have: a listing that
-    /// fails (see [`live_node_names`]) counts as in use, so that nothing of a live swarm is
+    /// fails (see [`LiveNodes::of`]) counts as in use, so that nothing of a live swarm is
     /// removed.
     pub fn in_use(&self) -> bool {
         let Ok(config) = self.config() else {
             return false;
         };
-        live_node_names(&config).is_none_or(|names| !names.is_empty())
+        LiveNodes::of(&config).is_none_or(|live| live.names().next().is_some())
     }
 
     /// Removes everything the swarm left (call once all its processes have exited).
@@ -129,16 +130,6 @@ impl SwarmId {
         }
         let _ = std::fs::remove_dir_all(self.root());
     }
-}
-
-/// How many times a node listing that failed is tried again before its answer is "cannot
-/// tell".
-pub const LISTING_TRIES: usize = 5;
-
-/// The names of the swarm's live nodes (`config`: the swarm's), or `None` when they could
-/// not all be listed (see [`crate::node_watch::LiveNodes::of`]).
-pub fn live_node_names(config: &iceoryx2::config::Config) -> Option<Vec<String>> {
-    crate::node_watch::LiveNodes::of(config).map(|live| live.names().map(str::to_string).collect())
 }
 
 /// Removes a swarm's leftovers when dropped, if no live process of the swarm remains: the

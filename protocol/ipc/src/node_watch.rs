@@ -22,8 +22,11 @@ use iceoryx2::prelude::*;
 use rustix::event::{PollFd, PollFlags, poll};
 use rustix::process::{Pid, PidfdFlags, pidfd_open};
 
-use crate::namespace::LISTING_TRIES;
 use crate::services::Swarm;
+
+/// How many times a node listing that failed is tried again before its answer is "cannot
+/// tell".
+pub const LISTING_TRIES: usize = 5;
 
 /// Watches the node of a given name (see the module's doc).
 #[derive(Debug)]

@@ -532,20 +532,12 @@ impl Swarm {
         }
     }
 
-    /// The names of the swarm's live nodes, or `None` when they could not all be listed
-    /// (see [`crate::namespace::live_node_names`]).
-    pub fn alive_node_names(&self) -> Option<std::collections::HashSet<String>> {
-        crate::namespace::live_node_names(self.node.config())
-            .map(|names| names.into_iter().collect())
-    }
-
     /// Whether the node named `name` is surely gone: a complete listing of the swarm's
     /// nodes has no live one of that name (a listing that fails says nothing). Each call
     /// reads every node of the swarm: a check repeated in a loop wants a
     /// [`crate::NodeWatch`].
     pub fn node_gone(&self, name: &str) -> bool {
-        self.alive_node_names()
-            .is_some_and(|names| !names.contains(name))
+        crate::node_watch::LiveNodes::list(self).is_some_and(|live| live.process_of(name).is_none())
     }
 }
 

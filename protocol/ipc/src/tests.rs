@@ -642,7 +642,7 @@ fn a_node_listing_that_fails_takes_nobody_for_gone() {
         std::fs::rename(&nodes, &away).unwrap();
         std::fs::write(&nodes, b"").unwrap();
         let (names, gone, in_use) = (
-            swarm.alive_node_names(),
+            crate::node_watch::LiveNodes::list(&swarm),
             swarm.node_gone("world"),
             id.in_use(),
         );
