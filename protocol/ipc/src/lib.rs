@@ -15,6 +15,7 @@
 
 pub mod bounds;
 pub mod delta;
+pub mod futex_event;
 pub mod messages;
 pub mod namespace;
 pub mod node_watch;
@@ -23,6 +24,8 @@ pub mod services;
 pub use messages::{ClockHeader, Invalid, Report, RobotPose, StateHeader, phase, report};
 pub use namespace::{LastOneOut, SwarmId};
 pub use node_watch::NodeWatch;
+/// The iceoryx2 service type of every port of a swarm ([`futex_event::Service`]).
+pub type SwarmService = futex_event::Service;
 pub use services::{IpcError, StateInbox, StateMemory, StateOutbox, Swarm};
 
 #[cfg(test)]

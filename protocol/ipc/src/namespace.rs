@@ -9,8 +9,9 @@ use iceoryx2::prelude::*;
 use crate::node_watch::LiveNodes;
 use crate::services::IpcError;
 
-/// Longest swarm id: iceoryx2's event sockets live at `<root>/<prefix><u128>.event`, and a
-/// Unix socket path has at most 108 bytes.
+/// Longest swarm id: short enough for every path iceoryx2 builds from it. (iceoryx2's own
+/// event concept put sockets at `<root>/<prefix><u128>.event`, within the 108 bytes of a
+/// Unix socket path; the swarm's futex events, [`crate::futex_event`], make no socket.)
 pub const MAX_ID_LEN: usize = 12;
 
 /// A validated swarm id: 1 to 12 ASCII letters or digits.

@@ -107,7 +107,7 @@ impl LiveNodes {
     pub fn of(config: &Config) -> Option<LiveNodes> {
         for _ in 0..LISTING_TRIES {
             let mut live = Vec::new();
-            let listed = Node::<iceoryx2::service::ipc::Service>::list(config, |state| {
+            let listed = Node::<crate::SwarmService>::list(config, |state| {
                 if let NodeState::Alive(view) = state {
                     live.push(view.details().as_ref().map_or((String::new(), 0), |d| {
                         (d.name().as_str().to_string(), d.process_id().value())

@@ -1,32 +1,32 @@
 //! Every iceoryx2 service of a swarm, defined once, with QoS sized from the team: every
 //! process opens its ports through [`Swarm`], so every opener asks for the same QoS.
 
+use crate::SwarmService;
 use iceoryx2::port::listener::Listener;
 use iceoryx2::port::notifier::Notifier;
 use iceoryx2::port::publisher::Publisher;
 use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::prelude::*;
-use iceoryx2::service::ipc;
 
 use crate::delta::TILE_WORDS;
 use crate::messages::{ClockHeader, Report, RobotPose, StateHeader};
 use crate::namespace::SwarmId;
 
-pub type ClockPublisher = Publisher<ipc::Service, [RobotPose], ClockHeader>;
-pub type ClockSubscriber = Subscriber<ipc::Service, [RobotPose], ClockHeader>;
-pub type ReportPublisher = Publisher<ipc::Service, Report, ()>;
-pub type ReportSubscriber = Subscriber<ipc::Service, Report, ()>;
-pub type StatePublisher = Publisher<ipc::Service, [u32], StateHeader>;
-pub type StateSubscriber = Subscriber<ipc::Service, [u32], StateHeader>;
-pub type StateSample = iceoryx2::sample::Sample<ipc::Service, [u32], StateHeader>;
+pub type ClockPublisher = Publisher<SwarmService, [RobotPose], ClockHeader>;
+pub type ClockSubscriber = Subscriber<SwarmService, [RobotPose], ClockHeader>;
+pub type ReportPublisher = Publisher<SwarmService, Report, ()>;
+pub type ReportSubscriber = Subscriber<SwarmService, Report, ()>;
+pub type StatePublisher = Publisher<SwarmService, [u32], StateHeader>;
+pub type StateSubscriber = Subscriber<SwarmService, [u32], StateHeader>;
+pub type StateSample = iceoryx2::sample::Sample<SwarmService, [u32], StateHeader>;
 /// A loaned state sample, before its payload is written.
 pub type StateSampleUninit = iceoryx2::sample_mut_uninit::SampleMutUninit<
-    ipc::Service,
+    SwarmService,
     [std::mem::MaybeUninit<u32>],
     StateHeader,
 >;
-pub type IpcNotifier = Notifier<ipc::Service>;
-pub type IpcListener = Listener<ipc::Service>;
+pub type IpcNotifier = Notifier<SwarmService>;
+pub type IpcListener = Listener<SwarmService>;
 
 /// Processes other than the agents that may attach at once: world, referee monitor, extra
 /// monitors, launchers.
@@ -168,7 +168,7 @@ impl std::fmt::Display for StateMemory {
 
 /// One process's connection to a swarm: its node, and builders for every port.
 pub struct Swarm {
-    node: Node<ipc::Service>,
+    node: Node<SwarmService>,
     team: usize,
     tiles: usize,
     /// iceoryx2 reports a signal once; it is remembered here.
@@ -189,7 +189,7 @@ impl Swarm {
             .name(&node_name)
             .config(&id.config()?)
             .signal_handling_mode(SignalHandlingMode::HandleTerminationRequests)
-            .create::<ipc::Service>()
+            .create::<SwarmService>()
             .map_err(|e| {
                 // Nothing of a swarm that could not start stays behind.
                 if !id.in_use() {
@@ -212,7 +212,7 @@ impl Swarm {
         })
     }
 
-    pub fn node(&self) -> &Node<ipc::Service> {
+    pub fn node(&self) -> &Node<SwarmService> {
         &self.node
     }
 
@@ -242,7 +242,7 @@ impl Swarm {
         &self,
     ) -> Result<
         iceoryx2::service::port_factory::publish_subscribe::PortFactory<
-            ipc::Service,
+            SwarmService,
             [RobotPose],
             ClockHeader,
         >,
@@ -287,7 +287,7 @@ impl Swarm {
     fn reports(
         &self,
     ) -> Result<
-        iceoryx2::service::port_factory::publish_subscribe::PortFactory<ipc::Service, Report, ()>,
+        iceoryx2::service::port_factory::publish_subscribe::PortFactory<SwarmService, Report, ()>,
         IpcError,
     > {
         Ok(try_ipc!(
@@ -331,7 +331,7 @@ impl Swarm {
         owner: usize,
     ) -> Result<
         iceoryx2::service::port_factory::publish_subscribe::PortFactory<
-            ipc::Service,
+            SwarmService,
             [u32],
             StateHeader,
         >,
@@ -443,7 +443,7 @@ impl Swarm {
         name: &str,
         notifiers: usize,
         listeners: usize,
-    ) -> Result<iceoryx2::service::port_factory::event::PortFactory<ipc::Service>, IpcError> {
+    ) -> Result<iceoryx2::service::port_factory::event::PortFactory<SwarmService>, IpcError> {
         Ok(try_ipc!(
             self.node
                 .service_builder(&self.name(name)?)

@@ -625,6 +625,68 @@ fn an_event_notified_before_the_wait_is_not_lost() {
     assert!(id.leftovers().is_empty(), "{:?}", id.leftovers());
 }
 
+/// The futex that wakes a listener loses no wake-up ([`crate::futex_event`]): two threads
+/// bounce a notification between two events thousands of times, each waking the other
+/// while it is about to sleep, asleep or still busy; every wait must end on the other's
+/// notification, not at its timeout (each side stops at its first timeout).
+#[test]
+fn a_ping_pong_of_events_loses_no_wake_up() {
+    use crate::services::Swarm;
+    use std::time::Duration;
+    const ROUNDS: usize = 3000;
+    let cleanup = Cleanup::fresh();
+    let id = cleanup.0.clone();
+    let timeout = Duration::from_secs(5);
+    // Each wait's count of notifications taken: 0 is a wait that timed out.
+    let wait = move |listener: &crate::services::IpcListener| {
+        let mut taken = 0;
+        listener.timed_wait(|_| taken += 1, timeout).unwrap();
+        taken
+    };
+    {
+        let world = Swarm::join(&id, "world", 2, 4).unwrap();
+        let to_agent = world.from_world_notifier().unwrap();
+        let from_agent = world.to_world_listener().unwrap();
+        let (ready_tx, ready_rx) = std::sync::mpsc::channel();
+        let agent_id = id.clone();
+        let agent = std::thread::spawn(move || {
+            let agent = Swarm::join(&agent_id, "agent-0", 2, 4).unwrap();
+            let listener = agent.from_world_listener().unwrap();
+            let to_world = agent.to_world_notifier().unwrap();
+            ready_tx.send(()).unwrap();
+            let mut timed_out = 0;
+            for round in 0..ROUNDS {
+                if wait(&listener) == 0 {
+                    timed_out += 1;
+                    break;
+                }
+                // Now and then busy while the world notifies and waits.
+                if round % 7 == 0 {
+                    std::hint::black_box((0..2000).sum::<u64>());
+                }
+                to_world.notify().unwrap();
+            }
+            timed_out
+        });
+        ready_rx.recv().unwrap();
+        let mut timed_out = 0;
+        for round in 0..ROUNDS {
+            to_agent.notify().unwrap();
+            if round % 5 == 0 {
+                std::thread::yield_now();
+            }
+            if wait(&from_agent) == 0 {
+                timed_out += 1;
+                break;
+            }
+        }
+        assert_eq!(timed_out, 0, "the world's waits that timed out");
+        assert_eq!(agent.join().unwrap(), 0, "the agent's waits that timed out");
+    }
+    id.remove_leftovers();
+    assert!(id.leftovers().is_empty(), "{:?}", id.leftovers());
+}
+
 /// A process is taken for gone only on a complete listing of the swarm's nodes: when
 /// iceoryx2 cannot list them (here its node folder replaced by a file; in a run, a signal
 /// that interrupts the listing) the listing says nothing, nobody is gone and the swarm is
