@@ -84,6 +84,17 @@ impl SwarmId {
             &Path::new(root.to_string_lossy().as_bytes())
                 .map_err(|e| IpcError(format!("swarm root: {e:?}")))?,
         );
+        // iceoryx2 looks for dead nodes (to reclaim their ports) whenever a service is
+        // opened, reading the state of every node on it, and whenever a node ends, reading
+        // every node of the swarm: with hundreds of processes opening the shared services
+        // at the start and ending together at the end, each reads hundreds of nodes, which
+        // took both cores for seconds (BENCHMARKS.md, "Start-up and shutdown of 256
+        // agents"). The swarm reclaims a dead process's ports where one dies instead: the
+        // launcher after it kills or sees a child killed by a signal, the world when it
+        // finds an agent's process gone, and iceoryx2 itself when a node is made (a
+        // restarted agent's, before it opens its ports).
+        config.global.service.cleanup_dead_nodes_on_open = false;
+        config.global.node.cleanup_dead_nodes_on_destruction = false;
         Ok(config)
     }
 
@@ -124,6 +135,18 @@ impl SwarmId {
         LiveNodes::of(&config).is_none_or(|live| live.names().next().is_some())
     }
 
+    /// How many node folders the swarm has (live nodes, and dead ones not yet cleaned up);
+    /// `None` when the folder cannot be read.
+    fn node_folders(&self) -> Option<usize> {
+        let entries = std::fs::read_dir(self.root().join("nodes")).ok()?;
+        Some(
+            entries
+                .flatten()
+                .filter(|e| e.file_type().is_ok_and(|t| t.is_dir()))
+                .count(),
+        )
+    }
+
     /// Removes everything the swarm left (call once all its processes have exited).
     pub fn remove_leftovers(&self) {
         for f in self.leftovers() {
@@ -137,12 +160,22 @@ impl SwarmId {
 /// last process to leave cleans up. Declare it before the ports so that it drops after them.
 pub struct LastOneOut(pub SwarmId);
 
+/// How many node folders may be left for [`LastOneOut`] to look at their nodes' states
+/// (a listing reads every node's details and monitor).
+const FEW_NODES: usize = 8;
+
 impl Drop for LastOneOut {
     fn drop(&mut self) {
         // Processes of a swarm often end together: each looks for up to half a second, so
-        // the last to go sees the others gone.
-        for _ in 0..50 {
-            if !self.0.in_use() {
+        // the last to go sees the others gone. While many nodes are left it only counts
+        // their folders (each process removes its own as it ends): 256 agents ending
+        // together, each listing every node 50 times, took seconds of both cores. A node
+        // of a process killed before it could remove it stays a folder, so the last look
+        // lists whatever is left.
+        const LOOKS: usize = 50;
+        for look in 0..LOOKS {
+            let left = self.0.node_folders();
+            if (left.is_some_and(|n| n <= FEW_NODES) || look + 1 == LOOKS) && !self.0.in_use() {
                 self.0.remove_leftovers();
                 return;
             }

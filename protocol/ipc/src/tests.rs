@@ -783,3 +783,47 @@ fn a_watched_node_is_gone_once_its_process_ends_without_a_listing() {
     }
     id.remove_leftovers();
 }
+
+/// The last process out removes a swarm's files once no live node is left, and never
+/// while one is, also when more dead nodes kept their folders than `LastOneOut` lists at
+/// each look (processes killed with SIGKILL leave theirs behind).
+#[test]
+fn the_last_one_out_sees_past_many_dead_nodes() {
+    use std::time::{Duration, Instant};
+    let cleanup = Cleanup::fresh();
+    let id = &cleanup.0;
+    id.create_root().unwrap();
+    let mut children: Vec<std::process::Child> = (0..10)
+        .map(|_| {
+            std::process::Command::new(std::env::current_exe().unwrap())
+                .args(["--exact", "tests::a_watched_node", "--ignored", "--quiet"])
+                .env(WATCHED_SWARM, id.as_str())
+                .stdout(std::process::Stdio::null())
+                .spawn()
+                .unwrap()
+        })
+        .collect();
+    let started = Instant::now();
+    while crate::node_watch::LiveNodes::of(&id.config().unwrap())
+        .is_none_or(|live| live.names().count() < children.len())
+    {
+        assert!(
+            started.elapsed() < Duration::from_secs(30),
+            "not all started"
+        );
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    // Nine dead, one alive: the swarm is in use, its files stay.
+    for child in &mut children[1..] {
+        child.kill().unwrap();
+        child.wait().unwrap();
+    }
+    drop(crate::LastOneOut(id.clone()));
+    let kept = !id.leftovers().is_empty();
+    // All dead: the files go, though nine dead nodes' folders were left.
+    children[0].kill().unwrap();
+    children[0].wait().unwrap();
+    drop(crate::LastOneOut(id.clone()));
+    assert!(kept, "a live node's swarm was removed");
+    assert!(id.leftovers().is_empty(), "{:?}", id.leftovers());
+}

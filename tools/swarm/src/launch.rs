@@ -348,6 +348,12 @@ pub fn launch(scenario: &Scenario, id: &SwarmId, out: &Path, plan: &Plan) -> Res
                 m.status = Some(status);
                 if let (Some(agent), Some(f)) = (m.agent, &faults) {
                     f.report(report::GONE, 0, agent);
+                    // A process ended by a signal left its node and ports behind: reclaimed
+                    // now, so that a replacement can open them (one that ended on its own
+                    // removed its node itself).
+                    if std::os::unix::process::ExitStatusExt::signal(&status).is_some() {
+                        f.swarm.node().try_cleanup_dead_nodes();
+                    }
                 }
             }
         }

@@ -533,11 +533,18 @@ fn wait_loop(
             // At most one listing for all (and none once every live agent is watched); a
             // listing that failed says nothing.
             let mut listing = None;
+            let mut any_gone = false;
             for i in 0..team {
                 if agents.alive[i] && agents.watch[i].gone_in(&ports.swarm, &mut listing) {
                     agents.alive[i] = false;
+                    any_gone = true;
                     eprintln!("world: agent {i}'s process is gone: its robot stops");
                 }
+            }
+            if any_gone {
+                // Its ports are reclaimed here (the swarm's iceoryx2 does not look for dead
+                // nodes at every open: `SwarmId::config`).
+                ports.swarm.node().try_cleanup_dead_nodes();
             }
             if done(agents) {
                 return Ok(());
