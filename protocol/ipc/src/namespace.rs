@@ -136,7 +136,7 @@ impl SwarmId {
     }
 
     /// How many node folders the swarm has (live nodes, and dead ones not yet cleaned up);
-    /// `None` when the folder cannot be read.
+    /// `None` when there is no folder of nodes to read.
     fn node_folders(&self) -> Option<usize> {
         let entries = std::fs::read_dir(self.root().join("nodes")).ok()?;
         Some(
@@ -171,11 +171,12 @@ impl Drop for LastOneOut {
         // their folders (each process removes its own as it ends): 256 agents ending
         // together, each listing every node 50 times, took seconds of both cores. A node
         // of a process killed before it could remove it stays a folder, so the last look
-        // lists whatever is left.
+        // lists whatever is left. No folder to count (another process removed it all, or
+        // it cannot be read) leaves the answer to the listing.
         const LOOKS: usize = 50;
         for look in 0..LOOKS {
             let left = self.0.node_folders();
-            if (left.is_some_and(|n| n <= FEW_NODES) || look + 1 == LOOKS) && !self.0.in_use() {
+            if (left.is_none_or(|n| n <= FEW_NODES) || look + 1 == LOOKS) && !self.0.in_use() {
                 self.0.remove_leftovers();
                 return;
             }
