@@ -688,6 +688,8 @@ fn referee_verdict(
                 && agents.referee_watch[k].gone(&ports.swarm)
             {
                 agents.referee_live[k] = false;
+                // The ports it held (its subscriptions to every robot) are reclaimed.
+                ports.swarm.node().try_cleanup_dead_nodes();
                 if agents.referee_live.iter().any(|l| *l) {
                     eprintln!(
                         "world: {} died at tick {tick}; the run goes on with the other referee",
