@@ -31,6 +31,7 @@ use std::time::Instant;
 
 use iceoryx2::prelude::ZeroCopySend;
 use iceoryx2_bb_elementary_traits::testing::abandonable::Abandonable;
+use iceoryx2_bb_lock_free::mpmc::counting_bit_set::RelocatableCountingBitSet;
 use iceoryx2_bb_system_types::file_name::FileName;
 use iceoryx2_bb_system_types::path::Path;
 use iceoryx2_cal::dynamic_storage::{self, DynamicStorage};
@@ -235,23 +236,16 @@ impl<E: EventState, Storage: DynamicStorage<State<E, FutexWord>>>
 /// The event concept: iceoryx2's shared-memory counting bit set of event ids, woken by a
 /// futex.
 pub type FutexShmCountingBitSet = EventImpl<
-    iceoryx2_bb_lock_free::mpmc::counting_bit_set::RelocatableCountingBitSet,
+    RelocatableCountingBitSet,
     FutexWord,
     FutexStorage,
-    FutexNotifier<
-        iceoryx2_bb_lock_free::mpmc::counting_bit_set::RelocatableCountingBitSet,
-        FutexStorage,
-    >,
-    FutexWaiter<
-        iceoryx2_bb_lock_free::mpmc::counting_bit_set::RelocatableCountingBitSet,
-        FutexStorage,
-    >,
+    FutexNotifier<RelocatableCountingBitSet, FutexStorage>,
+    FutexWaiter<RelocatableCountingBitSet, FutexStorage>,
 >;
 
 /// Where each listener's bit set and futex word live: POSIX shared memory.
-pub type FutexStorage = dynamic_storage::posix_shared_memory::Storage<
-    State<iceoryx2_bb_lock_free::mpmc::counting_bit_set::RelocatableCountingBitSet, FutexWord>,
->;
+pub type FutexStorage =
+    dynamic_storage::posix_shared_memory::Storage<State<RelocatableCountingBitSet, FutexWord>>;
 
 /// iceoryx2's `ipc::Service`, every concept its own, but events woken by a futex
 /// ([`FutexShmCountingBitSet`]). Every process of a swarm must use it: an event service
