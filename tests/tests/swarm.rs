@@ -775,10 +775,13 @@ fn the_run_benchmark_scales_the_domain_and_reports_the_swarms_footprint() {
             "mean_wait_states_us",
             "mean_wait_commands_us",
             "cpu_seconds_all_processes",
+            "cpu_seconds_per_agent",
             "shm_reserved_bytes",
             "agent_rss_bytes",
         ] {
             assert!(r[key].as_f64().unwrap() > 0.0, "{key}: {r}");
         }
+        // Every agent process maps its binary and the swarm's memory: more than a megabyte.
+        assert!(r["agent_rss_bytes"].as_f64().unwrap() > 1e6, "{r}");
     }
 }

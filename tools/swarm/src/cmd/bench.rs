@@ -37,7 +37,7 @@ struct RunBench {
     cpu_seconds_all_processes: f64,
     cpu_seconds_per_agent: f64,
     /// The most the swarm had in /dev/shm during the run (sampled every 20 ms in its first
-    /// second, every 200 ms after): reserved (file sizes) and resident (blocks).
+    /// second, every second after): reserved (file sizes) and resident (blocks).
     shm_reserved_bytes: u64,
     shm_resident_bytes: u64,
     /// How the agents' state samples got their shared memory: `reserved` or `grown`.
@@ -75,46 +75,94 @@ fn agent_pids(id: &protocol::SwarmId) -> Vec<u32> {
         .collect()
 }
 
-/// One sample of swarm `id`'s footprint, kept where larger.
-fn sample_footprint(id: &protocol::SwarmId, f: &mut Footprint) {
-    use std::os::unix::fs::MetadataExt;
-    let (mut reserved, mut resident) = (0, 0);
-    let in_shm = id
-        .leftovers()
-        .into_iter()
-        .filter(|p| p.starts_with("/dev/shm"));
-    for m in in_shm.filter_map(|p| std::fs::metadata(p).ok()) {
-        reserved += m.size();
-        resident += m.blocks() * 512;
-    }
-    f.shm_reserved = f.shm_reserved.max(reserved);
-    f.shm_resident = f.shm_resident.max(resident);
-    let pids = agent_pids(id);
-    let mut rss = Vec::new();
-    for pid in pids {
-        if let Ok(status) = std::fs::read_to_string(format!("/proc/{pid}/status"))
-            && let Some(kb) = status
-                .lines()
-                .find_map(|l| l.strip_prefix("VmRSS:"))
-                .and_then(|v| v.trim().trim_end_matches("kB").trim().parse::<u64>().ok())
-        {
-            rss.push(kb * 1024);
+/// A process's CPU time (user + system, in clock ticks) and resident set (in pages), from
+/// one read of `/proc/<pid>/stat`: fields 14, 15 and 24, counted after the command's
+/// closing parenthesis.
+fn cpu_and_rss(pid: u32) -> Option<(u64, u64)> {
+    let stat = std::fs::read_to_string(format!("/proc/{pid}/stat")).ok()?;
+    let (_, rest) = stat.rsplit_once(')')?;
+    let fields: Vec<&str> = rest.split_whitespace().collect();
+    let field = |i: usize| fields.get(i).and_then(|v| v.parse::<u64>().ok());
+    Some((field(11)? + field(12)?, field(21)?))
+}
+
+/// Samples a running swarm's footprint, each sample as cheap as it can be: reading /proc
+/// perturbs what is measured (at 64 agents, listing every process's command line and two
+/// files per agent every 200 ms took 4.4 % of both cores' samples, `perf record -a`, with
+/// the kernel's reads of the agents' memory for their command lines among them).
+struct Sampler<'a> {
+    id: &'a protocol::SwarmId,
+    team: usize,
+    /// The agents alive among those found, and how many were found: the processes are
+    /// listed at each sample until every agent has been.
+    pids: Vec<u32>,
+    found: usize,
+    /// When /dev/shm was last listed.
+    shm_listed: Option<Instant>,
+    page_bytes: u64,
+}
+
+impl<'a> Sampler<'a> {
+    fn new(id: &'a protocol::SwarmId, team: usize) -> Sampler<'a> {
+        // SAFETY: sysconf reads a configuration value.
+        #[allow(unsafe_code)]
+        let page = unsafe { libc::sysconf(libc::_SC_PAGESIZE) };
+        Sampler {
+            id,
+            team,
+            pids: Vec::new(),
+            found: 0,
+            shm_listed: None,
+            page_bytes: u64::try_from(page).unwrap_or(4096),
         }
-        // utime and stime: fields 14 and 15, after the command's closing parenthesis.
-        if let Ok(stat) = std::fs::read_to_string(format!("/proc/{pid}/stat"))
-            && let Some(rest) = stat.rsplit_once(')').map(|(_, r)| r)
-        {
-            let fields: Vec<&str> = rest.split_whitespace().collect();
-            if let (Some(u), Some(s)) = (
-                fields.get(11).and_then(|v| v.parse::<u64>().ok()),
-                fields.get(12).and_then(|v| v.parse::<u64>().ok()),
-            ) {
-                f.agent_cpu.insert(pid, u + s);
+    }
+
+    /// One sample, kept in `f` where larger; /dev/shm is listed at most every `shm_every`.
+    fn sample(&mut self, f: &mut Footprint, shm_every: std::time::Duration) {
+        use std::os::unix::fs::MetadataExt;
+        if self.found < self.team {
+            for pid in agent_pids(self.id) {
+                if !f.agent_cpu.contains_key(&pid) && !self.pids.contains(&pid) {
+                    self.pids.push(pid);
+                    self.found += 1;
+                }
             }
         }
-    }
-    if !rss.is_empty() {
-        f.agent_rss = f.agent_rss.max(rss.iter().sum::<u64>() / rss.len() as u64);
+        if self
+            .shm_listed
+            .is_none_or(|t: Instant| t.elapsed() >= shm_every)
+        {
+            let prefix = self.id.prefix();
+            let (mut reserved, mut resident) = (0, 0);
+            for e in std::fs::read_dir("/dev/shm")
+                .into_iter()
+                .flatten()
+                .flatten()
+            {
+                if e.file_name().to_string_lossy().starts_with(&prefix)
+                    && let Ok(m) = e.metadata()
+                {
+                    reserved += m.size();
+                    resident += m.blocks() * 512;
+                }
+            }
+            f.shm_reserved = f.shm_reserved.max(reserved);
+            f.shm_resident = f.shm_resident.max(resident);
+            self.shm_listed = Some(Instant::now());
+        }
+        let mut rss = Vec::new();
+        // An agent whose stat cannot be read has ended: its last sample stays in `f`.
+        self.pids.retain(|&pid| match cpu_and_rss(pid) {
+            Some((cpu, pages)) => {
+                f.agent_cpu.insert(pid, cpu);
+                rss.push(pages * self.page_bytes);
+                true
+            }
+            None => false,
+        });
+        if !rss.is_empty() {
+            f.agent_rss = f.agent_rss.max(rss.iter().sum::<u64>() / rss.len() as u64);
+        }
     }
 }
 
@@ -179,19 +227,17 @@ pub fn run(args: &BenchRunArgs) -> Result<()> {
         };
         let cpu_before = children_cpu_seconds();
         // A sampler of the swarm's footprint while it runs: every 20 ms in the first second
-        // (short runs), every 200 ms after (reading /proc perturbs what is measured).
+        // (short runs), every 200 ms after (/dev/shm every second).
         let running = std::sync::atomic::AtomicBool::new(true);
         let (outcome, footprint) = std::thread::scope(|scope| {
             let sampler = scope.spawn(|| {
                 let mut f = Footprint::default();
+                let mut sampler = Sampler::new(&id, n);
                 let since = Instant::now();
                 while running.load(std::sync::atomic::Ordering::Relaxed) {
-                    sample_footprint(&id, &mut f);
-                    let every = if since.elapsed().as_secs() < 1 {
-                        20
-                    } else {
-                        200
-                    };
+                    let first_second = since.elapsed().as_secs() < 1;
+                    let (every, shm_every) = if first_second { (20, 20) } else { (200, 1000) };
+                    sampler.sample(&mut f, std::time::Duration::from_millis(shm_every));
                     std::thread::sleep(std::time::Duration::from_millis(every));
                 }
                 f
