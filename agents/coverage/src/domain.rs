@@ -24,6 +24,9 @@ pub struct Domain {
     cover_level: SlotValues,
     /// `∫ Φ dx` over each last-level cell of the hierarchy.
     leaf_priority: Vec<f64>,
+    /// `∫ P(Υ) Φ dx` over each last-level cell with no coverage yet (every map at 0): what
+    /// every new memory starts from, computed once per domain, not once per robot.
+    leaf_penalty_at_zero: Vec<f64>,
 }
 
 impl Domain {
@@ -47,7 +50,7 @@ impl Domain {
         let cover_level = t.iter().map(|t| t * (1.0 - covered_lack)).collect();
         let hierarchy = HierarchicalGrid::new(&grid, levels);
         let leaf_priority = leaf_priorities(&grid, &hierarchy, &p);
-        Domain {
+        let mut domain = Domain {
             inverse_target: SlotValues::new(t.iter().map(|t| 1.0 / t).collect()),
             hierarchy,
             free: FreeSpace::open(&grid),
@@ -56,7 +59,10 @@ impl Domain {
             priority: SlotValues::new(p),
             cover_level: SlotValues::new(cover_level),
             leaf_priority,
-        }
+            leaf_penalty_at_zero: Vec::new(),
+        };
+        domain.leaf_penalty_at_zero = domain.leaf_penalties_at_zero();
+        domain
     }
 
     /// The domain among interior walls: the cells that are not free leave `D_x`, so they
@@ -75,8 +81,33 @@ impl Domain {
         self.hierarchy =
             HierarchicalGrid::among(&self.grid, self.hierarchy.levels(), |i| free.is_free(i));
         self.leaf_priority = leaf_priorities(&self.grid, &self.hierarchy, &self.priority);
+        self.leaf_penalty_at_zero = self.leaf_penalties_at_zero();
         self.free = free.measured(&self.grid);
         self
+    }
+
+    fn leaf_penalties_at_zero(&self) -> Vec<f64> {
+        let leaves = self.hierarchy.count_at(self.hierarchy.levels());
+        (0..leaves).map(|l| self.leaf_penalty(l, |_| 0.0)).collect()
+    }
+
+    /// `∫_ψ P(Υ) Φ dx` over last-level cell `leaf` (by index), the numerator of (21) over
+    /// it, with coverage `coverage(i)` at grid cell `i`: summed in the row order of the
+    /// leaf's square, the one order every caller uses.
+    pub fn leaf_penalty(&self, leaf: usize, coverage: impl Fn(usize) -> f32) -> f64 {
+        let h = &self.hierarchy;
+        let levels = h.levels();
+        h.grid_cells(&self.grid, h.cells_at(levels)[leaf])
+            .cells()
+            .map(|(gx, gy)| self.grid.index(gx, gy))
+            .filter(|&i| h.cell_of(i, levels) == leaf)
+            .map(|i| self.weighted_penalty(i, coverage(i)))
+            .sum()
+    }
+
+    /// [`Domain::leaf_penalty`] of every last-level cell with no coverage yet.
+    pub fn leaf_penalty_at_zero(&self) -> &[f64] {
+        &self.leaf_penalty_at_zero
     }
 
     pub fn grid(&self) -> &Grid {

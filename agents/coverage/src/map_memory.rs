@@ -177,24 +177,57 @@ impl MapMemory {
     ) -> MapMemory {
         let grid = domain.grid();
         let h = domain.hierarchy();
+        let levels = h.levels();
         let mut memory = MapMemory {
             owner,
             sources: sources.into(),
             maps: vec![CoverageMap::new(grid); team],
-            // NaN differs from every value, so the first refresh below visits every cell.
+            // Padding slots hold NaN, as a refresh leaves them.
             merged: vec![f32::NAN; grid.storage_len()],
             covered: vec![true; grid.storage_len()],
-            noncovered: (1..=h.levels())
+            noncovered: (1..=levels)
                 .map(|l| vec![NonCovered::default(); h.count_at(l)])
                 .collect(),
-            leaf_penalty: vec![0.0; h.count_at(h.levels())],
-            leaf_dirty: vec![true; h.count_at(h.levels())],
+            leaf_penalty: domain.leaf_penalty_at_zero().to_vec(),
+            leaf_dirty: vec![false; h.count_at(levels)],
             pending: Vec::new(),
             changed: vec![TileCells::NONE; grid.tile_count()],
             covering: vec![Vec::new(); grid.tile_count()],
         };
+        // Every map is at 0, so what a refresh of every tile would find is known: each
+        // cell's merged value is 0, covered as the domain has it at 0 (cells in walls), and
+        // the non-covered cells are counted at the last level, then summed up the
+        // hierarchy (integers: the order of the sums changes nothing); the leaves'
+        // penalties at 0 are the domain's. With 256 robots on 800 x 800 the refresh of
+        // every tile and the first sums of penalties took most of a run's start.
+        let last = &mut memory.noncovered[levels as usize - 1];
         for t in 0..grid.tile_count() {
-            memory.refresh(domain, t, TileCells::ALL);
+            let (base, corner) = (t * TILE_CELLS, grid.tile_rect(t));
+            for local in grid.tile_cells(t).locals() {
+                let i = base + local;
+                memory.merged[i] = 0.0;
+                if domain.is_covered(i, 0.0) {
+                    continue;
+                }
+                memory.covered[i] = false;
+                let (ix, iy) = Grid::cell_of_local(corner.x0, corner.y0, local);
+                let n = &mut last[h.cell_of(i, levels)];
+                n.count += 1;
+                n.sum_ix += ix as u64;
+                n.sum_iy += iy as u64;
+            }
+        }
+        for level in 1..levels {
+            for (k, &cell) in h.cells_at(level).iter().enumerate() {
+                let mut total = NonCovered::default();
+                for &leaf in h.leaves_of(cell) {
+                    let n = memory.noncovered[levels as usize - 1][leaf as usize];
+                    total.count += n.count;
+                    total.sum_ix += n.sum_ix;
+                    total.sum_iy += n.sum_iy;
+                }
+                memory.noncovered[level as usize - 1][k] = total;
+            }
         }
         memory
     }

@@ -118,21 +118,12 @@ impl MapMemory {
     /// `∫_ψ P(Υ_i) Φ dx / ∫_ψ Φ dx`, summed over the last-level cells inside `ψ`.
     pub fn cell_error(&mut self, domain: &Domain, cell: CellId) -> f64 {
         self.settle_cell(domain, cell);
-        let h = domain.hierarchy();
-        let grid = domain.grid();
-        let levels = h.levels();
         let (mut num, mut den) = (0.0, 0.0);
-        for &leaf in h.leaves_of(cell) {
+        for &leaf in domain.hierarchy().leaves_of(cell) {
             let leaf = leaf as usize;
             if self.leaf_dirty[leaf] {
-                let id = h.cells_at(levels)[leaf];
-                self.leaf_penalty[leaf] = h
-                    .grid_cells(grid, id)
-                    .cells()
-                    .map(|(gx, gy)| grid.index(gx, gy))
-                    .filter(|&i| h.cell_of(i, levels) == leaf)
-                    .map(|i| domain.weighted_penalty(i, self.merged[i]))
-                    .sum();
+                let merged = &self.merged;
+                self.leaf_penalty[leaf] = domain.leaf_penalty(leaf, |i| merged[i]);
                 self.leaf_dirty[leaf] = false;
             }
             num += self.leaf_penalty[leaf];

@@ -403,3 +403,59 @@ fn an_objective_no_robot_can_stand_on_moves_to_the_nearest_free_open_cell() {
     let o2 = m.objective_point(&d, cell).unwrap();
     assert!(o2.x > 45.0, "{o2:?}");
 }
+
+/// A new memory is what a refresh of every tile of empty maps gives (the build before
+/// computed it so), to the bit: merged values (padding slots NaN), covered flags, every
+/// level's counts and the leaves' penalties, in the open square, among walls and with
+/// cells whose target is 0.
+#[test]
+fn a_new_memory_is_every_tile_refreshed_from_empty_maps() {
+    let grid = Grid::new(Vector2::new(37.0, 29.0), 1.0); // tiles with padding slots
+    let zero_target = Domain::new(
+        grid,
+        2,
+        |c| if c.x < 10.0 && c.y > 20.0 { 0.0 } else { 100.0 },
+        |_| 1.0,
+        0.0,
+    );
+    for d in [domain(), walled(true), zero_target] {
+        for source in [LackSource::Memory, LackSource::Own] {
+            let new = MapMemory::new(&d, 3, 1, source);
+            let h = d.hierarchy();
+            let mut reference = MapMemory {
+                merged: vec![f32::NAN; d.grid().storage_len()],
+                covered: vec![true; d.grid().storage_len()],
+                noncovered: (1..=h.levels())
+                    .map(|l| vec![NonCovered::default(); h.count_at(l)])
+                    .collect(),
+                ..new.clone()
+            };
+            for t in 0..d.grid().tile_count() {
+                reference.refresh(&d, t, TileCells::ALL);
+            }
+            let bits = |m: &MapMemory| m.merged.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
+            assert_eq!(bits(&new), bits(&reference));
+            assert_eq!(new.covered, reference.covered);
+            assert_eq!(new.noncovered, reference.noncovered);
+            // The leaves' penalties: the domain's at 0, as summed from the values above.
+            assert!(new.leaf_dirty.iter().all(|d| !d));
+            for leaf in 0..h.count_at(h.levels()) {
+                let sum = d.leaf_penalty(leaf, |i| reference.merged[i]);
+                assert_eq!(new.leaf_penalty[leaf].to_bits(), sum.to_bits());
+            }
+            assert!(new.leaf_penalty.iter().any(|p| *p > 0.0));
+            assert!(new.covered.iter().any(|c| !c), "something to cover");
+        }
+    }
+    // Covered from the start: the cells in the wall, none in the open square.
+    let covered_cells = |d: &Domain| {
+        let m = MapMemory::new(d, 3, 0, LackSource::Memory);
+        let g = d.grid();
+        g.all()
+            .cells()
+            .filter(|&(x, y)| m.covered[g.index(x, y)])
+            .count()
+    };
+    assert_eq!(covered_cells(&domain()), 0);
+    assert_eq!(covered_cells(&walled(true)), 2 * 60);
+}
