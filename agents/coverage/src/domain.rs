@@ -3,7 +3,7 @@
 use nalgebra::Vector2;
 
 use crate::free_space::FreeSpace;
-use crate::grid::Grid;
+use crate::grid::{Grid, TILE_CELLS};
 use crate::hierarchy::HierarchicalGrid;
 use crate::penalty::penalty;
 
@@ -40,24 +40,19 @@ impl Domain {
         priority: impl Fn(Vector2<f64>) -> f64,
         covered_lack: f64,
     ) -> Domain {
-        let mut t = vec![1.0; grid.storage_len()];
-        let mut p = vec![0.0; grid.storage_len()];
-        for (ix, iy) in grid.all().cells() {
-            let c = grid.centre(ix, iy);
-            t[grid.index(ix, iy)] = target(c);
-            p[grid.index(ix, iy)] = priority(c);
-        }
-        let cover_level = t.iter().map(|t| t * (1.0 - covered_lack)).collect();
+        // Padding slots (outside the domain, in its last tiles): target 1, priority 0.
+        let t = SlotValues::sampled(&grid, target, 1.0);
+        let p = SlotValues::sampled(&grid, priority, 0.0);
         let hierarchy = HierarchicalGrid::new(&grid, levels);
         let leaf_priority = leaf_priorities(&grid, &hierarchy, &p);
         let mut domain = Domain {
-            inverse_target: SlotValues::new(t.iter().map(|t| 1.0 / t).collect()),
+            inverse_target: t.map(|t| 1.0 / t),
+            cover_level: t.map(|t| t * (1.0 - covered_lack)),
             hierarchy,
             free: FreeSpace::open(&grid),
             grid,
-            target: SlotValues::new(t),
-            priority: SlotValues::new(p),
-            cover_level: SlotValues::new(cover_level),
+            target: t,
+            priority: p,
             leaf_priority,
             leaf_penalty_at_zero: Vec::new(),
         };
@@ -209,6 +204,62 @@ struct SlotValues {
 }
 
 impl SlotValues {
+    /// `value` at the centre of every cell of `grid` and `padding` at its padding slots,
+    /// stored slot by slot only once two differ.
+    fn sampled(grid: &Grid, value: impl Fn(Vector2<f64>) -> f64, padding: f64) -> SlotValues {
+        let len = grid.storage_len();
+        let mut first: Option<f64> = None;
+        let mut values = Vec::new();
+        for t in 0..grid.tile_count() {
+            let (rect, real) = (grid.tile_rect(t), grid.tile_cells(t));
+            for local in 0..TILE_CELLS {
+                let v = if real.contains(local) {
+                    let (ix, iy) = Grid::cell_of_local(rect.x0, rect.y0, local);
+                    value(grid.centre(ix, iy))
+                } else {
+                    padding
+                };
+                if !values.is_empty() {
+                    values.push(v);
+                    continue;
+                }
+                match first {
+                    None => first = Some(v),
+                    Some(f) if f.to_bits() == v.to_bits() => {}
+                    Some(f) => {
+                        values = Vec::with_capacity(len);
+                        values.resize(t * TILE_CELLS + local, f);
+                        values.push(v);
+                    }
+                }
+            }
+        }
+        if values.is_empty() {
+            values.push(first.unwrap_or(padding));
+            return SlotValues {
+                values,
+                mask: 0,
+                len,
+            };
+        }
+        SlotValues {
+            values,
+            mask: usize::MAX,
+            len,
+        }
+    }
+
+    /// `f` of every slot's value (held once again if the results agree).
+    fn map(&self, f: impl Fn(f64) -> f64) -> SlotValues {
+        if self.mask == 0 {
+            return SlotValues {
+                values: vec![f(self.values[0])],
+                ..*self
+            };
+        }
+        SlotValues::new(self.values.iter().map(|v| f(*v)).collect())
+    }
+
     fn new(values: Vec<f64>) -> SlotValues {
         let len = values.len();
         match values.first() {
@@ -259,4 +310,52 @@ fn leaf_priorities(
         sums[hierarchy.cell_of(i, levels)] += priority[i];
     }
     sums
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The values as the build before stored them: every slot written, then held once if
+    /// all agree.
+    fn stored(grid: &Grid, value: impl Fn(Vector2<f64>) -> f64, padding: f64) -> SlotValues {
+        let mut v = vec![padding; grid.storage_len()];
+        for (ix, iy) in grid.all().cells() {
+            v[grid.index(ix, iy)] = value(grid.centre(ix, iy));
+        }
+        SlotValues::new(v)
+    }
+
+    #[test]
+    fn sampled_values_are_the_stored_ones_held_once_when_they_agree() {
+        let padded = Grid::new(Vector2::new(37.0, 29.0), 1.0);
+        let whole = Grid::new(Vector2::new(32.0, 16.0), 1.0);
+        let region = |c: Vector2<f64>| if c.x > 20.0 { 0.5 } else { 1.0 };
+        let late = |c: Vector2<f64>| if c.x > 31.0 && c.y > 15.0 { 2.0 } else { 1.0 };
+        for grid in [&padded, &whole] {
+            for (f, padding) in [
+                (&(|_| 1.0) as &dyn Fn(Vector2<f64>) -> f64, 0.0),
+                (&(|_| 1.0), 1.0),
+                (&region, 0.0),
+                (&late, 1.0),
+            ] {
+                let (s, before) = (
+                    SlotValues::sampled(grid, f, padding),
+                    stored(grid, f, padding),
+                );
+                assert_eq!(s, before);
+                for i in 0..grid.storage_len() {
+                    assert_eq!(s[i].to_bits(), before[i].to_bits());
+                }
+                let m = s.map(|v| 1.0 / v);
+                assert_eq!(m, SlotValues::new((0..s.len).map(|i| 1.0 / s[i]).collect()));
+            }
+        }
+        // Held once: a uniform value over whole tiles; not over padding that differs.
+        assert_eq!(SlotValues::sampled(&whole, |_| 1.0, 0.0).mask, 0);
+        assert_eq!(SlotValues::sampled(&padded, |_| 1.0, 0.0).mask, usize::MAX);
+        assert_eq!(SlotValues::sampled(&padded, |_| 1.0, 1.0).mask, 0);
+        // The last cell differing alone still stores every slot.
+        assert_eq!(SlotValues::sampled(&whole, late, 1.0).mask, usize::MAX);
+    }
 }

@@ -105,6 +105,22 @@ impl HierarchicalGrid {
                 let (ix, iy) = (square % side, square / side);
                 first.push(cells.len() as u32);
                 let rect = h.square_cells(grid, level, ix, iy);
+                // A square whose cells are all free (every square of an open domain) is one
+                // piece: no fill, no list of its cells (every agent process of a swarm
+                // builds the hierarchy; on 800 x 800 this was a sixth of the domain's build).
+                if rect.cells().all(|(x, y)| free(grid.index(x, y))) {
+                    let k = cells.len() as u32;
+                    for (x, y) in rect.cells() {
+                        h.cell_of[level as usize - 1][grid.index(x, y)] = k;
+                    }
+                    cells.push(CellId {
+                        level,
+                        ix,
+                        iy,
+                        part: 0,
+                    });
+                    continue;
+                }
                 let parts = pieces(grid, &rect, &free);
                 for (part, members) in parts.iter().enumerate() {
                     for &i in members {
@@ -288,13 +304,6 @@ impl HierarchicalGrid {
 /// their first cell (row by row): each a list of storage indices; the cells that are not
 /// free join the first piece (or make the only one when none is free).
 fn pieces(grid: &Grid, rect: &CellRect, free: &impl Fn(usize) -> bool) -> Vec<Vec<usize>> {
-    // A square whose cells are all free (every square of an open domain) is one piece: no
-    // fill (256 agents each building the 800 x 800 hierarchy spent 15 % of their start-up
-    // in the fill).
-    let indices = || rect.cells().map(|(x, y)| grid.index(x, y));
-    if indices().all(free) {
-        return vec![indices().collect()];
-    }
     let width = rect.x1 - rect.x0;
     let local = |x: usize, y: usize| (y - rect.y0) * width + (x - rect.x0);
     let mut label = vec![u32::MAX; width * (rect.y1 - rect.y0)];
