@@ -25,9 +25,10 @@ pub const MAX_LEVELS: u8 = 10;
 pub struct HierarchicalGrid {
     size: Vector2<f64>,
     levels: u8,
-    /// For every storage index of the [`Grid`]: its cell's index at each level,
-    /// `[level - 1]`, or `u32::MAX` on padding slots.
-    cell_of: Vec<Vec<u32>>,
+    /// For every storage index of the [`Grid`]: its last-level cell's index, or `u32::MAX`
+    /// on padding slots (the cells above are reached through `parent`: one table of the
+    /// grid's size, not one per level, which on 800 x 800 was 15 MB in every agent).
+    leaf_of: Vec<u32>,
     /// `[level - 1]`: the cells of the level, ordered by square (row-major) then part, so
     /// that in the open square a cell's index is its square's linear index.
     cells: Vec<Vec<CellId>>,
@@ -87,10 +88,12 @@ impl HierarchicalGrid {
 
     fn build(grid: &Grid, levels: u8, free: impl Fn(usize) -> bool) -> HierarchicalGrid {
         let levels = levels.clamp(1, MAX_LEVELS);
+        // Each level's cell of every slot while the tree is built; the last level's kept.
+        let mut cell_of = vec![vec![u32::MAX; grid.storage_len()]; levels as usize];
         let mut h = HierarchicalGrid {
             size: grid.size(),
             levels,
-            cell_of: vec![vec![u32::MAX; grid.storage_len()]; levels as usize],
+            leaf_of: Vec::new(),
             cells: Vec::new(),
             first_part: Vec::new(),
             children: Vec::new(),
@@ -111,7 +114,7 @@ impl HierarchicalGrid {
                 if rect.cells().all(|(x, y)| free(grid.index(x, y))) {
                     let k = cells.len() as u32;
                     for (x, y) in rect.cells() {
-                        h.cell_of[level as usize - 1][grid.index(x, y)] = k;
+                        cell_of[level as usize - 1][grid.index(x, y)] = k;
                     }
                     cells.push(CellId {
                         level,
@@ -124,7 +127,7 @@ impl HierarchicalGrid {
                 let parts = pieces(grid, &rect, &free);
                 for (part, members) in parts.iter().enumerate() {
                     for &i in members {
-                        h.cell_of[level as usize - 1][i] = cells.len() as u32;
+                        cell_of[level as usize - 1][i] = cells.len() as u32;
                     }
                     cells.push(CellId {
                         level,
@@ -149,10 +152,10 @@ impl HierarchicalGrid {
                     let members = || {
                         rect.cells()
                             .map(|(x, y)| grid.index(x, y))
-                            .filter(|&i| h.cell_of[l][i] == k as u32)
+                            .filter(|&i| cell_of[l][i] == k as u32)
                     };
                     let mine = members().find(|&i| free(i)).or_else(|| members().next());
-                    parent[k] = mine.map_or(0, |i| h.cell_of[l - 1][i]);
+                    parent[k] = mine.map_or(0, |i| cell_of[l - 1][i]);
                 }
             }
             h.parent.push(parent);
@@ -188,6 +191,7 @@ impl HierarchicalGrid {
             }
         }
         h.leaves = leaves;
+        h.leaf_of = cell_of.pop().unwrap_or_default();
         h
     }
 
@@ -293,10 +297,24 @@ impl HierarchicalGrid {
         grid.rect_between(lo, hi)
     }
 
-    /// Index at `level` of the cell holding grid storage index `index`.
+    /// Index at `level` of the cell holding grid storage index `index` (`u32::MAX` on a
+    /// padding slot): its last-level cell's, then its ancestors' up to `level`.
     #[inline]
     pub fn cell_of(&self, index: usize, level: u8) -> usize {
-        self.cell_of[level as usize - 1][index] as usize
+        let mut k = self.leaf_of[index];
+        if k == u32::MAX {
+            return k as usize;
+        }
+        for l in (level..self.levels).rev() {
+            k = self.parent[l as usize][k as usize];
+        }
+        k as usize
+    }
+
+    /// Index at `level - 1` of the parent of the cell of index `k` at `level` (> 1).
+    #[inline]
+    pub fn parent_of(&self, level: u8, k: usize) -> usize {
+        self.parent[level as usize - 1][k] as usize
     }
 }
 

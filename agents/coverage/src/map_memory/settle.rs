@@ -111,8 +111,13 @@ impl MapMemory {
             }
             covered[i] = now;
             let (ix, iy) = Grid::cell_of_local(corner.x0, corner.y0, local);
-            for level in 1..=h.levels() {
-                let n = &mut noncovered[level as usize - 1][h.cell_of(i, level)];
+            // From the last-level cell up through its ancestors.
+            let mut k = h.cell_of(i, h.levels());
+            for level in (1..=h.levels()).rev() {
+                let n = &mut noncovered[level as usize - 1][k];
+                if level > 1 {
+                    k = h.parent_of(level, k);
+                }
                 if now {
                     n.count -= 1;
                     n.sum_ix -= ix as u64;
