@@ -100,15 +100,7 @@ impl SwarmId {
 
     /// Every file this swarm has in `/dev/shm` and under its root folder.
     pub fn leftovers(&self) -> Vec<PathBuf> {
-        let mut files = Vec::new();
-        let prefix = self.prefix();
-        if let Ok(entries) = std::fs::read_dir("/dev/shm") {
-            for e in entries.flatten() {
-                if e.file_name().to_string_lossy().starts_with(&prefix) {
-                    files.push(e.path());
-                }
-            }
-        }
+        let mut files = self.shm_files();
         fn walk(dir: &std::path::Path, out: &mut Vec<PathBuf>) {
             if let Ok(entries) = std::fs::read_dir(dir) {
                 for e in entries.flatten() {
@@ -123,6 +115,20 @@ impl SwarmId {
         }
         walk(&self.root(), &mut files);
         files
+    }
+
+    /// The swarm's files in /dev/shm (its shared memory segments), the first part of
+    /// [`SwarmId::leftovers`].
+    pub fn shm_files(&self) -> Vec<PathBuf> {
+        let prefix = self.prefix();
+        let Ok(entries) = std::fs::read_dir("/dev/shm") else {
+            return Vec::new();
+        };
+        entries
+            .flatten()
+            .filter(|e| e.file_name().to_string_lossy().starts_with(&prefix))
+            .map(|e| e.path())
+            .collect()
     }
 
     /// Whether any process of the swarm still has a live node, or may have: a listing that

@@ -132,19 +132,10 @@ impl<'a> Sampler<'a> {
             .shm_listed
             .is_none_or(|t: Instant| t.elapsed() >= shm_every)
         {
-            let prefix = self.id.prefix();
             let (mut reserved, mut resident) = (0, 0);
-            for e in std::fs::read_dir("/dev/shm")
-                .into_iter()
-                .flatten()
-                .flatten()
-            {
-                if e.file_name().to_string_lossy().starts_with(&prefix)
-                    && let Ok(m) = e.metadata()
-                {
-                    reserved += m.size();
-                    resident += m.blocks() * 512;
-                }
+            for m in self.id.shm_files().iter().filter_map(|p| p.metadata().ok()) {
+                reserved += m.size();
+                resident += m.blocks() * 512;
             }
             f.shm_reserved = f.shm_reserved.max(reserved);
             f.shm_resident = f.shm_resident.max(resident);
