@@ -227,11 +227,18 @@ impl HierarchicalGrid {
 
     /// The ancestor of `cell` at `level` (itself when `level` is its own).
     pub fn ancestor(&self, cell: CellId, level: u8) -> CellId {
-        let mut k = self.index(cell).unwrap_or(0);
-        for l in (level..cell.level).rev() {
+        let k = self.ancestor_index(self.index(cell).unwrap_or(0), cell.level, level);
+        self.cells[level as usize - 1][k]
+    }
+
+    /// The index at `to` of the ancestor of the cell of index `k` at level `from` (`to` at
+    /// most `from`): up the parents one level at a time.
+    #[inline]
+    fn ancestor_index(&self, mut k: usize, from: u8, to: u8) -> usize {
+        for l in (to..from).rev() {
             k = self.parent[l as usize][k] as usize;
         }
-        self.cells[level as usize - 1][k]
+        k
     }
 
     /// All cells of `level`, `Ψ_j`, in index order.
@@ -301,14 +308,10 @@ impl HierarchicalGrid {
     /// padding slot): its last-level cell's, then its ancestors' up to `level`.
     #[inline]
     pub fn cell_of(&self, index: usize, level: u8) -> usize {
-        let mut k = self.leaf_of[index];
-        if k == u32::MAX {
-            return k as usize;
+        match self.leaf_of[index] {
+            u32::MAX => u32::MAX as usize,
+            leaf => self.ancestor_index(leaf as usize, self.levels, level),
         }
-        for l in (level..self.levels).rev() {
-            k = self.parent[l as usize][k as usize];
-        }
-        k as usize
     }
 
     /// Index at `level - 1` of the parent of the cell of index `k` at `level` (> 1).
