@@ -276,9 +276,23 @@ impl CoverageMap {
         let range = actuator.range();
         let rect = grid.rect_around_segment(from, to, range);
         let samples = samples.max(1);
-        let points: Vec<Vector2<f64>> = (0..samples)
-            .map(|s| from + (to - from) * ((s as f64 + 0.5) / samples as f64))
-            .collect();
+        // The midpoints of `samples` equal parts of the segment; on the stack when few (the
+        // usual one), as this runs for every robot at every tick.
+        let at = |s: u32| from + (to - from) * ((s as f64 + 0.5) / samples as f64);
+        let mut few = [Vector2::zeros(); 8];
+        let many: Vec<Vector2<f64>>;
+        let points: &[Vector2<f64>] = match few.get_mut(..samples as usize) {
+            Some(few) => {
+                for (s, p) in (0..samples).zip(few.iter_mut()) {
+                    *p = at(s);
+                }
+                few
+            }
+            None => {
+                many = (0..samples).map(at).collect();
+                &many
+            }
+        };
         let weight = dt / samples as f64;
         let w = grid.cell_size();
         // Two instances: in the open square a row of a tile at a time, without a branch per
@@ -287,7 +301,7 @@ impl CoverageMap {
         // `action_at` is the row's arithmetic, lane by lane).
         let written = if occluders.is_empty() {
             self.accumulate(grid, &rect, label, |ix0, iy, _, gains| {
-                open_row(w, ix0, iy, actuator, &points, weight, gains)
+                open_row(w, ix0, iy, actuator, points, weight, gains)
             })
         } else {
             let reach = Reach {
@@ -295,7 +309,7 @@ impl CoverageMap {
                 flat2: flat_disc_squared(actuator),
                 flat_action: actuator.action(0.0),
             };
-            let sources = Rect::around(&points).expect("at least one sample");
+            let sources = Rect::around(points).expect("at least one sample");
             self.accumulate(grid, &rect, label, |ix0, iy, lanes, gains| {
                 // Every segment from a sample to a cell of the row lies in this box.
                 let first = grid.centre(ix0 + lanes.start, iy);
@@ -305,12 +319,12 @@ impl CoverageMap {
                     max: sources.max.sup(&last),
                 };
                 if clear_of(occluders, &swept) {
-                    return open_row(w, ix0, iy, actuator, &points, weight, gains);
+                    return open_row(w, ix0, iy, actuator, points, weight, gains);
                 }
                 for k in lanes {
                     let c = grid.centre(ix0 + k, iy);
                     gains[k] =
-                        action_at(c, &points, &reach, actuator, |p| !blocked(occluders, *p, c))
+                        action_at(c, points, &reach, actuator, |p| !blocked(occluders, *p, c))
                             * weight;
                 }
             })
