@@ -100,9 +100,14 @@ impl TileCells {
     /// The slots where two tiles' values differ (`NaN` differs from everything).
     #[inline]
     pub fn differing(a: &[f32; TILE_CELLS], b: &[f32; TILE_CELLS]) -> TileCells {
+        // Eight lanes at a time, so that the comparison vectorizes (a mask per eight).
         let mut bits = 0u64;
-        for (k, (x, y)) in a.iter().zip(b).enumerate() {
-            bits |= u64::from(x != y) << k;
+        for (k, (xs, ys)) in a.chunks_exact(8).zip(b.chunks_exact(8)).enumerate() {
+            let mut byte = 0u64;
+            for (j, (x, y)) in xs.iter().zip(ys).enumerate() {
+                byte |= u64::from(x != y) << j;
+            }
+            bits |= byte << (8 * k);
         }
         TileCells(bits)
     }
