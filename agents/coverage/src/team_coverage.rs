@@ -14,9 +14,10 @@ use crate::map_memory::sum_tiles;
 /// every tick); the error is evaluated on demand, from per-tile sums of `P(Υ_x) Φ(x)`
 /// summed again from scratch for the tiles that changed since the last evaluation, so it
 /// is exact (no drift) whenever it is read. Each cell's `P(Υ_x) Φ(x)` is kept and computed
-/// again at an evaluation only where the cell's coverage changed since the last one. Between evaluations [`TeamCoverage::error_lower_bound`]
-/// bounds it from below (`|∂P/∂Υ| ≤ π/2` for (24)), which lets a caller that only needs
-/// to know when the error crosses a level skip most evaluations.
+/// again at an evaluation only where the cell's coverage changed since the last one.
+/// Between evaluations [`TeamCoverage::error_lower_bound`] bounds it from below
+/// (`|∂P/∂Υ| ≤ π/2` for (24)), which lets a caller that only needs to know when the error
+/// crosses a level skip most evaluations.
 #[derive(Clone, Debug)]
 pub struct TeamCoverage {
     total: Vec<f32>,
