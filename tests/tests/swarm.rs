@@ -783,5 +783,11 @@ fn the_run_benchmark_scales_the_domain_and_reports_the_swarms_footprint() {
         }
         // Every agent process maps its binary and the swarm's memory: more than a megabyte.
         assert!(r["agent_rss_bytes"].as_f64().unwrap() > 1e6, "{r}");
+        // Beside it, the same run in one process: its rate, and the swarm's result is its.
+        assert!(
+            r["in_process_ticks_per_second"].as_f64().unwrap() > 0.0,
+            "{r}"
+        );
+        assert_eq!(r["same_result_in_process"], true, "{r}");
     }
 }

@@ -62,7 +62,8 @@ pub enum Command {
 pub enum BenchCommand {
     /// Lock-step ticks per second of a swarm of agent processes (`swarm run` for a fixed
     /// number of ticks, with one referee: without `swarm run`'s standby), for each team
-    /// size given.
+    /// size given, beside the same run in one process (the core's own rate, and whether the
+    /// result is the same).
     Run(BenchRunArgs),
     /// Map exchange throughput, every agent within r_c of every other: this project's
     /// iceoryx2 delta exchange between agent processes, the same deltas as postcard

@@ -9,7 +9,7 @@ use coverage::StrategyKind;
 use indicatif::{ProgressBar, ProgressStyle};
 use outcome::write_json;
 use serde::Serialize;
-use simulator::Experiment;
+use simulator::{Experiment, Simulation};
 
 use crate::flags::{BenchExchangeArgs, BenchExperimentArgs, BenchRunArgs, create_dir};
 use crate::monitor::SwarmSummary;
@@ -44,6 +44,32 @@ struct RunBench {
     state_memory: &'static str,
     /// The agents' mean resident set, at its largest sample.
     agent_rss_bytes: u64,
+    /// The same scenario, seed and ticks in one process (the simulator on one thread, the
+    /// error evaluated every tick as the referee does), run after the swarm: the core's own
+    /// rate on this machine in the same hour, which the processes divide between them.
+    in_process_ticks_per_second: f64,
+    /// Whether the swarm's run gave the in-process run's result: ticks, completion, every
+    /// robot's path and the final error, to the last bit.
+    same_result_in_process: bool,
+}
+
+/// [`RunBench::in_process_ticks_per_second`] and [`RunBench::same_result_in_process`].
+fn in_one_process(
+    scenario: &scenario::Scenario,
+    swarm: &outcome::RunSummary,
+) -> Result<(f64, bool)> {
+    let mut sim = Simulation::new(scenario, scenario.team.seed)?.report_error_every_tick();
+    let started = Instant::now();
+    let Some(run) = sim.run_unless(crate::interrupt::flag(), |_| {}) else {
+        bail!("interrupted");
+    };
+    let rate = run.ticks as f64 / started.elapsed().as_secs_f64();
+    let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+    let same = run.ticks == swarm.ticks
+        && run.t_complete.map(f64::to_bits) == swarm.t_complete.map(f64::to_bits)
+        && bits(&run.path_per_robot) == bits(&swarm.path_per_robot)
+        && run.final_error.to_bits() == swarm.final_error.to_bits();
+    Ok((rate, same))
 }
 
 /// What a sampler saw of a swarm while it ran.
@@ -257,6 +283,7 @@ pub fn run(args: &BenchRunArgs) -> Result<()> {
             bail!("{n} agents: {:?}", outcome.failures);
         }
         let rate = summary.lockstep_ticks_per_second;
+        let (in_process, same) = in_one_process(&scenario, &summary.run)?;
         // Clock ticks per second of /proc's CPU times.
         // SAFETY: sysconf reads a configuration value.
         #[allow(unsafe_code)]
@@ -285,12 +312,15 @@ pub fn run(args: &BenchRunArgs) -> Result<()> {
                 .resolve(n, scenario.build_domain().grid().tile_count())
                 .name(),
             agent_rss_bytes: footprint.agent_rss,
+            in_process_ticks_per_second: in_process,
+            same_result_in_process: same,
         };
         say!(
             "{n:>4} agent processes ({:.0} x {:.0}): {rate:>8.0} lock-step ticks/s, {:>9.0} agent-ticks/s \
              ({} ticks; {wall:.1} s with start-up); world's mean wait per tick {:.0} us (states) / \
              {:.0} us (commands) / {:.0} us (verdict); CPU {:.1} s in all, {:.2} s per agent; shared memory {:.0} MB \
-             reserved, {:.0} MB resident (state samples {}); agent RSS {:.1} MB",
+             reserved, {:.0} MB resident (state samples {}); agent RSS {:.1} MB; in one process \
+             {:.0} ticks/s (the swarm {:.2} times it), {}",
             row.domain[0],
             row.domain[1],
             row.agent_ticks_per_second,
@@ -304,6 +334,13 @@ pub fn run(args: &BenchRunArgs) -> Result<()> {
             row.shm_resident_bytes as f64 / 1e6,
             row.state_memory,
             row.agent_rss_bytes as f64 / 1e6,
+            row.in_process_ticks_per_second,
+            rate / row.in_process_ticks_per_second,
+            if same {
+                "the same result"
+            } else {
+                "A DIFFERENT RESULT"
+            },
         );
         rows.push(row);
     }
