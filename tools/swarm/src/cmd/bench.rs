@@ -59,11 +59,23 @@ fn in_one_process(
     swarm: &outcome::RunSummary,
 ) -> Result<(f64, bool)> {
     let mut sim = Simulation::new(scenario, scenario.team.seed)?.report_error_every_tick();
+    // A long run's progress (drawn only on a terminal).
+    let bar = ProgressBar::new(scenario.max_ticks()).with_style(
+        ProgressStyle::with_template("{elapsed_precise} the same in one process: tick {pos}/{len}")
+            .expect("a valid template"),
+    );
     let started = Instant::now();
-    let Some(run) = sim.run_unless(crate::interrupt::flag(), |_| {}) else {
+    let finished = sim.run_unless(crate::interrupt::flag(), |tick| {
+        if tick.tick % 100 == 0 {
+            bar.set_position(tick.tick);
+        }
+    });
+    let elapsed = started.elapsed().as_secs_f64();
+    bar.finish_and_clear();
+    let Some(run) = finished else {
         bail!("interrupted");
     };
-    let rate = run.ticks as f64 / started.elapsed().as_secs_f64();
+    let rate = run.ticks as f64 / elapsed;
     let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
     let same = run.ticks == swarm.ticks
         && run.t_complete.map(f64::to_bits) == swarm.t_complete.map(f64::to_bits)
