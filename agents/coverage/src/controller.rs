@@ -7,6 +7,7 @@ use serde::{Deserialize, Serialize};
 use crate::actuator::{Actuator, flat_disc_squared};
 use crate::domain::Domain;
 use crate::free_space::{blocked, clear_of};
+use crate::grid::{TILE, TILE_CELLS};
 use crate::map_memory::{LackSource, MapMemory};
 
 /// The gains of one robot's control law.
@@ -100,17 +101,13 @@ pub fn local_terms(
     let occluders = domain.free_space().occluders(p, p, actuator.range());
     let sources = memory.sources();
     if sources.uniform().is_some() {
-        terms_seen(domain, actuator, p, &occluders, Settled { domain, memory })
+        terms_seen(domain, actuator, p, &occluders, Settled { memory })
     } else if sources.local_error == sources.objective && sources.gradient == LackSource::Own {
         let own = memory.own();
-        let lack = OwnGradient {
-            domain,
-            memory,
-            own,
-        };
+        let lack = OwnGradient { memory, own };
         terms_seen(domain, actuator, p, &occluders, lack)
     } else {
-        terms_seen(domain, actuator, p, &occluders, PerTerm { domain, memory })
+        terms_seen(domain, actuator, p, &occluders, PerTerm { memory })
     }
 }
 
@@ -138,74 +135,70 @@ fn terms_seen(
     }
 }
 
-/// What a grid cell weighs in (5) and (6): `P(Υ_i) Φ` for the error and for the gradient
-/// (asked for only where `∂α/∂r ≠ 0`; `error` is the cell's weight in the error).
+/// Where (5) and (6) read a cell's coverage, a tile at a time: the tile the error reads
+/// and, where the gradient reads another source, that one (`None`: the same values).
+/// `scratch` holds a tile made for the call (a sum over maps) if a source needs one.
 trait LackWeights {
-    fn error(&self, index: usize) -> f64;
-    fn gradient(&self, index: usize, error: f64) -> f64;
+    fn tile<'s>(
+        &'s self,
+        t: usize,
+        scratch: &'s mut [[f32; TILE_CELLS]; 2],
+    ) -> (&'s [f32; TILE_CELLS], Option<&'s [f32; TILE_CELLS]>);
 }
 
-/// Every term reads the settled coverage: one penalty per cell.
+/// Every term reads the settled coverage.
 struct Settled<'a> {
-    domain: &'a Domain,
     memory: &'a MapMemory,
 }
 
 impl LackWeights for Settled<'_> {
     #[inline(always)]
-    fn error(&self, i: usize) -> f64 {
-        self.domain.weighted_penalty(i, self.memory.coverage(i))
-    }
-    #[inline(always)]
-    fn gradient(&self, _: usize, error: f64) -> f64 {
-        error
+    fn tile<'s>(
+        &'s self,
+        t: usize,
+        _: &'s mut [[f32; TILE_CELLS]; 2],
+    ) -> (&'s [f32; TILE_CELLS], Option<&'s [f32; TILE_CELLS]>) {
+        (self.memory.settled_tile(t), None)
     }
 }
 
 /// The error reads the settled coverage, the gradient the robot's own map.
 struct OwnGradient<'a> {
-    domain: &'a Domain,
     memory: &'a MapMemory,
     own: &'a crate::CoverageMap,
 }
 
 impl LackWeights for OwnGradient<'_> {
     #[inline(always)]
-    fn error(&self, i: usize) -> f64 {
-        self.domain.weighted_penalty(i, self.memory.coverage(i))
-    }
-    #[inline(always)]
-    fn gradient(&self, i: usize, _: f64) -> f64 {
-        self.domain.weighted_penalty(i, self.own.value(i))
+    fn tile<'s>(
+        &'s self,
+        t: usize,
+        _: &'s mut [[f32; TILE_CELLS]; 2],
+    ) -> (&'s [f32; TILE_CELLS], Option<&'s [f32; TILE_CELLS]>) {
+        (self.memory.settled_tile(t), Some(self.own.tile(t)))
     }
 }
 
 /// The error and the gradient read their own sources ([`crate::LackSources`]).
 struct PerTerm<'a> {
-    domain: &'a Domain,
     memory: &'a MapMemory,
-}
-
-impl PerTerm<'_> {
-    #[inline(always)]
-    fn of(&self, source: LackSource, i: usize) -> f64 {
-        self.domain
-            .weighted_penalty(i, self.memory.coverage_from(source, i))
-    }
 }
 
 impl LackWeights for PerTerm<'_> {
     #[inline(always)]
-    fn error(&self, i: usize) -> f64 {
-        self.of(self.memory.sources().local_error, i)
-    }
-    #[inline(always)]
-    fn gradient(&self, i: usize, error: f64) -> f64 {
+    fn tile<'s>(
+        &'s self,
+        t: usize,
+        scratch: &'s mut [[f32; TILE_CELLS]; 2],
+    ) -> (&'s [f32; TILE_CELLS], Option<&'s [f32; TILE_CELLS]>) {
         let sources = self.memory.sources();
+        let [for_error, for_gradient] = scratch;
+        let error = self.memory.tile_from(sources.local_error, t, for_error);
         if sources.gradient == sources.local_error {
-            error
+            (error, None)
         } else {
-            self.of(sources.gradient, i)
+            let gradient = self.memory.tile_from(sources.gradient, t, for_gradient);
+            (error, Some(gradient))
         }
     }
 }
@@ -235,6 +228,7 @@ fn terms_over(
         (rect.x0 as f64 + 0.5) * w.x,
         (rect.x1.max(rect.x0 + 1) as f64 - 0.5) * w.x,
     );
+    let mut scratch = [[0.0f32; TILE_CELLS]; 2];
     // The first column right of the robot.
     let split = (rect.x0..rect.x1)
         .find(|&ix| p.x - (ix as f64 + 0.5) * w.x < 0.0)
@@ -251,29 +245,45 @@ fn terms_over(
         let left = clear(crate::Rect::new(x_first, y_lo, p.x, y_hi));
         let right = clear(crate::Rect::new(p.x, y_lo, x_last, y_hi));
         for (columns, clear) in [(rect.x0..split, left), (split..rect.x1, right)] {
-            for ix in columns {
-                let dx = p.x - (ix as f64 + 0.5) * w.x;
-                let d2 = dx * dx + dy * dy;
-                if d2 > r2 {
-                    continue;
+            // The columns tile by tile: the maps are looked up once a tile, not per cell.
+            let mut from = columns.start;
+            while from < columns.end {
+                let to = columns.end.min((from / TILE + 1) * TILE);
+                let t = grid.index(from, iy) / TILE_CELLS;
+                let (error_tile, gradient_tile) = lack.tile(t, &mut scratch);
+                for ix in from..to {
+                    let dx = p.x - (ix as f64 + 0.5) * w.x;
+                    let d2 = dx * dx + dy * dy;
+                    if d2 > r2 {
+                        continue;
+                    }
+                    if !clear && !sees(p - Vector2::new(dx, dy)) {
+                        continue;
+                    }
+                    let i = grid.index(ix, iy);
+                    let local = i % TILE_CELLS;
+                    let coverage = error_tile[local];
+                    let wp_error = domain.weighted_penalty(i, coverage);
+                    num += wp_error;
+                    den += domain.priority(i);
+                    if d2 < flat2 {
+                        continue; // adds exactly 0 to (6)
+                    }
+                    // The same coverage gives the same penalty: computed once.
+                    let wp = match gradient_tile.map(|g| g[local]) {
+                        Some(c) if c.to_bits() != coverage.to_bits() => {
+                            domain.weighted_penalty(i, c)
+                        }
+                        _ => wp_error,
+                    };
+                    if wp > 0.0 {
+                        let r = d2.sqrt();
+                        let slope = actuator.action_slope(r);
+                        gradient += Vector2::new(dx, dy) * (wp * slope);
+                        scale += (wp * slope).abs() * r;
+                    }
                 }
-                if !clear && !sees(p - Vector2::new(dx, dy)) {
-                    continue;
-                }
-                let i = grid.index(ix, iy);
-                let wp_error = lack.error(i);
-                num += wp_error;
-                den += domain.priority(i);
-                if d2 < flat2 {
-                    continue; // adds exactly 0 to (6)
-                }
-                let wp = lack.gradient(i, wp_error);
-                if wp > 0.0 {
-                    let r = d2.sqrt();
-                    let slope = actuator.action_slope(r);
-                    gradient += Vector2::new(dx, dy) * (wp * slope);
-                    scale += (wp * slope).abs() * r;
-                }
+                from = to;
             }
         }
     }

@@ -273,6 +273,46 @@ impl MapMemory {
         self.merged[index]
     }
 
+    /// [`MapMemory::coverage`] of every cell of tile `t` (padding slots hold NaN), the
+    /// tile's settledness checked once.
+    #[inline]
+    pub fn settled_tile(&self, t: usize) -> &[f32; TILE_CELLS] {
+        assert!(
+            !self.is_pending(t),
+            "MapMemory::settled_tile read before MapMemory::settle"
+        );
+        self.merged[t * TILE_CELLS..(t + 1) * TILE_CELLS]
+            .try_into()
+            .expect("a tile's slots")
+    }
+
+    /// [`MapMemory::coverage_from`] of every cell of tile `t`: the settled tile, the
+    /// owner's, or the sum of every map in robot order made in `sum` (cell by cell the
+    /// same additions in the same order, so the same bits).
+    #[inline]
+    pub fn tile_from<'a>(
+        &'a self,
+        source: LackSource,
+        t: usize,
+        sum: &'a mut [f32; TILE_CELLS],
+    ) -> &'a [f32; TILE_CELLS] {
+        if source == self.sources.objective {
+            return self.settled_tile(t);
+        }
+        match source {
+            LackSource::Own => self.maps[self.owner].tile(t),
+            LackSource::Memory => {
+                *sum = [0.0; TILE_CELLS];
+                for m in &self.maps {
+                    for (s, v) in sum.iter_mut().zip(m.tile(t)) {
+                        *s += v;
+                    }
+                }
+                sum
+            }
+        }
+    }
+
     /// The coverage at `index` as `source` reads it: the settled value when it is the
     /// objective terms' source ([`MapMemory::coverage`]), else the owner's map or the sum
     /// of every map in robot order (the sum [`acted_on_tile`] makes, to the bit).
