@@ -87,8 +87,19 @@ struct Ports {
     swarm: Swarm,
 }
 
-fn open(id: &SwarmId, me: usize, team: usize, tiles: usize) -> Result<Ports, IpcError> {
+fn open(
+    id: &SwarmId,
+    me: usize,
+    team: usize,
+    tiles: usize,
+    rejoin: bool,
+) -> Result<Ports, IpcError> {
     let swarm = Swarm::join(id, &protocol::messages::agent_node(me), team, tiles)?;
+    if rejoin {
+        // The killed process's node is dead, its ports may linger: reclaimed before this
+        // one opens its own (nobody else looks for dead nodes when a node is made).
+        swarm.node().try_cleanup_dead_nodes();
+    }
     Ok(Ports {
         clock: swarm.clock_subscriber()?,
         reports: swarm.report_publisher()?,
@@ -115,7 +126,7 @@ fn run(args: &Args) -> Result<(), String> {
     let domain = scenario.build_domain();
     let tiles = domain.grid().tile_count();
     let _cleanup = protocol::LastOneOut(id.clone());
-    let ports = open(&id, args.id, team, tiles).map_err(|e| e.to_string())?;
+    let ports = open(&id, args.id, team, tiles, args.rejoin).map_err(|e| e.to_string())?;
     let outbox = ports
         .swarm
         .state_outbox(args.id, args.state_memory)

@@ -85,16 +85,18 @@ impl SwarmId {
                 .map_err(|e| IpcError(format!("swarm root: {e:?}")))?,
         );
         // iceoryx2 looks for dead nodes (to reclaim their ports) whenever a service is
-        // opened, reading the state of every node on it, and whenever a node ends, reading
-        // every node of the swarm: with hundreds of processes opening the shared services
-        // at the start and ending together at the end, each reads hundreds of nodes, which
-        // took both cores for seconds (BENCHMARKS.md, "Start-up and shutdown of 256
-        // agents"). The swarm reclaims a dead process's ports where one dies instead: the
-        // launcher after it kills or sees a child killed by a signal, the world when it
-        // finds an agent's process gone, and iceoryx2 itself when a node is made (a
-        // restarted agent's, before it opens its ports).
+        // opened, reading the state of every node on it, whenever a node ends, and whenever
+        // a node is made, reading every node of the swarm: with hundreds of processes
+        // opening the shared services at the start and ending together at the end, each
+        // reads hundreds of nodes, which took both cores for seconds (BENCHMARKS.md,
+        // "Start-up and shutdown of 256 agents"; at the making of a node, about half a
+        // million instructions per node read). The swarm reclaims a dead process's ports
+        // where one dies instead: the launcher after it kills or sees a child killed by a
+        // signal, the world when it finds an agent's process gone, and a restarted agent
+        // (`--rejoin`) before it opens its ports.
         config.global.service.cleanup_dead_nodes_on_open = false;
         config.global.node.cleanup_dead_nodes_on_destruction = false;
+        config.global.node.cleanup_dead_nodes_on_creation = false;
         Ok(config)
     }
 
