@@ -122,13 +122,33 @@ impl FreeSpace {
         let mut free = vec![false; grid.storage_len()];
         let mut passable = vec![false; grid.storage_len()];
         let size = grid.size();
+        // The border's distance, `min(x, y, L_x - x, L_y - y) >= clearance`, is a test of
+        // the column and one of the row: made once per column and per row.
+        let columns: Vec<bool> = (0..grid.nx())
+            .map(|ix| {
+                let x = grid.centre(ix, 0).x;
+                x.min(size.x - x) >= clearance
+            })
+            .collect();
+        let rows: Vec<bool> = (0..grid.ny())
+            .map(|iy| {
+                let y = grid.centre(0, iy).y;
+                y.min(size.y - y) >= clearance
+            })
+            .collect();
         for (ix, iy) in grid.all().cells() {
-            let c = grid.centre(ix, iy);
             let i = grid.index(ix, iy);
+            if walls.is_empty() {
+                free[i] = true;
+                passable[i] = columns[ix] && rows[iy];
+                continue;
+            }
+            let c = grid.centre(ix, iy);
             free[i] = !walls.iter().any(|w| w.contains(c));
-            let border = c.x.min(c.y).min(size.x - c.x).min(size.y - c.y);
-            passable[i] =
-                free[i] && border >= clearance && walls.iter().all(|w| w.distance(c) >= clearance);
+            passable[i] = free[i]
+                && columns[ix]
+                && rows[iy]
+                && walls.iter().all(|w| w.distance(c) >= clearance);
         }
         FreeSpace {
             // No distance field is ever built in the open square.

@@ -16,6 +16,9 @@ pub struct CellId {
     pub part: u16,
 }
 
+/// Per square of a level along one axis, its grid cells' `(first, end)` indices.
+type Ranges = Vec<(usize, usize)>;
+
 /// Largest number of levels accepted: `(2^n)^J` cells at the last level must stay countable.
 pub const MAX_LEVELS: u8 = 10;
 
@@ -74,8 +77,115 @@ impl CellId {
 
 impl HierarchicalGrid {
     /// The decomposition of `grid`'s domain into `levels` levels, one cell per square.
+    ///
+    /// Every square is one piece; where the squares' grid cells nest (each square holds
+    /// some, no two share one, each lies in its parent's: the usual case, see
+    /// [`HierarchicalGrid::squares_nest`]) the tree follows from the squares alone and the
+    /// grid cells are visited once, for the last level's table, not once per level as
+    /// [`HierarchicalGrid::among`] must (every agent process builds it: at 400 x 400 a
+    /// quarter of an agent's start before the ticks). The same as `among` with every cell
+    /// free (tested).
     pub fn new(grid: &Grid, levels: u8) -> HierarchicalGrid {
-        HierarchicalGrid::build(grid, levels, |_| true)
+        let levels = levels.clamp(1, MAX_LEVELS);
+        let mut h = HierarchicalGrid::empty(grid, levels);
+        if !h.squares_nest(grid) {
+            return HierarchicalGrid::among(grid, levels, |_| true);
+        }
+        for level in 1..=levels {
+            let side = 1u32 << level;
+            h.cells.push(
+                (0..side * side)
+                    .map(|square| CellId {
+                        level,
+                        ix: square % side,
+                        iy: square / side,
+                        part: 0,
+                    })
+                    .collect(),
+            );
+            h.first_part.push((0..side * side).collect());
+        }
+        for level in 1..=levels {
+            let l = level as usize - 1;
+            let mut parent = vec![0u32; h.cells[l].len()];
+            if level > 1 {
+                let parent_side = 1u32 << (level - 1);
+                for (k, cell) in h.cells[l].iter().enumerate() {
+                    // A square holding no grid cell has no member to place it: 0, as in
+                    // `among`.
+                    if !h.square_cells(grid, level, cell.ix, cell.iy).is_empty() {
+                        parent[k] = (cell.iy / 2) * parent_side + cell.ix / 2;
+                    }
+                }
+            }
+            h.parent.push(parent);
+        }
+        let mut leaf_of = vec![u32::MAX; grid.storage_len()];
+        for (k, cell) in h.cells[levels as usize - 1].iter().enumerate() {
+            for (x, y) in h.square_cells(grid, levels, cell.ix, cell.iy).cells() {
+                leaf_of[grid.index(x, y)] = k as u32;
+            }
+        }
+        h.link();
+        h.leaf_of = leaf_of;
+        h
+    }
+
+    /// Whether at every level each square's grid cells (those whose centres lie in it)
+    /// are some, shared with no other square, and inside its parent square's: each axis
+    /// on its own, since a square's cells are a rectangle of a column range and a row
+    /// range. Squares smaller than a grid cell, or bounds that rounding puts on both sides
+    /// of a cell's centre, fail it.
+    fn squares_nest(&self, grid: &Grid) -> bool {
+        // The columns and the rows of the level above: `(first, end)` per square.
+        let mut above: Option<(Ranges, Ranges)> = None;
+        for level in 1..=self.levels {
+            let side = 1u32 << level;
+            let columns: Ranges = (0..side)
+                .map(|ix| {
+                    let r = self.square_cells(grid, level, ix, 0);
+                    (r.x0, r.x1)
+                })
+                .collect();
+            let rows: Ranges = (0..side)
+                .map(|iy| {
+                    let r = self.square_cells(grid, level, 0, iy);
+                    (r.y0, r.y1)
+                })
+                .collect();
+            for (ranges, parents) in [
+                (&columns, above.as_ref().map(|a| &a.0)),
+                (&rows, above.as_ref().map(|a| &a.1)),
+            ] {
+                let apart = ranges.iter().all(|&(a, b)| a < b)
+                    && ranges.windows(2).all(|w| w[0].1 <= w[1].0);
+                let inside = parents.is_none_or(|p| {
+                    ranges
+                        .iter()
+                        .enumerate()
+                        .all(|(k, &(a, b))| p[k / 2].0 <= a && b <= p[k / 2].1)
+                });
+                if !(apart && inside) {
+                    return false;
+                }
+            }
+            above = Some((columns, rows));
+        }
+        true
+    }
+
+    /// No level yet.
+    fn empty(grid: &Grid, levels: u8) -> HierarchicalGrid {
+        HierarchicalGrid {
+            size: grid.size(),
+            levels,
+            leaf_of: Vec::new(),
+            cells: Vec::new(),
+            first_part: Vec::new(),
+            children: Vec::new(),
+            parent: Vec::new(),
+            leaves: Vec::new(),
+        }
     }
 
     /// The decomposition among walls: every square is cut into the pieces of its free grid
@@ -90,16 +200,7 @@ impl HierarchicalGrid {
         let levels = levels.clamp(1, MAX_LEVELS);
         // Each level's cell of every slot while the tree is built; the last level's kept.
         let mut cell_of = vec![vec![u32::MAX; grid.storage_len()]; levels as usize];
-        let mut h = HierarchicalGrid {
-            size: grid.size(),
-            levels,
-            leaf_of: Vec::new(),
-            cells: Vec::new(),
-            first_part: Vec::new(),
-            children: Vec::new(),
-            parent: Vec::new(),
-            leaves: Vec::new(),
-        };
+        let mut h = HierarchicalGrid::empty(grid, levels);
         for level in 1..=levels {
             let side = 1u32 << level;
             let mut cells = Vec::new();
@@ -160,6 +261,15 @@ impl HierarchicalGrid {
             }
             h.parent.push(parent);
         }
+        h.link();
+        h.leaf_of = cell_of.pop().unwrap_or_default();
+        h
+    }
+
+    /// Children and leaves from the cells and parents of every level.
+    fn link(&mut self) {
+        let h = self;
+        let levels = h.levels;
         for level in 1..=levels {
             let l = level as usize - 1;
             let mut children = vec![Vec::new(); h.cells[l].len()];
@@ -191,8 +301,6 @@ impl HierarchicalGrid {
             }
         }
         h.leaves = leaves;
-        h.leaf_of = cell_of.pop().unwrap_or_default();
-        h
     }
 
     /// The grid cells whose centres lie in square `(ix, iy)` of `level`.
@@ -387,6 +495,34 @@ mod tests {
         assert_eq!(levels_for(s, 1000.0), 1, "at least one division");
         assert_eq!(levels_for(s, 1e-9), MAX_LEVELS);
         assert_eq!(levels_for(Vector2::new(200.0, 50.0), 10.0), 4);
+    }
+
+    #[test]
+    fn the_open_tree_is_the_tree_among_walls_with_every_cell_free() {
+        // Squares of many cells, squares of a cell or none (more levels than cells), and
+        // sizes that the resolution does not divide.
+        for (size, resolution) in [
+            ((100.0, 100.0), 1.0),
+            ((100.0, 60.0), 1.0),
+            ((95.0, 95.0), 1.0),
+            ((37.5, 61.3), 0.7),
+            ((3.0, 5.0), 1.0),
+            ((400.0, 400.0), 1.0),
+        ] {
+            let grid = Grid::new(Vector2::new(size.0, size.1), resolution);
+            for levels in 1..=MAX_LEVELS.min(7) {
+                assert_eq!(
+                    HierarchicalGrid::new(&grid, levels),
+                    HierarchicalGrid::among(&grid, levels, |_| true),
+                    "{size:?} at {resolution}, {levels} levels"
+                );
+            }
+        }
+        let grid = Grid::new(Vector2::new(3.0, 2.0), 1.0);
+        assert_eq!(
+            HierarchicalGrid::new(&grid, MAX_LEVELS),
+            HierarchicalGrid::among(&grid, MAX_LEVELS, |_| true)
+        );
     }
 
     #[test]
