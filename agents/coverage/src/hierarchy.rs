@@ -80,7 +80,7 @@ impl HierarchicalGrid {
     ///
     /// Every square is one piece; where the squares' grid cells nest (each square holds
     /// some, no two share one, each lies in its parent's: the usual case, see
-    /// [`HierarchicalGrid::squares_nest`]) the tree follows from the squares alone and the
+    /// `squares_nest`) the tree follows from the squares alone and the
     /// grid cells are visited once, for the last level's table, not once per level as
     /// [`HierarchicalGrid::among`] must (every agent process builds it: at 400 x 400 a
     /// quarter of an agent's start before the ticks). The same as `among` with every cell
