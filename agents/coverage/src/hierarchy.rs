@@ -110,12 +110,9 @@ impl HierarchicalGrid {
             let mut parent = vec![0u32; h.cells[l].len()];
             if level > 1 {
                 let parent_side = 1u32 << (level - 1);
+                // Every square holds grid cells (`squares_nest`), inside its parent's.
                 for (k, cell) in h.cells[l].iter().enumerate() {
-                    // A square holding no grid cell has no member to place it: 0, as in
-                    // `among`.
-                    if !h.square_cells(grid, level, cell.ix, cell.iy).is_empty() {
-                        parent[k] = (cell.iy / 2) * parent_side + cell.ix / 2;
-                    }
+                    parent[k] = (cell.iy / 2) * parent_side + cell.ix / 2;
                 }
             }
             h.parent.push(parent);
