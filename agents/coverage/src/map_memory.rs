@@ -287,8 +287,8 @@ impl MapMemory {
     }
 
     /// [`MapMemory::coverage_from`] of every cell of tile `t`: the settled tile, the
-    /// owner's, or the sum of every map in robot order made in `sum` (cell by cell the
-    /// same additions in the same order, so the same bits).
+    /// owner's, or the sum of every map in robot order made in `sum` by [`sum_tiles`]
+    /// (cell by cell the same additions in the same order, so the same bits).
     #[inline]
     pub fn tile_from<'a>(
         &'a self,
@@ -302,12 +302,7 @@ impl MapMemory {
         match source {
             LackSource::Own => self.maps[self.owner].tile(t),
             LackSource::Memory => {
-                *sum = [0.0; TILE_CELLS];
-                for m in &self.maps {
-                    for (s, v) in sum.iter_mut().zip(m.tile(t)) {
-                        *s += v;
-                    }
-                }
+                sum_tiles(self.maps.iter(), t, sum);
                 sum
             }
         }
