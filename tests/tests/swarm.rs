@@ -668,9 +668,24 @@ fn a_second_process_for_a_robot_is_refused_even_if_its_hellos_were_lost() {
     let mut children = vec![world, second];
     children.extend(agents);
     let ended = wait_bounded(children, 40);
+    // Every process's end, for a failure to be read from the log alone (once in CI the
+    // world was still running at the bound, its stderr empty).
+    let ends = [
+        "world",
+        "second agent 0",
+        "agent 0",
+        "agent 1",
+        "agent 2",
+        "agent 3",
+    ]
+    .iter()
+    .zip(&ended)
+    .map(|(who, (code, err))| format!("{who}: {code:?} {err}"))
+    .collect::<Vec<_>>()
+    .join("\n");
     let (code, err) = &ended[0];
-    assert_eq!(*code, Some(1), "the world refuses: {err}");
-    assert!(err.contains("two agent processes claim robot 0"), "{err}");
+    assert_eq!(*code, Some(1), "the world refuses:\n{ends}");
+    assert!(err.contains("two agent processes claim robot 0"), "{ends}");
     for (code, err) in &ended[1..] {
         assert!(code.is_some(), "an agent had to be killed: {err}");
     }
