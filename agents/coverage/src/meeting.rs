@@ -81,6 +81,15 @@ pub trait PeerMaps {
     /// The label of `peer`'s copy of robot `m`'s map; 0 when nothing of `peer` can be read.
     fn label(&self, peer: usize, m: usize) -> u64;
 
+    /// Raises each `newest[m]` to [`PeerMaps::label`]`(peer, m)` where that is larger: the
+    /// labels of a peer's whole collection at once, which [`choose_newest`] scans for the
+    /// few maps a meeting may bring news of.
+    fn raise_to_labels(&self, peer: usize, newest: &mut [u64]) {
+        for (m, n) in newest.iter_mut().enumerate() {
+            *n = (*n).max(self.label(peer, m));
+        }
+    }
+
     /// Whether `peer`'s copy of map `m` holds every tile that a copy labelled `held` lacks
     /// (a delta may not reach back that far). Copies held whole always do.
     fn reaches(&self, _peer: usize, _m: usize, _held: u64) -> bool {
@@ -172,17 +181,26 @@ pub fn choose_newest(
     held: &[u64],
 ) -> (Vec<(usize, usize)>, Taken) {
     let mut refused = vec![false; met.len()];
+    let mut newest = Vec::with_capacity(held.len());
     'choose: loop {
+        let live = || met.iter().enumerate().filter(|(k, _)| !refused[*k]);
+        // Per map, the newest label of all: most maps no peer holds newer than the reader,
+        // and only their labels are read.
+        newest.clear();
+        newest.extend_from_slice(held);
+        for (_, &peer) in live() {
+            maps.raise_to_labels(peer, &mut newest);
+        }
         let mut chosen = Vec::new();
         let mut unreachable = 0;
-        for (m, &held) in held.iter().enumerate() {
-            // One pass: the newest complete copy `(label, peer id, index in met)`, and the
-            // newest label of all.
+        for ((m, &held), &newest) in held.iter().enumerate().zip(&newest) {
+            if newest == held {
+                continue;
+            }
+            // The newest complete copy `(label, peer id, index in met)`.
             let mut best: Option<(u64, usize, usize)> = None;
-            let mut newest = held;
-            for (k, &peer) in met.iter().enumerate().filter(|(k, _)| !refused[*k]) {
+            for (k, &peer) in live() {
                 let label = maps.label(peer, m);
-                newest = newest.max(label);
                 let better = best.is_none_or(|(l, p, _)| label > l || (label == l && peer < p));
                 if label > held && better && maps.reaches(peer, m, held) {
                     best = Some((label, peer, k));
@@ -392,6 +410,14 @@ struct TeamView<'a> {
 impl PeerMaps for TeamView<'_> {
     fn label(&self, peer: usize, m: usize) -> u64 {
         self.start.labels[peer * self.start.team + m]
+    }
+
+    fn raise_to_labels(&self, peer: usize, newest: &mut [u64]) {
+        let team = self.start.team;
+        let labels = &self.start.labels[peer * team..(peer + 1) * team];
+        for (n, &l) in newest.iter_mut().zip(labels) {
+            *n = (*n).max(l);
+        }
     }
 
     fn copy_into(

@@ -433,6 +433,15 @@ impl PeerMaps for PeerDeltas<'_> {
         self.map(peer, m).map_or(0, |d| d.label)
     }
 
+    fn raise_to_labels(&self, peer: usize, newest: &mut [u64]) {
+        // Nothing of a peer without a sample can be read: its labels are 0.
+        if let Some(Some(delta)) = self.by_id.get(peer) {
+            for (n, d) in newest.iter_mut().zip(&delta.maps) {
+                *n = (*n).max(d.label);
+            }
+        }
+    }
+
     fn reaches(&self, peer: usize, m: usize, held: u64) -> bool {
         self.map(peer, m).is_some_and(|d| d.completes(held))
     }
