@@ -10,6 +10,7 @@ ticks: the start-up (scenario, domain, iceoryx2 nodes and services) cancels out.
     cargo build --release
     python3 docs/benchmarks/agent_profile.py                  # weak 64, agent 20
     python3 docs/benchmarks/agent_profile.py --agents 16 --id 3 --top 40
+    python3 docs/benchmarks/agent_profile.py --keep /tmp/prof   # and keep callgrind's files
 
 `swarm` finds `agent` and `world` beside itself, so the binaries are copied into a
 temporary folder with a wrapper in place of `agent` that starts the chosen one under
@@ -91,6 +92,9 @@ def main():
     parser.add_argument("--short", type=int, default=1000, help="ticks of the first run")
     parser.add_argument("--long", type=int, default=3000, help="ticks of the second run")
     parser.add_argument("--top", type=int, default=30, help="functions printed")
+    parser.add_argument("--keep", metavar="DIR",
+                        help="copy the two callgrind outputs here (for callgrind_annotate "
+                             "of a source file, line by line)")
     args = parser.parse_args()
     if not 0 <= args.id < args.agents:
         sys.exit(f"agent_profile: --id {args.id} is not an agent of {args.agents}")
@@ -108,6 +112,10 @@ def main():
         shutil.copy2(os.path.join(RELEASE, "agent"), os.path.join(folder, "agent.real"))
         short = run(folder, args.scenario, args.agents, args.short, args.id)
         long = run(folder, args.scenario, args.agents, args.long, args.id)
+        if args.keep:
+            os.makedirs(args.keep, exist_ok=True)
+            for ticks in (args.short, args.long):
+                shutil.copy2(os.path.join(folder, f"callgrind-{ticks}.out"), args.keep)
     ticks = args.long - args.short
     rows = sorted(((long.get(k, 0) - short.get(k, 0)) / ticks, k) for k in set(short) | set(long))
     rows.reverse()

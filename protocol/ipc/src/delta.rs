@@ -191,32 +191,45 @@ pub fn words(maps: &[CoverageMap], from: &[u64]) -> usize {
         + maps
             .iter()
             .zip(from)
-            .map(|(map, f)| 2 + map.tiles_changed_since(*f).count() * TILE_WORDS)
+            .map(|(map, &f)| 2 + tiles_after(map, f).count() * TILE_WORDS)
             .sum::<usize>()
+}
+
+/// The tiles of `map` changed after label `from`; none, without a look at the map's
+/// chunks, for the many maps a sample carries no tiles of (`from` at the map's label).
+fn tiles_after(map: &CoverageMap, from: u64) -> impl Iterator<Item = usize> + '_ {
+    (from < map.label())
+        .then(|| map.tiles_changed_since(from))
+        .into_iter()
+        .flatten()
 }
 
 /// Writes the payload of `maps` with `from` into `out` (of exactly [`words`] words).
 pub fn write(maps: &[CoverageMap], from: &[u64], out: &mut [MaybeUninit<u32>]) {
-    let mut w = 0;
-    let mut put = |v: u32| {
-        out[w].write(v);
-        w += 1;
-    };
-    for map in maps {
-        put(label_word(map.label()));
+    let (labels, mut rest) = out.split_at_mut(maps.len());
+    for (slot, map) in labels.iter_mut().zip(maps) {
+        slot.write(label_word(map.label()));
     }
-    for (map, f) in maps.iter().zip(from) {
-        put(label_word(*f));
-        put(map.tiles_changed_since(*f).count() as u32);
-        for t in map.tiles_changed_since(*f) {
-            put(t as u32);
-            put(label_word(map.tile_version(t)));
-            for v in map.tile(t) {
-                put(v.to_bits());
+    for (map, &f) in maps.iter().zip(from) {
+        // The head, its count of tiles written once they are.
+        let (head, body) = rest.split_at_mut(2);
+        head[0].write(label_word(f));
+        let mut count = 0;
+        let mut body = body;
+        for t in tiles_after(map, f) {
+            let (tile, after) = body.split_at_mut(TILE_WORDS);
+            tile[0].write(t as u32);
+            tile[1].write(label_word(map.tile_version(t)));
+            for (slot, v) in tile[2..].iter_mut().zip(map.tile(t)) {
+                slot.write(v.to_bits());
             }
+            body = after;
+            count += 1;
         }
+        head[1].write(count);
+        rest = body;
     }
-    debug_assert_eq!(w, out.len(), "the payload was sized by `words`");
+    debug_assert!(rest.is_empty(), "the payload was sized by `words`");
 }
 
 /// The payload of `maps` with `from`, as a vector: for transports other than a loaned
