@@ -107,10 +107,14 @@ impl Writer {
             Some((k, labels)) if k + 1 == tick => Some(labels.as_slice()),
             _ => None,
         };
-        // Owners whose map is labelled `tick` in their sample of `tick`.
-        let fresh: Vec<bool> = (0..team)
-            .map(|j| meetings.alive(j) && last(j).is_some_and(|l| u64::from(l[j]) + 1 == tick))
-            .collect();
+        // Owners whose map is labelled `tick` in their sample of `tick` (read only when
+        // meetings are certain).
+        let fresh: Vec<bool> = match meetings.certain {
+            true => (0..team)
+                .map(|j| meetings.alive(j) && last(j).is_some_and(|l| u64::from(l[j]) + 1 == tick))
+                .collect(),
+            false => Vec::new(),
+        };
         let mut sources: Vec<(usize, &[u32])> = Vec::with_capacity(team);
         for r in meetings.readers_of(self.owner) {
             let held = last(r);
