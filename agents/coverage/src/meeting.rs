@@ -85,9 +85,8 @@ pub trait PeerMaps {
     /// labels of a peer's whole collection at once, which [`choose_newest`] scans for the
     /// few maps a meeting may bring news of.
     fn raise_to_labels(&self, peer: usize, newest: &mut [u64]) {
-        for (m, n) in newest.iter_mut().enumerate() {
-            *n = (*n).max(self.label(peer, m));
-        }
+        let labels = (0..newest.len()).map(|m| self.label(peer, m));
+        raise_to(newest, labels);
     }
 
     /// Whether `peer`'s copy of map `m` holds every tile that a copy labelled `held` lacks
@@ -168,6 +167,14 @@ pub struct Taken {
     pub unreachable: usize,
     /// Peers refused for a bad tile value: nothing of them was taken.
     pub refused: usize,
+}
+
+/// Raises each `newest[m]` to the `m`-th of `labels` where that is larger (see
+/// [`PeerMaps::raise_to_labels`]).
+pub fn raise_to(newest: &mut [u64], labels: impl IntoIterator<Item = u64>) {
+    for (n, l) in newest.iter_mut().zip(labels) {
+        *n = (*n).max(l);
+    }
 }
 
 /// The sharing rule of Section II: of each robot's map, the newest copy among the peers
@@ -414,10 +421,12 @@ impl PeerMaps for TeamView<'_> {
 
     fn raise_to_labels(&self, peer: usize, newest: &mut [u64]) {
         let team = self.start.team;
-        let labels = &self.start.labels[peer * team..(peer + 1) * team];
-        for (n, &l) in newest.iter_mut().zip(labels) {
-            *n = (*n).max(l);
-        }
+        raise_to(
+            newest,
+            self.start.labels[peer * team..(peer + 1) * team]
+                .iter()
+                .copied(),
+        );
     }
 
     fn copy_into(

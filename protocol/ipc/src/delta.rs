@@ -109,11 +109,12 @@ impl Writer {
         };
         // Owners whose map is labelled `tick` in their sample of `tick` (read only when
         // meetings are certain).
-        let fresh: Vec<bool> = match meetings.certain {
-            true => (0..team)
+        let fresh: Vec<bool> = if meetings.certain {
+            (0..team)
                 .map(|j| meetings.alive(j) && last(j).is_some_and(|l| u64::from(l[j]) + 1 == tick))
-                .collect(),
-            false => Vec::new(),
+                .collect()
+        } else {
+            Vec::new()
         };
         let mut sources: Vec<(usize, &[u32])> = Vec::with_capacity(team);
         for r in meetings.readers_of(self.owner) {
@@ -216,10 +217,9 @@ pub fn write(maps: &[CoverageMap], from: &[u64], out: &mut [MaybeUninit<u32>]) {
     }
     for (map, &f) in maps.iter().zip(from) {
         // The head, its count of tiles written once they are.
-        let (head, body) = rest.split_at_mut(2);
+        let (head, mut body) = rest.split_at_mut(2);
         head[0].write(label_word(f));
         let mut count = 0;
-        let mut body = body;
         for t in tiles_after(map, f) {
             let (tile, after) = body.split_at_mut(TILE_WORDS);
             tile[0].write(t as u32);
@@ -453,9 +453,7 @@ impl PeerMaps for PeerDeltas<'_> {
     fn raise_to_labels(&self, peer: usize, newest: &mut [u64]) {
         // Nothing of a peer without a sample can be read: its labels are 0.
         if let Some(Some(delta)) = self.by_id.get(peer) {
-            for (n, d) in newest.iter_mut().zip(&delta.maps) {
-                *n = (*n).max(d.label);
-            }
+            coverage::meeting::raise_to(newest, delta.labels());
         }
     }
 
