@@ -234,20 +234,22 @@ impl CoverageMap {
 
     /// The chunks holding a tile that changed after label `since`, with their indices.
     fn chunks_changed_since(&self, since: u64) -> impl Iterator<Item = (usize, &Chunk)> + '_ {
-        // No tile is newer than the map's label.
-        let chunks = if since >= self.label {
-            &self.chunks[..0]
-        } else {
-            &self.chunks[..]
-        };
-        chunks.iter().enumerate().filter_map(move |(c, chunk)| {
-            Some((c, chunk.as_deref()?)).filter(|(_, k)| k.newest > since)
-        })
+        self.chunks
+            .iter()
+            .enumerate()
+            .filter_map(move |(c, chunk)| {
+                Some((c, chunk.as_deref()?)).filter(|(_, k)| k.newest > since)
+            })
     }
 
     /// The tiles that changed after label `since`, in increasing order.
     pub fn tiles_changed_since(&self, since: u64) -> impl Iterator<Item = usize> + '_ {
-        self.chunks_changed_since(since)
+        // No tile is newer than the map's label: at or after it (most maps of a delta, whose
+        // readers hold them already) the chunks are not looked into.
+        (since < self.label)
+            .then(|| self.chunks_changed_since(since))
+            .into_iter()
+            .flatten()
             .flat_map(move |(c, chunk)| {
                 (0..CHUNK_TILES)
                     .filter(move |&s| chunk.versions[s] > since)

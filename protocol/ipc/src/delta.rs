@@ -196,17 +196,8 @@ pub fn words(maps: &[CoverageMap], from: &[u64]) -> usize {
         + maps
             .iter()
             .zip(from)
-            .map(|(map, &f)| 2 + tiles_after(map, f).count() * TILE_WORDS)
+            .map(|(map, &f)| 2 + map.tiles_changed_since(f).count() * TILE_WORDS)
             .sum::<usize>()
-}
-
-/// The tiles of `map` changed after label `from`; none, without a look at the map's
-/// chunks, for the many maps a sample carries no tiles of (`from` at the map's label).
-fn tiles_after(map: &CoverageMap, from: u64) -> impl Iterator<Item = usize> + '_ {
-    (from < map.label())
-        .then(|| map.tiles_changed_since(from))
-        .into_iter()
-        .flatten()
 }
 
 /// Writes the payload of `maps` with `from` into `out` (of exactly [`words`] words).
@@ -220,7 +211,7 @@ pub fn write(maps: &[CoverageMap], from: &[u64], out: &mut [MaybeUninit<u32>]) {
         let (head, mut body) = rest.split_at_mut(2);
         head[0].write(label_word(f));
         let mut count = 0;
-        for t in tiles_after(map, f) {
+        for t in map.tiles_changed_since(f) {
             let (tile, after) = body.split_at_mut(TILE_WORDS);
             tile[0].write(t as u32);
             tile[1].write(label_word(map.tile_version(t)));
