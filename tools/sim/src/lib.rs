@@ -17,8 +17,10 @@
 //! with the swarm's monitor and the figures.
 
 mod experiment;
+pub mod robot_time;
 mod simulation;
 
 pub use experiment::Experiment;
 pub use outcome::run_seed;
+pub use robot_time::{Activity, RobotTime};
 pub use simulation::{SimError, Simulation, TickReport};

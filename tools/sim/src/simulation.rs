@@ -149,6 +149,10 @@ impl Simulation {
     pub fn agents(&self) -> &[Agent] {
         &self.agents
     }
+    /// Per agent, whether it is alive (not killed by the fault plan).
+    pub fn alive(&self) -> &[bool] {
+        &self.alive
+    }
     pub fn team_coverage(&self) -> &TeamCoverage {
         &self.team
     }
