@@ -92,11 +92,8 @@ impl Domain {
     pub fn leaf_penalty(&self, leaf: usize, coverage: impl Fn(usize) -> f32) -> f64 {
         let h = &self.hierarchy;
         let levels = h.levels();
-        h.grid_cells(&self.grid, h.cells_at(levels)[leaf])
-            .cells()
-            .map(|(gx, gy)| self.grid.index(gx, gy))
-            .filter(|&i| h.cell_of(i, levels) == leaf)
-            .map(|i| self.weighted_penalty(i, coverage(i)))
+        h.cells_in(&self.grid, h.cells_at(levels)[leaf])
+            .map(|(_, _, i)| self.weighted_penalty(i, coverage(i)))
             .sum()
     }
 

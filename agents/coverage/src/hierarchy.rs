@@ -409,6 +409,26 @@ impl HierarchicalGrid {
         grid.rect_between(lo, hi)
     }
 
+    /// The grid cells of `cell` itself, in row order, as `(ix, iy, storage index)`: those
+    /// of its square ([`HierarchicalGrid::grid_cells`]) that it holds, among walls its
+    /// piece's (with the wall cells its square's first piece holds); none if there is no
+    /// such cell.
+    pub fn cells_in<'a>(
+        &'a self,
+        grid: &'a Grid,
+        cell: CellId,
+    ) -> impl Iterator<Item = (usize, usize, usize)> + 'a {
+        let k = self.index(cell);
+        let rect = match k {
+            Some(_) => self.grid_cells(grid, cell),
+            None => CellRect::default(),
+        };
+        rect.cells().filter_map(move |(ix, iy)| {
+            let i = grid.index(ix, iy);
+            (Some(self.cell_of(i, cell.level)) == k).then_some((ix, iy, i))
+        })
+    }
+
     /// Index at `level` of the cell holding grid storage index `index` (`u32::MAX` on a
     /// padding slot): its last-level cell's, then its ancestors' up to `level`.
     #[inline]
@@ -620,5 +640,25 @@ mod tests {
             "the leaves of the top cells are every leaf once"
         );
         assert_eq!(h.index(CellId { part: 2, ..left }), None, "no third piece");
+        // Each piece holds its own grid cells: the left one x < 4 (and the wall's, which
+        // go with the first piece), the right one x > 6, both y < 20; no third piece any.
+        let cells = |c: CellId| -> Vec<(usize, usize)> {
+            h.cells_in(&grid, c)
+                .map(|(x, y, i)| {
+                    assert_eq!(grid.index(x, y), i);
+                    (x, y)
+                })
+                .collect()
+        };
+        let (l, r) = (cells(left), cells(right));
+        assert_eq!(l.len() + r.len(), 20 * 20);
+        assert!(l.iter().all(|&(x, y)| x <= 5 && y < 20), "{l:?}");
+        assert!(r.iter().all(|&(x, y)| x >= 6 && y < 20), "{r:?}");
+        assert_eq!(r.len(), 14 * 20);
+        assert!(
+            l.windows(2).all(|w| (w[0].1, w[0].0) < (w[1].1, w[1].0)),
+            "row order"
+        );
+        assert!(cells(CellId { part: 2, ..left }).is_empty());
     }
 }

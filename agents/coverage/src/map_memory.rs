@@ -318,8 +318,15 @@ impl MapMemory {
         }
         match source {
             LackSource::Own => self.maps[self.owner].value(index),
-            LackSource::Memory => self.maps.iter().fold(0.0, |sum, m| sum + m.value(index)),
+            LackSource::Memory => self.sum_of_maps(index),
         }
+    }
+
+    /// The sum of every map in the memory at `index`, in robot order, read from the maps
+    /// themselves (settled or not).
+    #[inline]
+    pub fn sum_of_maps(&self, index: usize) -> f32 {
+        self.maps.iter().fold(0.0, |sum, m| sum + m.value(index))
     }
 
     /// Integrates the owner's own coverage over one tick (eq. (1)), not through walls when

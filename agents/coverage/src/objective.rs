@@ -429,12 +429,8 @@ impl ObjectiveSelector {
                     break;
                 }
                 let leaf = leaves[k];
-                for (x, y) in h.grid_cells(grid, leaf).cells() {
-                    let i = grid.index(x, y);
-                    if h.cell_of(i, h.levels()) != k
-                        || !free.is_free(i)
-                        || memory.is_grid_cell_covered(i)
-                    {
+                for (x, y, i) in h.cells_in(grid, leaf) {
+                    if !free.is_free(i) || memory.is_grid_cell_covered(i) {
                         continue;
                     }
                     let d = distances.from_cell(x, y);

@@ -77,23 +77,16 @@ pub fn activity(domain: &Domain, team: &TeamCoverage, agent: &Agent) -> Activity
     if lack_within(domain, p, range, |i| team.coverage(i)) {
         return Activity::Covering;
     }
-    let maps = agent.memory().maps();
-    let believed = |i: usize| maps.iter().fold(0.0f32, |sum, m| sum + m.value(i));
-    if lack_within(domain, p, range, believed) {
+    if lack_within(domain, p, range, |i| agent.memory().sum_of_maps(i)) {
         return Activity::Misled;
     }
-    let h = domain.hierarchy();
-    let open = agent.objective().is_some_and(|o| match h.index(o.cell) {
-        Some(k) => h
-            .grid_cells(domain.grid(), o.cell)
-            .cells()
-            .map(|(ix, iy)| domain.grid().index(ix, iy))
-            .any(|i| {
-                h.cell_of(i, o.cell.level) == k
-                    && domain.free_space().is_free(i)
-                    && !domain.is_covered(i, team.coverage(i))
-            }),
-        None => false,
+    let open = agent.objective().is_some_and(|o| {
+        domain
+            .hierarchy()
+            .cells_in(domain.grid(), o.cell)
+            .any(|(_, _, i)| {
+                domain.free_space().is_free(i) && !domain.is_covered(i, team.coverage(i))
+            })
     });
     if open {
         Activity::Travelling

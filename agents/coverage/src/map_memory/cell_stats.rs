@@ -100,9 +100,8 @@ impl MapMemory {
             return Some(pi);
         }
         let mut best: Option<(bool, f64, Vector2<f64>)> = None;
-        for (x, y) in h.grid_cells(grid, cell).cells() {
-            let i = grid.index(x, y);
-            if h.cell_of(i, cell.level) != k || !free.is_free(i) || self.covered[i] {
+        for (x, y, i) in h.cells_in(grid, cell) {
+            if !free.is_free(i) || self.covered[i] {
                 continue;
             }
             let c = grid.centre(x, y);
