@@ -2,79 +2,38 @@
 //!
 //!     cargo run --release -p simulator --example robot_time -- scenarios/maze.toml --runs 40
 //!
-//! Options: `--runs N` (seeds 0..N, default 40), `--strategy S` (repeatable; default the
-//! paper's two), `--jobs J` (threads, default one per core). Prints, per strategy, the mean
-//! time, the time per 10,000 of free area, and the shares of robot-time covering, misled,
-//! travelling and heading for covered cells, with the covering time per 10,000 of free area.
+//! Prints, per strategy (`--strategy`, repeatable; default the paper's two), the mean time
+//! over `--runs` runs from the seeds `swarm experiment` uses, the time per 10,000 of free
+//! area, the shares of robot-time covering, misled, travelling and heading for covered
+//! cells, and the covering time per 10,000 of free area (`--help` for every option).
 
+use clap::Parser;
 use coverage::StrategyKind;
 use rayon::prelude::*;
 use scenario::Scenario;
 use simulator::{Activity, RobotTime, Simulation, run_seed};
 
+/// Where the team's robot-time goes: covering, misled, travelling, heading for covered cells.
+#[derive(Parser)]
 struct Options {
+    /// Scenario file (TOML); default: the paper's Section IV setup.
     scenario: Option<std::path::PathBuf>,
+    /// Runs per strategy: seeds team.seed + 0 .. team.seed + N - 1, as `swarm experiment`.
+    #[arg(long, default_value_t = 40, value_parser = clap::value_parser!(u64).range(1..))]
     runs: u64,
+    /// A strategy to measure (repeatable; default: the paper's two).
+    #[arg(long = "strategy", value_name = "STRATEGY", value_parser = |s: &str| s.parse::<StrategyKind>())]
     strategies: Vec<StrategyKind>,
+    /// Worker threads (0: one per core).
+    #[arg(long, default_value_t = 0)]
     jobs: usize,
 }
 
-fn parse(args: &[String]) -> Result<Options, String> {
-    let mut o = Options {
-        scenario: None,
-        runs: 40,
-        strategies: Vec::new(),
-        jobs: 0,
-    };
-    let mut it = args.iter();
-    while let Some(a) = it.next() {
-        let mut value = |flag: &str| {
-            it.next()
-                .cloned()
-                .ok_or_else(|| format!("{flag} needs a value"))
-        };
-        match a.as_str() {
-            "--runs" => {
-                let v = value("--runs")?;
-                o.runs = v
-                    .parse()
-                    .ok()
-                    .filter(|&n| n > 0)
-                    .ok_or_else(|| format!("--runs {v}: a number of runs, at least 1"))?;
-            }
-            "--strategy" => o.strategies.push(value("--strategy")?.parse()?),
-            "--jobs" => {
-                let v = value("--jobs")?;
-                o.jobs = v
-                    .parse()
-                    .map_err(|_| format!("--jobs {v}: a number of threads"))?;
-            }
-            "-h" | "--help" => return Err(String::new()),
-            flag if flag.starts_with('-') => return Err(format!("unknown option {flag}")),
-            path if o.scenario.is_none() => o.scenario = Some(path.into()),
-            extra => return Err(format!("one scenario only, not also {extra}")),
-        }
-    }
+fn main() {
+    let mut o = Options::parse();
     if o.strategies.is_empty() {
         o.strategies = vec![StrategyKind::Hierarchical, StrategyKind::Nearest];
     }
-    Ok(o)
-}
-
-fn main() {
-    let args: Vec<String> = std::env::args().skip(1).collect();
-    let o = match parse(&args) {
-        Ok(o) => o,
-        Err(e) => {
-            if !e.is_empty() {
-                eprintln!("robot_time: {e}");
-            }
-            eprintln!(
-                "usage: robot_time [SCENARIO] [--runs N] [--strategy hierarchical|nearest|sweep]... [--jobs J]"
-            );
-            std::process::exit(if e.is_empty() { 0 } else { 2 });
-        }
-    };
     let scenario = Scenario::load(o.scenario.as_deref()).unwrap_or_else(|e| {
         eprintln!("robot_time: {e}");
         std::process::exit(2)
@@ -82,7 +41,10 @@ fn main() {
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(o.jobs)
         .build()
-        .expect("a thread pool");
+        .unwrap_or_else(|e| {
+            eprintln!("robot_time: --jobs {}: {e}", o.jobs);
+            std::process::exit(1)
+        });
     println!(
         "{:<13} {:>4} {:>4} {:>8} {:>8} {:>9} {:>7} {:>10} {:>10} {:>15}",
         "strategy",
