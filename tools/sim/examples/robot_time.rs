@@ -45,17 +45,18 @@ fn main() {
             eprintln!("robot_time: --jobs {}: {e}", o.jobs);
             std::process::exit(1)
         });
+    let activities: Vec<String> = Activity::ALL
+        .iter()
+        .map(|a| format!(" {:>10}", a.name()))
+        .collect();
     println!(
-        "{:<13} {:>4} {:>4} {:>8} {:>8} {:>9} {:>7} {:>10} {:>10} {:>15}",
+        "{:<13} {:>4} {:>4} {:>8} {:>8}{} {:>15}",
         "strategy",
         "runs",
         "done",
         "time",
         "per 1e4",
-        "covering",
-        "misled",
-        "travelling",
-        "to_covered",
+        activities.concat(),
         "covering/1e4"
     );
     for &strategy in &o.strategies {
@@ -84,19 +85,20 @@ fn main() {
         let total = runs
             .iter()
             .fold(RobotTime::default(), |sum, r| sum.plus(r.0));
-        let f = total.fractions();
-        let covering = f[Activity::Covering as usize];
+        let shares: Vec<String> = total
+            .fractions()
+            .iter()
+            .map(|f| format!(" {f:>10.3}"))
+            .collect();
+        let covering = total.fractions()[Activity::Covering as usize];
         println!(
-            "{:<13} {:>4} {:>4} {:>8.1} {:>8.1} {:>9.3} {:>7.3} {:>10.3} {:>10.3} {:>15.1}",
+            "{:<13} {:>4} {:>4} {:>8.1} {:>8.1}{} {:>15.1}",
             strategy.name(),
             o.runs,
             done.len(),
             mean,
             mean / free * 1e4,
-            covering,
-            f[1],
-            f[2],
-            f[3],
+            shares.concat(),
             covering * mean / free * 1e4,
         );
     }

@@ -154,12 +154,8 @@ mod tests {
     use scenario::Scenario;
 
     fn maze() -> Scenario {
-        let text = std::fs::read_to_string(concat!(
-            env!("CARGO_MANIFEST_DIR"),
-            "/../../scenarios/maze.toml"
-        ))
-        .expect("the shipped maze");
-        Scenario::from_toml(&text).expect("a valid scenario")
+        let file = concat!(env!("CARGO_MANIFEST_DIR"), "/../../scenarios/maze.toml");
+        Scenario::load(Some(std::path::Path::new(file))).expect("the shipped maze")
     }
 
     #[test]
