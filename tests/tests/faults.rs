@@ -356,35 +356,61 @@ fn a_killed_world_stops_every_agent_and_leaves_the_summary_until_then() {
     assert!(!dir.join(".swarm-lock").exists());
 }
 
+/// Every process of swarm `id`: the world, the agents and the referees (`swarm monitor`).
+fn swarm_pids(id: &str) -> Vec<u32> {
+    ["world", "agent", "swarm"]
+        .iter()
+        .flat_map(|p| pids_of(p, id))
+        .map(|(_, pid)| pid)
+        .collect()
+}
+
+/// The launcher's death, by SIGKILL, ends its swarm: every process within 2 s, every file
+/// within 10 s (the last one out removes them), and the output folder is free again. (That
+/// the referees hold the folder's lock while they live is a unit test of the launcher's.)
 #[test]
-fn a_killed_launcher_leaves_no_process_running_forever() {
+fn a_killed_launcher_takes_its_whole_swarm_with_it() {
     let dir = TempDir::new("kill-launcher");
-    let child = start_run(&dir, &["--agents", "4", "--realtime", "1000"]);
+    // 838 time units at 100 times real time: about 8 s, far longer than the test's waits.
+    let child = start_run(&dir, &["--agents", "4", "--realtime", "100"]);
     let id = swarm_of_run(child.id());
-    std::thread::sleep(Duration::from_millis(800));
-    assert_eq!(
-        agent_pids(&id).len(),
-        4,
-        "the agents are found while they run"
-    );
+    let started = Instant::now();
+    while agent_pids(&id).len() < 4 || pids_of("swarm", &id).len() < 2 {
+        assert!(
+            started.elapsed() < Duration::from_secs(20),
+            "the swarm did not start"
+        );
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    std::thread::sleep(Duration::from_millis(500));
     sigkill(child.id());
     let _ = child.wait_with_output();
-    // The swarm finishes its run on its own (about 1 s more) and every process exits.
-    let started = Instant::now();
-    while !agent_pids(&id).is_empty() {
+    let killed = Instant::now();
+    while !swarm_pids(&id).is_empty() {
         assert!(
-            started.elapsed() < Duration::from_secs(15),
-            "agents still running"
+            killed.elapsed() < Duration::from_secs(2),
+            "processes of the swarm outlived their launcher by 2 s: {:?}",
+            swarm_pids(&id)
         );
-        std::thread::sleep(Duration::from_millis(100));
+        std::thread::sleep(Duration::from_millis(20));
     }
+    while leftovers(&id) > 0 {
+        assert!(
+            killed.elapsed() < Duration::from_secs(10),
+            "{} files of the swarm are left",
+            leftovers(&id)
+        );
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    // The referee wrote what it saw: the run until then, interrupted.
     let summary = read_json(&dir.join("summary.json"));
-    assert_eq!(summary["completed"], true);
-    std::thread::sleep(Duration::from_millis(300));
-    assert_eq!(
-        leftovers(summary["swarm"].as_str().unwrap()),
-        0,
-        "the last process out cleaned up"
+    assert_eq!(summary["ended"], "interrupted");
+    assert_eq!(summary["completed"], false);
+    let again = swarm(&["run", "--out", dir.path().to_str().unwrap()]);
+    assert!(
+        again.status.success(),
+        "{}",
+        String::from_utf8_lossy(&again.stderr)
     );
 }
 
@@ -722,4 +748,73 @@ fn killed_referees_leave_the_run_until_the_last_checkpoint() {
     assert_eq!(rows, ticks + 1, "error.csv holds the same ticks");
     std::thread::sleep(Duration::from_millis(200));
     assert_eq!(leftovers(&id), 0);
+}
+
+/// A swarm killed whole leaves its files; `swarm clean` lists it dead and removes them, and
+/// leaves a live swarm's files alone (named, it says the swarm is live and exits 1). The
+/// swarms here are worlds started by hand, waiting for agents that never come.
+#[test]
+fn clean_removes_a_dead_swarms_files_and_never_a_live_ones() {
+    let (dead, live) = (protocol_id("cleandead"), protocol_id("cleanlive"));
+    let start = |id: &str| spawn("world", &["--swarm", id, "--startup-s", "60"]);
+    let mut killed = start(&dead);
+    let mut running = start(&live);
+    let started = Instant::now();
+    while leftovers(&dead) < 3 || leftovers(&live) < 3 {
+        assert!(
+            started.elapsed() < Duration::from_secs(20),
+            "the worlds did not start"
+        );
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    std::thread::sleep(Duration::from_millis(300));
+    killed.kill().unwrap();
+    killed.wait().unwrap();
+    let left = leftovers(&dead);
+    assert!(left > 0, "a SIGKILLed world leaves files");
+    let listed = swarm(&["clean", "--list"]);
+    let text = String::from_utf8_lossy(&listed.stdout).to_string();
+    assert!(listed.status.success());
+    assert!(text.contains(&format!("swarm {dead} (dead)")), "{text}");
+    assert!(text.contains(&format!("swarm {live} (live)")), "{text}");
+    assert_eq!(leftovers(&dead), left, "--list removes nothing");
+    let cleaned = swarm(&["clean", &dead, &live]);
+    let (out, err) = (
+        String::from_utf8_lossy(&cleaned.stdout).to_string(),
+        String::from_utf8_lossy(&cleaned.stderr).to_string(),
+    );
+    assert_eq!(cleaned.status.code(), Some(1), "{out}{err}");
+    assert!(
+        out.contains(&format!("swarm {dead} (dead)")) && out.contains("removed"),
+        "{out}"
+    );
+    assert!(err.contains(&format!("swarm {live} is live")), "{err}");
+    assert_eq!(leftovers(&dead), 0, "the dead swarm's files are gone");
+    assert!(leftovers(&live) > 0, "the live swarm's files are left");
+    let unknown = swarm(&["clean", &dead]);
+    assert!(
+        String::from_utf8_lossy(&unknown.stderr).contains("has no files on this machine"),
+        "{}",
+        String::from_utf8_lossy(&unknown.stderr)
+    );
+    // The live world still runs, and ends as usual, taking its files with it.
+    assert!(
+        running.try_wait().unwrap().is_none(),
+        "clean left the live world running"
+    );
+    signal_term(running.id());
+    running.wait().unwrap();
+    assert_eq!(leftovers(&live), 0);
+}
+
+/// A swarm id of this test process: `tag` and the pid, cut to the longest id.
+fn protocol_id(tag: &str) -> String {
+    let id = format!("{tag}{}", std::process::id());
+    id[id.len().saturating_sub(12)..].to_string()
+}
+
+fn signal_term(pid: u32) {
+    let _ = Command::new("kill")
+        .args(["-TERM", &pid.to_string()])
+        .status();
 }

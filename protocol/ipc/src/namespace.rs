@@ -57,7 +57,7 @@ impl SwarmId {
 
     /// The swarm's root folder.
     pub fn root(&self) -> PathBuf {
-        PathBuf::from(format!("/tmp/swarm/{}/", self.0))
+        PathBuf::from(format!("{SWARMS_ROOT}/{}/", self.0))
     }
 
     /// Creates the swarm's root folder if needed; the error names the folder and the
@@ -164,6 +164,87 @@ impl SwarmId {
     }
 }
 
+/// The folder under which every swarm has its root ([`SwarmId::root`]).
+pub const SWARMS_ROOT: &str = "/tmp/swarm";
+
+/// A swarm whose files are on this machine, as `swarm clean` lists it.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct SwarmFiles {
+    pub id: SwarmId,
+    /// Its files in `/dev/shm` and under its root folder, and their size in bytes.
+    pub files: usize,
+    pub bytes: u64,
+    /// Whether a process of it is alive, or may be (see [`SwarmId::in_use`]).
+    pub live: bool,
+    /// Whether it has nodes, alive or dead: a swarm with nodes of which none is alive is
+    /// dead; one without any may be starting (a swarm writes its folder before its first
+    /// process has a node), for which `quiet_for` tells.
+    pub has_nodes: bool,
+    /// How long ago its root folder, or its folder of nodes, last changed (`None`: no
+    /// folder, or it cannot be read).
+    pub quiet_for: Option<std::time::Duration>,
+}
+
+impl SwarmFiles {
+    /// Every swarm with files on this machine, by id: a folder under [`SWARMS_ROOT`] named as
+    /// an id, or a file in `/dev/shm` named as iceoryx2 names a swarm's files.
+    pub fn on_this_machine() -> Vec<SwarmFiles> {
+        let mut ids = std::collections::BTreeSet::new();
+        if let Ok(entries) = std::fs::read_dir(SWARMS_ROOT) {
+            for e in entries.flatten() {
+                if let Some(id) = e.file_name().to_str().and_then(|n| SwarmId::new(n).ok()) {
+                    ids.insert(id.0);
+                }
+            }
+        }
+        if let Ok(entries) = std::fs::read_dir("/dev/shm") {
+            for e in entries.flatten() {
+                if let Some(id) = e.file_name().to_str().and_then(swarm_of_shm_file) {
+                    ids.insert(id.0);
+                }
+            }
+        }
+        ids.into_iter()
+            .map(|id| {
+                let id = SwarmId(id);
+                let files = id.leftovers();
+                let bytes = files
+                    .iter()
+                    .filter_map(|f| std::fs::symlink_metadata(f).ok())
+                    .map(|m| m.len())
+                    .sum();
+                let changed = |p: PathBuf| std::fs::metadata(p).and_then(|m| m.modified()).ok();
+                let last = [changed(id.root()), changed(id.root().join("nodes"))]
+                    .into_iter()
+                    .flatten()
+                    .max();
+                SwarmFiles {
+                    files: files.len(),
+                    bytes,
+                    live: id.in_use(),
+                    has_nodes: id.node_folders().is_some_and(|n| n > 0),
+                    quiet_for: last.map(|t| t.elapsed().unwrap_or_default()),
+                    id,
+                }
+            })
+            .collect()
+    }
+}
+
+/// The swarm a file of `/dev/shm` belongs to, from its name: the swarm's prefix
+/// (`sw<id>_`) followed by iceoryx2's own form of name (a hash, then the resource's
+/// name), so that a file of another program named `sw..._...` is not taken for one.
+fn swarm_of_shm_file(name: &str) -> Option<SwarmId> {
+    let rest = name.strip_prefix("sw")?;
+    let (id, tail) = rest.split_once('_')?;
+    let id = SwarmId::new(id).ok()?;
+    // iceoryx2 names a file `<prefix><40 hex digits of a hash>_<...>`.
+    let iceoryx_like = tail.len() > 41
+        && tail.as_bytes()[..40].iter().all(u8::is_ascii_hexdigit)
+        && tail.as_bytes()[40] == b'_';
+    iceoryx_like.then_some(id)
+}
+
 /// Removes a swarm's leftovers when dropped, if no live process of the swarm remains: the
 /// last process to leave cleans up. Declare it before the ports so that it drops after them.
 pub struct LastOneOut(pub SwarmId);
@@ -206,5 +287,26 @@ mod tests {
         let a = SwarmId::fresh();
         assert!(SwarmId::new(a.as_str()).is_ok());
         assert!(a.config().is_ok());
+    }
+
+    #[test]
+    fn only_iceoryx_names_with_a_swarm_prefix_are_a_swarms_files() {
+        let hash = "0354a209029e7d094a819e2d4030ea331e6caaf0";
+        let ours = format!("swx3urak70_{hash}_158456485998666529904586129793.data");
+        assert_eq!(
+            swarm_of_shm_file(&ours),
+            Some(SwarmId::new("x3urak70").unwrap())
+        );
+        // Another program's files: no hash, another prefix, an id no swarm could have.
+        assert_eq!(swarm_of_shm_file("swap_file.data"), None);
+        assert_eq!(swarm_of_shm_file(&format!("xx{}", &ours[2..])), None);
+        assert_eq!(
+            swarm_of_shm_file(&format!("swtoolongforaswarmid_{hash}_1.data")),
+            None
+        );
+        assert_eq!(
+            swarm_of_shm_file(&format!("swab_{}_1.data", &hash[..39])),
+            None
+        );
     }
 }

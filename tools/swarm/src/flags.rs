@@ -56,6 +56,10 @@ pub enum Command {
     Plot(PlotArgs),
     /// Print the default scenario, or check a scenario file and print it in full.
     Scenario(ScenarioArgs),
+    /// Remove the files that swarms whose processes have all ended left on this machine (in
+    /// /dev/shm and /tmp/swarm/ID): a swarm killed whole leaves them. A live swarm's files
+    /// are never touched.
+    Clean(CleanArgs),
 }
 
 #[derive(Subcommand)]
@@ -368,6 +372,18 @@ pub struct PlotArgs {
     /// Do not draw the animation.
     #[arg(long)]
     pub no_gif: bool,
+}
+
+#[derive(clap::Args)]
+pub struct CleanArgs {
+    /// Only these swarms (their ids, as `swarm run` prints them); without, every dead
+    /// swarm (one whose files have not changed for 10 s: a swarm writes its folder before
+    /// its first process is up).
+    #[arg(value_name = "ID")]
+    pub ids: Vec<String>,
+    /// Only list the swarms whose files are here, live or dead, and remove nothing.
+    #[arg(long)]
+    pub list: bool,
 }
 
 #[derive(clap::Args)]

@@ -2,6 +2,7 @@
 //! referee `swarm monitor`), injects the faults asked for (SIGKILL of agents at given
 //! ticks, restarts), waits for every process, and removes the swarm's namespace.
 
+use std::os::fd::RawFd;
 use std::os::unix::process::CommandExt;
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, ExitStatus};
@@ -161,6 +162,9 @@ pub struct Plan {
     pub startup_s: u64,
     /// The time an agent may take for one phase, in milliseconds (`world --deadline-ms`).
     pub deadline_ms: u64,
+    /// The output folder's lock ([`crate::out_dir::OutDir::lock_fd`]), held by the
+    /// referees too while they write there.
+    pub out_lock: Option<RawFd>,
 }
 
 /// One child process of the swarm.
@@ -189,13 +193,13 @@ fn spawn(
     role: String,
     agent: Option<usize>,
     cmd: &mut Command,
+    keep_fd: Option<RawFd>,
 ) -> Result<()> {
     // Its own process group: a terminal's Ctrl-C reaches the launcher only, which asks the
     // world to end the run, so every process ends in order.
-    let child = cmd
-        .process_group(0)
-        .spawn()
-        .with_context(|| format!("starting {role}"))?;
+    cmd.process_group(0);
+    bind_to_launcher(cmd, keep_fd);
+    let child = cmd.spawn().with_context(|| format!("starting {role}"))?;
     members.push(Member {
         role,
         agent,
@@ -204,6 +208,42 @@ fn spawn(
         killed: false,
     });
     Ok(())
+}
+
+/// The signal a child of the launcher gets when the launcher dies, however it dies
+/// (SIGKILL included): SIGTERM, which every process of the swarm takes as a request to end
+/// its run at once and leave its namespace tidy (iceoryx2's termination flag, looked at in
+/// every wait), the last one out removing the swarm's files.
+const LAUNCHER_DEATH_SIGNAL: libc::c_int = libc::SIGTERM;
+
+/// Makes the child started by `cmd` end with its launcher: `PR_SET_PDEATHSIG` (kept across
+/// `exec`), set between the fork and the exec, then a look at the parent in case the
+/// launcher died before it was set. `keep_fd`, a descriptor of the launcher's, stays open
+/// in the child (the output folder's lock, held by the referees that write there, so that
+/// the folder stays locked while anything writes into it).
+#[allow(unsafe_code)]
+fn bind_to_launcher(cmd: &mut Command, keep_fd: Option<RawFd>) {
+    let launcher = std::process::id() as libc::pid_t;
+    // SAFETY: the closure runs in the child between fork and exec and calls only
+    // async-signal-safe functions (prctl, getppid, fcntl), allocating nothing.
+    unsafe {
+        cmd.pre_exec(move || {
+            if libc::prctl(libc::PR_SET_PDEATHSIG, LAUNCHER_DEATH_SIGNAL, 0, 0, 0) != 0 {
+                return Err(std::io::Error::last_os_error());
+            }
+            if libc::getppid() != launcher {
+                return Err(std::io::Error::other(
+                    "the launcher ended before its child started",
+                ));
+            }
+            if let Some(fd) = keep_fd
+                && libc::fcntl(fd, libc::F_SETFD, 0) != 0
+            {
+                return Err(std::io::Error::last_os_error());
+            }
+            Ok(())
+        })
+    };
 }
 
 /// Sends SIGINT to `child` (the world: it ends the run and writes what it has).
@@ -288,7 +328,7 @@ pub fn launch(scenario: &Scenario, id: &SwarmId, out: &Path, plan: &Plan) -> Res
     if let Some(stats) = &plan.world_stats {
         world_cmd.arg("--stats").arg(stats);
     }
-    let mut result = spawn(&mut members, "world".into(), None, &mut world_cmd);
+    let mut result = spawn(&mut members, "world".into(), None, &mut world_cmd, None);
     // Two referees (with a standby): the run survives the death of either (the standby
     // records no trace).
     for (role, standby) in [("monitor", false), ("standby monitor", true)] {
@@ -314,7 +354,7 @@ pub fn launch(scenario: &Scenario, id: &SwarmId, out: &Path, plan: &Plan) -> Res
         } else {
             cmd.args(&plan.monitor_args);
         }
-        result = spawn(&mut members, role.into(), None, &mut cmd);
+        result = spawn(&mut members, role.into(), None, &mut cmd, plan.out_lock);
     }
     if result.is_ok() {
         result = referees_ready(&faults, scenario, plan, &mut members, interrupted);
@@ -328,6 +368,7 @@ pub fn launch(scenario: &Scenario, id: &SwarmId, out: &Path, plan: &Plan) -> Res
             format!("agent {i}"),
             Some(i),
             &mut agent_cmd(i, false),
+            None,
         );
     }
     if result.is_err() {
@@ -428,6 +469,7 @@ pub fn launch(scenario: &Scenario, id: &SwarmId, out: &Path, plan: &Plan) -> Res
                     role,
                     Some(victim),
                     &mut agent_cmd(victim, true),
+                    None,
                 ) {
                     eprintln!("swarm: {e:#}");
                 }
@@ -545,5 +587,54 @@ impl FaultPorts {
     fn send(&self, report: Report) {
         let _ = self.reports.send_copy(report);
         let _ = self.wake_world.notify();
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A child started with the output folder's lock holds it as long as it lives: with the
+    /// launcher's own descriptor closed (as by its death), the folder is still refused to a
+    /// second run, and free once the child has ended.
+    #[test]
+    fn a_child_given_the_lock_holds_the_output_folder() {
+        let dir = std::env::temp_dir().join(format!("swarm-lock-test-{}", std::process::id()));
+        let claimed = crate::out_dir::OutDir::claim(dir.clone(), &[]).unwrap();
+        let mut cmd = Command::new("sleep");
+        cmd.arg("30");
+        bind_to_launcher(&mut cmd, claimed.lock_fd());
+        let mut child = cmd.spawn().unwrap();
+        // The launcher's hold ends without its tidying (a SIGKILL): the file stays.
+        std::mem::forget(claimed);
+        // SAFETY: closes the descriptor forgotten above, which nothing else uses.
+        #[allow(unsafe_code)]
+        unsafe {
+            libc::close(lock_fd_of(&dir));
+        }
+        let refused = crate::out_dir::OutDir::claim(dir.clone(), &[]);
+        assert!(
+            refused
+                .as_ref()
+                .is_err_and(|e| e.to_string().contains("another run that is still going")),
+            "a second run was let into the folder while a child held its lock"
+        );
+        child.kill().unwrap();
+        child.wait().unwrap();
+        let free = crate::out_dir::OutDir::claim(dir.clone(), &[]);
+        assert!(free.is_ok(), "{:?}", free.err());
+        drop(free);
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    /// The descriptor of this process that has `dir`'s lock file open.
+    fn lock_fd_of(dir: &Path) -> RawFd {
+        let lock = dir.join(".swarm-lock");
+        std::fs::read_dir("/proc/self/fd")
+            .unwrap()
+            .flatten()
+            .find(|e| std::fs::read_link(e.path()).is_ok_and(|p| p == lock))
+            .and_then(|e| e.file_name().to_str()?.parse().ok())
+            .expect("the lock's descriptor")
     }
 }

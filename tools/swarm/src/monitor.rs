@@ -343,21 +343,58 @@ pub fn monitor(id: &SwarmId, scenario: &Scenario, seed: u64, how: Following) -> 
                 }
                 // What was seen until then is the run's record: written, and said.
                 bar.finish_and_clear();
-                let mut observed = agg.finish(&domain, scenario, seed);
-                observed.summary.ended = Ending::WorldDied;
-                observed.trace = recorder.map(|r| r.finish(observed.summary.t_complete));
-                observed.attachment = Some(Attachment {
+                let attachment = Attachment {
                     _swarm: swarm,
                     _cleanup: cleanup,
-                });
-                return Ok(observed);
+                };
+                let seen = (agg, recorder, attachment);
+                return Ok(ended_early(
+                    seen,
+                    &domain,
+                    scenario,
+                    seed,
+                    Ending::WorldDied,
+                ));
             }
             heard = Instant::now();
         }
         if swarm.termination_requested() {
-            bail!("terminated by signal");
+            if !clock_seen {
+                bail!("terminated by signal");
+            }
+            // Asked to end (its launcher died, or a user's signal): what was seen until now
+            // is the run's record, ended by the interruption.
+            bar.finish_and_clear();
+            let attachment = Attachment {
+                _swarm: swarm,
+                _cleanup: cleanup,
+            };
+            let seen = (agg, recorder, attachment);
+            return Ok(ended_early(
+                seen,
+                &domain,
+                scenario,
+                seed,
+                Ending::Interrupted,
+            ));
         }
     }
+}
+
+/// The run as a monitor saw it until it ended before the world's `OVER` (`ending` says
+/// why): the summary until then and the trace so far.
+fn ended_early(
+    (agg, recorder, attachment): (Aggregate, Option<Recorder>, Attachment),
+    domain: &Domain,
+    scenario: &Scenario,
+    seed: u64,
+    ending: Ending,
+) -> Observed {
+    let mut observed = agg.finish(domain, scenario, seed);
+    observed.summary.ended = ending;
+    observed.trace = recorder.map(|r| r.finish(observed.summary.t_complete));
+    observed.attachment = Some(attachment);
+    observed
 }
 
 /// The team's coverage and the run's tally, tick by tick, as the simulator keeps them.

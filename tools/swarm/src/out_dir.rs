@@ -58,6 +58,13 @@ impl OutDir {
     pub fn path(&self) -> &Path {
         &self.path
     }
+
+    /// The lock's descriptor, for a child process that writes into the folder to hold the
+    /// lock as long as it lives (a lock is the open file's, shared by every holder).
+    pub fn lock_fd(&self) -> Option<std::os::fd::RawFd> {
+        use std::os::fd::AsRawFd;
+        self.lock.as_ref().map(|f| f.as_raw_fd())
+    }
 }
 
 impl Drop for OutDir {

@@ -2,6 +2,7 @@
 //! benchmark) taking its arguments from [`crate::flags`].
 
 pub mod bench;
+pub mod clean;
 pub mod experiment;
 pub mod monitor;
 pub mod plot;
@@ -36,5 +37,6 @@ pub fn dispatch(command: &crate::flags::Command) -> anyhow::Result<()> {
         },
         Command::Plot(args) => plot::run(args),
         Command::Scenario(args) => scenario::run(args),
+        Command::Clean(args) => clean::run(args),
     }
 }

@@ -56,6 +56,7 @@ pub fn run(args: &RunArgs) -> Result<()> {
         ],
     )?;
     let out = claimed.path();
+    crate::cmd::clean::warn_of_dead_swarms();
     let id = protocol::SwarmId::fresh();
     let started = Instant::now();
     let (startup_s, deadline_ms) = args.patience.resolve(scenario.team.robots);
@@ -70,6 +71,7 @@ pub fn run(args: &RunArgs) -> Result<()> {
         standby: true,
         startup_s,
         deadline_ms,
+        out_lock: claimed.lock_fd(),
     };
     let outcome = launch::launch(&scenario, &id, out, &plan)?;
     let wall = started.elapsed().as_secs_f64();
