@@ -332,3 +332,78 @@ fn a_monitor_of_no_swarm_says_no_world_is_running() {
     assert!(started.elapsed() < std::time::Duration::from_secs(20));
     assert!(!std::path::Path::new("/tmp/swarm/nosuch7").exists());
 }
+
+/// An output folder whose name is not UTF-8 is used as the path it is: every file of the
+/// run lands in it, none in a folder named otherwise.
+#[test]
+fn an_output_folder_named_in_any_bytes_gets_every_file() {
+    use std::ffi::OsStr;
+    use std::os::unix::ffi::OsStrExt;
+    let dir = TempDir::new("non-utf8");
+    let out = dir.path().join(OsStr::from_bytes(b"out-\xff\xfe"));
+    for command in ["run", "simulate"] {
+        let o = std::process::Command::new(integration_tests::binary("swarm"))
+            .arg(command)
+            .arg("--out")
+            .arg(&out)
+            .output()
+            .unwrap();
+        assert!(
+            o.status.success(),
+            "{command}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+        for file in ["summary.json", "error.csv"] {
+            assert!(
+                out.join(file).is_file(),
+                "{command}: {file} is in the folder asked for"
+            );
+        }
+        let folders = std::fs::read_dir(dir.path()).unwrap().count();
+        assert_eq!(folders, 1, "{command}: no other folder was made");
+    }
+}
+
+/// A disk that fills during a run is named as the cause in the last line, and what was
+/// written whole before stays: a tmpfs of 64 KiB (mounted here, as root; unmounted
+/// whatever happens) as the output folder.
+#[test]
+fn a_full_disk_is_named_last_and_the_last_whole_outputs_stay() {
+    let dir = TempDir::new("full-disk");
+    let mount = dir.join("small");
+    std::fs::create_dir(&mount).unwrap();
+    struct Unmount(std::path::PathBuf);
+    impl Drop for Unmount {
+        fn drop(&mut self) {
+            let _ = std::process::Command::new("umount").arg(&self.0).status();
+        }
+    }
+    let mounted = std::process::Command::new("mount")
+        .args(["-t", "tmpfs", "-o", "size=64k", "tmpfs"])
+        .arg(&mount)
+        .status()
+        .unwrap();
+    assert!(
+        mounted.success(),
+        "mounting a tmpfs needs root (CI and sessions are)"
+    );
+    let _unmount = Unmount(mount.clone());
+    let o = swarm(&["run", "--out", mount.to_str().unwrap()]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    let last = err.lines().last().unwrap_or_default();
+    assert!(
+        last.contains("No space left on device"),
+        "the last line names the cause: {err}"
+    );
+    assert!(last.contains("the referee monitor failed"), "{err}");
+    // The summary is one written whole (a checkpoint), and so is its error curve.
+    let summary = read_json(&mount.join("summary.json"));
+    assert_eq!(summary["ended"], "referee_lost");
+    let rows = std::fs::read_to_string(mount.join("error.csv")).unwrap();
+    assert!(rows.starts_with("t,e_Dx\n"));
+    assert!(
+        rows.lines().count() as u64 > summary["ticks"].as_u64().unwrap(),
+        "the curve reaches the summary's tick"
+    );
+}

@@ -547,8 +547,7 @@ fn hostile_run(exchange: &str) {
                 tick: 5,
                 phase: 2,
                 robots: 4,
-                subject: 0,
-                flags: 0,
+                ..ClockHeader::default()
             };
             let _ = c
                 .write_from_fn(|_| RobotPose {
@@ -756,6 +755,19 @@ fn killed_referees_leave_the_run_until_the_last_checkpoint() {
 #[test]
 fn clean_removes_a_dead_swarms_files_and_never_a_live_ones() {
     let (dead, live) = (protocol_id("cleandead"), protocol_id("cleanlive"));
+    // Should the test fail, neither world nor file is left behind.
+    struct Tidy([String; 2]);
+    impl Drop for Tidy {
+        fn drop(&mut self) {
+            for id in &self.0 {
+                for (_, pid) in pids_of("world", id) {
+                    sigkill(pid);
+                }
+                let _ = protocol::SwarmId::new(id).map(|i| i.remove_leftovers());
+            }
+        }
+    }
+    let _tidy = Tidy([dead.clone(), live.clone()]);
     let start = |id: &str| spawn("world", &["--swarm", id, "--startup-s", "60"]);
     let mut killed = start(&dead);
     let mut running = start(&live);
@@ -817,4 +829,118 @@ fn signal_term(pid: u32) {
     let _ = Command::new("kill")
         .args(["-TERM", &pid.to_string()])
         .status();
+}
+
+/// Processes that do not belong to a run never end it nor change it: a second referee, a
+/// second standby, a monitor and an agent of another scenario, and a second agent for a
+/// robot are each refused by name (the world says so, and each ends saying why), and the
+/// run gives the result it gives alone. A follower attached late says its figures are
+/// partial.
+#[test]
+fn foreign_processes_are_refused_by_name_and_change_nothing() {
+    let dir = TempDir::new("foreign");
+    let other = edited_default(&dir, "other.toml", "target = 100.0", "target = 90.0");
+    // 838 time units at 100 times real time: about 8 s, time for every stranger to come.
+    let run = Command::new(binary("swarm"))
+        .args(["run", "--out", dir.join("run").to_str().unwrap()])
+        .args(["--realtime", "100"])
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let id = swarm_of_run(run.id());
+    let scenario = dir.join("run").join("scenario.toml");
+    let started = Instant::now();
+    while agent_pids(&id).len() < 4 || !scenario.exists() {
+        assert!(
+            started.elapsed() < Duration::from_secs(20),
+            "the swarm did not start"
+        );
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    std::thread::sleep(Duration::from_millis(500));
+    let file = scenario.to_str().unwrap();
+    let (other, late) = (other.to_str().unwrap(), dir.join("late"));
+    let strangers: Vec<(&str, Vec<&str>, &str)> = vec![
+        (
+            "swarm",
+            vec!["monitor", file, "--swarm", &id, "--referee"],
+            "has its referee already",
+        ),
+        (
+            "swarm",
+            vec!["monitor", file, "--swarm", &id, "--referee", "--standby"],
+            "has its standby referee already",
+        ),
+        (
+            "swarm",
+            vec!["monitor", other, "--swarm", &id],
+            "runs another scenario",
+        ),
+        (
+            "agent",
+            vec![other, "--swarm", &id, "--id", "2"],
+            "runs another scenario",
+        ),
+        (
+            "agent",
+            vec![file, "--swarm", &id, "--id", "1"],
+            "is run by another agent process",
+        ),
+    ];
+    let follower = spawn(
+        "swarm",
+        &[
+            "monitor",
+            file,
+            "--swarm",
+            &id,
+            "--out",
+            late.to_str().unwrap(),
+        ],
+    );
+    for (program, args, why) in &strangers {
+        let out = Command::new(binary(program)).args(args).output().unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(1), "{program} {args:?}: {err}");
+        assert!(err.contains(why), "{program} {args:?}: {err}");
+    }
+    let out = run.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{err}");
+    for refused in [
+        "refused a second monitor",
+        "refused a second standby monitor",
+        "runs another scenario",
+        "refused a second agent process for robot 1",
+    ] {
+        assert!(
+            err.contains(refused),
+            "the world did not say {refused:?}: {err}"
+        );
+    }
+    let alone = TempDir::new("foreign-alone");
+    assert!(
+        swarm(&["simulate", "--out", alone.path().to_str().unwrap()])
+            .status
+            .success()
+    );
+    let (with, without) = (
+        read_json(&dir.join("run").join("summary.json")),
+        read_json(&alone.join("summary.json")),
+    );
+    for key in ["t_complete", "path_total", "ticks", "agents", "conflicts"] {
+        assert_eq!(with[key], without[key], "{key}");
+    }
+    let follower = follower.wait_with_output().unwrap();
+    let said = String::from_utf8_lossy(&follower.stderr);
+    assert!(follower.status.success(), "{said}");
+    assert!(
+        said.contains("the figures below cover the run from there on only"),
+        "{said}"
+    );
+    let late = read_json(&late.join("summary.json"));
+    assert_eq!(late["partial"], true);
+    assert!(late["first_tick"].as_u64().unwrap() > 0);
+    assert_eq!(leftovers(&id), 0);
 }

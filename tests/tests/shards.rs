@@ -104,6 +104,55 @@ fn an_experiment_in_shards_merges_to_the_bytes_of_the_whole() {
         !dir.join("m2").exists(),
         "nothing written when the merge is refused"
     );
+    // A merge into one of its own inputs (under another spelling) is refused, for the
+    // experiment and the study alike, and the shard is left as it was.
+    let before = std::fs::read(shards[0].join("runs.csv")).unwrap();
+    let same = format!(
+        "{}/../{}",
+        path(&shards[0]),
+        shards[0].file_name().unwrap().to_str().unwrap()
+    );
+    for command in ["experiment", "study"] {
+        let mut merge = vec![command, "merge"];
+        merge.extend(shards.iter().map(|s| path(s)));
+        merge.extend(["--out", &same]);
+        let e = refused(&swarm(&merge));
+        assert!(e.contains("is one of the folders merged"), "{command}: {e}");
+    }
+    assert_eq!(std::fs::read(shards[0].join("runs.csv")).unwrap(), before);
+}
+
+/// A re-run into a folder that holds an earlier run's results, stopped before it has
+/// results of its own, leaves the earlier ones as they were and says so.
+#[test]
+fn an_interrupted_rerun_keeps_the_earlier_results() {
+    use std::time::{Duration, Instant};
+    let dir = TempDir::new("rerun");
+    let out = dir.join("exp");
+    ok(&swarm(&["experiment", "--runs", "2", "--out", path(&out)]));
+    let earlier = std::fs::read(out.join("runs.csv")).unwrap();
+    let child = spawn(
+        "swarm",
+        &["experiment", "--runs", "2000", "--out", path(&out)],
+    );
+    let until = Instant::now() + Duration::from_secs(60);
+    while !out.join(".swarm-lock").exists() && Instant::now() < until {
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    std::thread::sleep(Duration::from_millis(300));
+    std::process::Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap();
+    let o = child.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(err.contains("is kept as it was"), "{err}");
+    assert_eq!(std::fs::read(out.join("runs.csv")).unwrap(), earlier);
+    assert!(out.join("summary.json").exists());
+    let mut left = walk(&out);
+    left.sort();
+    assert_eq!(left, ["runs.csv", "summary.json"], "nothing else is left");
 }
 
 const READINGS: &str = r#"

@@ -18,7 +18,9 @@ use clap::Parser;
 use coverage::{Agent, CellId, Domain, Exchange, Meeting, PeerState, StrategyKind, within_range};
 use nalgebra::Vector2;
 use protocol::delta::{self, Delta, PeerDeltas};
-use protocol::messages::{FULL_STATES, check_clock, check_state};
+use protocol::messages::{
+    Admission, FULL_STATES, Standing, check_clock, check_clock_form, check_state, scenario_standing,
+};
 use protocol::services::{
     ClockSubscriber, Hello, IpcListener, IpcNotifier, ReportPublisher, StateSample,
 };
@@ -172,6 +174,7 @@ fn run(args: &Args) -> Result<(), String> {
     let mut hello = Hello::default();
     // Whether a clock has named this process as its robot's: until then it says hello.
     let mut answered = false;
+    let mut admission = Admission::default();
     loop {
         // A report sent before the world subscribed is lost: say hello until the world
         // answers this process by its pid. That the run started is not enough: it started
@@ -193,11 +196,39 @@ fn run(args: &Args) -> Result<(), String> {
         {
             any = true;
             let header = *sample.user_header();
+            // Another scenario's clock (a shape of its own, so looked at before the team's).
+            if check_clock_form(&header, sample.payload()).is_err() {
+                robot.dropped += 1;
+                continue;
+            }
+            if let Some(refused) = scenario_standing(&header, digest, id.as_str()) {
+                admission.note(refused)?;
+                robot.dropped += 1;
+                continue;
+            }
             if check_clock(&header, sample.payload(), team).is_err() {
                 robot.dropped += 1;
                 continue;
             }
-            answered |= sample.payload()[args.id].pid == std::process::id();
+            let mine = sample.payload()[args.id];
+            let standing = if mine.pid == std::process::id() {
+                Standing::Taken
+            } else if header.phase == phase::POSES && mine.alive != 0 && mine.pid != 0 {
+                Standing::Refused(format!(
+                    "robot {} of swarm {} is run by another agent process (pid {}): this one \
+                     was refused (each --id may run once)",
+                    args.id,
+                    id.as_str(),
+                    mine.pid
+                ))
+            } else {
+                Standing::Unnamed
+            };
+            if !admission.note(standing)? {
+                robot.dropped += 1;
+                continue;
+            }
+            answered |= mine.pid == std::process::id();
             match header.phase {
                 phase::OVER => {
                     if robot.dropped > 0 {

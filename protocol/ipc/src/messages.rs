@@ -33,6 +33,12 @@ pub struct ClockHeader {
     pub subject: u32,
     /// [`FULL_STATES`]: at these `POSES`, every agent publishes its whole collection.
     pub flags: u32,
+    /// The referees the world took (the referee, its standby): their process ids, 0 for
+    /// none yet. A referee that finds another's pid in its place was refused.
+    pub referee_pids: [u32; 2],
+    /// The digest of the world's scenario (`scenario::Scenario::digest`): a process that
+    /// loaded another scenario sees it at the first clock and says so.
+    pub digest: u64,
 }
 
 /// [`ClockHeader::flags`]: the agents' states of this tick carry every tile of every map
@@ -109,20 +115,24 @@ pub struct Report {
     /// updated (`COMMAND`), CPU seconds (`GONE`).
     pub amount: f64,
     /// `HELLO`: the digest of the sender's scenario (`scenario::Scenario::digest`), which
-    /// must be the world's, and the sender's process id (two processes must not claim one
-    /// robot).
+    /// must be the world's.
     pub digest: u64,
+    /// The sender's process id, in every report: the world listens, for each robot and
+    /// each referee, only to the process whose hello it took (two processes must not claim
+    /// one robot, and a stray process must not speak for one).
     pub pid: u32,
     pub _reserved: u32,
 }
 
 impl Report {
-    /// A report of kind `kind` about `tick` from `robot`, with no fields of its own.
+    /// A report of kind `kind` about `tick` from `robot` (this process), with no fields of
+    /// its own.
     pub fn new(robot: u32, kind: u32, tick: u64) -> Report {
         Report {
             tick,
             robot,
             kind,
+            pid: own_pid(),
             ..Report::default()
         }
     }
@@ -131,7 +141,6 @@ impl Report {
     pub fn hello(robot: u32, digest: u64) -> Report {
         Report {
             digest,
-            pid: std::process::id(),
             ..Report::new(robot, report::HELLO, 0)
         }
     }
@@ -229,9 +238,87 @@ impl std::fmt::Display for Invalid {
 
 impl std::error::Error for Invalid {}
 
+/// What one clock sample says of the process that reads it.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum Standing {
+    /// The clock is of this process's run and names it in its part (its robot's process,
+    /// or the referee): it takes part.
+    Taken,
+    /// Of its run, but it is not named (yet): the world has not heard its hello.
+    Unnamed,
+    /// It is refused: the clock is of another scenario, or names another process in its
+    /// part; the words say which.
+    Refused(String),
+}
+
+/// How many clock samples that refuse a process (and none that took it before) it reads
+/// before it takes itself for refused: one such sample alone may be a hostile one.
+pub const REFUSED_AFTER: u32 = 10;
+
+/// Whether a process is refused by its swarm's world, from the clocks it reads: refused
+/// once [`REFUSED_AFTER`] of them said so and none had taken it. The samples that refuse
+/// it are not acted on.
+#[derive(Debug, Default)]
+pub struct Admission {
+    taken: bool,
+    refusals: u32,
+}
+
+impl Admission {
+    /// Notes one sample's [`Standing`]: `Ok(true)` to act on it, `Ok(false)` to drop it,
+    /// `Err` with the reason once the process is refused.
+    pub fn note(&mut self, standing: Standing) -> Result<bool, String> {
+        match standing {
+            Standing::Taken => {
+                self.taken = true;
+                Ok(true)
+            }
+            Standing::Unnamed => Ok(true),
+            Standing::Refused(_) if self.taken => Ok(false),
+            Standing::Refused(why) => {
+                self.refusals += 1;
+                if self.refusals >= REFUSED_AFTER {
+                    Err(why)
+                } else {
+                    Ok(false)
+                }
+            }
+        }
+    }
+}
+
+/// The [`Standing`] a clock of header `h` gives a process that loaded a scenario of
+/// digest `digest` in swarm `swarm` (named in the words), before its own part is looked at.
+pub fn scenario_standing(h: &ClockHeader, digest: u64, swarm: &str) -> Option<Standing> {
+    (h.digest != digest).then(|| {
+        Standing::Refused(format!(
+            "swarm {swarm} runs another scenario than this process loaded (digest {:016x}, \
+             this process's {digest:016x}): every process of a swarm must load the scenario \
+             it was started with (`swarm run` writes it to OUT/scenario.toml)",
+            h.digest
+        ))
+    })
+}
+
+/// This process's id, read once.
+fn own_pid() -> u32 {
+    static PID: std::sync::OnceLock<u32> = std::sync::OnceLock::new();
+    *PID.get_or_init(std::process::id)
+}
+
 /// Checks a clock sample against the team size.
 pub fn check_clock(header: &ClockHeader, poses: &[RobotPose], team: usize) -> Result<(), Invalid> {
-    if header.robots as usize != team || poses.len() != team {
+    if header.robots as usize != team {
+        return Err(Invalid::Shape("number of poses"));
+    }
+    check_clock_form(header, poses)
+}
+
+/// Checks what a clock sample must be whatever its scenario: as many poses as it says, a
+/// known phase, finite poses. Only a well-formed clock is looked at for its scenario
+/// ([`scenario_standing`]); one that is not is dropped.
+pub fn check_clock_form(header: &ClockHeader, poses: &[RobotPose]) -> Result<(), Invalid> {
+    if header.robots as usize != poses.len() {
         return Err(Invalid::Shape("number of poses"));
     }
     if !matches!(

@@ -50,7 +50,7 @@ proptest! {
     #[test]
     fn clock_checks_never_panic(tick in any::<u64>(), phase in any::<u32>(), robots in 0u32..10,
                                 xs in proptest::collection::vec(any_f64(), 0..10)) {
-        let h = ClockHeader { tick, phase, robots, subject: 0, flags: 0 };
+        let h = ClockHeader { tick, phase, robots, ..ClockHeader::default() };
         let poses: Vec<RobotPose> = xs.iter().map(|x| RobotPose { x: *x, y: 1.0, alive: 1, pid: 0 }).collect();
         if check_clock(&h, &poses, 4).is_ok() {
             prop_assert_eq!(poses.len(), 4);
@@ -826,4 +826,27 @@ fn the_last_one_out_sees_past_many_dead_nodes() {
     drop(crate::LastOneOut(id.clone()));
     assert!(kept, "a live node's swarm was removed");
     assert!(id.leftovers().is_empty(), "{:?}", id.leftovers());
+}
+
+/// A process is refused only by a run of clocks that refuse it with none that took it
+/// before: a stray hostile sample does not end it, and once taken, nothing refuses it.
+#[test]
+fn admission_is_refused_only_by_a_run_of_refusing_clocks() {
+    use crate::messages::{Admission, REFUSED_AFTER, Standing};
+    let refused = || Standing::Refused("another scenario".into());
+    let mut fresh = Admission::default();
+    for _ in 1..REFUSED_AFTER {
+        assert_eq!(fresh.note(refused()), Ok(false), "dropped, not yet refused");
+        assert_eq!(fresh.note(Standing::Unnamed), Ok(true));
+    }
+    assert_eq!(fresh.note(refused()), Err("another scenario".to_string()));
+    let mut taken = Admission::default();
+    assert_eq!(taken.note(Standing::Taken), Ok(true));
+    for _ in 0..2 * REFUSED_AFTER {
+        assert_eq!(
+            taken.note(refused()),
+            Ok(false),
+            "a taken process is never refused"
+        );
+    }
 }

@@ -192,6 +192,10 @@ pub struct MonitorArgs {
     /// few cores start the world slowly).
     #[arg(long, value_name = "S", default_value_t = 1.0, value_parser = protocol::bounds::seconds)]
     pub world_wait_s: f64,
+    /// Also write the error that ends this monitor, if one does, to this file (`swarm run`
+    /// gives its referee one, so that it can say the cause last).
+    #[arg(long, value_name = "FILE", hide = true)]
+    pub error_file: Option<PathBuf>,
 }
 
 #[derive(clap::Args)]
@@ -280,6 +284,26 @@ pub struct MergeArgs {
     /// Where to write the merged files.
     #[arg(long, value_name = "DIR", required = true)]
     pub out: PathBuf,
+}
+
+impl MergeArgs {
+    /// Refuses an `--out` that is one of the folders merged: the merge would replace a
+    /// shard's own files.
+    pub fn check_out(&self) -> Result<()> {
+        let same =
+            |a: &std::path::Path, b: &std::path::Path| match (a.canonicalize(), b.canonicalize()) {
+                (Ok(a), Ok(b)) => a == b,
+                _ => a == b,
+            };
+        if let Some(dir) = self.dirs.iter().find(|d| same(d, &self.out)) {
+            anyhow::bail!(
+                "--out {} is one of the folders merged ({}): give the merge a folder of its own",
+                self.out.display(),
+                dir.display()
+            );
+        }
+        Ok(())
+    }
 }
 
 /// A share of the runs, for running one study on many machines.

@@ -165,6 +165,9 @@ pub struct Plan {
     /// The output folder's lock ([`crate::out_dir::OutDir::lock_fd`]), held by the
     /// referees too while they write there.
     pub out_lock: Option<RawFd>,
+    /// Where the referee writes the error that ends it, if one does (`monitor
+    /// --error-file`).
+    pub referee_error: Option<PathBuf>,
 }
 
 /// One child process of the swarm.
@@ -344,15 +347,18 @@ pub fn launch(scenario: &Scenario, id: &SwarmId, out: &Path, plan: &Plan) -> Res
             "--referee",
             "--seed",
             &seed_s,
-            "--out",
-            &out.to_string_lossy(),
             "--world-wait-s",
             &plan.startup_s.to_string(),
         ]);
+        // The folder as the user named it, whatever bytes its name has.
+        cmd.arg("--out").arg(out);
         if standby {
             cmd.arg("--standby");
         } else {
             cmd.args(&plan.monitor_args);
+            if let Some(file) = &plan.referee_error {
+                cmd.arg("--error-file").arg(file);
+            }
         }
         result = spawn(&mut members, role.into(), None, &mut cmd, plan.out_lock);
     }

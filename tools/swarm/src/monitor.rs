@@ -13,9 +13,12 @@ use nalgebra::Vector2;
 use outcome::trace::RobotRecord;
 use outcome::{Ending, RecordOptions, Recorder, RunSummary, Tally, Trace};
 use protocol::delta::{self, Delta};
-use protocol::messages::{MONITOR, REFEREE_NODES, STANDBY, check_clock, check_state};
+use protocol::messages::{
+    Admission, MONITOR, REFEREE_NODES, STANDBY, Standing, check_clock, check_clock_form,
+    check_state, scenario_standing,
+};
 use protocol::services::Hello;
-use protocol::{Report, StateHeader, Swarm, SwarmId, phase, report};
+use protocol::{ClockHeader, Report, StateHeader, Swarm, SwarmId, phase, report};
 use scenario::Scenario;
 
 /// A robot's record of the previous tick from the state it published at this one.
@@ -51,6 +54,9 @@ pub struct Observed {
     pub errors: Vec<(f64, f64)>,
     pub alive: Vec<bool>,
     pub dropped: u64,
+    /// The first tick seen: above 0, the monitor attached late and its figures (path,
+    /// times, ticks, the error curve) cover the run from there on only.
+    pub first_tick: u64,
     /// A standby referee's: the referee it stood by for was gone at the end (it then
     /// writes the outputs).
     pub promoted: bool,
@@ -166,6 +172,7 @@ pub fn monitor(id: &SwarmId, scenario: &Scenario, seed: u64, how: Following) -> 
     let (joined, mut heard) = (Instant::now(), Instant::now());
     let mut hello = Hello::default();
     let mut clock_seen = false;
+    let mut admission = Admission::default();
     // The world, and for a standby the referee: watched, not looked up in a listing of
     // every node each time (protocol::NodeWatch).
     let (mut world, mut referee_node) = (
@@ -174,6 +181,7 @@ pub fn monitor(id: &SwarmId, scenario: &Scenario, seed: u64, how: Following) -> 
     );
     // The first tick is checkpointed at once.
     let mut checkpointed: Option<Instant> = None;
+    let mut checkpoint_failed = false;
     loop {
         // A report sent before the world subscribed is lost: say hello until it answers.
         if referee && !clock_seen && hello.due() {
@@ -190,6 +198,16 @@ pub fn monitor(id: &SwarmId, scenario: &Scenario, seed: u64, how: Following) -> 
         {
             any = true;
             let h = *sample.user_header();
+            if check_clock_form(&h, sample.payload()).is_err() {
+                agg.dropped += 1;
+                continue;
+            }
+            let standing = scenario_standing(&h, scenario.digest(), id.as_str())
+                .unwrap_or_else(|| referee_standing(&h, role, id));
+            if !admission.note(standing).map_err(anyhow::Error::msg)? {
+                agg.dropped += 1;
+                continue;
+            }
             if check_clock(&h, sample.payload(), team).is_err() {
                 agg.dropped += 1;
                 continue;
@@ -311,7 +329,21 @@ pub fn monitor(id: &SwarmId, scenario: &Scenario, seed: u64, how: Following) -> 
                         if role != Role::Standby || referee_node.gone(&swarm) {
                             let mut so_far = agg.snapshot(&domain, scenario, seed);
                             so_far.summary.ended = Ending::RefereeLost;
-                            save(&so_far)?;
+                            // A checkpoint that cannot be written (a full disk) leaves
+                            // the last one; the referee goes on judging, and its final
+                            // write says what failed.
+                            match save(&so_far) {
+                                Ok(()) => checkpoint_failed = false,
+                                Err(e) if !checkpoint_failed => {
+                                    checkpoint_failed = true;
+                                    eprintln!(
+                                        "swarm: cannot write the checkpoint of tick {} ({e:#}); \
+                                         the run goes on, the last checkpoint stays",
+                                        h.tick
+                                    );
+                                }
+                                Err(_) => {}
+                            }
                         }
                     }
                     if referee {
@@ -378,6 +410,31 @@ pub fn monitor(id: &SwarmId, scenario: &Scenario, seed: u64, how: Following) -> 
                 Ending::Interrupted,
             ));
         }
+    }
+}
+
+/// What a clock says of a monitor in `role` of swarm `id`: a follower takes no part, so is
+/// always taken; a referee is taken once the clock names its process in its part, and
+/// refused if it names another.
+fn referee_standing(h: &ClockHeader, role: Role, id: &SwarmId) -> Standing {
+    let k = match role {
+        Role::Follower => return Standing::Taken,
+        Role::Referee => 0,
+        Role::Standby => 1,
+    };
+    match h.referee_pids[k] {
+        0 => Standing::Unnamed,
+        p if p == std::process::id() => Standing::Taken,
+        p => Standing::Refused(format!(
+            "swarm {} has its {} already (pid {p}): this one was refused (`swarm monitor` \
+             without --referee follows a run without taking part)",
+            id.as_str(),
+            if role == Role::Standby {
+                "standby referee"
+            } else {
+                "referee"
+            }
+        )),
     }
 }
 
@@ -505,6 +562,7 @@ impl Aggregate {
             errors: Vec::new(),
             alive: self.tally.alive().to_vec(),
             dropped: self.dropped,
+            first_tick: self.first_tick.map_or(0, |(first, _)| first),
             promoted: false,
             attachment: None,
         }
@@ -528,6 +586,13 @@ pub struct SwarmSummary {
     pub swarm: String,
     pub agents_alive_at_end: Vec<bool>,
     pub invalid_messages_dropped: u64,
+    /// The first tick the monitor saw, and whether that was after the run's start: a
+    /// monitor attached late knows the run from there on only (its path, times and error
+    /// curve are of that part; its error at the first ticks is 1 until it has the maps).
+    #[serde(default)]
+    pub first_tick: u64,
+    #[serde(default)]
+    pub partial: bool,
     pub scenario: Scenario,
 }
 
@@ -555,12 +620,16 @@ pub fn write_outputs(
         swarm: swarm.as_str().to_string(),
         agents_alive_at_end: observed.alive.clone(),
         invalid_messages_dropped: observed.dropped,
+        first_tick: observed.first_tick,
+        partial: observed.first_tick > 0,
         scenario: scenario.clone(),
     };
-    outcome::write_json(&out.join("summary.json"), &summary)?;
+    // summary.json last: a write that fails (a full disk) leaves the summary of the last
+    // outputs written whole, whose error curve is there too.
     outcome::write_error_csv(&out.join("error.csv"), &observed.errors)?;
     if let Some(trace) = &observed.trace {
         trace.save(&out.join("trace.postcard"))?;
     }
+    outcome::write_json(&out.join("summary.json"), &summary)?;
     Ok(())
 }

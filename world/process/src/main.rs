@@ -92,14 +92,16 @@ struct Agents {
     hello: Vec<bool>,
     state_tick: Vec<Option<u64>>,
     command: Vec<Option<(u64, Vector2<f64>)>>,
-    /// Per referee (the monitor, its standby): said hello, its last verdict, and whether
-    /// it still takes part (it said hello at the start and its process is alive).
-    monitor_hello: [bool; 2],
+    /// Per referee (the monitor, its standby): the process it said hello from (the first
+    /// one to; any other is refused), its last verdict, and whether it still takes part (it
+    /// said hello at the start and its process is alive).
+    referee_pid: [Option<u32>; 2],
     verdict: [Option<(u64, bool)>; 2],
     referee_live: [bool; 2],
     /// Ticks at which a monitor asked for whole collections (`report::SYNC`).
     sync: std::collections::BTreeSet<u64>,
-    launcher_hello: bool,
+    /// The launcher's process (the first to say hello as the launcher).
+    launcher_pid: Option<u32>,
     /// The launcher killed these agents at these ticks.
     killed: Vec<(u64, usize)>,
     /// Started (again) after the start of the run: alive from the next tick.
@@ -122,9 +124,10 @@ struct Agents {
     /// listing once, then a pidfd each: `protocol::NodeWatch`).
     watch: Vec<NodeWatch>,
     referee_watch: [NodeWatch; 2],
-    /// Why a process was refused (another scenario, a second process for one robot): the
-    /// run stops with it.
-    refused: Option<String>,
+    /// Processes refused (another scenario, a second process for one robot or one
+    /// referee's part), said once each and then ignored: a process that does not belong to
+    /// the run never ends it nor changes it. Bounded, as the reports dropped are.
+    refused: Vec<u32>,
 }
 
 impl Agents {
@@ -174,11 +177,11 @@ fn run(args: &Args) -> Result<(), String> {
         hello: vec![false; team],
         state_tick: vec![None; team],
         command: vec![None; team],
-        monitor_hello: [false; 2],
+        referee_pid: [None; 2],
         verdict: [None; 2],
         referee_live: [false; 2],
         sync: Default::default(),
-        launcher_hello: false,
+        launcher_pid: None,
         killed: Vec::new(),
         rejoining: vec![false; team],
         gone: vec![false; team],
@@ -191,7 +194,7 @@ fn run(args: &Args) -> Result<(), String> {
         pid: vec![None; team],
         watch: (0..team).map(|i| NodeWatch::new(&agent_node(i))).collect(),
         referee_watch: REFEREE_NODES.map(NodeWatch::new),
-        refused: None,
+        refused: Vec::new(),
     };
     scenario::faults::check_kills(&args.kills, team)?;
 
@@ -200,16 +203,16 @@ fn run(args: &Args) -> Result<(), String> {
     let launcher = args.launcher || !args.kills.is_empty();
     wait_until(&ports, &mut agents, team, startup, |a| {
         a.hello.iter().all(|h| *h)
-            && (!args.referee || a.monitor_hello[0])
-            && (!args.standby || a.monitor_hello[1])
-            && (!launcher || a.launcher_hello)
+            && (!args.referee || a.referee_pid[0].is_some())
+            && (!args.standby || a.referee_pid[1].is_some())
+            && (!launcher || a.launcher_pid.is_some())
     })?;
     agents.alive = (0..team)
         .map(|i| agents.hello[i] && !agents.gone[i])
         .collect();
     agents.started = true;
     let unheard = agents.hello.iter().filter(|h| !**h).count();
-    if launcher && !agents.launcher_hello {
+    if launcher && agents.launcher_pid.is_none() {
         return Err(format!(
             "the launcher (swarm run) did not connect within {} s{}",
             args.startup_s,
@@ -221,10 +224,12 @@ fn run(args: &Args) -> Result<(), String> {
         ));
     }
     agents.referee_live = [
-        args.referee && agents.monitor_hello[0],
-        args.standby && agents.monitor_hello[1],
+        args.referee && agents.referee_pid[0].is_some(),
+        args.standby && agents.referee_pid[1].is_some(),
     ];
-    if (args.referee && !agents.monitor_hello[0]) || (args.standby && !agents.monitor_hello[1]) {
+    if (args.referee && agents.referee_pid[0].is_none())
+        || (args.standby && agents.referee_pid[1].is_none())
+    {
         return Err(format!(
             "the referee monitor{} did not connect within {} s{}",
             if args.standby { " or its standby" } else { "" },
@@ -464,6 +469,8 @@ fn publish_subject(
     h.robots = world.len() as u32;
     h.subject = subject;
     h.flags = flags;
+    h.referee_pids = agents.referee_pid.map(|p| p.unwrap_or(0));
+    h.digest = agents.digest;
     let sample = sample.write_from_fn(|i| {
         let p = world.robot(i).position;
         RobotPose {
@@ -516,9 +523,6 @@ fn wait_loop(
 ) -> Result<(), String> {
     loop {
         drain(&ports.reports, agents, team);
-        if let Some(why) = &agents.refused {
-            return Err(why.clone());
-        }
         if done(agents) {
             return Ok(());
         }
@@ -558,6 +562,20 @@ fn wait_loop(
     }
 }
 
+/// The most processes the world remembers refusing (beyond, they are still ignored, since
+/// only the processes it took are listened to, but no longer named).
+const MAX_REFUSED: usize = 64;
+
+impl Agents {
+    /// Refuses process `pid` for `why`: said once, by name, and ignored from then on.
+    fn refuse(&mut self, pid: u32, why: String) {
+        if !self.refused.contains(&pid) && self.refused.len() < MAX_REFUSED {
+            self.refused.push(pid);
+            eprintln!("world: refused {why}; the run goes on without it");
+        }
+    }
+}
+
 fn drain(reports: &ReportSubscriber, agents: &mut Agents, team: usize) {
     while let Ok(Some(sample)) = reports.receive() {
         let r: Report = *sample.payload();
@@ -565,29 +583,54 @@ fn drain(reports: &ReportSubscriber, agents: &mut Agents, team: usize) {
             agents.dropped += 1;
             continue;
         }
+        if r.kind == report::HELLO && r.digest != agents.digest {
+            let why = format!(
+                "{} (pid {}): it runs another scenario than the world's (digest {:016x}, the \
+                 world's {:016x}; every process of a swarm must load the same scenario)",
+                who(r.robot),
+                r.pid,
+                r.digest,
+                agents.digest
+            );
+            agents.refuse(r.pid, why);
+            continue;
+        }
         match (r.robot, r.kind) {
-            (_, report::HELLO) if r.digest != agents.digest => {
-                agents.refused.get_or_insert(format!(
-                    "{} (pid {}) runs another scenario than the world's (digest {:016x}, the \
-                     world's {:016x}): every process of a swarm must load the same scenario",
-                    who(r.robot),
-                    r.pid,
-                    r.digest,
-                    agents.digest
-                ));
+            (MONITOR | STANDBY, kind) => {
+                let k = usize::from(r.robot == STANDBY);
+                match (agents.referee_pid[k], kind) {
+                    (None, report::HELLO) => agents.referee_pid[k] = Some(r.pid),
+                    (Some(p), _) if p == r.pid => match kind {
+                        report::HELLO => {}
+                        report::COMMAND => agents.verdict[k] = Some((r.tick, r.complete != 0)),
+                        // Bounded: a flood of requests cannot grow the world's memory.
+                        report::SYNC if agents.sync.len() < 1024 => {
+                            agents.sync.insert(r.tick);
+                        }
+                        _ => agents.dropped += 1,
+                    },
+                    (Some(p), report::HELLO) => {
+                        let why = format!(
+                            "a second {} (pid {}): {} is pid {p}",
+                            who(r.robot).trim_start_matches("the "),
+                            r.pid,
+                            who(r.robot)
+                        );
+                        agents.refuse(r.pid, why);
+                    }
+                    // Not the referee's process (a refused one, or one never heard).
+                    _ => agents.dropped += 1,
+                }
             }
-            (MONITOR | STANDBY, report::HELLO) => {
-                agents.monitor_hello[usize::from(r.robot == STANDBY)] = true;
-            }
-            (MONITOR | STANDBY, report::COMMAND) => {
-                agents.verdict[usize::from(r.robot == STANDBY)] = Some((r.tick, r.complete != 0));
-            }
-            // Bounded: a flood of requests cannot grow the world's memory.
-            (MONITOR | STANDBY, report::SYNC) if agents.sync.len() < 1024 => {
-                agents.sync.insert(r.tick);
-            }
-            (MONITOR | STANDBY, _) => agents.dropped += 1,
-            (LAUNCHER, report::HELLO) => agents.launcher_hello = true,
+            (LAUNCHER, report::HELLO) => match agents.launcher_pid {
+                None => agents.launcher_pid = Some(r.pid),
+                Some(p) if p == r.pid => {}
+                Some(p) => {
+                    let why = format!("a second launcher (pid {}): the launcher is pid {p}", r.pid);
+                    agents.refuse(r.pid, why);
+                }
+            },
+            (LAUNCHER, _) if agents.launcher_pid != Some(r.pid) => agents.dropped += 1,
             // `check_report` keeps `agent` within the team.
             (LAUNCHER, report::KILLED) => agents.killed.push((r.tick, r.agent as usize)),
             (LAUNCHER, report::GONE) => {
@@ -611,11 +654,13 @@ fn drain(reports: &ReportSubscriber, agents: &mut Agents, team: usize) {
                         && (!agents.alive[i] || agents.killed.iter().any(|(_, k)| *k == i)));
                 match agents.pid[i] {
                     Some(p) if p != r.pid && !dead => {
-                        agents.refused.get_or_insert(format!(
-                            "two agent processes claim robot {i} (pids {p} and {}): each \
-                             --id may run once",
+                        let why = format!(
+                            "a second agent process for robot {i} (pid {}): robot {i}'s is \
+                             pid {p} (each --id may run once)",
                             r.pid
-                        ));
+                        );
+                        agents.refuse(r.pid, why);
+                        continue;
                     }
                     Some(p) if p == r.pid => {}
                     _ => {
@@ -629,6 +674,8 @@ fn drain(reports: &ReportSubscriber, agents: &mut Agents, team: usize) {
                     agents.rejoining[i] = true;
                 }
             }
+            // Only the process the world took for the robot speaks for it.
+            (i, _) if agents.pid[i as usize] != Some(r.pid) => agents.dropped += 1,
             (i, report::STATE) => agents.state_tick[i as usize] = Some(r.tick),
             (i, _) => {
                 let [x, y] = r.velocity;

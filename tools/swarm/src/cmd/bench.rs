@@ -254,6 +254,7 @@ pub fn run(args: &BenchRunArgs) -> Result<()> {
             startup_s,
             deadline_ms,
             out_lock: None,
+            referee_error: None,
         };
         let cpu_before = children_cpu_seconds();
         // A sampler of the swarm's footprint while it runs: every 20 ms in the first second

@@ -40,7 +40,12 @@ pub fn run(args: &ExperimentArgs) -> Result<()> {
     let started = Instant::now();
     let files = experiment
         .run_unless(&|_| bar.inc(1), crate::interrupt::flag())
-        .with_context(|| format!("nothing written to {}", out.display()))?;
+        .with_context(|| {
+            format!(
+                "nothing written to {} (what an earlier run left there is kept as it was)",
+                out.display()
+            )
+        })?;
     bar.finish_and_clear();
     let wall = started.elapsed().as_secs_f64();
     files.write(out)?;
@@ -64,6 +69,7 @@ pub fn run(args: &ExperimentArgs) -> Result<()> {
 
 /// `swarm experiment merge DIR... --out DIR`.
 fn merge(args: &MergeArgs) -> Result<()> {
+    args.check_out()?;
     let files = ExperimentFiles::merge(&args.dirs).map_err(anyhow::Error::msg)?;
     let claimed = OutDir::claim(args.out.clone(), &FILES)?;
     files.write(claimed.path())?;

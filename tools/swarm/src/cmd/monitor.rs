@@ -10,6 +10,15 @@ use crate::{monitor, say};
 
 /// `swarm monitor`.
 pub fn run(args: &MonitorArgs) -> Result<()> {
+    let result = follow(args);
+    if let (Err(e), Some(file)) = (&result, &args.error_file) {
+        // Best effort: the message is on the terminal already.
+        let _ = outcome::write_whole(file, format!("{e:#}").as_bytes());
+    }
+    result
+}
+
+fn follow(args: &MonitorArgs) -> Result<()> {
     let MonitorArgs {
         swarm,
         referee,
@@ -92,6 +101,14 @@ pub fn run(args: &MonitorArgs) -> Result<()> {
                 ": wrote what was seen until then to {}/summary.json",
                 o.display()
             ))
+        );
+    }
+    if observed.first_tick > 0 {
+        eprintln!(
+            "swarm {}: attached at tick {}: the figures below cover the run from there on only \
+             (\"partial\": true in summary.json)",
+            id.as_str(),
+            observed.first_tick
         );
     }
     say!(

@@ -58,6 +58,8 @@ pub fn run(args: &RunArgs) -> Result<()> {
     let out = claimed.path();
     crate::cmd::clean::warn_of_dead_swarms();
     let id = protocol::SwarmId::fresh();
+    let referee_error_file =
+        RemovedAtEnd(std::env::temp_dir().join(format!("swarm-{}-referee-error", id.as_str())));
     let started = Instant::now();
     let (startup_s, deadline_ms) = args.patience.resolve(scenario.team.robots);
     let plan = launch::Plan {
@@ -72,6 +74,7 @@ pub fn run(args: &RunArgs) -> Result<()> {
         startup_s,
         deadline_ms,
         out_lock: claimed.lock_fd(),
+        referee_error: Some(referee_error_file.0.clone()),
     };
     let outcome = launch::launch(&scenario, &id, out, &plan)?;
     let wall = started.elapsed().as_secs_f64();
@@ -79,8 +82,18 @@ pub fn run(args: &RunArgs) -> Result<()> {
         eprintln!("swarm: {role} ended with {status}");
     }
     let summary = out.join("summary.json");
+    // What ended the referee, if an error did (a full disk, say): said last, which is where
+    // a user looks.
+    let referee_error = std::fs::read_to_string(&referee_error_file.0).ok();
     if !summary.exists() {
-        bail!("the swarm ended without a summary (see the messages above)");
+        bail!(
+            "the swarm ended without a summary{}",
+            referee_error
+                .as_ref()
+                .map_or(" (see the messages above)".to_string(), |why| format!(
+                    ": the referee monitor failed: {why}"
+                ))
+        );
     }
     let mut written = SwarmSummary::read(&summary)?;
     // Restarts are the launcher's doing: the monitor cannot know them.
@@ -143,6 +156,15 @@ pub fn run(args: &RunArgs) -> Result<()> {
                 format!("ended with {status}")
             })
     };
+    if let Some(why) = &referee_error {
+        bail!(
+            "the referee monitor failed: {why}; {}/summary.json holds the run as last written \
+             whole, tick {} (\"ended\": \"{}\")",
+            out.display(),
+            written.run.ticks,
+            written.run.ended
+        );
+    }
     if written.run.ended == Ending::RefereeLost {
         bail!(
             "the referee monitor {}: summary.json holds the run until its last checkpoint, \
@@ -176,4 +198,13 @@ pub fn run(args: &RunArgs) -> Result<()> {
         bail!("coverage did not complete");
     }
     Ok(())
+}
+
+/// A file of this process's, removed when dropped, whatever returns early.
+struct RemovedAtEnd(std::path::PathBuf);
+
+impl Drop for RemovedAtEnd {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_file(&self.0);
+    }
 }

@@ -89,6 +89,7 @@ pub fn run(args: &StudyArgs) -> Result<()> {
 
 /// `swarm study merge DIR... --out DIR`.
 fn merge(args: &MergeArgs) -> Result<()> {
+    args.check_out()?;
     let files = StudyFiles::merge(&args.dirs).map_err(anyhow::Error::msg)?;
     let out = claim(Some(args.out.clone()), &files.readings)?;
     let study = files.write(out.path()).map_err(anyhow::Error::msg)?;
