@@ -407,3 +407,26 @@ fn a_full_disk_is_named_last_and_the_last_whole_outputs_stay() {
         "the curve reaches the summary's tick"
     );
 }
+
+/// `swarm scenario` calls valid only what can start: a team with no room to start is
+/// refused with the reason `run` would give.
+#[test]
+fn a_scenario_that_cannot_start_is_not_called_valid() {
+    let dir = TempDir::new("crowded");
+    // 1000 robots of radius 1.5 have no room in the 100 x 100 square.
+    let crowded = edited_default(&dir, "crowded.toml", "robots = 4", "robots = 1000");
+    let crowded_text = std::fs::read_to_string(&crowded).unwrap();
+    std::fs::write(
+        &crowded,
+        edited(&crowded_text, "radius = 0.5", "radius = 1.5"),
+    )
+    .unwrap();
+    let o = swarm(&["scenario", crowded.to_str().unwrap()]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(
+        err.contains("cannot start") && err.contains("no free start position"),
+        "{err}"
+    );
+    assert!(!err.contains("valid"), "{err}");
+}

@@ -45,8 +45,34 @@ impl std::error::Error for ScenarioError {}
 fn err(field: impl Into<String>, message: impl Into<String>) -> ScenarioError {
     ScenarioError {
         field: field.into(),
-        message: message.into(),
+        message: cut(message.into()),
     }
+}
+
+/// The longest message a scenario error gives: a value quoted in it (a string of megabytes
+/// in the wrong field, say) is cut out of its middle, so that both ends (what is wrong,
+/// what was expected) stay, saying how much was left out.
+const MAX_MESSAGE_CHARS: usize = 240;
+
+fn cut(message: String) -> String {
+    let chars = message.chars().count();
+    if chars <= MAX_MESSAGE_CHARS {
+        return message;
+    }
+    let (head, tail) = (MAX_MESSAGE_CHARS * 2 / 3, MAX_MESSAGE_CHARS / 3);
+    let at = |n: usize| {
+        message
+            .char_indices()
+            .nth(n)
+            .map_or(message.len(), |(i, _)| i)
+    };
+    let (end_of_head, start_of_tail) = (at(head), at(chars - tail));
+    format!(
+        "{} [... {} bytes not shown ...] {}",
+        &message[..end_of_head],
+        start_of_tail - end_of_head,
+        &message[start_of_tail..]
+    )
 }
 
 /// Limits that keep a scenario within what one machine can run.

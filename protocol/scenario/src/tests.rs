@@ -574,3 +574,40 @@ fn the_exchange_is_the_papers_same_tick_unless_asked_and_a_bad_one_is_named() {
     ));
     assert!(e.to_string().contains("later"), "{e}");
 }
+
+/// A region with no part in the domain is refused, as a wall outside is; one that reaches
+/// past the edge is clipped, not refused.
+#[test]
+fn regions_outside_the_domain_are_refused() {
+    let region = |min: [f64; 2], max: [f64; 2]| {
+        with(
+            "coverage",
+            "target",
+            &format!("100.0\ntarget_regions = [{{ min = {min:?}, max = {max:?}, value = 150.0 }}]"),
+        )
+    };
+    let e = rejects(&region([200.0, 0.0], [300.0, 50.0]));
+    assert_eq!(e.field, "coverage.target_regions[0]");
+    assert!(e.message.contains("entirely outside the domain"), "{e}");
+    assert!(Scenario::from_toml(&region([90.0, 0.0], [300.0, 50.0])).is_ok());
+    let priority = with(
+        "coverage",
+        "priority",
+        "1.0\npriority_regions = [{ min = [-50.0, -50.0], max = [-1.0, 10.0], value = 0.5 }]",
+    );
+    assert_eq!(rejects(&priority).field, "coverage.priority_regions[0]");
+}
+
+/// A long value quoted back in an error is cut, saying how much was left out.
+#[test]
+fn long_values_are_cut_in_errors() {
+    let huge = "x".repeat(5 << 20);
+    let e = rejects(&with("coverage", "target", &format!("\"{huge}\"")));
+    let text = e.to_string();
+    assert!(text.len() < 1000, "{} bytes", text.len());
+    assert!(text.contains("bytes not shown"), "{}", &text[..200]);
+    assert!(
+        text.ends_with("expected f64"),
+        "what was expected stays: {text}"
+    );
+}

@@ -39,13 +39,30 @@ impl Scenario {
         let c = &self.coverage;
         positive("coverage.target", c.target)?;
         unit_interval("coverage.priority", c.priority)?;
+        // A region is clipped to the domain; one with no part inside is a mistake.
+        let inside = |field: &str, min: [f64; 2], max: [f64; 2]| {
+            if max[0] <= 0.0 || max[1] <= 0.0 || min[0] >= lx || min[1] >= ly {
+                return Err(err(
+                    field,
+                    format!(
+                        "lies entirely outside the domain [0, {lx}] x [0, {ly}] (min = {min:?}, \
+                         max = {max:?})"
+                    ),
+                ));
+            }
+            Ok(())
+        };
         for (i, r) in c.target_regions.iter().enumerate() {
-            check_box(&format!("coverage.target_regions[{i}]"), r.min, r.max)?;
-            positive(&format!("coverage.target_regions[{i}].value"), r.value)?;
+            let field = format!("coverage.target_regions[{i}]");
+            check_box(&field, r.min, r.max)?;
+            inside(&field, r.min, r.max)?;
+            positive(&format!("{field}.value"), r.value)?;
         }
         for (i, r) in c.priority_regions.iter().enumerate() {
-            check_box(&format!("coverage.priority_regions[{i}]"), r.min, r.max)?;
-            unit_interval(&format!("coverage.priority_regions[{i}].value"), r.value)?;
+            let field = format!("coverage.priority_regions[{i}]");
+            check_box(&field, r.min, r.max)?;
+            inside(&field, r.min, r.max)?;
+            unit_interval(&format!("{field}.value"), r.value)?;
         }
         if !(c.covered_lack.is_finite() && (0.0..1.0).contains(&c.covered_lack)) {
             return Err(err("coverage.covered_lack", "must be in [0, 1)"));

@@ -123,33 +123,96 @@ impl Trace {
     pub fn load(path: &Path) -> Result<Trace, TraceError> {
         let bytes = std::fs::read(path)
             .map_err(|e| TraceError(format!("cannot read {}: {e}", path.display())))?;
-        let trace: Trace = postcard::from_bytes(&bytes)
-            .map_err(|e| TraceError(format!("{}: not a trace ({e})", path.display())))?;
-        if trace.version != TRACE_VERSION {
-            return Err(TraceError(format!(
-                "{}: trace version {} (this build reads {TRACE_VERSION})",
-                path.display(),
-                trace.version
-            )));
-        }
-        let cells = trace.nx * trace.ny;
-        let robots = trace.ranges.len();
-        let consistent = trace.ticks.iter().all(|t| t.robots.len() == robots)
-            && trace
-                .snapshots
-                .iter()
-                .all(|s| s.global.len() == cells && s.merged.iter().all(|m| m.len() == cells))
-            && trace
-                .frames
-                .iter()
-                .all(|f| f.coverage.len() == cells && f.positions.len() == robots);
-        if !consistent {
-            return Err(TraceError(format!(
-                "{}: inconsistent trace",
-                path.display()
-            )));
-        }
+        Trace::from_bytes(&bytes).map_err(|e| TraceError(format!("{}: {e}", path.display())))
+    }
+
+    /// A trace from its bytes, checked whole ([`Trace::check`]): whatever the bytes, a
+    /// trace or an error, never a panic.
+    pub fn from_bytes(bytes: &[u8]) -> Result<Trace, TraceError> {
+        let trace: Trace =
+            postcard::from_bytes(bytes).map_err(|e| TraceError(format!("not a trace ({e})")))?;
+        trace
+            .check()
+            .map_err(|e| TraceError(format!("inconsistent trace: {e}")))?;
         Ok(trace)
+    }
+
+    /// Everything a reader of a trace indexes by is as the trace's own scenario makes it:
+    /// the grid (`nx`, `ny`, counted without overflow), the size, the team, every map and
+    /// every robot's record; positions and times are finite.
+    pub fn check(&self) -> Result<(), String> {
+        if self.version != TRACE_VERSION {
+            return Err(format!(
+                "trace version {} (this build reads {TRACE_VERSION})",
+                self.version
+            ));
+        }
+        let cells = self
+            .nx
+            .checked_mul(self.ny)
+            .filter(|c| (1..=scenario::MAX_CELLS).contains(c))
+            .ok_or_else(|| format!("a grid of {} x {} cells", self.nx, self.ny))?;
+        let scenario = scenario::Scenario::from_toml(&self.scenario)
+            .map_err(|e| format!("its scenario: {e}"))?;
+        let grid = coverage::Grid::new(scenario.size(), scenario.domain.resolution);
+        if (grid.nx(), grid.ny()) != (self.nx, self.ny) || scenario.domain.size != self.size {
+            return Err(format!(
+                "a grid of {} x {} cells over {:?}, its scenario's {} x {} over {:?}",
+                self.nx,
+                self.ny,
+                self.size,
+                grid.nx(),
+                grid.ny(),
+                scenario.domain.size
+            ));
+        }
+        let robots = scenario.team.robots;
+        if self.ranges.len() != robots || self.ranges.iter().any(|r| !(r.is_finite() && *r > 0.0)) {
+            return Err(format!(
+                "{} actuator ranges for {robots} robots",
+                self.ranges.len()
+            ));
+        }
+        let finite = |p: &[f64; 2]| p.iter().all(|v| v.is_finite());
+        let robot_ok = |r: &RobotRecord| {
+            finite(&r.position)
+                && finite(&r.velocity)
+                && finite(&r.local)
+                && finite(&r.global)
+                && r.objective.as_ref().is_none_or(finite)
+        };
+        let consistent = self.dt.is_finite()
+            && self.comm_radius.is_finite()
+            && self.ticks.iter().all(|t| {
+                t.time.is_finite()
+                    && t.error.is_finite()
+                    && t.robots.len() == robots
+                    && t.robots.iter().all(robot_ok)
+            })
+            && self.snapshots.iter().all(|s| {
+                s.time.is_finite()
+                    && s.global.len() == cells
+                    && s.merged.len() == robots
+                    && s.merged.iter().all(|m| m.len() == cells)
+                    && s.positions.len() == robots
+                    && s.positions.iter().all(finite)
+                    && s.global
+                        .iter()
+                        .chain(s.merged.iter().flatten())
+                        .all(|v| v.is_finite())
+            })
+            && self.frames.iter().all(|f| {
+                f.time.is_finite()
+                    && f.coverage.len() == cells
+                    && f.positions.len() == robots
+                    && f.positions.iter().all(finite)
+                    && f.objectives.len() == robots
+                    && f.objectives.iter().flatten().all(finite)
+            });
+        if !consistent {
+            return Err("its maps or robots do not match its grid and team".into());
+        }
+        Ok(())
     }
 }
 

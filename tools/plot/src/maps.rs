@@ -358,16 +358,19 @@ pub fn frame_selection(recorded: usize, max: usize) -> Vec<usize> {
         .collect()
 }
 
+/// The narrowest animation, in pixels, that has room for its title and map.
+pub const MIN_ANIMATION_SIZE: u32 = 100;
+
 /// The run as a GIF (the paper's attached video): the team's coverage, robots, ranges and
 /// objectives, one frame per recorded frame (subsampled to `max_frames`).
 pub fn animation(trace: &Trace, out: &Path, options: AnimationOptions) -> Result<usize, PlotError> {
     if trace.frames.is_empty() {
         return Err(PlotError("the trace has no frames".into()));
     }
-    if options.fps == 0 || options.max_frames == 0 || options.size < 100 {
-        return Err(PlotError(
-            "fps and frames must be at least 1, size at least 100".into(),
-        ));
+    if options.fps == 0 || options.max_frames == 0 || options.size < MIN_ANIMATION_SIZE {
+        return Err(PlotError(format!(
+            "fps and frames must be at least 1, size at least {MIN_ANIMATION_SIZE}"
+        )));
     }
     let chosen = frame_selection(trace.frames.len(), options.max_frames);
     let delay_ms = 1000 / options.fps;

@@ -101,8 +101,8 @@ pub struct SimulateArgs {
 pub struct RunArgs {
     #[command(flatten)]
     pub scenario: ScenarioArg,
-    /// Number of agent processes (default: the scenario's team.robots).
-    #[arg(long)]
+    /// Number of agent processes, 1 to 1024 (default: the scenario's team.robots).
+    #[arg(long, value_parser = parse_team)]
     pub agents: Option<usize>,
     #[command(flatten)]
     pub seed: SeedArg,
@@ -325,11 +325,11 @@ impl ShardArg {
 pub struct BenchRunArgs {
     #[command(flatten)]
     pub scenario: ScenarioArg,
-    /// Team sizes to measure, e.g. `--agents 4,16,64`.
-    #[arg(long, value_delimiter = ',', default_value = "4")]
+    /// Team sizes to measure, each 1 to 1024, e.g. `--agents 4,16,64`.
+    #[arg(long, value_delimiter = ',', default_value = "4", value_parser = parse_team)]
     pub agents: Vec<usize>,
-    /// Ticks to run each swarm for.
-    #[arg(long, default_value_t = 2000)]
+    /// Ticks to run each swarm for, 1 to 10000000.
+    #[arg(long, default_value_t = 2000, value_parser = clap::value_parser!(u64).range(1..=10_000_000))]
     pub ticks: u64,
     /// Weak scaling: scale the domain with the team so that its density stays the
     /// scenario's (each side times sqrt(N / team.robots)), the actuator, r_c and grid
@@ -346,14 +346,14 @@ pub struct BenchRunArgs {
 
 #[derive(clap::Args)]
 pub struct BenchExchangeArgs {
-    /// Team sizes, e.g. `--agents 4,16,64`.
-    #[arg(long, value_delimiter = ',', default_value = "4")]
+    /// Team sizes, each 1 to 1024, e.g. `--agents 4,16,64`.
+    #[arg(long, value_delimiter = ',', default_value = "4", value_parser = parse_team)]
     pub agents: Vec<usize>,
     /// Grid cell edges, e.g. `--resolution 1,0.25` (100x100 and 400x400 cells).
     #[arg(long, value_delimiter = ',', default_value = "1")]
     pub resolution: Vec<f64>,
-    /// Timed ticks per transport (after 5 ticks of warm-up).
-    #[arg(long, default_value_t = 200)]
+    /// Timed ticks per transport (after 5 ticks of warm-up), 1 to 10000000.
+    #[arg(long, default_value_t = 200, value_parser = clap::value_parser!(u64).range(1..=10_000_000))]
     pub ticks: u64,
     /// Also write the figures as JSON to this file (one object; an array for a sweep).
     #[arg(long)]
@@ -390,8 +390,8 @@ pub struct PlotArgs {
     /// At most this many frames in the animation (1 to 10000).
     #[arg(long, default_value_t = 120, value_parser = parse_frames)]
     pub frames: usize,
-    /// Width of the animation in pixels (16 to 4096).
-    #[arg(long, default_value_t = 480, value_parser = clap::value_parser!(u32).range(16..=4096))]
+    /// Width of the animation in pixels (100 to 4096).
+    #[arg(long, default_value_t = 480, value_parser = clap::value_parser!(u32).range(figures::maps::MIN_ANIMATION_SIZE as i64..=4096))]
     pub gif_size: u32,
     /// Do not draw the animation.
     #[arg(long)]
@@ -534,12 +534,53 @@ pub struct FaultArgs {
     /// Kill agent AGENT at tick TICK (SIGKILL of its process in `swarm run`; repeatable).
     #[arg(long = "kill", value_name = "AGENT@TICK", value_parser = parse_death)]
     pub kills: Vec<scenario::Death>,
-    /// Kill K distinct agents at random ticks in 1..=--kill-before, drawn from the seed.
-    #[arg(long, value_name = "K", default_value_t = 0)]
+    /// Kill K distinct agents at random ticks in 1..=--kill-before, drawn from the seed
+    /// (K at most the team's size).
+    #[arg(long, value_name = "K", default_value_t = 0, value_parser = parse_kill_count)]
     pub kill_random: usize,
-    /// Latest tick of a random kill.
-    #[arg(long, value_name = "TICK", default_value_t = 2000)]
+    /// Latest tick of a random kill, at least 1 (and at most the run's last tick).
+    #[arg(long, value_name = "TICK", default_value_t = 2000, value_parser = clap::value_parser!(u64).range(1..))]
     pub kill_before: u64,
+}
+
+/// The most robots a scenario may have (`team.robots`).
+const MAX_TEAM: usize = scenario::MAX_ROBOTS;
+
+fn parse_team(s: &str) -> std::result::Result<usize, String> {
+    match s.trim().parse::<usize>() {
+        Ok(n) if (1..=MAX_TEAM).contains(&n) => Ok(n),
+        _ => Err(format!(
+            "must be a whole number from 1 to {MAX_TEAM}, got {s}"
+        )),
+    }
+}
+
+fn parse_kill_count(s: &str) -> std::result::Result<usize, String> {
+    match s.trim().parse::<usize>() {
+        Ok(n) if n <= MAX_TEAM => Ok(n),
+        _ => Err(format!(
+            "must be a whole number from 0 to {MAX_TEAM}, got {s}"
+        )),
+    }
+}
+
+/// The latest time a flag may name: far beyond any run (`scenario::MAX_TICKS` ticks).
+const MAX_TIME: f64 = 1e9;
+
+fn parse_time(s: &str) -> std::result::Result<f64, String> {
+    match s.trim().parse::<f64>() {
+        Ok(t) if t.is_finite() && (0.0..=MAX_TIME).contains(&t) => Ok(t),
+        _ => Err(format!("must be a time from 0 to {MAX_TIME:e}, got {s}")),
+    }
+}
+
+fn parse_interval(s: &str) -> std::result::Result<f64, String> {
+    match parse_time(s) {
+        Ok(t) if t > 0.0 => Ok(t),
+        _ => Err(format!(
+            "must be a time more than 0 and at most {MAX_TIME:e}, got {s}"
+        )),
+    }
 }
 
 fn parse_frames(s: &str) -> std::result::Result<usize, String> {
@@ -577,19 +618,21 @@ pub struct RecordArgs {
     /// Record a trace of the run into OUT/trace.postcard (for `swarm plot`).
     #[arg(long)]
     pub record: bool,
-    /// Record the robots every K ticks.
-    #[arg(long, default_value_t = 1, value_name = "K")]
+    /// Record the robots every K ticks, 1 to 1000000.
+    #[arg(long, default_value_t = 1, value_name = "K", value_parser = clap::value_parser!(u64).range(1..=1_000_000))]
     pub record_every: u64,
-    /// Times at which full maps are recorded (Figs. 5 and 6).
+    /// Times at which full maps are recorded (Figs. 5 and 6), each 0 to 1e9.
     #[arg(
         long,
         value_delimiter = ',',
         default_value = "1,200,600",
-        value_name = "T,..."
+        value_name = "T,...",
+        value_parser = parse_time
     )]
     pub snapshots: Vec<f64>,
-    /// Time between frames of the animation.
-    #[arg(long, default_value_t = 10.0, value_name = "T")]
+    /// Time between frames of the animation, more than 0 and at most 1e9 (and at least one
+    /// tick of the scenario).
+    #[arg(long, default_value_t = 10.0, value_name = "T", value_parser = parse_interval)]
     pub frame_every: f64,
 }
 
@@ -616,18 +659,12 @@ impl RecordArgs {
         if !self.record {
             return Ok(None);
         }
-        if self.record_every == 0 {
-            bail!("--record-every must be at least 1");
-        }
         let dt = scenario.time.dt;
         if !(self.frame_every.is_finite() && self.frame_every >= dt) {
             bail!(
                 "--frame-every must be at least one tick of the scenario (time.dt = {dt}), got {}",
                 self.frame_every
             );
-        }
-        if self.snapshots.iter().any(|t| !(t.is_finite() && *t >= 0.0)) {
-            bail!("--snapshots must be times >= 0");
         }
         Ok(Some(outcome::RecordOptions {
             every: self.record_every,

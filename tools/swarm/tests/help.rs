@@ -93,6 +93,17 @@ fn unbounded_values_are_refused_before_anything_runs() {
         (vec!["run", "--realtime", "1e-30"], 2, "--realtime"),
         (vec!["run", "--realtime", "nan"], 2, "--realtime"),
         (vec!["plot", "x", "--gif-size", "100000"], 2, "--gif-size"),
+        // The help's own lower bound: a size that passed the parse once failed late.
+        (vec!["plot", "x", "--gif-size", "16"], 2, "100..=4096"),
+        (vec!["run", "--agents", "0"], 2, "--agents"),
+        (vec!["run", "--agents", "5000"], 2, "from 1 to 1024"),
+        (vec!["bench", "run", "--agents", "4,0"], 2, "--agents"),
+        (vec!["bench", "run", "--ticks", "0"], 2, "--ticks"),
+        (vec!["bench", "exchange", "--ticks", "0"], 2, "--ticks"),
+        (vec!["simulate", "--record-every", "0"], 2, "--record-every"),
+        (vec!["simulate", "--snapshots", "1,-5"], 2, "--snapshots"),
+        (vec!["simulate", "--frame-every", "inf"], 2, "--frame-every"),
+        (vec!["run", "--kill-before", "0"], 2, "--kill-before"),
         (vec!["plot", "x", "--frames", "0"], 2, "--frames"),
         (
             vec!["experiment", "--runs", "6", "--jobs", "5000"],

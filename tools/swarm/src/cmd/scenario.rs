@@ -15,6 +15,15 @@ pub fn run(args: &ScenarioArgs) -> Result<()> {
                 scenario: Some(file.clone()),
             }
             .load()?;
+            // What `swarm run` and `simulate` check before they start: a scenario that
+            // cannot start is not called valid.
+            s.start_positions(s.team.seed).map_err(|e| {
+                anyhow::anyhow!(
+                    "{}: cannot start (seed {}): {e}",
+                    file.display(),
+                    s.team.seed
+                )
+            })?;
             write!(std::io::stdout(), "{}", s.to_toml())?;
             eprintln!("{}: valid", file.display());
         }
