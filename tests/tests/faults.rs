@@ -944,3 +944,27 @@ fn foreign_processes_are_refused_by_name_and_change_nothing() {
     assert!(late["first_tick"].as_u64().unwrap() > 0);
     assert_eq!(leftovers(&id), 0);
 }
+
+/// A swarm that grows past its memory limit is stopped cleanly: the launcher says why and
+/// at which tick, the summary holds the run until then, and nothing of the swarm is left.
+/// (16 agents of the square peak at about 170 MB together; the limit here is 60 MB.)
+#[test]
+fn a_swarm_past_its_memory_limit_is_stopped_and_leaves_nothing() {
+    let dir = TempDir::new("memory-limit");
+    let (out, summary) = run(&dir, &["--agents", "16", "--memory-limit", "0.06"]);
+    let err = stderr(&out);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(
+        err.contains("more than --memory-limit 0.06 GB"),
+        "said up front: {err}"
+    );
+    let last = err.lines().last().unwrap_or_default();
+    assert!(
+        last.contains("past the limit of 0.06 GB") && last.contains("stopped at tick"),
+        "{err}"
+    );
+    assert_eq!(summary["ended"], "interrupted");
+    let id = summary["swarm"].as_str().unwrap();
+    assert!(swarm_pids(id).is_empty());
+    assert_eq!(leftovers(id), 0);
+}

@@ -133,7 +133,7 @@ fn run(args: &Args) -> Result<(), String> {
         .swarm
         .state_outbox(args.id, args.state_memory)
         .map_err(|e| e.to_string())?;
-    let follow_radius = follow_radius(&scenario, &domain);
+    let follow_radius = scenario.follow_radius();
     let starts = scenario
         .start_positions(args.seed.unwrap_or(scenario.team.seed))
         .map_err(|e| e.to_string())?;
@@ -317,7 +317,7 @@ struct Robot {
     writer: delta::Writer,
     /// Newer maps of peers that could not be taken (see `coverage::Taken::unreachable`).
     unreachable: u64,
-    /// The peers whose states this agent follows ([`follow_radius`]).
+    /// The peers whose states this agent follows ([`Scenario::follow_radius`]).
     inbox: StateInbox,
     /// Where this agent's states go out.
     outbox: StateOutbox,
@@ -329,37 +329,11 @@ struct Robot {
     sent_positions: Vec<Option<Vector2<f64>>>,
 }
 
-/// How near a peer must be for its states to be followed: whatever the next ticks' meetings
-/// and plans can read. A sample is read by the peers within `r_c`, and its plan uses the
-/// labels of those readers and, at the same tick, of the readers' own peers (which maps a
-/// reader surely takes elsewhere): `2 r_c` round the writer (`r_c` at the next tick, whose
-/// plan assumes nothing of where a reader takes a map), plus what robots travel in the
-/// ticks between subscribing and reading (a subscriber made at the poses of tick `k`
-/// receives from the samples of `k + 1` on) and their discs. Peers are dropped only a few
-/// ticks of travel farther out, so that robots at the edge do not churn subscriptions.
-fn follow_radius(scenario: &Scenario, domain: &Domain) -> f64 {
-    let team = scenario.team.robots;
-    let fastest = (0..team)
-        .map(|i| scenario.agent_params(i, domain).gains.max_speed)
-        .fold(0.0, f64::max);
-    let hops = match scenario.team.exchange {
-        Exchange::SameTick => 2.0,
-        Exchange::NextTick => 1.0,
-    };
-    hops * scenario.team.comm_radius
-        + FOLLOW_TICKS * fastest * scenario.time.dt
-        + 4.0 * scenario.team.radius
-}
-
 /// How many `--world-timeout-s` an agent waits for its world's node to appear before it
 /// gives up (20 s by default).
 const WORLD_CHECKS: u32 = 20;
 
-/// Ticks of travel, of the fastest robot, that [`follow_radius`] allows beyond `2 r_c`
-/// (two are needed: the peer's and this robot's between subscribing and reading).
-const FOLLOW_TICKS: f64 = 8.0;
-
-/// How much farther than [`follow_radius`] a followed peer may go before it is dropped
+/// How much farther than [`Scenario::follow_radius`] a followed peer may go before it is dropped
 /// (a length).
 const UNFOLLOW_SLACK: f64 = 8.0;
 

@@ -166,6 +166,36 @@ impl Scenario {
         domain.required_coverage() / rate
     }
 
+    /// The fastest robot's speed `k_i` (11).
+    pub fn fastest_speed(&self) -> f64 {
+        self.team
+            .overrides
+            .iter()
+            .filter_map(|o| o.max_speed)
+            .fold(self.team.max_speed, f64::max)
+    }
+
+    /// How near a peer must be for an agent process to follow its states: whatever the
+    /// next ticks' meetings and plans can read. A sample is read by the peers within `r_c`,
+    /// and its plan uses the labels of those readers and, at the same tick, of the readers'
+    /// own peers (which maps a reader surely takes elsewhere): `2 r_c` round the writer
+    /// (`r_c` at the next tick, whose plan assumes nothing of where a reader takes a map),
+    /// plus what robots travel in the ticks between subscribing and reading (a subscriber
+    /// made at the poses of tick `k` receives from the samples of `k + 1` on) and their
+    /// discs.
+    pub fn follow_radius(&self) -> f64 {
+        /// Ticks of travel, of the fastest robot, allowed beyond `2 r_c` (two are needed:
+        /// the peer's and this robot's between subscribing and reading).
+        const FOLLOW_TICKS: f64 = 8.0;
+        let hops = match self.team.exchange {
+            coverage::Exchange::SameTick => 2.0,
+            coverage::Exchange::NextTick => 1.0,
+        };
+        hops * self.team.comm_radius
+            + FOLLOW_TICKS * self.fastest_speed() * self.time.dt
+            + 4.0 * self.team.radius
+    }
+
     /// The walls as boxes `(min, max)`.
     pub fn wall_boxes(&self) -> Vec<Rect> {
         self.walls.iter().map(Box2::rect).collect()

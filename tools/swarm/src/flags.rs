@@ -113,6 +113,13 @@ pub struct RunArgs {
     /// Pace simulated time at this many times wall-clock, 0.001 to 1e6.
     #[arg(long, value_parser = protocol::bounds::realtime)]
     pub realtime: Option<f64>,
+    /// The most memory the swarm's processes may use together, in GB (0.01 to 1e6; default:
+    /// 90 % of what the machine has available at the start). A run whose model needs more
+    /// than the machine has is refused up front (README, "Capacity"); one that grows past
+    /// the limit, or that leaves the machine under 3 % of its memory, is stopped with what
+    /// it did until then.
+    #[arg(long, value_name = "GB", value_parser = parse_gigabytes)]
+    pub memory_limit: Option<f64>,
     #[command(flatten)]
     pub faults: FaultArgs,
     /// Restart every killed agent at once (a new process takes over the robot and
@@ -566,6 +573,13 @@ fn parse_kill_count(s: &str) -> std::result::Result<usize, String> {
 
 /// The latest time a flag may name: far beyond any run (`scenario::MAX_TICKS` ticks).
 const MAX_TIME: f64 = 1e9;
+
+fn parse_gigabytes(s: &str) -> std::result::Result<f64, String> {
+    match s.trim().parse::<f64>() {
+        Ok(gb) if gb.is_finite() && (0.01..=1e6).contains(&gb) => Ok(gb),
+        _ => Err(format!("must be a number of GB from 0.01 to 1e6, got {s}")),
+    }
+}
 
 fn parse_time(s: &str) -> std::result::Result<f64, String> {
     match s.trim().parse::<f64>() {

@@ -10,121 +10,10 @@ use std::sync::atomic::Ordering;
 use std::time::{Duration, Instant};
 
 use anyhow::{Context, Result, bail};
-use coverage::grid::TILE_CELLS;
 use protocol::messages::{LAUNCHER, MONITOR, STANDBY, check_clock};
 use protocol::services::Hello;
 use protocol::{Report, StateMemory, Swarm, SwarmId, phase, report};
 use scenario::{Death, Scenario};
-
-/// What an agent process holds at the least, in bytes, besides its maps: the program and
-/// its ports (measured: 6-7 MB of RSS for an agent of the paper's square).
-const AGENT_BASE_BYTES: u64 = 6 << 20;
-
-/// What an agent process holds per storage slot of the grid at the least: the merged
-/// coverage (4 bytes), its "covered" flags, the free space, the hierarchy's cell (4).
-const AGENT_BYTES_PER_SLOT: u64 = 12;
-
-/// What a stored tile of a map costs: its values, its version, its pointer and the
-/// allocation's header.
-const BYTES_PER_TILE: u64 = (TILE_CELLS * 4 + 8 + 8 + 16) as u64;
-
-/// The memory a swarm of `team` agent processes on `grid` needs at the least, in bytes:
-/// each holds its per-cell state and, by the end of a run, a copy of every robot's map
-/// (the paper's sharing rule spreads them all), which together hold every tile of the
-/// domain at least once. Maps store only what was written, so a run needs more than this
-/// (each tile as many times as robots wrote it) but not team x team whole maps.
-pub fn least_memory_bytes(team: usize, grid: &coverage::grid::Grid) -> u64 {
-    let per_agent = AGENT_BASE_BYTES
-        + grid.storage_len() as u64 * AGENT_BYTES_PER_SLOT
-        + grid.tile_count() as u64 * BYTES_PER_TILE;
-    team as u64 * per_agent
-}
-
-/// Refuses up front a team this machine cannot start, naming the limit: the processes the
-/// user may run, the files the world may open (measured: about 47 + 5 per agent; agents
-/// need fewer), the memory its agents need at the least ([`least_memory_bytes`]) against
-/// the machine's, and the shared memory the swarm reserves at the start (every agent's
-/// pool of state samples, each sized as `memory` says) against the size of `/dev/shm`.
-pub fn check_capacity(team: usize, grid: &coverage::grid::Grid, memory: StateMemory) -> Result<()> {
-    let tiles = grid.tile_count();
-    let limit = |resource| {
-        let mut l = libc::rlimit {
-            rlim_cur: 0,
-            rlim_max: 0,
-        };
-        // SAFETY: getrlimit only writes the struct it is given.
-        #[allow(unsafe_code)]
-        let ok = unsafe { libc::getrlimit(resource, &mut l) } == 0;
-        (ok && l.rlim_cur != libc::RLIM_INFINITY).then_some(l.rlim_cur)
-    };
-    let processes = team as u64 + 3;
-    if let Some(n) = limit(libc::RLIMIT_NPROC)
-        && n < processes + 64
-    {
-        bail!(
-            "a team of {team} needs {processes} processes; this user may run {n} in all \
-             (ulimit -u)"
-        );
-    }
-    let files = 64 + 6 * team as u64;
-    if let Some(n) = limit(libc::RLIMIT_NOFILE)
-        && n < files
-    {
-        bail!(
-            "a team of {team} needs about {files} open files in the world process; the limit \
-             is {n} (ulimit -n)"
-        );
-    }
-    let least = least_memory_bytes(team, grid);
-    if let Some(total) = memory_total_bytes()
-        && least > total
-    {
-        bail!(
-            "a team of {team} needs at least {:.1} GB of memory (each agent process holds \
-             state for each of the {} cells and, by the end, a copy of every robot's map: \
-             {tiles} tiles at the least); this machine has {:.1} GB",
-            least as f64 / 1e9,
-            grid.cell_count(),
-            total as f64 / 1e9
-        );
-    }
-    let reserved = Swarm::state_reservation_bytes(team, tiles, memory);
-    let c = std::ffi::CString::new("/dev/shm").expect("no NUL in the path");
-    // SAFETY: statvfs only writes the struct it is given; the path is NUL-terminated.
-    #[allow(unsafe_code)]
-    let shm = unsafe {
-        let mut s: libc::statvfs = std::mem::zeroed();
-        (libc::statvfs(c.as_ptr(), &mut s) == 0).then(|| s.f_blocks as u64 * s.f_frsize as u64)
-    };
-    if let Some(size) = shm
-        && reserved > size
-    {
-        let how = match memory.resolve(team, tiles) {
-            StateMemory::Grown => "each agent's state samples have room for a few hundred \
-                                   tiles to start with"
-                .to_string(),
-            _ => format!(
-                "each agent's state samples are sized for the whole collection of {team} \
-                 maps of {tiles} tiles; `--state-memory grown` sizes them by what is sent"
-            ),
-        };
-        bail!(
-            "a team of {team} reserves about {:.1} GB of shared memory ({how}); /dev/shm \
-             holds {:.1} GB",
-            reserved as f64 / 1e9,
-            size as f64 / 1e9
-        );
-    }
-    Ok(())
-}
-
-/// The machine's memory (`MemTotal` of /proc/meminfo), if it can be read.
-fn memory_total_bytes() -> Option<u64> {
-    let info = std::fs::read_to_string("/proc/meminfo").ok()?;
-    let line = info.lines().find(|l| l.starts_with("MemTotal:"))?;
-    let kib: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
-    Some(kib * 1024)
-}
 
 /// A binary of this workspace, next to the running `swarm`.
 pub fn sibling_binary(name: &str) -> Result<PathBuf> {
@@ -168,6 +57,10 @@ pub struct Plan {
     /// Where the referee writes the error that ends it, if one does (`monitor
     /// --error-file`).
     pub referee_error: Option<PathBuf>,
+    /// The most memory the swarm may use, in GB (`--memory-limit`; default: most of what
+    /// the machine has available at the start): past it, or with the machine nearly out of
+    /// memory, the run is stopped ([`crate::capacity::MemoryWatch`]).
+    pub memory_limit: Option<f64>,
 }
 
 /// One child process of the swarm.
@@ -189,6 +82,8 @@ pub struct Outcome {
     /// Kills delivered, and restarts per agent.
     pub deaths: Vec<Death>,
     pub restarts: Vec<u32>,
+    /// Why the launcher stopped the run for its memory, if it did.
+    pub memory_stop: Option<String>,
 }
 
 fn spawn(
@@ -389,6 +284,8 @@ pub fn launch(scenario: &Scenario, id: &SwarmId, out: &Path, plan: &Plan) -> Res
     let mut hello = Hello::default();
     let mut clock_seen = false;
     let mut faults = Some(faults);
+    let mut memory = crate::capacity::MemoryWatch::new(plan.memory_limit);
+    let mut memory_stop = None;
     loop {
         for m in members.iter_mut().filter(|m| m.status.is_none()) {
             if let Ok(Some(status)) = m.child.try_wait() {
@@ -407,7 +304,17 @@ pub fn launch(scenario: &Scenario, id: &SwarmId, out: &Path, plan: &Plan) -> Res
         if members.iter().all(|m| m.status.is_some()) {
             break;
         }
-        if interrupted.load(Ordering::SeqCst) {
+        if memory_stop.is_none() {
+            let pids = members
+                .iter()
+                .filter(|m| m.status.is_none())
+                .map(|m| m.child.id());
+            memory_stop = memory.over(pids);
+            if let Some(why) = &memory_stop {
+                eprintln!("swarm: {why}: stopping the run");
+            }
+        }
+        if interrupted.load(Ordering::SeqCst) || memory_stop.is_some() {
             let at = *interrupted_at.get_or_insert_with(|| {
                 if let Some(world) = members
                     .iter()
@@ -511,6 +418,7 @@ pub fn launch(scenario: &Scenario, id: &SwarmId, out: &Path, plan: &Plan) -> Res
         interrupted: interrupted.load(Ordering::SeqCst),
         deaths,
         restarts,
+        memory_stop,
     })
 }
 

@@ -11,6 +11,7 @@
 
 use clap::Parser;
 
+mod capacity;
 mod cmd;
 mod flags;
 mod interrupt;

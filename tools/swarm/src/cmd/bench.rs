@@ -233,7 +233,7 @@ pub fn run(args: &BenchRunArgs) -> Result<()> {
         scenario
             .validate()
             .map_err(|e| anyhow::anyhow!("--agents {n}: {e}"))?;
-        launch::check_capacity(n, &scenario.grid(), state_memory)
+        crate::capacity::check(&scenario, state_memory, None)
             .map_err(|e| anyhow::anyhow!("--agents {n}: {e}"))?;
         let dir = std::env::temp_dir().join(format!("swarm-bench-{}-{n}", std::process::id()));
         create_dir(&dir)?;
@@ -255,6 +255,7 @@ pub fn run(args: &BenchRunArgs) -> Result<()> {
             deadline_ms,
             out_lock: None,
             referee_error: None,
+            memory_limit: None,
         };
         let cpu_before = children_cpu_seconds();
         // A sampler of the swarm's footprint while it runs: every 20 ms in the first second

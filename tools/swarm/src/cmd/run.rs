@@ -44,7 +44,7 @@ pub fn run(args: &RunArgs) -> Result<()> {
         .map_err(|e| anyhow::anyhow!("{e}"))?;
     let kills = faults.plan(&scenario, seed)?;
     let state_memory = args.state_memory.state_memory;
-    launch::check_capacity(scenario.team.robots, &scenario.grid(), state_memory)
+    crate::capacity::check(&scenario, state_memory, args.memory_limit)
         .map_err(|e| anyhow::anyhow!("--agents {}: {e}", scenario.team.robots))?;
     let claimed = args.out.claim(
         "run",
@@ -75,6 +75,7 @@ pub fn run(args: &RunArgs) -> Result<()> {
         deadline_ms,
         out_lock: claimed.lock_fd(),
         referee_error: Some(referee_error_file.0.clone()),
+        memory_limit: args.memory_limit,
     };
     let outcome = launch::launch(&scenario, &id, out, &plan)?;
     let wall = started.elapsed().as_secs_f64();
@@ -120,6 +121,13 @@ pub fn run(args: &RunArgs) -> Result<()> {
         id.as_str()
     );
     say!("wrote {}/summary.json and error.csv", out.display());
+    if let Some(why) = &outcome.memory_stop {
+        bail!(
+            "stopped at tick {}: {why} (summary.json holds the run until then; a smaller \
+             team, domain or --memory-limit of more fits)",
+            written.run.ticks
+        );
+    }
     if outcome.interrupted {
         bail!("interrupted");
     }
