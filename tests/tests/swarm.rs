@@ -574,7 +574,9 @@ fn wait_bounded(children: Vec<Child>, secs: u64) -> Vec<(Option<i32>, String)> {
 
 /// Every process of a swarm proves it runs the world's scenario (a digest in its hello),
 /// and one robot runs in one process: agents on another scenario, or a second agent with
-/// an `--id` already running, are refused by name at start-up, and nothing is left behind.
+/// an `--id` already running, are refused by name, each ends saying why, and the run goes
+/// on without them (here: with no agent left for the first, to its end for the second);
+/// nothing is left behind.
 #[test]
 fn another_scenario_or_a_second_process_for_one_robot_is_refused_by_name() {
     let dir = TempDir::new("refused");
@@ -585,6 +587,9 @@ fn another_scenario_or_a_second_process_for_one_robot_is_refused_by_name() {
         "size = [60.0, 60.0]",
     );
     let small = small.to_str().unwrap().to_string();
+    // Without a referee the world runs to its time cap: 300 time units, 3 s at this pace.
+    let short = edited_default(&dir, "short.toml", "max_time = 5000.0", "max_time = 300.0");
+    let short = short.to_str().unwrap().to_string();
     for (case, agents) in [
         (
             "scen",
@@ -597,34 +602,65 @@ fn another_scenario_or_a_second_process_for_one_robot_is_refused_by_name() {
         ),
         (
             "twice",
-            vec![("", "0"), ("", "1"), ("", "0"), ("", "2"), ("", "3")],
+            vec![
+                (short.as_str(), "0"),
+                (&short, "1"),
+                (&short, "0"),
+                (&short, "2"),
+                (&short, "3"),
+            ],
         ),
     ] {
         let id = format!("{case}{}", std::process::id() % 100_000);
         // Paced so that the run outlasts the wait below: an unpaced world with clear ticks
         // reaches its time cap in seconds, and a duplicate agent started late on a loaded
-        // machine could find the run already over (seen once in CI).
+        // machine could find the run already over (seen once in CI). The world waits 5 s
+        // for agents that it refuses.
         let world = spawn(
             "world",
-            &["--swarm", &id, "--startup-s", "20", "--realtime", "100"],
+            &[
+                &short,
+                "--swarm",
+                &id,
+                "--startup-s",
+                "5",
+                "--realtime",
+                "100",
+            ],
         );
         let mut children = vec![world];
         for (scenario, robot) in agents {
-            let mut args = vec!["--swarm", id.as_str(), "--id", robot];
-            if !scenario.is_empty() {
-                args.insert(0, scenario);
-            }
-            children.push(spawn("agent", &args));
+            children.push(spawn(
+                "agent",
+                &[scenario, "--swarm", id.as_str(), "--id", robot],
+            ));
         }
         let ended = wait_bounded(children, 40);
         let (code, err) = &ended[0];
-        assert_eq!(*code, Some(1), "{case}: the world refuses: {err}");
-        let expected = match case {
-            "scen" => "runs another scenario than the world's",
-            _ => "two agent processes claim robot 0",
-        };
-        assert!(err.contains(expected), "{case}: {err}");
         assert!(!err.contains("panicked"), "{err}");
+        let (refused, agent_says) = match case {
+            "scen" => (
+                "runs another scenario than the world's",
+                "runs another scenario than this process loaded",
+            ),
+            _ => (
+                "refused a second agent process for robot 0",
+                "is run by another agent process",
+            ),
+        };
+        assert!(err.contains(refused), "{case}: {err}");
+        match case {
+            // Every agent refused: the run ends with none.
+            "scen" => assert!(err.contains("every agent is dead"), "{err}"),
+            // The run went on with the first agent 0 to its end.
+            _ => assert_eq!(*code, Some(0), "{case}: {err}"),
+        }
+        let refused_agents: Vec<&(Option<i32>, String)> = ended[1..]
+            .iter()
+            .filter(|(_, e)| e.contains(agent_says))
+            .collect();
+        let expected = if case == "scen" { 4 } else { 1 };
+        assert_eq!(refused_agents.len(), expected, "{case}: {ended:?}");
         for (code, err) in &ended[1..] {
             assert!(code.is_some(), "{case}: an agent had to be killed: {err}");
         }
@@ -634,17 +670,22 @@ fn another_scenario_or_a_second_process_for_one_robot_is_refused_by_name() {
 
 /// A second process for a robot is refused even when its hellos were lost (said before
 /// the world listened) and the run started on the first one's: an agent says hello until a
-/// clock names its own pid, not merely until the run starts. The second process is frozen
-/// (SIGSTOP) between its lost hellos and the start, then let go (seen once in CI as a race
-/// of 10 ms: the world ran to its end with two processes for robot 0).
+/// clock names its own pid, not merely until the run starts, and a clock that names
+/// another process for its robot refuses it. The second process is frozen (SIGSTOP)
+/// between its lost hellos and the start, then let go (seen once in CI as a race of 10 ms:
+/// the world ran to its end with two processes for robot 0).
 #[test]
 fn a_second_process_for_a_robot_is_refused_even_if_its_hellos_were_lost() {
     let id = format!("lost{}", std::process::id() % 100_000);
+    // Without a referee the world runs to its time cap: 500 time units, 5 s at this pace.
+    let dir = TempDir::new("lost-hellos");
+    let short = edited_default(&dir, "short.toml", "max_time = 5000.0", "max_time = 500.0");
+    let short = short.to_str().unwrap();
     let mut agents = Vec::new();
     for robot in ["0", "1", "2", "3"] {
-        agents.push(spawn("agent", &["--swarm", &id, "--id", robot]));
+        agents.push(spawn("agent", &[short, "--swarm", &id, "--id", robot]));
     }
-    let second = spawn("agent", &["--swarm", &id, "--id", "0"]);
+    let second = spawn("agent", &[short, "--swarm", &id, "--id", "0"]);
     let signal = |sig: &str| {
         let pid = second.id().to_string();
         assert!(
@@ -660,7 +701,15 @@ fn a_second_process_for_a_robot_is_refused_even_if_its_hellos_were_lost() {
     signal("-STOP");
     let world = spawn(
         "world",
-        &["--swarm", &id, "--startup-s", "20", "--realtime", "100"],
+        &[
+            short,
+            "--swarm",
+            &id,
+            "--startup-s",
+            "20",
+            "--realtime",
+            "100",
+        ],
     );
     // The world starts on the hellos of the four others (said every 10 ms).
     std::thread::sleep(Duration::from_secs(3));
@@ -684,10 +733,16 @@ fn a_second_process_for_a_robot_is_refused_even_if_its_hellos_were_lost() {
     .collect::<Vec<_>>()
     .join("\n");
     let (code, err) = &ended[0];
-    assert_eq!(*code, Some(1), "the world refuses:\n{ends}");
-    assert!(err.contains("two agent processes claim robot 0"), "{ends}");
-    for (code, err) in &ended[1..] {
-        assert!(code.is_some(), "an agent had to be killed: {err}");
+    assert_eq!(*code, Some(0), "the run goes on to its end:\n{ends}");
+    assert!(
+        err.contains("refused a second agent process for robot 0"),
+        "{ends}"
+    );
+    let (code, err) = &ended[1];
+    assert_eq!(*code, Some(1), "{ends}");
+    assert!(err.contains("is run by another agent process"), "{ends}");
+    for (code, err) in &ended[2..] {
+        assert_eq!(*code, Some(0), "an agent of the run failed: {err}");
     }
     assert_eq!(leftovers(&id), Vec::<String>::new());
 }

@@ -202,7 +202,7 @@ fn run(args: &Args) -> Result<(), String> {
                 continue;
             }
             if let Some(refused) = scenario_standing(&header, digest, id.as_str()) {
-                admission.note(refused)?;
+                admission.note_phase(refused, header.phase)?;
                 robot.dropped += 1;
                 continue;
             }
@@ -224,7 +224,7 @@ fn run(args: &Args) -> Result<(), String> {
             } else {
                 Standing::Unnamed
             };
-            if !admission.note(standing)? {
+            if !admission.note_phase(standing, header.phase)? {
                 robot.dropped += 1;
                 continue;
             }

@@ -266,7 +266,16 @@ pub struct Admission {
 
 impl Admission {
     /// Notes one sample's [`Standing`]: `Ok(true)` to act on it, `Ok(false)` to drop it,
-    /// `Err` with the reason once the process is refused.
+    /// `Err` with the reason once the process is refused. A refusing sample of the phase
+    /// `OVER` refuses at once a process never taken: the run it might have joined is over.
+    pub fn note_phase(&mut self, standing: Standing, phase: u32) -> Result<bool, String> {
+        match standing {
+            Standing::Refused(why) if !self.taken && phase == phase::OVER => Err(why),
+            standing => self.note(standing),
+        }
+    }
+
+    /// [`Admission::note_phase`] of a sample of any phase but `OVER`.
     pub fn note(&mut self, standing: Standing) -> Result<bool, String> {
         match standing {
             Standing::Taken => {

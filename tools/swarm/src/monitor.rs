@@ -204,7 +204,10 @@ pub fn monitor(id: &SwarmId, scenario: &Scenario, seed: u64, how: Following) -> 
             }
             let standing = scenario_standing(&h, scenario.digest(), id.as_str())
                 .unwrap_or_else(|| referee_standing(&h, role, id));
-            if !admission.note(standing).map_err(anyhow::Error::msg)? {
+            if !admission
+                .note_phase(standing, h.phase)
+                .map_err(anyhow::Error::msg)?
+            {
                 agg.dropped += 1;
                 continue;
             }
