@@ -3,13 +3,14 @@
 //! and validated, with the paper's Section IV setup embedded as the default.
 //!
 //! Every process of a swarm reads the same scenario, so this crate is part of the swarm's
-//! shared contract. Its only I/O is reading the scenario file ([`Scenario::load`]); the
-//! fault plans of a run are in [`faults`].
+//! shared contract. Its only I/O is reading the scenario file and the grid map it may name
+//! ([`Scenario::load`], [`grid_map`]); the fault plans of a run are in [`faults`].
 
 #![forbid(unsafe_code)]
 
 mod build;
 pub mod faults;
+pub mod grid_map;
 mod spec;
 mod starts;
 mod validate;
@@ -92,7 +93,16 @@ impl Default for Scenario {
 impl Scenario {
     /// Parses and validates a scenario from TOML text.
     pub fn from_toml(text: &str) -> Result<Scenario, ScenarioError> {
-        let scenario: Scenario = toml::from_str(text).map_err(|e| {
+        Scenario::from_toml_in(text, None)
+    }
+
+    /// [`Scenario::from_toml`] of a file in folder `dir`, where a `domain.map` is looked
+    /// for (without a folder, a scenario with a map is refused: it cannot be read).
+    pub fn from_toml_in(
+        text: &str,
+        dir: Option<&std::path::Path>,
+    ) -> Result<Scenario, ScenarioError> {
+        let mut scenario: Scenario = toml::from_str(text).map_err(|e| {
             let message = e.message().to_string();
             let field = match e.span() {
                 Some(span) => format!("line {}", 1 + text[..span.start].matches('\n').count()),
@@ -100,8 +110,103 @@ impl Scenario {
             };
             err(field, message)
         })?;
+        if let Some(source) = scenario.domain.map.take() {
+            let dir = dir.ok_or_else(|| {
+                err(
+                    "domain.map",
+                    "a map is read from a scenario file (its path is relative to the file)",
+                )
+            })?;
+            scenario.import_map(&source, dir)?;
+        }
         scenario.validate()?;
         Ok(scenario)
+    }
+
+    /// Reads `source` (relative to `dir`) into the domain's size and walls: blocked cells
+    /// as few boxes, unreachable free pockets filled; `domain.source` says what was done.
+    fn import_map(
+        &mut self,
+        source: &MapSource,
+        dir: &std::path::Path,
+    ) -> Result<(), ScenarioError> {
+        let cell = source.cell;
+        if !(cell.is_finite() && cell > 0.0) {
+            return Err(err("domain.map.cell", "must be a positive number"));
+        }
+        let path = dir.join(&source.file);
+        use std::io::Read;
+        let mut text = String::new();
+        std::fs::File::open(&path)
+            .and_then(|f| f.take(MAX_FILE_BYTES + 1).read_to_string(&mut text))
+            .map_err(|e| {
+                err(
+                    "domain.map.file",
+                    format!("cannot read {}: {e}", path.display()),
+                )
+            })?;
+        if text.len() as u64 > MAX_FILE_BYTES {
+            return Err(err(
+                "domain.map.file",
+                format!(
+                    "{}: larger than {} MiB",
+                    path.display(),
+                    MAX_FILE_BYTES >> 20
+                ),
+            ));
+        }
+        let mut map = grid_map::GridMap::parse(&text)
+            .map_err(|e| err("domain.map.file", format!("{}: {e}", path.display())))?;
+        let size = [map.width as f64 * cell, map.height as f64 * cell];
+        if self.domain.size != [0.0, 0.0] && self.domain.size != size {
+            return Err(err(
+                "domain.size",
+                format!(
+                    "{:?} is not the map's: {} x {} cells of {cell} give {size:?} (leave size \
+                     out to take the map's)",
+                    self.domain.size, map.width, map.height
+                ),
+            ));
+        }
+        let pockets = map.fill_pockets();
+        if map.free_cells() == 0 {
+            return Err(err(
+                "domain.map.file",
+                format!("{}: no cell is passable", path.display()),
+            ));
+        }
+        let boxes = map.wall_boxes(cell);
+        let filled: usize = pockets.iter().map(|p| p.cells).sum();
+        let mut said = format!(
+            "{}: {} x {} cells of {cell}, {} free; {} wall boxes",
+            source.file,
+            map.width,
+            map.height,
+            map.free_cells(),
+            boxes.len()
+        );
+        if !pockets.is_empty() {
+            let shown: Vec<String> = pockets
+                .iter()
+                .take(4)
+                .map(|p| {
+                    format!(
+                        "{} cells in rows {}-{}, columns {}-{}",
+                        p.cells, p.rows[0], p.rows[1], p.columns[0], p.columns[1]
+                    )
+                })
+                .collect();
+            said += &format!(
+                "; {} free pockets no robot can reach filled ({filled} cells: {}{})",
+                pockets.len(),
+                shown.join("; "),
+                if pockets.len() > 4 { "; ..." } else { "" }
+            );
+        }
+        self.domain.size = size;
+        self.walls.extend(boxes);
+        self.domain.source = Some(said);
+        Ok(())
     }
 
     /// Reads and validates a scenario file, or gives the default (`None`). The error names
@@ -124,7 +229,11 @@ impl Scenario {
                 MAX_FILE_BYTES >> 20
             ));
         }
-        Scenario::from_toml(&text).map_err(|e| format!("{}: {e}", path.display()))
+        Scenario::from_toml_in(
+            &text,
+            Some(path.parent().unwrap_or(std::path::Path::new("."))),
+        )
+        .map_err(|e| format!("{}: {e}", path.display()))
     }
 
     /// A digest of the scenario (64-bit FNV-1a of its canonical TOML): every process of a

@@ -24,8 +24,30 @@ pub struct Scenario {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct DomainSpec {
+    /// `L_x, L_y`. With a `map`, it may be left out (it follows from the map and its
+    /// cell) or given, and then must be the map's.
+    #[serde(default)]
     pub size: [f64; 2],
     pub resolution: f64,
+    /// Walls from a grid map of the MovingAI / MAPF benchmark (`.map`), read when the
+    /// scenario file is loaded ([`crate::Scenario::load`]): its blocked cells become
+    /// `walls`, and this entry becomes [`DomainSpec::source`].
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub map: Option<MapSource>,
+    /// Where the walls came from, when a map was read: the map, its cell, and what the
+    /// import made of it. Only said, never read again: the walls are in the scenario.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub source: Option<String>,
+}
+
+/// A grid map to read walls from.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MapSource {
+    /// The `.map` file, relative to the scenario file.
+    pub file: String,
+    /// The edge of one map cell, in the domain's units.
+    pub cell: f64,
 }
 
 /// An axis-aligned box `[min, max]`.

@@ -362,10 +362,25 @@ fn the_shipped_scenarios_load() {
         .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
         .collect();
     names.sort();
-    assert_eq!(names, ["maze.toml", "office.toml", "two_rooms.toml"]);
-    for name in &names {
+    assert_eq!(names, ["maps", "maze.toml", "office.toml", "two_rooms.toml"]);
+    for name in &names[1..] {
         let s = Scenario::load(Some(&dir.join(name))).unwrap();
         assert!(!s.walls.is_empty() && s.line_of_sight(), "{name}");
+    }
+    // The benchmark's maps, each with its scenario: the free cells their README gives,
+    // and a robot of radius 0.5 passes every passage (validation refuses a region no robot
+    // can reach).
+    for (name, free, cell) in [
+        ("room-32-32-4", 682, 3.0),
+        ("maze-32-32-4", 790, 3.0),
+        ("random-32-32-20", 819, 3.0),
+        ("warehouse-10-20-10-2-1", 5699, 2.0),
+    ] {
+        let s = Scenario::load(Some(&dir.join("maps").join(format!("{name}.toml")))).unwrap();
+        let source = s.domain.source.clone().unwrap();
+        assert!(source.contains(&format!("cells of {cell}, {free} free")), "{source}");
+        assert!(!source.contains("pockets"), "{name}: nothing to fill: {source}");
+        assert_eq!(s.team.radius, 0.5);
     }
     let office = Scenario::load(Some(&dir.join("office.toml"))).unwrap();
     let ActuatorModel::Polynomial(a) = office.actuator.model;
@@ -610,4 +625,76 @@ fn long_values_are_cut_in_errors() {
         text.ends_with("expected f64"),
         "what was expected stays: {text}"
     );
+}
+
+/// A scenario reads its walls from a benchmark grid map beside it: the size follows from
+/// the map and its cell (or, given, must be the map's), blocked cells become the walls, a
+/// pocket no robot can reach is filled and said, and the scenario written back holds the
+/// walls themselves (its children need no map file).
+#[test]
+fn a_grid_map_gives_the_domain_and_its_walls() {
+    let dir = std::env::temp_dir().join(format!("scenario-map-{}", std::process::id()));
+    std::fs::create_dir_all(dir.join("maps")).unwrap();
+    // 12 x 8 cells of 5 m: a wall across with a door, and a closed pocket top right.
+    let rows = [
+        "........@.@.",
+        "........@@@.",
+        "............",
+        "............",
+        "@@@@@.@@@@@@",
+        "............",
+        "............",
+        "............",
+    ];
+    let map = format!(
+        "type octile\nheight 8\nwidth 12\nmap\n{}\n",
+        rows.join("\n")
+    );
+    std::fs::write(dir.join("maps/small.map"), map).unwrap();
+    let scenario = |size_line: &str| {
+        DEFAULT_TOML.replace(
+            "size = [100.0, 100.0]",
+            &format!("{size_line}map = {{ file = \"maps/small.map\", cell = 5.0 }}"),
+        )
+    };
+    let s = Scenario::from_toml_in(&scenario(""), Some(&dir)).unwrap();
+    assert_eq!(s.domain.size, [60.0, 40.0]);
+    assert!(s.domain.map.is_none());
+    let source = s.domain.source.clone().unwrap();
+    assert!(source.contains("12 x 8 cells of 5, 79 free"), "{source}");
+    assert!(
+        source.contains("1 free pockets no robot can reach filled (1 cells"),
+        "{source}"
+    );
+    // The wall row 4 from the top lies at y in [15, 20]; its door at x in [25, 30].
+    assert!(
+        s.walls
+            .iter()
+            .any(|w| w.min == [0.0, 15.0] && w.max == [25.0, 20.0])
+    );
+    assert!(
+        s.walls
+            .iter()
+            .any(|w| w.min == [30.0, 15.0] && w.max == [60.0, 20.0])
+    );
+    // Written back, the walls are in it and no map is needed.
+    let again = Scenario::from_toml(&s.to_toml()).unwrap();
+    assert_eq!(again, s);
+    // A size given must be the map's.
+    assert!(Scenario::from_toml_in(&scenario("size = [60.0, 40.0]\n"), Some(&dir)).is_ok());
+    let e = Scenario::from_toml_in(&scenario("size = [50.0, 40.0]\n"), Some(&dir)).unwrap_err();
+    assert_eq!(e.field, "domain.size");
+    // Without the file's folder there is no map to read; a bad map names its line.
+    assert_eq!(
+        Scenario::from_toml(&scenario("")).unwrap_err().field,
+        "domain.map"
+    );
+    std::fs::write(
+        dir.join("maps/small.map"),
+        "type octile\nheight 1\nwidth 2\nmap\n.%\n",
+    )
+    .unwrap();
+    let e = Scenario::from_toml_in(&scenario(""), Some(&dir)).unwrap_err();
+    assert!(e.message.contains("line 5, column 2"), "{e}");
+    let _ = std::fs::remove_dir_all(&dir);
 }

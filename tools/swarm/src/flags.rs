@@ -420,7 +420,19 @@ pub struct CleanArgs {
 #[derive(clap::Args)]
 pub struct ScenarioArgs {
     /// A scenario file to check.
+    #[arg(conflicts_with = "from_map")]
     pub file: Option<PathBuf>,
+    /// Print a scenario whose walls come from this grid map of the MovingAI / MAPF
+    /// benchmark (a `.map` file), to edit: the paper's setup otherwise. Its `domain.map`
+    /// names the file as given here, which a scenario reads relative to its own folder.
+    #[arg(long, value_name = "MAP", requires = "cell")]
+    pub from_map: Option<PathBuf>,
+    /// The edge of one map cell, in metres (0.01 to 1000), with --from-map.
+    #[arg(long, value_name = "C", requires = "from_map", value_parser = parse_cell)]
+    pub cell: Option<f64>,
+    /// The team's size (1 to 1024), with --from-map (default: the paper's 4).
+    #[arg(long, value_name = "N", requires = "from_map", value_parser = parse_team)]
+    pub robots: Option<usize>,
 }
 
 /// The most runs per strategy an experiment takes (each run's summary is kept in memory).
@@ -573,6 +585,13 @@ fn parse_kill_count(s: &str) -> std::result::Result<usize, String> {
 
 /// The latest time a flag may name: far beyond any run (`scenario::MAX_TICKS` ticks).
 const MAX_TIME: f64 = 1e9;
+
+fn parse_cell(s: &str) -> std::result::Result<f64, String> {
+    match s.trim().parse::<f64>() {
+        Ok(c) if c.is_finite() && (0.01..=1000.0).contains(&c) => Ok(c),
+        _ => Err(format!("must be a length from 0.01 to 1000, got {s}")),
+    }
+}
 
 fn parse_gigabytes(s: &str) -> std::result::Result<f64, String> {
     match s.trim().parse::<f64>() {
