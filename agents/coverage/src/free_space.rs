@@ -46,6 +46,10 @@ pub struct FreeSpace {
     near_sight: Vec<u16>,
     /// The largest geodesic distance between passable cells; `None` without interior walls.
     diameter: Option<f64>,
+    /// The actuator range of the team's shortest-reaching robot (unbounded unless given,
+    /// [`FreeSpace::reaching`]): how near an objective point must be to a non-covered
+    /// point it is meant to cover ([`FreeSpace::covers_from`]).
+    reach: f64,
 }
 
 /// Whether the segment `a → b` passes through the interior of `wall` (touching its border
@@ -169,7 +173,20 @@ impl FreeSpace {
             passable,
             near_sight: Vec::new(),
             diameter: None,
+            reach: f64::INFINITY,
         }
+    }
+
+    /// The same free space for a team whose shortest actuator range is `range`.
+    pub fn reaching(mut self, range: f64) -> FreeSpace {
+        self.reach = range;
+        self
+    }
+
+    /// Whether a robot at `at` acts on the point `x`: nearer than the actuator range and,
+    /// with line of sight, not behind a wall (the integration of (1) skips hidden cells).
+    pub fn covers_from(&self, at: Vector2<f64>, x: Vector2<f64>) -> bool {
+        (x - at).norm() < self.reach && !(self.line_of_sight && blocked(&self.walls, at, x))
     }
 
     /// Of the 3 x 3 box of cells around cell `(ix, iy)`, the passable ones whose centre a

@@ -68,14 +68,19 @@ impl Scenario {
         domain.among(self.free_space(&grid))
     }
 
-    /// The free space among the walls, for robots of the team's radius.
+    /// The free space among the walls, for robots of the team's radius and its shortest
+    /// actuator range.
     pub fn free_space(&self, grid: &Grid) -> FreeSpace {
+        let min_range = (0..self.team.robots)
+            .map(|i| self.actuator_of(i).range())
+            .fold(f64::INFINITY, f64::min);
         FreeSpace::new(
             grid,
             self.wall_boxes(),
             self.team.radius,
             self.line_of_sight(),
         )
+        .reaching(min_range)
     }
 
     /// Whether walls block the actuator: `actuator.line_of_sight`, by default on when there

@@ -362,7 +362,10 @@ fn the_shipped_scenarios_load() {
         .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
         .collect();
     names.sort();
-    assert_eq!(names, ["maps", "maze.toml", "office.toml", "two_rooms.toml"]);
+    assert_eq!(
+        names,
+        ["maps", "maze.toml", "office.toml", "two_rooms.toml"]
+    );
     for name in &names[1..] {
         let s = Scenario::load(Some(&dir.join(name))).unwrap();
         assert!(!s.walls.is_empty() && s.line_of_sight(), "{name}");
@@ -378,8 +381,14 @@ fn the_shipped_scenarios_load() {
     ] {
         let s = Scenario::load(Some(&dir.join("maps").join(format!("{name}.toml")))).unwrap();
         let source = s.domain.source.clone().unwrap();
-        assert!(source.contains(&format!("cells of {cell}, {free} free")), "{source}");
-        assert!(!source.contains("pockets"), "{name}: nothing to fill: {source}");
+        assert!(
+            source.contains(&format!("cells of {cell}, {free} free")),
+            "{source}"
+        );
+        assert!(
+            !source.contains("pockets"),
+            "{name}: nothing to fill: {source}"
+        );
         assert_eq!(s.team.radius, 0.5);
     }
     let office = Scenario::load(Some(&dir.join("office.toml"))).unwrap();

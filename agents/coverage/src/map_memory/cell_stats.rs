@@ -83,8 +83,16 @@ impl MapMemory {
     /// The point a robot heads for to cover `cell`: its centroid `π` (Section III), except
     /// among walls where `π` is not a place of the cell a robot can stand on (inside a wall,
     /// nearer one than a robot's radius, or in another piece of the square, from where the
-    /// cell's points are behind a wall): then the free non-covered grid cell of `cell`
-    /// nearest to `π`, a passable one if there is any. `None` if the cell is covered.
+    /// cell's points are behind a wall), or, for a last-level cell, where no non-covered
+    /// point of the cell is within the actuator's reach of `π` ([`crate::FreeSpace::covers_from`]):
+    /// then the free non-covered grid cell of `cell` nearest to `π`, a passable one if there
+    /// is any. `None` if the cell is covered.
+    ///
+    /// The last rule is (7)'s requirement, "a position from where it can cover non covered
+    /// points", which (20) gives in the open (from `π` every point of a last-level cell is
+    /// within `R`) and walls can break: a cell's last non-covered points in two notches of a
+    /// room put `π` in the room, where it sees neither, and a robot there stops for good
+    /// (`k^G(0) = 0` (23), no local error). In the open it never applies.
     pub fn objective_point(&mut self, domain: &Domain, cell: CellId) -> Option<Vector2<f64>> {
         let pi = self.centroid(domain, cell)?;
         let free = domain.free_space();
@@ -96,7 +104,13 @@ impl MapMemory {
         let k = h.index(cell)?;
         let (px, py) = grid.cell_at(pi);
         let at = grid.index(px, py);
-        if free.is_passable(at) && h.cell_of(at, cell.level) == k {
+        let covers_something = || {
+            cell.level < h.levels()
+                || h.cells_in(grid, cell).any(|(x, y, i)| {
+                    free.is_free(i) && !self.covered[i] && free.covers_from(pi, grid.centre(x, y))
+                })
+        };
+        if free.is_passable(at) && h.cell_of(at, cell.level) == k && covers_something() {
             return Some(pi);
         }
         let mut best: Option<(bool, f64, Vector2<f64>)> = None;

@@ -459,3 +459,57 @@ fn a_new_memory_is_every_tile_refreshed_from_empty_maps() {
     assert_eq!(covered_cells(&domain()), 0);
     assert_eq!(covered_cells(&walled(true)), 2 * 60);
 }
+
+/// A cell's last non-covered points in two notches of a room (the top-left room of the
+/// benchmark's room-32-32-4 at 3 m a cell): their centroid `π` lies in the room, where a
+/// robot sees neither point, and a robot heading there stopped for good (every hierarchical
+/// run of that map reached the time cap). The objective point is one from where a
+/// non-covered point of the cell is within reach and in sight, as (7) asks.
+#[test]
+fn an_objective_point_covers_something_of_its_cell() {
+    let grid = Grid::new(Vector2::new(96.0, 96.0), 1.0);
+    let walls = vec![
+        crate::Rect::new(0.0, 93.0, 9.0, 96.0),
+        crate::Rect::new(0.0, 87.0, 3.0, 93.0),
+        crate::Rect::new(12.0, 84.0, 15.0, 96.0),
+    ];
+    let free = crate::FreeSpace::new(&grid, walls, 0.5, true).reaching(10.0);
+    // Only the two notches' cells need coverage: (9, 95) at the top, (0, 86) on the left.
+    let notch = |c: Vector2<f64>| {
+        (c.x < 1.0 && (86.0..87.0).contains(&c.y)) || ((9.0..10.0).contains(&c.x) && c.y > 95.0)
+    };
+    let d = Domain::new(
+        grid,
+        3,
+        |c| if notch(c) { 100.0 } else { 0.0 },
+        |_| 1.0,
+        0.0,
+    )
+    .among(free);
+    let g = d.grid();
+    let leaf = d.hierarchy().cells_at(3)[d.hierarchy().cell_of(g.index(9, 95), 3)];
+    let mut m = MapMemory::new(&d, 1, 0, LackSource::Memory);
+    assert_eq!(m.noncovered(&d, leaf).count, 2);
+    let pi = m.centroid(&d, leaf).unwrap();
+    let targets = [g.centre(9, 95), g.centre(0, 86)];
+    assert!(
+        targets.iter().all(|t| !d.free_space().covers_from(pi, *t)),
+        "the centroid {pi:?} sees neither notch: the situation of the stall"
+    );
+    let o = m.objective_point(&d, leaf).unwrap();
+    assert!(
+        targets.iter().any(|t| d.free_space().covers_from(o, *t)),
+        "the objective {o:?} covers a notch"
+    );
+    // In the open, the centroid stays (20): the rule never applies there.
+    let open = Domain::new(
+        Grid::new(Vector2::new(96.0, 96.0), 1.0),
+        3,
+        |c| if notch(c) { 100.0 } else { 0.0 },
+        |_| 1.0,
+        0.0,
+    );
+    let mut m = MapMemory::new(&open, 1, 0, LackSource::Memory);
+    let leaf = open.hierarchy().cells_at(3)[open.hierarchy().cell_of(g.index(9, 95), 3)];
+    assert_eq!(m.objective_point(&open, leaf), m.centroid(&open, leaf));
+}
