@@ -431,3 +431,71 @@ fn a_scenario_that_cannot_start_is_not_called_valid() {
     );
     assert!(!err.contains("valid"), "{err}");
 }
+
+/// A benchmark map as a new user loads one: `swarm scenario --from-map` writes a scenario
+/// to edit (a grid that tiles the map's cells), which checks as valid and says what the
+/// import made; a scenario whose map is missing or malformed is refused naming the file
+/// and, for a bad map, its line and column.
+#[test]
+fn a_benchmark_map_becomes_a_scenario_to_edit() {
+    let dir = TempDir::new("from-map");
+    let shipped = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenarios/maps");
+    std::fs::copy(shipped.join("room-32-32-4.map"), dir.join("room.map")).unwrap();
+    let written = std::process::Command::new(integration_tests::binary("swarm"))
+        .args([
+            "scenario",
+            "--from-map",
+            "room.map",
+            "--cell",
+            "1.5",
+            "--robots",
+            "6",
+        ])
+        .current_dir(dir.path())
+        .output()
+        .unwrap();
+    let text = ok(&written);
+    assert!(
+        text.contains("map = { file = \"room.map\", cell = 1.5 }"),
+        "{text}"
+    );
+    assert!(
+        text.contains("resolution = 0.5"),
+        "3 grid cells to a map cell: {text}"
+    );
+    assert!(text.contains("robots = 6"), "{text}");
+    let file = dir.join("room.toml");
+    std::fs::write(&file, &text).unwrap();
+    let checked = swarm(&["scenario", file.to_str().unwrap()]);
+    let err = String::from_utf8_lossy(&checked.stderr);
+    assert!(checked.status.success(), "{err}");
+    assert!(
+        err.contains("valid; walls from room.map: 32 x 32 cells of 1.5, 682 free"),
+        "{err}"
+    );
+    let full = String::from_utf8_lossy(&checked.stdout);
+    assert!(
+        full.contains("[[walls]]") && !full.contains("map = {"),
+        "the walls themselves"
+    );
+    // A bad map: its line and column; no map: the file named.
+    std::fs::write(
+        dir.join("room.map"),
+        "type octile\nheight 1\nwidth 2\nmap\n.#\n",
+    )
+    .unwrap();
+    let bad = swarm(&["scenario", file.to_str().unwrap()]);
+    let err = String::from_utf8_lossy(&bad.stderr);
+    assert_eq!(bad.status.code(), Some(1));
+    assert!(
+        err.contains("line 5, column 2: '#' is no map character"),
+        "{err}"
+    );
+    std::fs::remove_file(dir.join("room.map")).unwrap();
+    let missing = swarm(&["scenario", file.to_str().unwrap()]);
+    let err = String::from_utf8_lossy(&missing.stderr);
+    assert!(
+        err.contains("domain.map.file: cannot read") && err.contains("room.map"),
+        "{err}"
+    );
+}

@@ -267,8 +267,9 @@ fn at_the_next_tick_process_runs_equal_simulate_faults_included() {
     }
 }
 
-/// Every shipped scenario among walls (`scenarios/`) runs as processes exactly as it
-/// simulates, with an agent killed mid-run, for every strategy, and completes.
+/// Every shipped scenario among walls (`scenarios/`, the benchmark's maps included) runs as
+/// processes exactly as it simulates, with an agent killed mid-run, for every strategy,
+/// and completes (every hierarchical run of room-32-32-4 once stalled at the time cap).
 #[test]
 fn every_shipped_scenario_runs_as_processes_as_it_simulates_faults_included() {
     let scenarios = Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenarios");
@@ -277,6 +278,10 @@ fn every_shipped_scenario_runs_as_processes_as_it_simulates_faults_included() {
         ("office", "nearest"),
         ("maze", "hierarchical"),
         ("two_rooms", "sweep"),
+        ("maps/room-32-32-4", "hierarchical"),
+        ("maps/maze-32-32-4", "nearest"),
+        ("maps/random-32-32-20", "hierarchical"),
+        ("maps/warehouse-10-20-10-2-1", "sweep"),
     ] {
         let file = scenarios.join(format!("{name}.toml"));
         let file = file.to_str().unwrap();

@@ -51,9 +51,23 @@ fn from_map(map: &std::path::Path, cell: f64, robots: usize) -> Result<String> {
     };
     // A JSON string is a TOML basic string.
     let quoted = serde_json::to_string(name)?;
+    // Grid cells that tile the map's cells: the default 1 where the cell is a whole number
+    // of them; else the cell split into the fewest, an odd number, that make them at most
+    // 1: walls then lie on grid lines, and a passage one map cell wide has a row of grid
+    // centres on its middle line, where a robot's centre can be.
+    let whole = (cell - cell.round()).abs() < 1e-9;
+    let per_cell = if whole {
+        cell.round()
+    } else {
+        let n = cell.ceil();
+        if n % 2.0 == 0.0 { n + 1.0 } else { n }
+    };
+    let resolution = if whole { 1.0 } else { cell / per_cell };
     let mut text = String::new();
     for line in scenario::DEFAULT_TOML.lines() {
-        let edited = if line.starts_with("size = ") {
+        let edited = if line.starts_with("resolution = ") && resolution != 1.0 {
+            format!("resolution = {resolution:?}   # grid cell edge: {per_cell} to a map cell")
+        } else if line.starts_with("size = ") {
             format!(
                 "map = {{ file = {quoted}, cell = {cell:?} }}  # a MovingAI / MAPF benchmark \
                  grid map (relative to this file), its cells {cell} a side; size follows"
