@@ -557,9 +557,14 @@ fn the_exchange_benchmark_moves_the_same_deltas_over_every_transport() {
 
 /// Waits for every child at most `secs` seconds (then kills it); returns each one's exit
 /// code and stderr.
-fn wait_bounded(children: Vec<Child>, secs: u64) -> Vec<(Option<i32>, String)> {
+/// Waits for every child up to `secs` seconds, killing those still running then; the
+/// files of swarm `id` (processes started by hand) go with them if any had to be killed (a
+/// killed process cannot tidy, and a failed test leaves nothing behind either). A launcher
+/// (`swarm run`) takes its swarm with it.
+fn wait_bounded(id: Option<&str>, children: Vec<Child>, secs: u64) -> Vec<(Option<i32>, String)> {
     let until = Instant::now() + Duration::from_secs(secs);
-    children
+    let mut killed = false;
+    let ended = children
         .into_iter()
         .map(|mut c| {
             while c.try_wait().unwrap().is_none() && Instant::now() < until {
@@ -567,6 +572,7 @@ fn wait_bounded(children: Vec<Child>, secs: u64) -> Vec<(Option<i32>, String)> {
             }
             if c.try_wait().unwrap().is_none() {
                 let _ = c.kill();
+                killed = true;
             }
             let out = c.wait_with_output().unwrap();
             (
@@ -574,7 +580,11 @@ fn wait_bounded(children: Vec<Child>, secs: u64) -> Vec<(Option<i32>, String)> {
                 String::from_utf8_lossy(&out.stderr).to_string(),
             )
         })
-        .collect()
+        .collect();
+    if let (true, Some(id)) = (killed, id) {
+        protocol::SwarmId::new(id).unwrap().remove_leftovers();
+    }
+    ended
 }
 
 /// Every process of a swarm proves it runs the world's scenario (a digest in its hello),
@@ -640,7 +650,7 @@ fn another_scenario_or_a_second_process_for_one_robot_is_refused_by_name() {
                 &[scenario, "--swarm", id.as_str(), "--id", robot],
             ));
         }
-        let ended = wait_bounded(children, 40);
+        let ended = wait_bounded(Some(&id), children, 40);
         let (code, err) = &ended[0];
         assert!(!err.contains("panicked"), "{err}");
         let (refused, agent_says) = match case {
@@ -721,7 +731,7 @@ fn a_second_process_for_a_robot_is_refused_even_if_its_hellos_were_lost() {
     signal("-CONT");
     let mut children = vec![world, second];
     children.extend(agents);
-    let ended = wait_bounded(children, 40);
+    let ended = wait_bounded(Some(&id), children, 40);
     // Every process's end, for a failure to be read from the log alone (once in CI the
     // world was still running at the bound, its stderr empty).
     let ends = [
@@ -797,7 +807,7 @@ fn one_run_per_output_folder_and_a_deleted_folder_loses_nothing() {
         assert!(err.contains("output folder of another run"), "{err}");
     }
     std::fs::remove_dir_all(&out).unwrap();
-    let ended = wait_bounded(vec![first], 60);
+    let ended = wait_bounded(None, vec![first], 60);
     assert_eq!(
         ended[0].0,
         Some(1),
