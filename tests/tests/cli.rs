@@ -499,3 +499,23 @@ fn a_benchmark_map_becomes_a_scenario_to_edit() {
         "{err}"
     );
 }
+
+/// A monitor of a world that is there but ends before its run starts (waiting for a
+/// launcher that never comes) says so, not that no world is running.
+#[test]
+fn a_monitor_of_a_world_that_never_starts_its_run_says_so() {
+    let id = format!("nostart{}", std::process::id() % 10_000);
+    let world =
+        integration_tests::spawn("world", &["--swarm", &id, "--launcher", "--startup-s", "2"]);
+    std::thread::sleep(std::time::Duration::from_millis(300));
+    let out = swarm(&["monitor", "--swarm", &id]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(err.contains("ended before it started the run"), "{err}");
+    assert!(!err.contains("no world process"), "{err}");
+    let world = world.wait_with_output().unwrap();
+    assert!(
+        String::from_utf8_lossy(&world.stderr).contains("the launcher (swarm run) did not connect")
+    );
+    assert!(!std::path::Path::new(&format!("/tmp/swarm/{id}")).exists());
+}

@@ -367,6 +367,14 @@ pub fn monitor(id: &SwarmId, scenario: &Scenario, seed: u64, how: Following) -> 
             // A world not seen yet may still be starting, for `world_wait`.
             let starting = !clock_seen && joined.elapsed() < world_wait;
             if !starting && world.gone(&swarm) {
+                if !clock_seen && world.watching() {
+                    bail!(
+                        "the world process of swarm {} ended before it started the run (a \
+                         world waits a while for its launcher, agents and referees, then \
+                         ends: its own message says which it lacked)",
+                        id.as_str()
+                    );
+                }
                 if !clock_seen {
                     bail!(
                         "no world process of swarm {} is running (nothing heard from one within \
