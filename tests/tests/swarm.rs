@@ -448,7 +448,22 @@ fn ctrl_c_ends_every_process_and_leaves_nothing() {
 
 #[test]
 fn a_recorded_process_run_gives_the_same_trace_as_in_one_process() {
-    recorded_run_equals_simulate(&[]);
+    let trace = recorded_run_equals_simulate(None, &[]);
+    assert!(trace.t_complete.is_some() && trace.end_snapshot().is_none());
+}
+
+/// A run cut by its time cap keeps the maps of its last tick (Figs. 5 and 6 draw them with
+/// the cells not covered marked), as processes exactly as in one process: the referee asks
+/// every agent for its whole collection ahead of that tick as of any snapshot.
+#[test]
+fn a_recorded_run_cut_by_its_time_cap_keeps_its_last_maps_as_processes_as_in_one() {
+    let dir = TempDir::new("rec-cut");
+    let short = edited_default(&dir, "short.toml", "max_time = 5000.0", "max_time = 150.0");
+    let trace = recorded_run_equals_simulate(Some(&short), &[]);
+    assert_eq!(trace.t_complete, None);
+    let end = trace.end_snapshot().expect("the maps of the last tick");
+    assert_eq!(end.tick, 749, "the last tick of 150 time units of 0.2");
+    assert!(end.merged.iter().all(|m| !m.is_empty()));
 }
 
 /// State samples that start small and grow (`--state-memory grown`) lose nothing when a
@@ -464,32 +479,32 @@ fn grown_state_samples_carry_whole_collections_and_change_nothing() {
         4 * tiles > protocol::services::GROWN_INITIAL_TILES,
         "{tiles}"
     );
-    recorded_run_equals_simulate(&["--state-memory", "grown"]);
+    recorded_run_equals_simulate(None, &["--state-memory", "grown"]);
 }
 
-fn recorded_run_equals_simulate(extra: &[&str]) {
+/// Records seed 3 of `scenario` (default: the paper's) as processes and in one process,
+/// asserts the traces are the same bytes and returns it. A run cut by its time cap fails
+/// (exit 1) but writes its outputs whole.
+fn recorded_run_equals_simulate(scenario: Option<&Path>, extra: &[&str]) -> outcome::Trace {
     let (run, sim) = (TempDir::new("rec-run"), TempDir::new("rec-sim"));
     let mut args = run_args(run.path(), 4, 3, "hierarchical");
+    args.extend(scenario.map(|s| s.to_string_lossy().into_owned()));
     args.extend(["--record", "--snapshots", "1,100,400"].map(String::from));
     args.extend(extra.iter().map(|a| a.to_string()));
     let args: Vec<&str> = args.iter().map(String::as_str).collect();
-    let out = swarm(&args);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let out = swarm(&[
+    let ran = swarm(&args);
+    let mut sim_args = vec![
         "simulate",
         "--seed",
         "3",
         "--record",
         "--snapshots",
         "1,100,400",
-        "--out",
-        sim.path().to_str().unwrap(),
-    ]);
-    assert!(out.status.success());
+    ];
+    let file = scenario.map(|s| s.to_str().unwrap());
+    sim_args.extend(file);
+    sim_args.extend(["--out", sim.path().to_str().unwrap()]);
+    let simulated = swarm(&sim_args);
     let (a, b) = (
         std::fs::read(run.join("trace.postcard")).unwrap(),
         std::fs::read(sim.join("trace.postcard")).unwrap(),
@@ -501,6 +516,16 @@ fn recorded_run_equals_simulate(extra: &[&str]) {
         a.len(),
         b.len()
     );
+    let trace = outcome::Trace::from_bytes(&a).unwrap();
+    for out in [ran, simulated] {
+        assert_eq!(
+            out.status.success(),
+            trace.t_complete.is_some(),
+            "a run succeeds if it completes: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+    }
+    trace
 }
 
 /// `swarm bench exchange` runs the same workload over iceoryx2, Unix sockets and memcpy:

@@ -17,7 +17,8 @@ pub struct RecordOptions {
     /// Record robots every this many ticks.
     pub every: u64,
     /// Times (in time units) at which full maps are kept: the global map and every robot's
-    /// merged map (Figs. 5 and 6).
+    /// merged map (Figs. 5 and 6). A run that reaches its time cap without completing also
+    /// keeps them at its last tick ([`Trace::end_snapshot`]), so that a stall can be seen.
     pub snapshot_times: Vec<f64>,
     /// A frame of the global coverage (8-bit) every this many time units (the animation).
     pub frame_every: f64,
@@ -214,6 +215,19 @@ impl Trace {
         }
         Ok(())
     }
+
+    /// The maps of the last tick of a run that reached its time cap without completing
+    /// (recorded whatever the snapshot times), if this is such a run.
+    pub fn end_snapshot(&self) -> Option<&Snapshot> {
+        if self.t_complete.is_some() {
+            return None;
+        }
+        let last = scenario::Scenario::from_toml(&self.scenario)
+            .ok()?
+            .max_ticks()
+            .saturating_sub(1);
+        self.snapshots.last().filter(|s| s.tick == last)
+    }
 }
 
 /// Builds a trace tick by tick; fed by the simulator or by a monitor of a process swarm.
@@ -228,10 +242,14 @@ impl Recorder {
     pub fn new(scenario: &scenario::Scenario, seed: u64, options: RecordOptions) -> Recorder {
         let grid = coverage::Grid::new(scenario.size(), scenario.domain.resolution);
         let dt = scenario.time.dt;
+        // The last tick whose maps a run records (none at the tick it ends): kept in case
+        // the run ends there, at its time cap, without completing.
+        let last = scenario.max_ticks().saturating_sub(1);
         let mut pending: Vec<u64> = options
             .snapshot_times
             .iter()
             .map(|t| (t / dt).round().max(0.0) as u64)
+            .chain(std::iter::once(last))
             .collect();
         pending.sort_unstable();
         pending.dedup();

@@ -77,6 +77,56 @@ fn draw_cells(
     Ok(())
 }
 
+/// The free cells of `trace`'s grid that `covered(index)` says are not covered, as
+/// `(ix, iy)`.
+fn uncovered_cells(
+    domain: &Domain,
+    trace: &Trace,
+    covered: &dyn Fn(usize, usize) -> bool,
+) -> Vec<(usize, usize)> {
+    let grid = domain.grid();
+    (0..trace.ny)
+        .flat_map(|iy| (0..trace.nx).map(move |ix| (ix, iy)))
+        .filter(|&(ix, iy)| domain.free_space().is_free(grid.index(ix, iy)) && !covered(ix, iy))
+        .collect()
+}
+
+/// At most this many cells not covered get a ring drawn round them as well as their outline.
+const RINGED_CELLS: usize = 24;
+
+/// Marks `cells`: each outlined in red and, when they are few (a stall leaves a handful),
+/// ringed with a circle of a fixed size in pixels, seen however small a cell is.
+fn mark_cells(chart: &mut Chart, trace: &Trace, cells: &[(usize, usize)]) -> Result<(), PlotError> {
+    let (wx, wy) = (
+        trace.size[0] / trace.nx as f64,
+        trace.size[1] / trace.ny as f64,
+    );
+    let corner = |&(ix, iy): &(usize, usize)| (ix as f64 * wx, iy as f64 * wy);
+    chart.draw_series(cells.iter().map(|c| {
+        let (x, y) = corner(c);
+        Rectangle::new([(x, y), (x + wx, y + wy)], RED.stroke_width(1))
+    }))?;
+    if cells.len() <= RINGED_CELLS {
+        let centre = |c: &(usize, usize)| {
+            let (x, y) = corner(c);
+            (x + wx / 2.0, y + wy / 2.0)
+        };
+        for style in [WHITE.stroke_width(4), RED.stroke_width(2)] {
+            chart.draw_series(cells.iter().map(|c| Circle::new(centre(c), 6, style)))?;
+        }
+    }
+    Ok(())
+}
+
+/// The caption's words for `snap`: its time, and at the end of a run that did not complete
+/// (`uncovered`: how many free cells are not covered), that count.
+fn when(snap: &outcome::trace::Snapshot, uncovered: Option<usize>) -> String {
+    match uncovered {
+        Some(n) => format!("t = {:.0}: {n} not covered (red)", snap.time),
+        None => format!("t = {:.0}", snap.time),
+    }
+}
+
 fn circle(centre: [f64; 2], r: f64) -> Vec<(f64, f64)> {
     (0..=72)
         .map(|k| {
@@ -252,7 +302,10 @@ fn records_at(trace: &Trace, tick: u64) -> Option<&[RobotRecord]> {
 
 /// Fig. 5: for every robot (columns) at every snapshot time (rows), the penalisation map
 /// `P(Υ)` of its merged coverage, with every robot's position and, for the robot itself,
-/// its actuator range (dashed), communication radius (dotted), action and objective.
+/// its actuator range (dashed), communication radius (dotted), action and objective. At the
+/// end of a run that did not complete ([`Trace::end_snapshot`]) the cells each robot's
+/// memory holds as not covered are marked: a robot that knows of them and stands still is
+/// a stall.
 pub fn penalty_maps(trace: &Trace, out: &Path) -> Result<(), PlotError> {
     let domain = snapshot_domain(trace)?;
     let grid = domain.grid();
@@ -268,16 +321,20 @@ pub fn penalty_maps(trace: &Trace, out: &Path) -> Result<(), PlotError> {
     for (row, snap) in trace.snapshots.iter().enumerate() {
         for r in 0..robots {
             let area = &areas[row * robots + r];
-            let mut chart = map_chart(
-                area,
-                trace,
-                &format!("robot {r}, t = {:.0}", snap.time),
-                false,
-            )?;
             let merged = &snap.merged[r];
+            let at = |ix: usize, iy: usize| merged[iy * trace.nx + ix];
+            let uncovered = ends_here(trace, snap).then(|| {
+                uncovered_cells(&domain, trace, &|ix, iy| {
+                    domain.is_covered(grid.index(ix, iy), at(ix, iy))
+                })
+            });
+            let caption = format!(
+                "robot {r}, {}",
+                when(snap, uncovered.as_ref().map(Vec::len))
+            );
+            let mut chart = map_chart(area, trace, &caption, false)?;
             draw_cells(&mut chart, trace, &|ix, iy| {
-                let i = grid.index(ix, iy);
-                penalty(domain.lack(i, merged[iy * trace.nx + ix]))
+                penalty(domain.lack(grid.index(ix, iy), at(ix, iy)))
             })?;
             draw_robots(
                 &mut chart,
@@ -289,13 +346,20 @@ pub fn penalty_maps(trace: &Trace, out: &Path) -> Result<(), PlotError> {
                     focus: Some(r),
                 },
             )?;
+            mark_cells(&mut chart, trace, uncovered.as_deref().unwrap_or_default())?;
         }
     }
     root.present()?;
     Ok(())
 }
 
-/// Fig. 6: the team's coverage `Λ/Λ*` at every snapshot time, with every robot.
+/// Whether `snap` holds the maps of the end of a run that did not complete.
+fn ends_here(trace: &Trace, snap: &outcome::trace::Snapshot) -> bool {
+    trace.end_snapshot().is_some_and(|e| e.tick == snap.tick)
+}
+
+/// Fig. 6: the team's coverage `Λ/Λ*` at every snapshot time, with every robot; at the end
+/// of a run that did not complete, its free cells not covered marked.
 pub fn global_maps(trace: &Trace, out: &Path) -> Result<(), PlotError> {
     let domain = snapshot_domain(trace)?;
     let grid = domain.grid();
@@ -308,9 +372,19 @@ pub fn global_maps(trace: &Trace, out: &Path) -> Result<(), PlotError> {
         "Λ/Λ*",
     )?;
     for (area, snap) in panels.split_evenly((1, n)).iter().zip(&trace.snapshots) {
-        let mut chart = map_chart(area, trace, &format!("t = {:.0}", snap.time), true)?;
+        let at = |ix: usize, iy: usize| snap.global[iy * trace.nx + ix];
+        let uncovered = ends_here(trace, snap).then(|| {
+            uncovered_cells(&domain, trace, &|ix, iy| {
+                domain.is_covered(grid.index(ix, iy), at(ix, iy))
+            })
+        });
+        let mut caption = when(snap, uncovered.as_ref().map(Vec::len));
+        if uncovered.is_some() {
+            caption.insert_str(0, "run not complete, ");
+        }
+        let mut chart = map_chart(area, trace, &caption, true)?;
         draw_cells(&mut chart, trace, &|ix, iy| {
-            f64::from(snap.global[iy * trace.nx + ix]) / domain.target(grid.index(ix, iy))
+            f64::from(at(ix, iy)) / domain.target(grid.index(ix, iy))
         })?;
         draw_robots(
             &mut chart,
@@ -322,6 +396,7 @@ pub fn global_maps(trace: &Trace, out: &Path) -> Result<(), PlotError> {
                 focus: None,
             },
         )?;
+        mark_cells(&mut chart, trace, uncovered.as_deref().unwrap_or_default())?;
     }
     root.present()?;
     Ok(())

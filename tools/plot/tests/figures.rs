@@ -56,7 +56,9 @@ fn check_png(path: &Path, width: u32, height: u32) {
 #[test]
 fn traces_round_trip_and_bad_files_are_refused() {
     let t = trace();
-    assert_eq!(t.snapshots.len(), 3);
+    // The three asked for and, the run ending at its cap without completing, its last tick.
+    assert_eq!(t.snapshots.len(), 4);
+    assert_eq!(t.end_snapshot().map(|s| s.tick), Some(1299));
     assert_eq!(t.ticks.len(), 1300, "every tick up to the cap");
     assert_eq!(t.frames.len(), 26, "a frame every 10 time units from t = 0");
     let dir = out_dir("roundtrip");
@@ -83,9 +85,9 @@ fn every_figure_is_drawn_at_its_size_and_is_not_blank() {
     figures::timeseries::actions(&t, &dir.join("f4.png")).unwrap();
     check_png(&dir.join("f4.png"), 900, 100 + 230 * 4);
     figures::maps::penalty_maps(&t, &dir.join("f5.png")).unwrap();
-    check_png(&dir.join("f5.png"), 300 * 4 + 110, 60 + 300 * 3);
+    check_png(&dir.join("f5.png"), 300 * 4 + 110, 60 + 300 * 4);
     figures::maps::global_maps(&t, &dir.join("f6.png")).unwrap();
-    check_png(&dir.join("f6.png"), 420 * 3 + 110, 420 + 60);
+    check_png(&dir.join("f6.png"), 420 * 4 + 110, 420 + 60);
     let _ = std::fs::remove_dir_all(dir);
 }
 
@@ -190,5 +192,55 @@ fn the_map_figures_draw_the_walls() {
     );
     // (a few pixels of text or frame may share the grey)
     assert!(grey_pixels(&dir.join("open.png")) < 100, "no wall, no grey");
+    let _ = std::fs::remove_dir_all(dir);
+}
+
+/// Pixels of the pure red that marks cells not covered at the end of a run.
+fn red_pixels(path: &Path) -> usize {
+    let img = image::open(path).unwrap().to_rgb8();
+    img.pixels().filter(|p| p.0 == [255, 0, 0]).count()
+}
+
+/// A run that reaches its time cap is drawn at its last tick with its cells not covered
+/// marked in Figs. 5 and 6 (so that a stall can be seen); a run that completes has no such
+/// panel and nothing marked.
+#[test]
+fn the_end_of_a_run_that_did_not_complete_is_drawn_with_its_cells_not_covered() {
+    figures::init_fonts().unwrap();
+    let dir = out_dir("end");
+    let cut = trace();
+    assert_eq!(cut.t_complete, None);
+    figures::maps::global_maps(&cut, &dir.join("cut6.png")).unwrap();
+    figures::maps::penalty_maps(&cut, &dir.join("cut5.png")).unwrap();
+    assert!(
+        red_pixels(&dir.join("cut6.png")) > 1000,
+        "Fig. 6 marks them"
+    );
+    assert!(
+        red_pixels(&dir.join("cut5.png")) > 1000,
+        "Fig. 5 marks them"
+    );
+
+    let options = RecordOptions {
+        every: 10,
+        snapshot_times: vec![1.0, 100.0, 250.0],
+        frame_every: 50.0,
+    };
+    let mut sim = Simulation::new(&scenario::Scenario::default(), 1)
+        .unwrap()
+        .record(options);
+    sim.run(|_| {});
+    let whole = sim.take_trace().unwrap();
+    assert!(whole.t_complete.is_some());
+    assert_eq!(whole.end_snapshot(), None);
+    assert_eq!(
+        whole.snapshots.len(),
+        3,
+        "no snapshot of a cap never reached"
+    );
+    figures::maps::global_maps(&whole, &dir.join("whole6.png")).unwrap();
+    figures::maps::penalty_maps(&whole, &dir.join("whole5.png")).unwrap();
+    assert_eq!(red_pixels(&dir.join("whole6.png")), 0);
+    assert_eq!(red_pixels(&dir.join("whole5.png")), 0);
     let _ = std::fs::remove_dir_all(dir);
 }
