@@ -19,13 +19,13 @@ use coverage::{Agent, CellId, Domain, Exchange, Meeting, PeerState, StrategyKind
 use nalgebra::Vector2;
 use protocol::delta::{self, Delta, PeerDeltas};
 use protocol::messages::{
-    Admission, FULL_STATES, Standing, check_clock, check_clock_form, check_state, scenario_standing,
+    Admission, Standing, check_clock, check_clock_form, check_state, scenario_standing,
 };
 use protocol::services::{
     ClockSubscriber, Hello, IpcListener, IpcNotifier, ReportPublisher, StateSample,
 };
 use protocol::{
-    IpcError, Report, RobotPose, StateInbox, StateMemory, StateOutbox, Swarm, SwarmId, phase,
+    IpcError, Phase, Report, RobotPose, StateInbox, StateMemory, StateOutbox, Swarm, SwarmId,
     report,
 };
 use scenario::Scenario;
@@ -197,12 +197,12 @@ fn run(args: &Args) -> Result<(), String> {
             any = true;
             let header = *sample.user_header();
             // Another scenario's clock (a shape of its own, so looked at before the team's).
-            if check_clock_form(&header, sample.payload()).is_err() {
+            let Ok(phase) = check_clock_form(&header, sample.payload()) else {
                 robot.dropped += 1;
                 continue;
-            }
+            };
             if let Some(refused) = scenario_standing(&header, digest, id.as_str()) {
-                admission.note_phase(refused, header.phase)?;
+                admission.note_phase(refused, phase)?;
                 robot.dropped += 1;
                 continue;
             }
@@ -213,7 +213,7 @@ fn run(args: &Args) -> Result<(), String> {
             let mine = sample.payload()[args.id];
             let standing = if mine.pid == std::process::id() {
                 Standing::Taken
-            } else if header.phase == phase::POSES && mine.alive != 0 && mine.pid != 0 {
+            } else if matches!(phase, Phase::Poses { .. }) && mine.alive != 0 && mine.pid != 0 {
                 Standing::Refused(format!(
                     "robot {} of swarm {} is run by another agent process (pid {}): this one \
                      was refused (each --id may run once)",
@@ -224,13 +224,13 @@ fn run(args: &Args) -> Result<(), String> {
             } else {
                 Standing::Unnamed
             };
-            if !admission.note_phase(standing, header.phase)? {
+            if !admission.note_phase(standing, phase)? {
                 robot.dropped += 1;
                 continue;
             }
             answered |= mine.pid == std::process::id();
-            match header.phase {
-                phase::OVER => {
+            match phase {
+                Phase::Over => {
                     if robot.dropped > 0 {
                         eprintln!(
                             "agent {}: dropped {} invalid messages",
@@ -252,14 +252,11 @@ fn run(args: &Args) -> Result<(), String> {
                     }
                     return Ok(());
                 }
-                phase::POSES => robot.on_poses(
-                    &ports,
-                    header.tick,
-                    sample.payload(),
-                    header.flags & FULL_STATES != 0,
-                )?,
-                phase::STATES => robot.on_states(&ports, header.tick, sample.payload())?,
-                _ => {} // a fault being injected elsewhere
+                Phase::Poses { full_states } => {
+                    robot.on_poses(&ports, header.tick, sample.payload(), full_states)?
+                }
+                Phase::States => robot.on_states(&ports, header.tick, sample.payload())?,
+                Phase::Kill { .. } => {} // a fault being injected elsewhere
             }
         }
         if any {

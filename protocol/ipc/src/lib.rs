@@ -19,11 +19,13 @@ pub mod futex_event;
 pub mod messages;
 pub mod namespace;
 pub mod node_watch;
+pub mod said;
 pub mod services;
 
-pub use messages::{ClockHeader, Invalid, Report, RobotPose, StateHeader, phase, report};
+pub use messages::{ClockHeader, Invalid, Phase, Report, RobotPose, StateHeader, phase, report};
 pub use namespace::{LastOneOut, SwarmId};
 pub use node_watch::NodeWatch;
+pub use said::{AgentSaid, LauncherSaid, RefereeSaid, RefereeSeat, Said};
 /// The iceoryx2 service type of every port of a swarm ([`futex_event::Service`]).
 pub type SwarmService = futex_event::Service;
 pub use services::{IpcError, StateInbox, StateMemory, StateOutbox, Swarm};

@@ -21,6 +21,20 @@ pub mod phase {
     pub const KILL: u32 = 4;
 }
 
+/// A clock sample's phase with its own data, decoded by [`check_clock_form`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Phase {
+    /// [`phase::POSES`]; `full_states`: every agent publishes its whole collection
+    /// ([`FULL_STATES`]).
+    Poses { full_states: bool },
+    /// [`phase::STATES`].
+    States,
+    /// [`phase::OVER`].
+    Over,
+    /// [`phase::KILL`]: the launcher kills `agent` (within the team).
+    Kill { agent: usize },
+}
+
 /// Header of a world clock sample; its payload is one [`RobotPose`] per robot.
 #[derive(Debug, Clone, Copy, Default, ZeroCopySend)]
 #[type_name("SwarmClockHeader")]
@@ -214,6 +228,11 @@ pub enum Invalid {
         expected: u64,
     },
     UnknownKind(u32),
+    /// A report of a kind its sender does not send (an agent's verdict, a referee's kill).
+    NotFromSender {
+        kind: u32,
+        sender: u32,
+    },
     /// A delta that starts after the reader's copy: the reader missed samples.
     Gap {
         held: u64,
@@ -229,6 +248,12 @@ impl std::fmt::Display for Invalid {
             Invalid::Shape(what) => write!(f, "{what} does not match the scenario"),
             Invalid::Stale { tick, expected } => write!(f, "tick {tick}, expected {expected}"),
             Invalid::UnknownKind(k) => write!(f, "unknown kind {k}"),
+            Invalid::NotFromSender { kind, sender } => {
+                write!(
+                    f,
+                    "a report of kind {kind} from sender {sender}, which does not send it"
+                )
+            }
             Invalid::Gap { held, from } => {
                 write!(f, "delta from label {from} but the copy held is {held}")
             }
@@ -268,9 +293,9 @@ impl Admission {
     /// Notes one sample's [`Standing`]: `Ok(true)` to act on it, `Ok(false)` to drop it,
     /// `Err` with the reason once the process is refused. A refusing sample of the phase
     /// `OVER` refuses at once a process never taken: the run it might have joined is over.
-    pub fn note_phase(&mut self, standing: Standing, phase: u32) -> Result<bool, String> {
+    pub fn note_phase(&mut self, standing: Standing, phase: Phase) -> Result<bool, String> {
         match standing {
-            Standing::Refused(why) if !self.taken && phase == phase::OVER => Err(why),
+            Standing::Refused(why) if !self.taken && phase == Phase::Over => Err(why),
             standing => self.note(standing),
         }
     }
@@ -315,8 +340,12 @@ fn own_pid() -> u32 {
     *PID.get_or_init(std::process::id)
 }
 
-/// Checks a clock sample against the team size.
-pub fn check_clock(header: &ClockHeader, poses: &[RobotPose], team: usize) -> Result<(), Invalid> {
+/// Checks a clock sample against the team size; its phase, decoded.
+pub fn check_clock(
+    header: &ClockHeader,
+    poses: &[RobotPose],
+    team: usize,
+) -> Result<Phase, Invalid> {
     if header.robots as usize != team {
         return Err(Invalid::Shape("number of poses"));
     }
@@ -324,22 +353,28 @@ pub fn check_clock(header: &ClockHeader, poses: &[RobotPose], team: usize) -> Re
 }
 
 /// Checks what a clock sample must be whatever its scenario: as many poses as it says, a
-/// known phase, finite poses. Only a well-formed clock is looked at for its scenario
-/// ([`scenario_standing`]); one that is not is dropped.
-pub fn check_clock_form(header: &ClockHeader, poses: &[RobotPose]) -> Result<(), Invalid> {
+/// known phase (a kill's subject among them), finite poses; its phase, decoded. Only a
+/// well-formed clock is looked at for its scenario ([`scenario_standing`]); one that is
+/// not is dropped.
+pub fn check_clock_form(header: &ClockHeader, poses: &[RobotPose]) -> Result<Phase, Invalid> {
     if header.robots as usize != poses.len() {
         return Err(Invalid::Shape("number of poses"));
-    }
-    if !matches!(
-        header.phase,
-        phase::POSES | phase::STATES | phase::OVER | phase::KILL
-    ) {
-        return Err(Invalid::UnknownKind(header.phase));
     }
     if poses.iter().any(|p| !(p.x.is_finite() && p.y.is_finite())) {
         return Err(Invalid::NonFinite("pose"));
     }
-    Ok(())
+    Ok(match header.phase {
+        phase::POSES => Phase::Poses {
+            full_states: header.flags & FULL_STATES != 0,
+        },
+        phase::STATES => Phase::States,
+        phase::OVER => Phase::Over,
+        phase::KILL if header.subject < header.robots => Phase::Kill {
+            agent: header.subject as usize,
+        },
+        phase::KILL => return Err(Invalid::RobotOutOfRange(header.subject)),
+        other => return Err(Invalid::UnknownKind(other)),
+    })
 }
 
 /// Checks a report against the team size.

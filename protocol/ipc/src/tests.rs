@@ -48,13 +48,25 @@ fn any_f64() -> impl Strategy<Value = f64> {
 
 proptest! {
     #[test]
-    fn clock_checks_never_panic(tick in any::<u64>(), phase in any::<u32>(), robots in 0u32..10,
+    fn clock_checks_never_panic(tick in any::<u64>(), phase in 0u32..6, robots in 0u32..10,
+                                subject in 0u32..8, flags in 0u32..4,
                                 xs in proptest::collection::vec(any_f64(), 0..10)) {
-        let h = ClockHeader { tick, phase, robots, ..ClockHeader::default() };
+        let h = ClockHeader { tick, phase, robots, subject, flags, ..ClockHeader::default() };
         let poses: Vec<RobotPose> = xs.iter().map(|x| RobotPose { x: *x, y: 1.0, alive: 1, pid: 0 }).collect();
-        if check_clock(&h, &poses, 4).is_ok() {
+        if let Ok(decoded) = check_clock(&h, &poses, 4) {
             prop_assert_eq!(poses.len(), 4);
             prop_assert!(poses.iter().all(|p| p.x.is_finite()));
+            // The phase decoded carries the header's own data.
+            let expected = match phase {
+                phase::POSES => Phase::Poses { full_states: flags & FULL_STATES != 0 },
+                phase::STATES => Phase::States,
+                phase::OVER => Phase::Over,
+                _ => Phase::Kill { agent: subject as usize },
+            };
+            prop_assert_eq!(decoded, expected);
+            prop_assert!(phase != phase::KILL || subject < 4, "a kill names a robot of the team");
+        } else if poses.len() == 4 && robots == 4 && poses.iter().all(|p| p.x.is_finite()) {
+            prop_assert!(!(1..=3).contains(&phase) && (phase != phase::KILL || subject >= 4));
         }
     }
 

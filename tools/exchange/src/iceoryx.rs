@@ -7,7 +7,7 @@ use anyhow::{Result, anyhow, bail};
 use protocol::delta;
 use protocol::messages::{check_clock, check_report, check_state};
 use protocol::services::Hello;
-use protocol::{Report, StateHeader, Swarm, SwarmId, phase, report};
+use protocol::{Phase, Report, StateHeader, Swarm, SwarmId, phase, report};
 
 pub(crate) struct IceoryxCoordinator {
     pub(crate) clock: protocol::services::ClockPublisher,
@@ -133,12 +133,12 @@ pub(crate) fn iceoryx_worker(args: &WorkerArgs, agent: &mut ExchangeAgent) -> Re
         swarm.wait(&listener, Hello::wait(started, Duration::from_millis(50)))?;
         while let Some(sample) = clock.receive().map_err(|e| anyhow!("{e:?}"))? {
             let h = *sample.user_header();
-            if check_clock(&h, sample.payload(), team).is_err() {
+            let Ok(phase) = check_clock(&h, sample.payload(), team) else {
                 continue;
-            }
+            };
             started = true;
-            match h.phase {
-                phase::POSES => {
+            match phase {
+                Phase::Poses { .. } => {
                     agent.advance(h.tick);
                     let from = agent.plan(h.tick);
                     let written = delta::words(agent.maps(), &from);
@@ -160,7 +160,7 @@ pub(crate) fn iceoryx_worker(args: &WorkerArgs, agent: &mut ExchangeAgent) -> Re
                         .map_err(|e| anyhow!("{e:?}"))?;
                     report(report::STATE, h.tick, (4 * written) as f64)?;
                 }
-                phase::STATES => {
+                Phase::States => {
                     let mut held = Vec::with_capacity(team);
                     for (_, s) in states_in.drain()? {
                         let sh = *s.user_header();
@@ -179,11 +179,11 @@ pub(crate) fn iceoryx_worker(args: &WorkerArgs, agent: &mut ExchangeAgent) -> Re
                     let updated = agent.take(h.tick, &peers)?;
                     report(report::COMMAND, h.tick, updated as f64)?;
                 }
-                phase::OVER => {
+                Phase::Over => {
                     std::hint::black_box(agent.memory());
                     return report(report::GONE, h.tick, cpu_seconds());
                 }
-                _ => {}
+                Phase::Kill { .. } => {}
             }
         }
         if !started && Instant::now() > give_up {

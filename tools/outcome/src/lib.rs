@@ -10,6 +10,7 @@
 #![forbid(unsafe_code)]
 
 mod experiment;
+mod lock_step;
 mod runs;
 mod stats;
 pub mod study;
@@ -18,6 +19,7 @@ mod tally;
 pub mod trace;
 
 pub use experiment::{ExperimentFiles, ExperimentSummary, Shard, run_seed};
+pub use lock_step::LockStepStats;
 pub use runs::{RUNS_CSV_HEADER, RunRow, read_runs_csv, sort_rows, write_runs_csv};
 pub use stats::{Stats, StrategyStats};
 pub use summary::{AgentStats, Ending, RunSummary, write_error_csv, write_json, write_whole};

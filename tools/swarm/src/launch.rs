@@ -12,7 +12,7 @@ use std::time::{Duration, Instant};
 use anyhow::{Context, Result, bail};
 use protocol::messages::{LAUNCHER, MONITOR, STANDBY, check_clock};
 use protocol::services::Hello;
-use protocol::{Report, StateMemory, Swarm, SwarmId, phase, report};
+use protocol::{Phase, Report, StateMemory, Swarm, SwarmId, report};
 use scenario::{Death, Scenario};
 
 /// A binary of this workspace, next to the running `swarm`.
@@ -351,15 +351,14 @@ pub fn launch(scenario: &Scenario, id: &SwarmId, out: &Path, plan: &Plan) -> Res
         let mut over = false;
         while let Ok(Some(sample)) = ports.clock.receive() {
             let h = *sample.user_header();
-            if check_clock(&h, sample.payload(), team).is_err() {
+            let Ok(phase) = check_clock(&h, sample.payload(), team) else {
                 continue;
-            }
+            };
             clock_seen = true;
-            over |= h.phase == phase::OVER;
-            if h.phase != phase::KILL {
+            over |= phase == Phase::Over;
+            let Phase::Kill { agent: victim } = phase else {
                 continue;
-            }
-            let victim = h.subject as usize;
+            };
             if let Some(m) = members
                 .iter_mut()
                 .find(|m| m.agent == Some(victim) && m.status.is_none())

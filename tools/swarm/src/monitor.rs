@@ -18,7 +18,7 @@ use protocol::messages::{
     check_state, scenario_standing,
 };
 use protocol::services::Hello;
-use protocol::{ClockHeader, Report, StateHeader, Swarm, SwarmId, phase, report};
+use protocol::{ClockHeader, Phase, Report, StateHeader, Swarm, SwarmId, report};
 use scenario::Scenario;
 
 /// A robot's record of the previous tick from the state it published at this one.
@@ -198,14 +198,14 @@ pub fn monitor(id: &SwarmId, scenario: &Scenario, seed: u64, how: Following) -> 
         {
             any = true;
             let h = *sample.user_header();
-            if check_clock_form(&h, sample.payload()).is_err() {
+            let Ok(phase) = check_clock_form(&h, sample.payload()) else {
                 agg.dropped += 1;
                 continue;
-            }
+            };
             let standing = scenario_standing(&h, scenario.digest(), id.as_str())
                 .unwrap_or_else(|| referee_standing(&h, role, id));
             if !admission
-                .note_phase(standing, h.phase)
+                .note_phase(standing, phase)
                 .map_err(anyhow::Error::msg)?
             {
                 agg.dropped += 1;
@@ -218,8 +218,8 @@ pub fn monitor(id: &SwarmId, scenario: &Scenario, seed: u64, how: Following) -> 
             clock_seen = true;
             agg.first_tick
                 .get_or_insert_with(|| (h.tick, Instant::now()));
-            match h.phase {
-                phase::OVER => {
+            match phase {
+                Phase::Over => {
                     bar.finish_and_clear();
                     let mut observed = agg.finish(&domain, scenario, seed);
                     observed.trace = recorder.map(|r| r.finish(observed.summary.t_complete));
@@ -237,7 +237,7 @@ pub fn monitor(id: &SwarmId, scenario: &Scenario, seed: u64, how: Following) -> 
                     });
                     return Ok(observed);
                 }
-                phase::STATES => {
+                Phase::States => {
                     let poses: Vec<Vector2<f64>> = sample
                         .payload()
                         .iter()
@@ -358,7 +358,7 @@ pub fn monitor(id: &SwarmId, scenario: &Scenario, seed: u64, how: Following) -> 
                         bar.set_message(format!("e_Dx {error:.5}, {live}/{team} agents alive"));
                     }
                 }
-                _ => {}
+                Phase::Poses { .. } | Phase::Kill { .. } => {}
             }
         }
         if any {

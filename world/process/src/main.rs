@@ -14,13 +14,13 @@ use std::time::{Duration, Instant};
 use clap::Parser;
 use coverage::Exchange;
 use nalgebra::Vector2;
-use protocol::messages::{
-    FULL_STATES, LAUNCHER, MONITOR, REFEREE_NODES, STANDBY, agent_node, check_report,
-};
+use protocol::messages::{FULL_STATES, MONITOR, REFEREE_NODES, STANDBY, agent_node};
 use protocol::services::{ClockPublisher, IpcListener, IpcNotifier, ReportSubscriber};
-use protocol::{IpcError, NodeWatch, Report, RobotPose, Swarm, SwarmId, phase, report};
+use protocol::{IpcError, NodeWatch, RobotPose, Swarm, SwarmId, phase};
 use scenario::Scenario;
 use world_physics::{World, WorldConfig};
+
+mod hearing;
 
 #[derive(Parser)]
 #[command(
@@ -139,15 +139,6 @@ impl Agents {
 }
 
 /// Who reports under `robot`, in words.
-fn who(robot: u32) -> String {
-    match robot {
-        MONITOR => "the monitor".into(),
-        STANDBY => "the standby monitor".into(),
-        LAUNCHER => "the launcher".into(),
-        i => format!("agent {i}"),
-    }
-}
-
 struct Ports {
     clock: ClockPublisher,
     reports: ReportSubscriber,
@@ -411,16 +402,15 @@ fn run(args: &Args) -> Result<(), String> {
                 agents.longest_wait.1
             );
             if let Some(path) = &args.stats {
-                let json = format!(
-                    "{{\"ticks\": {}, \"mean_wait_states_us\": {}, \"mean_wait_commands_us\": {}, \
-                     \"mean_wait_verdicts_us\": {}, \"longest_wait_ms\": {}}}\n",
-                    tick,
-                    per_tick(agents.phase_wait[0]),
-                    per_tick(agents.phase_wait[1]),
-                    per_tick(agents.phase_wait[2]),
-                    agents.longest_wait.0.as_secs_f64() * 1e3
-                );
-                outcome::write_whole(path, json.as_bytes()).map_err(|e| e.to_string())?;
+                let stats = outcome::LockStepStats {
+                    ticks: tick,
+                    mean_wait_states_us: per_tick(agents.phase_wait[0]),
+                    mean_wait_commands_us: per_tick(agents.phase_wait[1]),
+                    mean_wait_verdicts_us: per_tick(agents.phase_wait[2]),
+                    longest_wait_ms: agents.longest_wait.0.as_secs_f64() * 1e3,
+                    longest_wait_tick: agents.longest_wait.1,
+                };
+                stats.save(path).map_err(|e| e.to_string())?;
             }
             Ok(())
         }
@@ -522,7 +512,7 @@ fn wait_loop(
     checked: &mut Instant,
 ) -> Result<(), String> {
     loop {
-        drain(&ports.reports, agents, team);
+        hearing::drain(&ports.reports, agents, team);
         if done(agents) {
             return Ok(());
         }
@@ -559,129 +549,6 @@ fn wait_loop(
             .swarm
             .wait(&ports.listener, wait)
             .map_err(|e| e.to_string())?;
-    }
-}
-
-/// The most processes the world remembers refusing (beyond, they are still ignored, since
-/// only the processes it took are listened to, but no longer named).
-const MAX_REFUSED: usize = 64;
-
-impl Agents {
-    /// Refuses process `pid` for `why`: said once, by name, and ignored from then on.
-    fn refuse(&mut self, pid: u32, why: String) {
-        if !self.refused.contains(&pid) && self.refused.len() < MAX_REFUSED {
-            self.refused.push(pid);
-            eprintln!("world: refused {why}; the run goes on without it");
-        }
-    }
-}
-
-fn drain(reports: &ReportSubscriber, agents: &mut Agents, team: usize) {
-    while let Ok(Some(sample)) = reports.receive() {
-        let r: Report = *sample.payload();
-        if check_report(&r, team).is_err() {
-            agents.dropped += 1;
-            continue;
-        }
-        if r.kind == report::HELLO && r.digest != agents.digest {
-            let why = format!(
-                "{} (pid {}): it runs another scenario than the world's (digest {:016x}, the \
-                 world's {:016x}; every process of a swarm must load the same scenario)",
-                who(r.robot),
-                r.pid,
-                r.digest,
-                agents.digest
-            );
-            agents.refuse(r.pid, why);
-            continue;
-        }
-        match (r.robot, r.kind) {
-            (MONITOR | STANDBY, kind) => {
-                let k = usize::from(r.robot == STANDBY);
-                match (agents.referee_pid[k], kind) {
-                    (None, report::HELLO) => agents.referee_pid[k] = Some(r.pid),
-                    (Some(p), _) if p == r.pid => match kind {
-                        report::HELLO => {}
-                        report::COMMAND => agents.verdict[k] = Some((r.tick, r.complete != 0)),
-                        // Bounded: a flood of requests cannot grow the world's memory.
-                        report::SYNC if agents.sync.len() < 1024 => {
-                            agents.sync.insert(r.tick);
-                        }
-                        _ => agents.dropped += 1,
-                    },
-                    (Some(p), report::HELLO) => {
-                        let why = format!(
-                            "a second {} (pid {}): {} is pid {p}",
-                            who(r.robot).trim_start_matches("the "),
-                            r.pid,
-                            who(r.robot)
-                        );
-                        agents.refuse(r.pid, why);
-                    }
-                    // Not the referee's process (a refused one, or one never heard).
-                    _ => agents.dropped += 1,
-                }
-            }
-            (LAUNCHER, report::HELLO) => match agents.launcher_pid {
-                None => agents.launcher_pid = Some(r.pid),
-                Some(p) if p == r.pid => {}
-                Some(p) => {
-                    let why = format!("a second launcher (pid {}): the launcher is pid {p}", r.pid);
-                    agents.refuse(r.pid, why);
-                }
-            },
-            (LAUNCHER, _) if agents.launcher_pid != Some(r.pid) => agents.dropped += 1,
-            // `check_report` keeps `agent` within the team.
-            (LAUNCHER, report::KILLED) => agents.killed.push((r.tick, r.agent as usize)),
-            (LAUNCHER, report::GONE) => {
-                let i = r.agent as usize;
-                // A process that ended before connecting: nobody waits for it.
-                agents.hello[i] = true;
-                agents.gone[i] = true;
-                if agents.alive[i] {
-                    agents.alive[i] = false;
-                    eprintln!("world: agent {i}'s process ended: its robot stops");
-                }
-                agents.rejoining[i] = false;
-            }
-            (LAUNCHER, _) => agents.dropped += 1,
-            (i, report::HELLO) => {
-                let i = i as usize;
-                // A second process for a robot whose process is alive is refused; a
-                // process that takes over a dead one's robot is not.
-                let dead = agents.gone[i]
-                    || (agents.started
-                        && (!agents.alive[i] || agents.killed.iter().any(|(_, k)| *k == i)));
-                match agents.pid[i] {
-                    Some(p) if p != r.pid && !dead => {
-                        let why = format!(
-                            "a second agent process for robot {i} (pid {}): robot {i}'s is \
-                             pid {p} (each --id may run once)",
-                            r.pid
-                        );
-                        agents.refuse(r.pid, why);
-                        continue;
-                    }
-                    Some(p) if p == r.pid => {}
-                    _ => {
-                        // Another process takes the robot: it is the one to watch.
-                        agents.pid[i] = Some(r.pid);
-                        agents.watch[i] = NodeWatch::new(&agent_node(i));
-                    }
-                }
-                agents.hello[i] = true;
-                if agents.started && !agents.alive[i] {
-                    agents.rejoining[i] = true;
-                }
-            }
-            // Only the process the world took for the robot speaks for it.
-            (i, _) if agents.pid[i as usize] != Some(r.pid) => agents.dropped += 1,
-            (i, report::STATE) => agents.state_tick[i as usize] = Some(r.tick),
-            (i, _) => {
-                let [x, y] = r.velocity;
-                agents.command[i as usize] = Some((r.tick, Vector2::new(x, y)));
-            }
-        }
     }
 }
 
@@ -740,7 +607,7 @@ fn referee_verdict(
                 if agents.referee_live.iter().any(|l| *l) {
                     eprintln!(
                         "world: {} died at tick {tick}; the run goes on with the other referee",
-                        who([MONITOR, STANDBY][k])
+                        hearing::who([MONITOR, STANDBY][k])
                     );
                 }
             }

@@ -281,15 +281,7 @@ pub fn run(args: &BenchRunArgs) -> Result<()> {
         let outcome = outcome?;
         let cpu_all = children_cpu_seconds() - cpu_before;
         let wall = started.elapsed().as_secs_f64();
-        let waits: Option<serde_json::Value> = std::fs::read_to_string(&world_stats)
-            .ok()
-            .and_then(|t| serde_json::from_str(&t).ok());
-        let wait = |key: &str| {
-            waits
-                .as_ref()
-                .and_then(|w| w[key].as_f64())
-                .unwrap_or(f64::NAN)
-        };
+        let waits = outcome::LockStepStats::load(&world_stats);
         let summary =
             SwarmSummary::read(&dir.join("summary.json")).context("the run wrote no summary");
         let _ = std::fs::remove_dir_all(&dir);
@@ -297,6 +289,7 @@ pub fn run(args: &BenchRunArgs) -> Result<()> {
         if !outcome.failures.is_empty() {
             bail!("{n} agents: {:?}", outcome.failures);
         }
+        let waits = waits.map_err(anyhow::Error::msg)?;
         let rate = summary.lockstep_ticks_per_second;
         let (in_process, same) = in_one_process(&scenario, &summary.run)?;
         // Clock ticks per second of /proc's CPU times.
@@ -315,9 +308,9 @@ pub fn run(args: &BenchRunArgs) -> Result<()> {
             lockstep_ticks_per_second: rate,
             agent_ticks_per_second: rate * n as f64,
             wall_seconds_with_startup: wall,
-            mean_wait_states_us: wait("mean_wait_states_us"),
-            mean_wait_commands_us: wait("mean_wait_commands_us"),
-            mean_wait_verdicts_us: wait("mean_wait_verdicts_us"),
+            mean_wait_states_us: waits.mean_wait_states_us,
+            mean_wait_commands_us: waits.mean_wait_commands_us,
+            mean_wait_verdicts_us: waits.mean_wait_verdicts_us,
             exchange: scenario.team.exchange,
             cpu_seconds_all_processes: cpu_all,
             cpu_seconds_per_agent: cpu_per_agent,
