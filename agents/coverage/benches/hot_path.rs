@@ -4,11 +4,7 @@
 
 use std::hint::black_box;
 
-use coverage::{
-    ActuatorModel, Agent, AgentParams, ConflictExclusion, ConflictMemory, ControlGains, Domain,
-    Exchange, GlobalGain, Grid, LackSource, Meeting, NearestTarget, PolynomialActuator, Reselect,
-    StrategyKind, SweepParams,
-};
+use coverage::{Agent, AgentParams, Domain, Grid};
 use criterion::{BatchSize, Criterion, criterion_group, criterion_main};
 use nalgebra::Vector2;
 
@@ -23,38 +19,7 @@ fn domain() -> Domain {
 }
 
 fn params() -> AgentParams {
-    AgentParams {
-        actuator: ActuatorModel::Polynomial(PolynomialActuator {
-            max_action: 5.0,
-            full_action_fraction: 0.5,
-            range: 10.0,
-        }),
-        gains: ControlGains {
-            beta: 0.5,
-            max_speed: 1.0,
-            global_gain: GlobalGain::Tanh,
-        },
-        strategy: StrategyKind::Hierarchical,
-        exclusion: ConflictExclusion::Cell,
-        r_max: 141.42,
-        lack_source: LackSource::Memory.into(),
-        nearest_reselect: Reselect::WhenCovered,
-        nearest_target: NearestTarget::Cell,
-        comm_radius: 20.0,
-        meeting: Meeting::WhileInRange,
-        exchange: Exchange::SameTick,
-        conflict_memory: ConflictMemory::OneSelection,
-        sweep: SweepParams::new(
-            ActuatorModel::Polynomial(PolynomialActuator {
-                max_action: 5.0,
-                full_action_fraction: 0.5,
-                range: 10.0,
-            }),
-            1.0,
-            0.5,
-            0.2,
-        ),
-    }
+    AgentParams::paper(Vector2::new(100.0, 100.0))
 }
 
 /// An agent that has driven itself for `ticks` ticks of 0.2 (a realistic, half-covered map).

@@ -8,20 +8,11 @@
 //! Run: `cargo run --release -p coverage --example drive_a_team`
 
 use coverage::hierarchy::levels_for;
-use coverage::{
-    ActuatorModel, Agent, AgentParams, ConflictExclusion, ConflictMemory, ControlGains, Domain,
-    Exchange, GlobalGain, Grid, LackSource, Meeting, NearestTarget, PolynomialActuator, Reselect,
-    StrategyKind, SweepParams, TeamCoverage, meet_team,
-};
+use coverage::{Agent, AgentParams, Domain, Grid, TeamCoverage, meet_team};
 use nalgebra::Vector2;
 
 fn main() {
     let size = Vector2::new(60.0, 60.0);
-    let actuator = PolynomialActuator {
-        max_action: 5.0,
-        full_action_fraction: 0.5,
-        range: 10.0,
-    };
     // Λ* = 100 and Φ = 1 everywhere; the number of levels J from (20).
     let domain = Domain::new(
         Grid::new(size, 1.0),
@@ -30,25 +21,9 @@ fn main() {
         |_| 1.0,
         0.0,
     );
-    let params = AgentParams {
-        actuator: ActuatorModel::Polynomial(actuator),
-        gains: ControlGains {
-            beta: 0.5,
-            max_speed: 1.0,
-            global_gain: GlobalGain::Tanh,
-        },
-        strategy: StrategyKind::Hierarchical,
-        exclusion: ConflictExclusion::Cell,
-        r_max: size.norm(),
-        lack_source: LackSource::Memory.into(),
-        nearest_reselect: Reselect::WhenCovered,
-        nearest_target: NearestTarget::Cell,
-        comm_radius: 20.0,
-        meeting: Meeting::WhileInRange,
-        exchange: Exchange::SameTick,
-        conflict_memory: ConflictMemory::OneSelection,
-        sweep: SweepParams::new(ActuatorModel::Polynomial(actuator), 1.0, 0.5, 0.2),
-    };
+    // The paper's robot under the default reading: its actuator (25) of range 10, the
+    // control law's gains, the hierarchical strategy and its conflict rule, r_c = 20.
+    let params = AgentParams::paper(size);
     let starts = [(5.0, 5.0), (8.0, 5.0), (55.0, 30.0), (30.0, 55.0)];
     let team = starts.len();
     let mut agents: Vec<Agent> = starts

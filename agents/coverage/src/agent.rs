@@ -9,7 +9,7 @@ use crate::actuator::{Actuator, PolynomialActuator};
 use crate::controller::{Action, ControlGains, control, local_terms};
 use crate::domain::Domain;
 use crate::grid::CellSet;
-use crate::map_memory::{LackSources, MapMemory};
+use crate::map_memory::{LackSource, LackSources, MapMemory};
 use crate::meeting::{Exchange, Meeting, MeetingReport, PeerMaps, PeerState, within_range};
 use crate::navigation::Navigator;
 use crate::objective::{
@@ -89,6 +89,48 @@ pub struct AgentParams {
     pub conflict_memory: ConflictMemory,
     /// The sweep strategy's plan parameters (read only by it).
     pub sweep: SweepParams,
+}
+
+impl AgentParams {
+    /// The paper's robot (Section IV) in a domain of `size`, under this implementation's
+    /// default reading of it: a polynomial actuator (1) of range `R = 10`, the most action
+    /// 5 and full action within half the range; `β = 0.5` and speed `k_i = 1` in (10)(11)
+    /// with the `tanh` global gain (23); the hierarchical strategy with its conflict rule
+    /// over cells; `r_max` of (22) half the domain's diagonal; the gradient (8) of the
+    /// robot's own map, the rest of its memory; the nearest baseline heading for the
+    /// nearest point; `r_c = 20`; maps met while in range at the same tick; ticks of 0.2
+    /// (the sweep's) for robots of radius 0.5. The default scenario's robots are these
+    /// (tested in `scenario`).
+    pub fn paper(size: Vector2<f64>) -> AgentParams {
+        let actuator = ActuatorModel::Polynomial(PolynomialActuator {
+            max_action: 5.0,
+            full_action_fraction: 0.5,
+            range: 10.0,
+        });
+        AgentParams {
+            actuator,
+            gains: ControlGains {
+                beta: 0.5,
+                max_speed: 1.0,
+                global_gain: crate::controller::GlobalGain::Tanh,
+            },
+            strategy: StrategyKind::Hierarchical,
+            exclusion: ConflictExclusion::Cell,
+            r_max: size.norm() / 2.0,
+            lack_source: LackSources {
+                gradient: LackSource::Own,
+                local_error: LackSource::Memory,
+                objective: LackSource::Memory,
+            },
+            nearest_reselect: Reselect::WhenCovered,
+            nearest_target: NearestTarget::Point,
+            comm_radius: 20.0,
+            meeting: Meeting::WhileInRange,
+            exchange: Exchange::SameTick,
+            conflict_memory: ConflictMemory::OneSelection,
+            sweep: SweepParams::new(actuator, 1.0, 0.5, 0.2),
+        }
+    }
 }
 
 /// One robot: memory, objective selector, control law and position.
@@ -333,39 +375,13 @@ impl Agent {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::controller::GlobalGain;
-    use crate::map_memory::LackSource;
     use crate::meeting::HeldMaps;
     use crate::test_support::domain;
 
     fn params(meeting: Meeting) -> AgentParams {
         AgentParams {
-            actuator: ActuatorModel::Polynomial(PolynomialActuator {
-                max_action: 5.0,
-                full_action_fraction: 0.5,
-                range: 10.0,
-            }),
-            gains: ControlGains {
-                beta: 0.5,
-                max_speed: 1.0,
-                global_gain: GlobalGain::Tanh,
-            },
-            strategy: StrategyKind::Hierarchical,
-            exclusion: ConflictExclusion::Cell,
-            r_max: 141.4,
-            lack_source: LackSource::Memory.into(),
-            nearest_reselect: Reselect::WhenCovered,
-            nearest_target: NearestTarget::Cell,
-            comm_radius: 20.0,
             meeting,
-            exchange: Exchange::SameTick,
-            conflict_memory: ConflictMemory::OneSelection,
-            sweep: SweepParams::new(
-                ActuatorModel::Polynomial(crate::test_support::ACT),
-                1.0,
-                0.5,
-                0.2,
-            ),
+            ..AgentParams::paper(Vector2::new(100.0, 100.0))
         }
     }
 

@@ -707,3 +707,18 @@ fn a_grid_map_gives_the_domain_and_its_walls() {
     assert!(e.message.contains("line 5, column 2"), "{e}");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// The default scenario's robots are the paper's (`AgentParams::paper`, used by the
+/// benchmarks, tests and examples that build agents without a scenario).
+#[test]
+fn the_default_scenarios_robots_are_the_papers() {
+    let s = Scenario::default();
+    let d = s.build_domain();
+    for id in 0..s.team.robots {
+        assert_eq!(
+            s.agent_params(id, &d),
+            coverage::AgentParams::paper(s.size()),
+            "robot {id}"
+        );
+    }
+}
