@@ -9,6 +9,7 @@ use crate::actuator::{Actuator, PolynomialActuator};
 use crate::controller::{Action, ControlGains, control, local_terms};
 use crate::domain::Domain;
 use crate::grid::CellSet;
+use crate::jam::JamWatch;
 use crate::map_memory::{LackSource, LackSources, MapMemory};
 use crate::meeting::{Exchange, Meeting, MeetingReport, PeerMaps, PeerState, within_range};
 use crate::navigation::Navigator;
@@ -149,6 +150,8 @@ pub struct Agent {
     /// The sweep strategy's lane follower (that strategy only; its selector then stays
     /// idle and names no cell to the peers' conflict rule).
     sweeper: Option<Sweeper>,
+    /// Whether the robot is held in place by another (`crate::jam`).
+    jam: JamWatch,
 }
 
 impl Agent {
@@ -178,6 +181,7 @@ impl Agent {
             objective: None,
             in_range: vec![false; team],
             navigator: Navigator::new(),
+            jam: JamWatch::default(),
         }
     }
 
@@ -318,10 +322,10 @@ impl Agent {
             self.params.actuator.range(),
         );
         self.memory.settle(domain, &near);
-        if let Some(sweeper) = &mut self.sweeper {
+        let action = if let Some(sweeper) = &mut self.sweeper {
             let terms = local_terms(domain, &self.memory, &self.params.actuator, self.position);
             self.objective = None;
-            return sweeper.act(
+            sweeper.act(
                 domain,
                 &mut self.memory,
                 &mut self.navigator,
@@ -329,29 +333,35 @@ impl Agent {
                 self.params.gains.max_speed,
                 self.params.actuator.action(0.0),
                 &terms,
+            )
+        } else {
+            self.objective = self.selector.objective(
+                domain,
+                &mut self.memory,
+                &mut self.navigator,
+                self.position,
             );
-        }
-        self.objective =
-            self.selector
-                .objective(domain, &mut self.memory, &mut self.navigator, self.position);
-        let terms = local_terms(domain, &self.memory, &self.params.actuator, self.position);
-        let heading =
-            self.navigator
-                .heading(domain, self.position, self.objective.map(|o| o.point));
-        control(
-            &self.params.gains,
-            &terms,
-            heading,
-            self.params.actuator.range(),
-        )
+            let terms = local_terms(domain, &self.memory, &self.params.actuator, self.position);
+            let heading =
+                self.navigator
+                    .heading(domain, self.position, self.objective.map(|o| o.point));
+            control(
+                &self.params.gains,
+                &terms,
+                heading,
+                self.params.actuator.range(),
+            )
+        };
+        self.jam.steer(action, self.params.gains.max_speed)
     }
 
     /// The robot moved to `to` without its coverage being recorded: a restarted robot that
     /// has not recovered its own map yet must not publish a fresh one, or its peers would
     /// replace the old map with it and coverage done before the restart would be lost.
-    pub fn move_without_covering(&mut self, to: Vector2<f64>) {
+    pub fn move_without_covering(&mut self, to: Vector2<f64>, dt: f64) {
         self.last_position = Some(self.position);
         self.position = to;
+        self.jam.moved(to, dt);
     }
 
     /// The robot moved to `to` during the tick: integrate its own coverage (1) along the
@@ -367,6 +377,7 @@ impl Agent {
         let from = self.position;
         self.last_position = Some(from);
         self.position = to;
+        self.jam.moved(to, dt);
         self.memory
             .integrate_own(domain, &self.params.actuator, from, to, dt, samples, label)
     }
@@ -460,7 +471,7 @@ mod tests {
         // Tick 1: in range (15 apart). Robot 0 covers and labels its map 1.
         for agents in [&mut same, &mut next] {
             agents[0].advance(&d, Vector2::new(10.0, 10.0), 1.0, 1, 1);
-            agents[1].move_without_covering(Vector2::new(25.0, 10.0));
+            agents[1].move_without_covering(Vector2::new(25.0, 10.0), 0.2);
         }
         let s = same_meeting.meet(&d, &mut same, &alive);
         let n = next_meeting.meet(&d, &mut next, &alive);
@@ -474,7 +485,7 @@ mod tests {
         // Tick 2: robot 1 has gone out of range (35 apart), robot 0 labels its map 2.
         for agents in [&mut same, &mut next] {
             agents[0].advance(&d, Vector2::new(10.0, 10.0), 1.0, 1, 2);
-            agents[1].move_without_covering(Vector2::new(45.0, 10.0));
+            agents[1].move_without_covering(Vector2::new(45.0, 10.0), 0.2);
         }
         let s = same_meeting.meet(&d, &mut same, &alive);
         let n = next_meeting.meet(&d, &mut next, &alive);

@@ -46,6 +46,7 @@ pub mod free_space;
 pub mod geometry;
 pub mod grid;
 pub mod hierarchy;
+pub mod jam;
 pub mod map_memory;
 pub mod meeting;
 pub mod navigation;

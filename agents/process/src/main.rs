@@ -373,10 +373,12 @@ impl Robot {
                     let t = &self.scenario.time;
                     agent.advance(&self.domain, here, t.dt, t.coverage_samples, tick);
                 } else {
-                    agent.move_without_covering(here);
+                    agent.move_without_covering(here, self.scenario.time.dt);
                 }
             }
-            (Some(agent), _) if self.rejoin || !alive => agent.move_without_covering(here),
+            (Some(agent), _) if self.rejoin || !alive => {
+                agent.move_without_covering(here, self.scenario.time.dt)
+            }
             (Some(_), last) => {
                 return Err(format!("the world jumped from tick {last:?} to {tick}"));
             }

@@ -376,6 +376,7 @@ fn the_shipped_scenarios_load() {
     for (name, free, cell) in [
         ("room-32-32-4", 682, 3.0),
         ("maze-32-32-4", 790, 3.0),
+        ("maze-32-32-2", 666, 3.0),
         ("random-32-32-20", 819, 3.0),
         ("warehouse-10-20-10-2-1", 5699, 2.0),
     ] {

@@ -534,6 +534,22 @@ mod tests {
         }
     }
 
+    /// In the benchmark's `maze-32-32-2` (corridors 6 m wide), seed 180 of the paper's
+    /// strategy once held two pairs of robots face to face in corridors, each pushing
+    /// against the other, from t = 2000 to the time cap (e_Dx 0.066, 500 cells not
+    /// covered in their maps); held robots now step to their right (`coverage::jam`).
+    #[test]
+    fn robots_head_on_in_a_corridor_step_aside_and_the_run_completes() {
+        let file = concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../../scenarios/maps/maze-32-32-2.toml"
+        );
+        let s = Scenario::load(Some(std::path::Path::new(file))).unwrap();
+        let r = Simulation::new(&s, 180).unwrap().run(|_| {});
+        assert!(r.completed, "{r:?}");
+        assert!(r.t_complete.unwrap() < 2000.0, "{:?}", r.t_complete);
+    }
+
     /// The sweep strategy completes the paper's square far sooner than the paper's
     /// strategy, from the same starts, and with less path; also with a robot dead half way
     /// through its share (the others take it over) and in every shipped scenario among
