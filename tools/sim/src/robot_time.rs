@@ -5,7 +5,7 @@
 //!
 //! The classes read the team's true coverage ([`TeamCoverage`]), which no robot knows, so
 //! they measure a run from outside without changing it. Used by the `robot_time` example
-//! (README, "Rooms and walls").
+//! (docs/rooms-and-maps.md, "Rooms and walls").
 
 use coverage::{Agent, Domain, TeamCoverage};
 use nalgebra::Vector2;

@@ -8,7 +8,7 @@
 //! follows (those within [`Scenario::follow_radius`]), its per-cell state and, by the end,
 //! a copy of every robot's map (the paper's sharing rule spreads them all), each map the
 //! tiles its robot's actuator swept; each referee follows every robot. It is fitted to, and
-//! at or above, the runs measured (README, "Capacity"): peak total 35, 173 and 1,974 MB at
+//! at or above, the runs measured (docs/processes.md, "Capacity"): peak total 35, 173 and 1,974 MB at
 //! 4, 16 and 64 agents of the paper's square, 10.6 GB at the weak-scaled 256; the model
 //! gives 52, 228, 2,060 MB and 14.3 GB.
 
@@ -194,7 +194,7 @@ pub fn check(scenario: &Scenario, memory: StateMemory, limit: Option<f64>) -> Re
         && model.total() > available
     {
         bail!(
-            "a run of {team} agents needs about {} (README, \"Capacity\"); this machine has \
+            "a run of {team} agents needs about {} (docs/processes.md, \"Capacity\"); this machine has \
              {:.1} GB of memory for it ({what})",
             model.describe(),
             available / 1e9
@@ -350,7 +350,7 @@ mod tests {
     use super::*;
 
     /// The model is at or above every run measured (peak total of the processes'
-    /// proportional set sizes; README, "Capacity"), and within twice of it.
+    /// proportional set sizes; docs/processes.md, "Capacity"), and within twice of it.
     #[test]
     fn the_model_covers_the_runs_measured() {
         let square = |robots: usize| {

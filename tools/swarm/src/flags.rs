@@ -115,7 +115,7 @@ pub struct RunArgs {
     pub realtime: Option<f64>,
     /// The most memory the swarm's processes may use together, in GB (0.01 to 1e6; default:
     /// 90 % of what the machine has available at the start). A run whose model needs more
-    /// than the machine has is refused up front (README, "Capacity"); one that grows past
+    /// than the machine has is refused up front (docs/processes.md, "Capacity"); one that grows past
     /// the limit, or that leaves the machine under 3 % of its memory, is stopped with what
     /// it did until then.
     #[arg(long, value_name = "GB", value_parser = parse_gigabytes)]
@@ -713,7 +713,7 @@ pub enum Strategy {
     Hierarchical,
     /// The paper's baseline: the nearest non-covered cell (Section IV).
     Nearest,
-    /// This implementation's lane sweep (README, "The sweep strategy").
+    /// This implementation's lane sweep (docs/beyond-the-paper.md).
     Sweep,
 }
 
@@ -723,7 +723,7 @@ pub enum StrategyChoice {
     Hierarchical,
     /// The paper's baseline: the nearest non-covered cell (Section IV).
     Nearest,
-    /// This implementation's lane sweep (README, "The sweep strategy").
+    /// This implementation's lane sweep (docs/beyond-the-paper.md).
     Sweep,
     /// The paper's two: hierarchical and nearest.
     Both,
