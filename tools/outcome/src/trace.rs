@@ -222,12 +222,15 @@ impl Trace {
         if self.t_complete.is_some() {
             return None;
         }
-        let last = scenario::Scenario::from_toml(&self.scenario)
-            .ok()?
-            .max_ticks()
-            .saturating_sub(1);
+        let last = last_map_tick(&scenario::Scenario::from_toml(&self.scenario).ok()?);
         self.snapshots.last().filter(|s| s.tick == last)
     }
+}
+
+/// The last tick whose maps a run of `scenario` records (none are at the tick it ends):
+/// where a run cut by its time cap keeps its end ([`Trace::end_snapshot`]).
+fn last_map_tick(scenario: &scenario::Scenario) -> u64 {
+    scenario.max_ticks().saturating_sub(1)
 }
 
 /// Builds a trace tick by tick; fed by the simulator or by a monitor of a process swarm.
@@ -242,14 +245,12 @@ impl Recorder {
     pub fn new(scenario: &scenario::Scenario, seed: u64, options: RecordOptions) -> Recorder {
         let grid = coverage::Grid::new(scenario.size(), scenario.domain.resolution);
         let dt = scenario.time.dt;
-        // The last tick whose maps a run records (none at the tick it ends): kept in case
-        // the run ends there, at its time cap, without completing.
-        let last = scenario.max_ticks().saturating_sub(1);
+        // Kept in case the run ends at its time cap without completing.
         let mut pending: Vec<u64> = options
             .snapshot_times
             .iter()
             .map(|t| (t / dt).round().max(0.0) as u64)
-            .chain(std::iter::once(last))
+            .chain(std::iter::once(last_map_tick(scenario)))
             .collect();
         pending.sort_unstable();
         pending.dedup();

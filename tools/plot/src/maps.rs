@@ -77,17 +77,16 @@ fn draw_cells(
     Ok(())
 }
 
-/// The free cells of `trace`'s grid that `covered(index)` says are not covered, as
-/// `(ix, iy)`.
-fn uncovered_cells(
-    domain: &Domain,
-    trace: &Trace,
-    covered: &dyn Fn(usize, usize) -> bool,
-) -> Vec<(usize, usize)> {
+/// The free cells of `trace`'s grid that `coverage` (row-major, as a snapshot holds its
+/// maps) leaves not covered, as `(ix, iy)`.
+fn uncovered_cells(domain: &Domain, trace: &Trace, coverage: &[f32]) -> Vec<(usize, usize)> {
     let grid = domain.grid();
     (0..trace.ny)
         .flat_map(|iy| (0..trace.nx).map(move |ix| (ix, iy)))
-        .filter(|&(ix, iy)| domain.free_space().is_free(grid.index(ix, iy)) && !covered(ix, iy))
+        .filter(|&(ix, iy)| {
+            let i = grid.index(ix, iy);
+            domain.free_space().is_free(i) && !domain.is_covered(i, coverage[iy * trace.nx + ix])
+        })
         .collect()
 }
 
@@ -318,16 +317,14 @@ pub fn penalty_maps(trace: &Trace, out: &Path) -> Result<(), PlotError> {
         "P(Υ): 0 covered, 1 uncovered",
     )?;
     let areas = panels.split_evenly((trace.snapshots.len(), robots));
+    let end = trace.end_snapshot().map(|e| e.tick);
     for (row, snap) in trace.snapshots.iter().enumerate() {
         for r in 0..robots {
             let area = &areas[row * robots + r];
             let merged = &snap.merged[r];
             let at = |ix: usize, iy: usize| merged[iy * trace.nx + ix];
-            let uncovered = ends_here(trace, snap).then(|| {
-                uncovered_cells(&domain, trace, &|ix, iy| {
-                    domain.is_covered(grid.index(ix, iy), at(ix, iy))
-                })
-            });
+            let uncovered =
+                (end == Some(snap.tick)).then(|| uncovered_cells(&domain, trace, merged));
             let caption = format!(
                 "robot {r}, {}",
                 when(snap, uncovered.as_ref().map(Vec::len))
@@ -353,11 +350,6 @@ pub fn penalty_maps(trace: &Trace, out: &Path) -> Result<(), PlotError> {
     Ok(())
 }
 
-/// Whether `snap` holds the maps of the end of a run that did not complete.
-fn ends_here(trace: &Trace, snap: &outcome::trace::Snapshot) -> bool {
-    trace.end_snapshot().is_some_and(|e| e.tick == snap.tick)
-}
-
 /// Fig. 6: the team's coverage `Λ/Λ*` at every snapshot time, with every robot; at the end
 /// of a run that did not complete, its free cells not covered marked.
 pub fn global_maps(trace: &Trace, out: &Path) -> Result<(), PlotError> {
@@ -371,13 +363,11 @@ pub fn global_maps(trace: &Trace, out: &Path) -> Result<(), PlotError> {
         "Global coverage map Λ/Λ* through the coverage process",
         "Λ/Λ*",
     )?;
+    let end = trace.end_snapshot().map(|e| e.tick);
     for (area, snap) in panels.split_evenly((1, n)).iter().zip(&trace.snapshots) {
         let at = |ix: usize, iy: usize| snap.global[iy * trace.nx + ix];
-        let uncovered = ends_here(trace, snap).then(|| {
-            uncovered_cells(&domain, trace, &|ix, iy| {
-                domain.is_covered(grid.index(ix, iy), at(ix, iy))
-            })
-        });
+        let uncovered =
+            (end == Some(snap.tick)).then(|| uncovered_cells(&domain, trace, &snap.global));
         let mut caption = when(snap, uncovered.as_ref().map(Vec::len));
         if uncovered.is_some() {
             caption.insert_str(0, "run not complete, ");

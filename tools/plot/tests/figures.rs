@@ -155,10 +155,15 @@ fn fig7_from_an_experiment() {
     let _ = std::fs::remove_dir_all(dir);
 }
 
+/// Pixels of exactly `colour` in a PNG.
+fn pixels_of(path: &Path, colour: [u8; 3]) -> usize {
+    let img = image::open(path).unwrap().to_rgb8();
+    img.pixels().filter(|p| p.0 == colour).count()
+}
+
 /// Pixels of the walls' grey in a PNG.
 fn grey_pixels(path: &Path) -> usize {
-    let img = image::open(path).unwrap().to_rgb8();
-    img.pixels().filter(|p| p.0 == [110, 110, 110]).count()
+    pixels_of(path, [110, 110, 110])
 }
 
 #[test]
@@ -197,8 +202,7 @@ fn the_map_figures_draw_the_walls() {
 
 /// Pixels of the pure red that marks cells not covered at the end of a run.
 fn red_pixels(path: &Path) -> usize {
-    let img = image::open(path).unwrap().to_rgb8();
-    img.pixels().filter(|p| p.0 == [255, 0, 0]).count()
+    pixels_of(path, [255, 0, 0])
 }
 
 /// A run that reaches its time cap is drawn at its last tick with its cells not covered
