@@ -60,7 +60,7 @@ impl JamWatch {
     pub fn moved(&mut self, to: Vector2<f64>, dt: f64) {
         if self.sidestepping() {
             // (what is left of it below a rounding error is nothing)
-            self.sidestep = (self.sidestep - dt).max(0.0);
+            self.sidestep -= dt;
             if self.sidestep < 1e-9 {
                 self.sidestep = 0.0;
             }

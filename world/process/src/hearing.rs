@@ -79,11 +79,11 @@ impl Agents {
                 RefereeSaid::Sync { .. } => self.dropped += 1,
             },
             (Some(p), RefereeSaid::Hello { .. }) => {
-                let name = match seat {
-                    RefereeSeat::Referee => "monitor",
-                    RefereeSeat::Standby => "standby monitor",
-                };
-                let why = format!("a second {name} (pid {pid}): the {name} is pid {p}");
+                let name = who([MONITOR, STANDBY][k]);
+                let why = format!(
+                    "a second {} (pid {pid}): {name} is pid {p}",
+                    name.trim_start_matches("the ")
+                );
                 self.refuse(pid, why);
             }
             // Not the referee's process (a refused one, or one never heard).
