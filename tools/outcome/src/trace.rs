@@ -8,6 +8,10 @@ use std::path::Path;
 use coverage::{Action, Agent, Domain, StrategyKind};
 use serde::{Deserialize, Serialize};
 
+/// How many times the fastest robot's speed a recorded speed may reach (an action and
+/// its two components are each at most that speed, (10)(11)).
+const SPEED_ROOM: f64 = 2.0;
+
 /// Format version written into every trace.
 pub const TRACE_VERSION: u32 = 1;
 
@@ -140,7 +144,11 @@ impl Trace {
 
     /// Everything a reader of a trace indexes by is as the trace's own scenario makes it:
     /// the grid (`nx`, `ny`, counted without overflow), the size, the team, every map and
-    /// every robot's record; positions and times are finite.
+    /// every robot's record, the actuator ranges, `dt` and the communication radius; and
+    /// every value lies where a run of that scenario can put it (times within the run,
+    /// places within a domain's size of the domain, speeds within twice the fastest
+    /// robot's, `e_Dx` in `[0, 1]`, coverage finite and not negative), so that no figure
+    /// drawn from a trace can be sent out of its range by a damaged file.
     pub fn check(&self) -> Result<(), String> {
         if self.version != TRACE_VERSION {
             return Err(format!(
@@ -168,50 +176,69 @@ impl Trace {
             ));
         }
         let robots = scenario.team.robots;
-        if self.ranges.len() != robots || self.ranges.iter().any(|r| !(r.is_finite() && *r > 0.0)) {
+        let ranges: Vec<f64> = (0..robots)
+            .map(|i| coverage::Actuator::range(&scenario.actuator_of(i)))
+            .collect();
+        if self.ranges != ranges {
             return Err(format!(
-                "{} actuator ranges for {robots} robots",
+                "{} actuator ranges for {robots} robots, not its scenario's",
                 self.ranges.len()
             ));
         }
-        let finite = |p: &[f64; 2]| p.iter().all(|v| v.is_finite());
+        if self.dt != scenario.time.dt || self.comm_radius != scenario.team.comm_radius {
+            return Err(format!(
+                "dt {} and communication radius {}, its scenario's {} and {}",
+                self.dt, self.comm_radius, scenario.time.dt, scenario.team.comm_radius
+            ));
+        }
+        // What a run can record, with room to spare: a figure's axes and shapes follow
+        // these values, and one far out of range would make it draw without end.
+        let [w, h] = self.size;
+        let place = |p: &[f64; 2]| (-w..=2.0 * w).contains(&p[0]) && (-h..=2.0 * h).contains(&p[1]);
+        let top_speed = SPEED_ROOM * scenario.fastest_speed();
+        let speed = |v: &[f64; 2]| v.iter().all(|x| x.is_finite()) && v[0].hypot(v[1]) <= top_speed;
+        let end = scenario.time.max_time + self.dt;
+        let time = |t: f64| (0.0..=end).contains(&t);
         let robot_ok = |r: &RobotRecord| {
-            finite(&r.position)
-                && finite(&r.velocity)
-                && finite(&r.local)
-                && finite(&r.global)
-                && r.objective.as_ref().is_none_or(finite)
+            place(&r.position)
+                && speed(&r.velocity)
+                && speed(&r.local)
+                && speed(&r.global)
+                && r.objective.as_ref().is_none_or(place)
         };
-        let consistent = self.dt.is_finite()
-            && self.comm_radius.is_finite()
+        let consistent = self.t_complete.is_none_or(time)
             && self.ticks.iter().all(|t| {
-                t.time.is_finite()
-                    && t.error.is_finite()
+                time(t.time)
+                    && (0.0..=1.0 + 1e-9).contains(&t.error)
                     && t.robots.len() == robots
                     && t.robots.iter().all(robot_ok)
             })
             && self.snapshots.iter().all(|s| {
-                s.time.is_finite()
+                time(s.time)
                     && s.global.len() == cells
                     && s.merged.len() == robots
                     && s.merged.iter().all(|m| m.len() == cells)
                     && s.positions.len() == robots
-                    && s.positions.iter().all(finite)
+                    && s.positions.iter().all(place)
                     && s.global
                         .iter()
                         .chain(s.merged.iter().flatten())
-                        .all(|v| v.is_finite())
+                        .all(|v| v.is_finite() && *v >= 0.0)
             })
             && self.frames.iter().all(|f| {
-                f.time.is_finite()
+                time(f.time)
                     && f.coverage.len() == cells
                     && f.positions.len() == robots
-                    && f.positions.iter().all(finite)
+                    && f.positions.iter().all(place)
                     && f.objectives.len() == robots
-                    && f.objectives.iter().flatten().all(finite)
+                    && f.objectives.iter().flatten().all(place)
             });
         if !consistent {
-            return Err("its maps or robots do not match its grid and team".into());
+            return Err(
+                "its maps or robots do not match its grid and team, or hold times, places, \
+                 speeds or errors no run of its scenario reaches"
+                    .into(),
+            );
         }
         Ok(())
     }

@@ -2,8 +2,12 @@
 //! to overflow (`nx * ny` wrapping), read as `swarm plot` reads it and drawn if it reads.
 //! Whatever the bytes: a trace or an error naming what is wrong, never a panic.
 
+use std::sync::mpsc::RecvTimeoutError;
+use std::time::Duration;
+
 use outcome::{RecordOptions, Trace};
 use proptest::prelude::*;
+use proptest::test_runner::RngSeed;
 use simulator::Simulation;
 
 /// A short recorded run of a small domain, as bytes.
@@ -32,9 +36,39 @@ fn trace_bytes() -> &'static [u8] {
     })
 }
 
+/// How long reading and drawing one damaged trace may take (a few hundred milliseconds
+/// here) before the test gives up on it as a hang.
+const CASE_TIME: Duration = Duration::from_secs(60);
+
 /// Reads `bytes` as a trace and, if it reads, draws every figure from it: errors are
-/// fine, panics are not (proptest reports them).
+/// fine, panics are not (proptest reports them), nor is drawing without end (a damaged
+/// trace once sent a figure's axis to 1e300): the whole test binary then stops, naming
+/// the case, rather than run until CI's own time limit.
 fn read_and_draw(bytes: &[u8], tag: u64) {
+    let (done, finished) = std::sync::mpsc::channel();
+    let owned = bytes.to_vec();
+    let drawing = std::thread::spawn(move || {
+        draw(&owned, tag);
+        let _ = done.send(());
+    });
+    match finished.recv_timeout(CASE_TIME) {
+        // Sent, or the drawing thread panicked: join passes its panic on to proptest.
+        Ok(()) | Err(RecvTimeoutError::Disconnected) => {
+            if let Err(panic) = drawing.join() {
+                std::panic::resume_unwind(panic);
+            }
+        }
+        Err(RecvTimeoutError::Timeout) => {
+            eprintln!(
+                "reading and drawing a damaged trace took more than {CASE_TIME:?} (case {tag}); \
+                 stopping the test binary"
+            );
+            std::process::exit(101);
+        }
+    }
+}
+
+fn draw(bytes: &[u8], tag: u64) {
     let Ok(trace) = Trace::from_bytes(bytes) else {
         return;
     };
@@ -83,13 +117,57 @@ fn crafted_grids_are_refused() {
     let mut t = good.clone();
     t.snapshots[0].merged.pop();
     assert!(t.check().is_err());
-    let mut t = good;
+    let mut t = good.clone();
     t.frames[0].positions[0][0] = f64::NAN;
     assert!(t.check().is_err());
 }
 
+/// Values a run of the trace's scenario never reaches are refused, each of them: figures
+/// scale their axes and shapes to them.
+#[test]
+fn values_out_of_a_runs_reach_are_refused() {
+    let good = Trace::from_bytes(trace_bytes()).unwrap();
+    good.check().unwrap();
+    let refused: [(&str, fn(&mut Trace)); 10] = [
+        ("a speed of 1e300", |t| {
+            t.ticks[3].robots[1].velocity[0] = 1e300
+        }),
+        ("a global component of 1e300", |t| {
+            t.ticks[3].robots[0].global[1] = -1e300
+        }),
+        ("a local component of 1e300", |t| {
+            t.ticks[3].robots[0].local[0] = 1e300
+        }),
+        ("a time of 1e300", |t| t.ticks[5].time = 1e300),
+        ("a negative time", |t| t.frames[0].time = -1.0),
+        ("an error above 1", |t| t.ticks[2].error = 1.5),
+        ("a position far off the domain", |t| {
+            t.ticks[2].robots[0].position[1] = 1e9
+        }),
+        ("an objective far off the domain", |t| {
+            t.frames[1].objectives[0] = Some([1e9, 0.0])
+        }),
+        ("a negative coverage", |t| t.snapshots[0].global[7] = -1.0),
+        ("a range not the scenario's", |t| t.ranges[0] *= 1e12),
+    ];
+    for (what, damage) in refused {
+        let mut t = good.clone();
+        damage(&mut t);
+        assert!(t.check().is_err(), "{what} was accepted");
+    }
+    let mut t = good.clone();
+    t.dt *= 2.0;
+    assert!(t.check().unwrap_err().contains("dt"));
+}
+
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 48, ..ProptestConfig::default() })]
+    // A fixed seed: the same cases on every run, and no regression file left behind.
+    #![proptest_config(ProptestConfig {
+        cases: 48,
+        rng_seed: RngSeed::Fixed(20261225),
+        failure_persistence: None,
+        ..ProptestConfig::default()
+    })]
 
     /// Bits flipped anywhere.
     #[test]
