@@ -128,7 +128,8 @@ fn crafted_grids_are_refused() {
 fn values_out_of_a_runs_reach_are_refused() {
     let good = Trace::from_bytes(trace_bytes()).unwrap();
     good.check().unwrap();
-    let refused: [(&str, fn(&mut Trace)); 10] = [
+    type Damage = fn(&mut Trace);
+    let refused: [(&str, Damage); 10] = [
         ("a speed of 1e300", |t| {
             t.ticks[3].robots[1].velocity[0] = 1e300
         }),
