@@ -444,27 +444,22 @@ fn hostile_run(exchange: &str) {
     use protocol::{ClockHeader, Report, RobotPose, StateHeader, Swarm, SwarmId};
     let dir = TempDir::new("hostile");
     let file = edited_default(&dir, "short.toml", "max_time = 5000.0", "max_time = 60.0");
-    let text = std::fs::read_to_string(&file).unwrap().replacen(
-        "meeting = \"while_in_range\"",
-        &format!("exchange = \"{exchange}\"\nmeeting = \"while_in_range\""),
-        1,
-    );
+    // The seed in the file: every process of a hand-launched swarm reads it there.
+    let text = std::fs::read_to_string(&file)
+        .unwrap()
+        .replacen(
+            "meeting = \"while_in_range\"",
+            &format!("exchange = \"{exchange}\"\nmeeting = \"while_in_range\""),
+            1,
+        )
+        .replacen("seed = 0 ", "seed = 3 ", 1);
     std::fs::write(&file, text).unwrap();
     let file = file.to_str().unwrap().to_string();
     let id = format!("r{}{}", &exchange[..1], std::process::id() % 1_000_000);
     let out = dir.join("out");
     let world = spawn(
         "world",
-        &[
-            &file,
-            "--swarm",
-            &id,
-            "--seed",
-            "3",
-            "--referee",
-            "--realtime",
-            "150",
-        ],
+        &[&file, "--swarm", &id, "--referee", "--realtime", "150"],
     );
     let agents: Vec<Child> = (0..4)
         .map(|i| spawn("agent", &[&file, "--swarm", &id, "--id", &i.to_string()]))
@@ -477,8 +472,6 @@ fn hostile_run(exchange: &str) {
             "--swarm",
             &id,
             "--referee",
-            "--seed",
-            "3",
             "--out",
             out.to_str().unwrap(),
         ],

@@ -352,14 +352,14 @@ fn four_swarms_at_once_each_get_their_own_result() {
 fn a_hand_launched_swarm_runs_to_its_time_cap_with_its_monitor() {
     let dir = TempDir::new("by-hand");
     let scenario = edited_default(&dir, "short.toml", "max_time = 5000.0", "max_time = 30.0");
+    // The seed in the file: every process of the swarm reads it there.
+    let text = std::fs::read_to_string(&scenario).unwrap();
+    std::fs::write(&scenario, text.replacen("seed = 0 ", "seed = 2 ", 1)).unwrap();
     let scenario = scenario.to_str().unwrap();
     let id = format!("hand{}", std::process::id());
     let out = dir.join("out");
     // As a user would, in separate terminals: the world, the agents, a monitor.
-    let world = spawn(
-        "world",
-        &[scenario, "--swarm", &id, "--seed", "2", "--referee"],
-    );
+    let world = spawn("world", &[scenario, "--swarm", &id, "--referee"]);
     let agents: Vec<Child> = (0..4)
         .map(|i| spawn("agent", &[scenario, "--swarm", &id, "--id", &i.to_string()]))
         .collect();
@@ -371,8 +371,6 @@ fn a_hand_launched_swarm_runs_to_its_time_cap_with_its_monitor() {
             "--swarm",
             &id,
             "--referee",
-            "--seed",
-            "2",
             "--out",
             out.to_str().unwrap(),
         ],

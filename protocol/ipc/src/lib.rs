@@ -15,6 +15,7 @@
 
 pub mod bounds;
 pub mod delta;
+pub mod follow;
 pub mod futex_event;
 pub mod messages;
 pub mod namespace;
@@ -22,6 +23,7 @@ pub mod node_watch;
 pub mod said;
 pub mod services;
 
+pub use follow::{ClockFollower, Followed, Patience};
 pub use messages::{ClockHeader, Invalid, Phase, Report, RobotPose, StateHeader, phase, report};
 pub use namespace::{LastOneOut, SwarmId};
 pub use node_watch::NodeWatch;

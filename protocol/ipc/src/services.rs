@@ -14,6 +14,7 @@ use crate::namespace::SwarmId;
 
 pub type ClockPublisher = Publisher<SwarmService, [RobotPose], ClockHeader>;
 pub type ClockSubscriber = Subscriber<SwarmService, [RobotPose], ClockHeader>;
+pub type ClockSample = iceoryx2::sample::Sample<SwarmService, [RobotPose], ClockHeader>;
 pub type ReportPublisher = Publisher<SwarmService, Report, ()>;
 pub type ReportSubscriber = Subscriber<SwarmService, Report, ()>;
 pub type StatePublisher = Publisher<SwarmService, [u32], StateHeader>;

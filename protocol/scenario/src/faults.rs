@@ -17,6 +17,13 @@ pub struct Death {
     pub tick: u64,
 }
 
+impl std::fmt::Display for Death {
+    /// `AGENT@TICK`, as parsed.
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{}@{}", self.agent, self.tick)
+    }
+}
+
 impl std::str::FromStr for Death {
     type Err = String;
 

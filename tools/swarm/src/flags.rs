@@ -2,6 +2,7 @@
 //! built from the shared pieces below (`#[command(flatten)]`), and the checks a flag's
 //! value needs before a command runs.
 
+use std::ffi::OsString;
 use std::path::PathBuf;
 
 use anyhow::{Context, Result, bail};
@@ -171,7 +172,7 @@ pub struct StateMemoryArg {
     pub state_memory: protocol::StateMemory,
 }
 
-#[derive(clap::Args)]
+#[derive(clap::Args, Clone, Debug, PartialEq)]
 pub struct MonitorArgs {
     #[command(flatten)]
     pub scenario: ScenarioArg,
@@ -187,8 +188,6 @@ pub struct MonitorArgs {
     /// (`swarm run` starts one).
     #[arg(long, requires = "referee")]
     pub standby: bool,
-    #[command(flatten)]
-    pub seed: SeedArg,
     /// Write summary.json and error.csv here at the end of the run.
     #[arg(long, value_name = "DIR")]
     pub out: Option<PathBuf>,
@@ -203,6 +202,35 @@ pub struct MonitorArgs {
     /// gives its referee one, so that it can say the cause last).
     #[arg(long, value_name = "FILE", hide = true)]
     pub error_file: Option<PathBuf>,
+}
+
+impl MonitorArgs {
+    /// The argv after `swarm monitor` that parses back into these flags.
+    pub fn to_argv(&self) -> Vec<OsString> {
+        let mut argv: Vec<OsString> = vec!["--swarm".into(), self.swarm.clone().into()];
+        if self.referee {
+            argv.push("--referee".into());
+        }
+        if self.standby {
+            argv.push("--standby".into());
+        }
+        if let Some(out) = &self.out {
+            argv.extend(["--out".into(), out.clone().into()]);
+        }
+        argv.extend(self.record.to_argv());
+        argv.extend([
+            "--world-wait-s".into(),
+            self.world_wait_s.to_string().into(),
+        ]);
+        if let Some(file) = &self.error_file {
+            argv.extend(["--error-file".into(), file.clone().into()]);
+        }
+        // Last, after `--`: a path that starts with a dash is still the scenario.
+        if let Some(file) = &self.scenario.scenario {
+            argv.extend(["--".into(), file.clone().into()]);
+        }
+        argv
+    }
 }
 
 #[derive(clap::Args)]
@@ -441,7 +469,7 @@ const MAX_RUNS: u64 = 1_000_000;
 // ---- the shared pieces ----
 
 /// The scenario a command runs.
-#[derive(clap::Args)]
+#[derive(clap::Args, Clone, Debug, PartialEq)]
 pub struct ScenarioArg {
     /// Scenario file (TOML); default: the paper's Section IV setup. Every process of a
     /// swarm must use the same.
@@ -646,7 +674,7 @@ impl FaultArgs {
 }
 
 /// Recording a trace of a run, for `swarm plot`.
-#[derive(clap::Args, Clone)]
+#[derive(clap::Args, Clone, Debug, PartialEq)]
 pub struct RecordArgs {
     /// Record a trace of the run into OUT/trace.postcard (for `swarm plot`).
     #[arg(long)]
@@ -670,21 +698,24 @@ pub struct RecordArgs {
 }
 
 impl RecordArgs {
-    /// The same options as `swarm monitor` flags.
-    pub fn monitor_args(&self) -> Vec<String> {
+    /// The flags (`swarm monitor`'s, `swarm run`'s) that parse back into these options:
+    /// none without `--record`.
+    pub fn to_argv(&self) -> Vec<OsString> {
         if !self.record {
             return Vec::new();
         }
         let times: Vec<String> = self.snapshots.iter().map(|t| t.to_string()).collect();
-        vec![
+        let mut argv: Vec<OsString> = vec![
             "--record".into(),
             "--record-every".into(),
-            self.record_every.to_string(),
-            "--snapshots".into(),
-            times.join(","),
+            self.record_every.to_string().into(),
             "--frame-every".into(),
-            self.frame_every.to_string(),
-        ]
+            self.frame_every.to_string().into(),
+        ];
+        if !times.is_empty() {
+            argv.extend(["--snapshots".into(), times.join(",").into()]);
+        }
+        argv
     }
 
     /// What to record of a run of `scenario`, checked; `None` without `--record`.
@@ -754,5 +785,44 @@ impl StrategyChoice {
                 StrategyKind::Sweep,
             ],
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn monitor_round_trip(args: &MonitorArgs) -> MonitorArgs {
+        let argv = ["swarm", "monitor"].map(OsString::from);
+        let argv = argv.into_iter().chain(args.to_argv());
+        match Cli::try_parse_from(argv).unwrap().command {
+            Command::Monitor(parsed) => parsed,
+            _ => unreachable!("swarm monitor parses as the monitor command"),
+        }
+    }
+
+    /// `swarm run` starts its referees from these structs: every flag parses back as it was.
+    #[test]
+    fn monitor_flags_parse_back_as_they_were() {
+        let Command::Monitor(plain) =
+            Cli::parse_from(["swarm", "monitor", "--swarm", "a1"]).command
+        else {
+            unreachable!()
+        };
+        assert_eq!(monitor_round_trip(&plain), plain);
+        let mut full = plain.clone();
+        full.scenario.scenario = Some(PathBuf::from("-dir/a scenario.toml"));
+        full.referee = true;
+        full.standby = true;
+        full.out = Some(PathBuf::from("out dir"));
+        full.record = RecordArgs {
+            record: true,
+            record_every: 7,
+            snapshots: vec![0.1 + 0.2, 40.0],
+            frame_every: 2.5,
+        };
+        full.world_wait_s = 12.25;
+        full.error_file = Some(PathBuf::from("/tmp/e rr"));
+        assert_eq!(monitor_round_trip(&full), full);
     }
 }

@@ -6,14 +6,19 @@ use std::os::fd::RawFd;
 use std::os::unix::process::CommandExt;
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, ExitStatus};
-use std::sync::atomic::Ordering;
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
+use agent_process::AgentArgs;
 use anyhow::{Context, Result, bail};
+use clap::Parser;
 use protocol::messages::{LAUNCHER, MONITOR, STANDBY, check_clock};
 use protocol::services::Hello;
 use protocol::{Phase, Report, StateMemory, Swarm, SwarmId, report};
 use scenario::{Death, Scenario};
+use world_process::WorldArgs;
+
+use crate::flags::{Cli, Command as SwarmCommand, MonitorArgs, RecordArgs};
 
 /// A binary of this workspace, next to the running `swarm`.
 pub fn sibling_binary(name: &str) -> Result<PathBuf> {
@@ -31,10 +36,9 @@ pub fn sibling_binary(name: &str) -> Result<PathBuf> {
 
 /// How to run the swarm.
 pub struct Plan {
-    pub seed: u64,
     pub realtime: Option<f64>,
-    /// Extra flags for the monitor (recording).
-    pub monitor_args: Vec<String>,
+    /// What the referee records, if anything.
+    pub record: Option<RecordArgs>,
     /// Agents to SIGKILL, and when (the world pauses at that tick until it is done).
     pub kills: Vec<Death>,
     /// Start a replacement for every killed agent.
@@ -166,131 +170,208 @@ pub fn launch(scenario: &Scenario, id: &SwarmId, out: &Path, plan: &Plan) -> Res
         .join("scenario.toml");
     outcome::write_whole(&file, text.as_bytes())?;
     outcome::write_whole(&out.join("scenario.toml"), text.as_bytes())?;
-    let file = file.to_string_lossy().to_string();
-    let swarm_exe = std::env::current_exe()?;
-    let world = sibling_binary("world")?;
-    let agent = sibling_binary("agent")?;
-    let strategy = scenario.strategy.kind.name();
-    let team = scenario.team.robots;
-
-    let interrupted = crate::interrupt::flag();
-    // The launcher follows the run to inject faults and to tell the world at once when an
-    // agent process ends unexpectedly (even before it could connect).
-    let faults = FaultPorts::open(id, team, scenario.grid().tile_count())?;
-
-    let mut members: Vec<Member> = Vec::new();
-    let seed_s = plan.seed.to_string();
-    let agent_cmd = |i: usize, rejoin: bool| {
-        let mut c = Command::new(&agent);
-        c.args([
-            &file,
-            "--swarm",
-            id.as_str(),
-            "--id",
-            &i.to_string(),
-            "--strategy",
-            strategy,
-            "--state-memory",
-            plan.state_memory.name(),
-            "--seed",
-            &seed_s,
-        ]);
-        if rejoin {
-            c.arg("--rejoin");
-        }
-        c
-    };
-    let mut world_cmd = Command::new(&world);
-    world_cmd.args([
-        &file,
-        "--swarm",
-        id.as_str(),
-        "--seed",
-        &seed_s,
-        "--referee",
-        "--launcher",
-        "--startup-s",
-        &plan.startup_s.to_string(),
-        "--deadline-ms",
-        &plan.deadline_ms.to_string(),
-    ]);
-    if plan.standby {
-        world_cmd.arg("--standby");
-    }
-    if let Some(x) = plan.realtime {
-        world_cmd.args(["--realtime", &x.to_string()]);
-    }
-    for k in &plan.kills {
-        world_cmd.args(["--kill", &format!("{}@{}", k.agent, k.tick)]);
-    }
-    if let Some(stats) = &plan.world_stats {
-        world_cmd.arg("--stats").arg(stats);
-    }
-    let mut result = spawn(&mut members, "world".into(), None, &mut world_cmd, None);
-    // Two referees (with a standby): the run survives the death of either (the standby
-    // records no trace).
-    for (role, standby) in [("monitor", false), ("standby monitor", true)] {
-        if result.is_err() || (standby && !plan.standby) {
-            break;
-        }
-        let mut cmd = Command::new(&swarm_exe);
-        cmd.args([
-            "monitor",
-            &file,
-            "--swarm",
-            id.as_str(),
-            "--referee",
-            "--seed",
-            &seed_s,
-            "--world-wait-s",
-            &plan.startup_s.to_string(),
-        ]);
-        // The folder as the user named it, whatever bytes its name has.
-        cmd.arg("--out").arg(out);
-        if standby {
-            cmd.arg("--standby");
-        } else {
-            cmd.args(&plan.monitor_args);
-            if let Some(file) = &plan.referee_error {
-                cmd.arg("--error-file").arg(file);
-            }
-        }
-        result = spawn(&mut members, role.into(), None, &mut cmd, plan.out_lock);
-    }
-    if result.is_ok() {
-        result = referees_ready(&faults, scenario, plan, &mut members, interrupted);
-    }
-    for i in 0..team {
-        if result.is_err() {
-            break;
-        }
-        result = spawn(
-            &mut members,
-            format!("agent {i}"),
-            Some(i),
-            &mut agent_cmd(i, false),
-            None,
-        );
-    }
-    if result.is_err() {
-        for m in &mut members {
+    let mut launcher = Launcher::new(scenario, id, plan, file)?;
+    let started = launcher.start(out);
+    if started.is_err() {
+        for m in &mut launcher.members {
             let _ = m.child.kill();
         }
     }
+    while !launcher.all_reaped() {
+        launcher.supervise(started.is_ok());
+    }
+    launcher.finish(started)
+}
 
-    let mut deaths = Vec::new();
-    let mut restarts = vec![0u32; team];
-    let mut interrupted_at: Option<Instant> = None;
-    let mut hello = Hello::default();
-    let mut clock_seen = false;
-    let mut faults = Some(faults);
-    let mut memory = crate::capacity::MemoryWatch::new(plan.memory_limit);
-    let mut memory_stop = None;
-    loop {
-        for m in members.iter_mut().filter(|m| m.status.is_none()) {
+/// The binaries a launcher starts, next to the running `swarm`.
+struct Binaries {
+    world: PathBuf,
+    agent: PathBuf,
+    swarm: PathBuf,
+}
+
+/// A launch in progress: the swarm's processes and what the launcher did to them.
+struct Launcher<'a> {
+    scenario: &'a Scenario,
+    id: &'a SwarmId,
+    plan: &'a Plan,
+    /// The scenario file every child reads (in the swarm's own folder).
+    file: PathBuf,
+    binaries: Binaries,
+    members: Vec<Member>,
+    /// The launcher's ports while the run goes on (it leaves the namespace at `OVER`).
+    faults: Option<FaultPorts>,
+    deaths: Vec<Death>,
+    restarts: Vec<u32>,
+    interrupted: &'static AtomicBool,
+    /// When the launcher asked the world to end the run (a signal, or its memory).
+    interrupted_at: Option<Instant>,
+    hello: Hello,
+    clock_seen: bool,
+    memory: crate::capacity::MemoryWatch,
+    memory_stop: Option<String>,
+}
+
+impl<'a> Launcher<'a> {
+    fn new(
+        scenario: &'a Scenario,
+        id: &'a SwarmId,
+        plan: &'a Plan,
+        file: PathBuf,
+    ) -> Result<Launcher<'a>> {
+        let binaries = Binaries {
+            world: sibling_binary("world")?,
+            agent: sibling_binary("agent")?,
+            swarm: std::env::current_exe()?,
+        };
+        let interrupted = crate::interrupt::flag();
+        let team = scenario.team.robots;
+        // The launcher follows the run to inject faults and to tell the world at once when
+        // an agent process ends unexpectedly (even before it could connect).
+        let faults = FaultPorts::open(id, team, scenario.grid().tile_count())?;
+        Ok(Launcher {
+            scenario,
+            id,
+            plan,
+            file,
+            binaries,
+            members: Vec::new(),
+            faults: Some(faults),
+            deaths: Vec::new(),
+            restarts: vec![0; team],
+            interrupted,
+            interrupted_at: None,
+            hello: Hello::default(),
+            clock_seen: false,
+            memory: crate::capacity::MemoryWatch::new(plan.memory_limit),
+            memory_stop: None,
+        })
+    }
+
+    /// Starts the world, the referees (and waits until they are ready), then the agents.
+    fn start(&mut self, out: &Path) -> Result<()> {
+        let mut world = Command::new(&self.binaries.world);
+        world.args(self.world_args().to_argv());
+        spawn(&mut self.members, "world".into(), None, &mut world, None)?;
+        // Two referees (with a standby): the run survives the death of either (the standby
+        // records no trace).
+        for standby in [false, true] {
+            if standby && !self.plan.standby {
+                break;
+            }
+            let role = if standby {
+                "standby monitor"
+            } else {
+                "monitor"
+            };
+            let mut referee = Command::new(&self.binaries.swarm);
+            referee
+                .arg("monitor")
+                .args(self.referee_args(out, standby).to_argv());
+            spawn(
+                &mut self.members,
+                role.into(),
+                None,
+                &mut referee,
+                self.plan.out_lock,
+            )?;
+        }
+        let faults = self.faults.as_ref().expect("open until OVER");
+        referees_ready(
+            faults,
+            self.scenario,
+            self.plan,
+            &mut self.members,
+            self.interrupted,
+        )?;
+        for i in 0..self.scenario.team.robots {
+            let mut agent = self.agent_command(i, false);
+            spawn(
+                &mut self.members,
+                format!("agent {i}"),
+                Some(i),
+                &mut agent,
+                None,
+            )?;
+        }
+        Ok(())
+    }
+
+    /// The world's flags: it waits for the launcher and the referees. Every child reads the
+    /// seed and the strategy from the scenario file, as the launcher wrote them there.
+    fn world_args(&self) -> WorldArgs {
+        let plan = self.plan;
+        WorldArgs {
+            referee: true,
+            standby: plan.standby,
+            launcher: true,
+            startup_s: plan.startup_s,
+            deadline_ms: plan.deadline_ms,
+            realtime: plan.realtime,
+            kills: plan.kills.clone(),
+            stats: plan.world_stats.clone(),
+            ..WorldArgs::new(self.id.as_str(), Some(self.file.clone()))
+        }
+    }
+
+    /// A referee's flags (`swarm monitor`): the referee records and says why it failed, its
+    /// standby neither.
+    fn referee_args(&self, out: &Path, standby: bool) -> MonitorArgs {
+        let argv = ["swarm", "monitor", "--swarm", self.id.as_str()];
+        let SwarmCommand::Monitor(mut referee) = Cli::parse_from(argv).command else {
+            unreachable!("swarm monitor parses as the monitor command")
+        };
+        referee.scenario.scenario = Some(self.file.clone());
+        referee.referee = true;
+        referee.standby = standby;
+        referee.world_wait_s = self.plan.startup_s as f64;
+        // The folder as the user named it, whatever bytes its name has.
+        referee.out = Some(out.to_path_buf());
+        if !standby {
+            if let Some(record) = &self.plan.record {
+                referee.record = record.clone();
+            }
+            referee.error_file = self.plan.referee_error.clone();
+        }
+        referee
+    }
+
+    /// Robot `i`'s agent, or (`rejoin`) its replacement.
+    fn agent_command(&self, i: usize, rejoin: bool) -> Command {
+        let mut args = AgentArgs::new(self.id.as_str(), i, Some(self.file.clone()));
+        args.state_memory = self.plan.state_memory;
+        args.rejoin = rejoin;
+        let mut c = Command::new(&self.binaries.agent);
+        c.args(args.to_argv());
+        c
+    }
+
+    fn all_reaped(&self) -> bool {
+        self.members.iter().all(|m| m.status.is_some())
+    }
+
+    /// One round of the launcher's watch, top to bottom: the children that ended, the
+    /// memory, an interruption, the clock (`restart`: replacements may be started).
+    fn supervise(&mut self, restart: bool) {
+        self.reap();
+        if self.all_reaped() {
+            return;
+        }
+        self.watch_memory();
+        self.stop_if_asked();
+        if self.faults.is_some() {
+            self.follow_clock(restart);
+        } else {
+            std::thread::sleep(Duration::from_millis(5));
+        }
+    }
+
+    /// Notes every child that ended; an agent's end is reported to the world.
+    fn reap(&mut self) {
+        for m in self.members.iter_mut().filter(|m| m.status.is_none()) {
             if let Ok(Some(status)) = m.child.try_wait() {
                 m.status = Some(status);
-                if let (Some(agent), Some(f)) = (m.agent, &faults) {
+                if let (Some(agent), Some(f)) = (m.agent, &self.faults) {
                     f.report(report::GONE, 0, agent);
                     // A process ended by a signal left its node and ports behind: reclaimed
                     // now, so that a replacement can open them (one that ended on its own
@@ -301,44 +382,59 @@ pub fn launch(scenario: &Scenario, id: &SwarmId, out: &Path, plan: &Plan) -> Res
                 }
             }
         }
-        if members.iter().all(|m| m.status.is_some()) {
-            break;
+    }
+
+    /// Past its memory limit (or with the machine nearly out of memory) the run is stopped.
+    fn watch_memory(&mut self) {
+        if self.memory_stop.is_some() {
+            return;
         }
-        if memory_stop.is_none() {
-            let pids = members
+        let pids = self
+            .members
+            .iter()
+            .filter(|m| m.status.is_none())
+            .map(|m| m.child.id());
+        self.memory_stop = self.memory.over(pids);
+        if let Some(why) = &self.memory_stop {
+            eprintln!("swarm: {why}: stopping the run");
+        }
+    }
+
+    /// Interrupted (or stopped for its memory): the world is asked to end the run, and
+    /// whatever still runs 5 s later is killed.
+    fn stop_if_asked(&mut self) {
+        if !self.interrupted.load(Ordering::SeqCst) && self.memory_stop.is_none() {
+            return;
+        }
+        let members = &self.members;
+        let at = *self.interrupted_at.get_or_insert_with(|| {
+            if let Some(world) = members
                 .iter()
-                .filter(|m| m.status.is_none())
-                .map(|m| m.child.id());
-            memory_stop = memory.over(pids);
-            if let Some(why) = &memory_stop {
-                eprintln!("swarm: {why}: stopping the run");
+                .find(|m| m.role == "world" && m.status.is_none())
+            {
+                interrupt(&world.child);
+            }
+            Instant::now()
+        });
+        if at.elapsed() > Duration::from_secs(5) {
+            for m in self.members.iter_mut().filter(|m| m.status.is_none()) {
+                let _ = m.child.kill();
             }
         }
-        if interrupted.load(Ordering::SeqCst) || memory_stop.is_some() {
-            let at = *interrupted_at.get_or_insert_with(|| {
-                if let Some(world) = members
-                    .iter()
-                    .find(|m| m.role == "world" && m.status.is_none())
-                {
-                    interrupt(&world.child);
-                }
-                Instant::now()
-            });
-            if at.elapsed() > Duration::from_secs(5) {
-                for m in members.iter_mut().filter(|m| m.status.is_none()) {
-                    let _ = m.child.kill();
-                }
-            }
-        }
-        let Some(ports) = &faults else {
-            std::thread::sleep(Duration::from_millis(5));
-            continue;
+    }
+
+    /// The launcher's part of the lock step: hellos until the world answers, the kills it
+    /// asks for (and their replacements), and the namespace left at `OVER`.
+    fn follow_clock(&mut self, restart: bool) {
+        let Some(ports) = &self.faults else {
+            return;
         };
-        if !clock_seen && hello.due() {
+        if !self.clock_seen && self.hello.due() {
             // Until the world answers, what it is told may be lost: say it again, with the
             // agents that already ended (so that the world does not wait for them).
-            ports.send(Report::hello(LAUNCHER, scenario.digest()));
-            for agent in members
+            ports.send(Report::hello(LAUNCHER, self.scenario.digest()));
+            for agent in self
+                .members
                 .iter()
                 .filter(|m| m.status.is_some())
                 .filter_map(|m| m.agent)
@@ -346,79 +442,92 @@ pub fn launch(scenario: &Scenario, id: &SwarmId, out: &Path, plan: &Plan) -> Res
                 ports.report(report::GONE, 0, agent);
             }
         }
-        let wait = Hello::wait(clock_seen, Duration::from_millis(20));
+        let wait = Hello::wait(self.clock_seen, Duration::from_millis(20));
         let _ = ports.swarm.wait(&ports.listener, wait);
         let mut over = false;
+        let mut kills = Vec::new();
         while let Ok(Some(sample)) = ports.clock.receive() {
             let h = *sample.user_header();
-            let Ok(phase) = check_clock(&h, sample.payload(), team) else {
+            let Ok(phase) = check_clock(&h, sample.payload(), self.scenario.team.robots) else {
                 continue;
             };
-            clock_seen = true;
+            self.clock_seen = true;
             over |= phase == Phase::Over;
-            let Phase::Kill { agent: victim } = phase else {
-                continue;
-            };
-            if let Some(m) = members
-                .iter_mut()
-                .find(|m| m.agent == Some(victim) && m.status.is_none())
-            {
-                let _ = m.child.kill();
-                m.status = m.child.wait().ok();
-                m.killed = true;
-                deaths.push(Death {
-                    agent: victim,
-                    tick: h.tick,
-                });
+            if let Phase::Kill { agent } = phase {
+                kills.push((h.tick, agent));
             }
-            // iceoryx2 reclaims the dead process's ports, so a replacement can open them.
-            ports.swarm.node().try_cleanup_dead_nodes();
-            if plan.restart && result.is_ok() {
-                restarts[victim] += 1;
-                let role = format!("agent {victim} (restart {})", restarts[victim]);
-                if let Err(e) = spawn(
-                    &mut members,
-                    role,
-                    Some(victim),
-                    &mut agent_cmd(victim, true),
-                    None,
-                ) {
-                    eprintln!("swarm: {e:#}");
-                }
-            }
-            ports.report(report::KILLED, h.tick, victim);
+        }
+        for (tick, victim) in kills {
+            self.kill(tick, victim, restart);
         }
         if over {
             // The run is over: leave the swarm's namespace, so that its processes, each
             // waiting to be the last to leave and clean up (`LastOneOut`), need not wait
             // for the launcher too.
-            faults = None;
+            self.faults = None;
         }
     }
-    // Every process has been reaped: the swarm's files are removed below whatever state
-    // they are in. Dropping the node here would first clean up the dead nodes of the
-    // swarm, which iceoryx2 does without a bound in time (seen hanging for good after a
-    // team of 1000 failed to start); the files it would tidy go with the rest.
-    if let Some(ports) = faults {
-        std::mem::forget(ports);
+
+    /// Kills agent `victim` before the poses of `tick` (fault injection), starts its
+    /// replacement if asked, and tells the world.
+    fn kill(&mut self, tick: u64, victim: usize, restart: bool) {
+        if let Some(m) = self
+            .members
+            .iter_mut()
+            .find(|m| m.agent == Some(victim) && m.status.is_none())
+        {
+            let _ = m.child.kill();
+            m.status = m.child.wait().ok();
+            m.killed = true;
+            self.deaths.push(Death {
+                agent: victim,
+                tick,
+            });
+        }
+        let ports = self.faults.as_ref().expect("followed until OVER");
+        // iceoryx2 reclaims the dead process's ports, so a replacement can open them.
+        ports.swarm.node().try_cleanup_dead_nodes();
+        if self.plan.restart && restart {
+            self.restarts[victim] += 1;
+            let role = format!("agent {victim} (restart {})", self.restarts[victim]);
+            let mut cmd = self.agent_command(victim, true);
+            if let Err(e) = spawn(&mut self.members, role, Some(victim), &mut cmd, None) {
+                eprintln!("swarm: {e:#}");
+            }
+        }
+        let ports = self.faults.as_ref().expect("followed until OVER");
+        ports.report(report::KILLED, tick, victim);
     }
-    id.remove_leftovers();
-    result?;
-    let failures = members
-        .iter()
-        .filter(|m| !m.killed)
-        .filter_map(|m| {
-            let s = m.status.expect("reaped");
-            (!s.success()).then(|| (m.role.clone(), s.to_string()))
+
+    /// Once every process has been reaped: the swarm's files removed, what its processes
+    /// did.
+    fn finish(mut self, started: Result<()>) -> Result<Outcome> {
+        // Every process has been reaped: the swarm's files are removed below whatever state
+        // they are in. Dropping the node here would first clean up the dead nodes of the
+        // swarm, which iceoryx2 does without a bound in time (seen hanging for good after a
+        // team of 1000 failed to start); the files it would tidy go with the rest.
+        if let Some(ports) = self.faults.take() {
+            std::mem::forget(ports);
+        }
+        self.id.remove_leftovers();
+        started?;
+        let failures = self
+            .members
+            .iter()
+            .filter(|m| !m.killed)
+            .filter_map(|m| {
+                let s = m.status.expect("reaped");
+                (!s.success()).then(|| (m.role.clone(), s.to_string()))
+            })
+            .collect();
+        Ok(Outcome {
+            failures,
+            interrupted: self.interrupted.load(Ordering::SeqCst),
+            deaths: std::mem::take(&mut self.deaths),
+            restarts: std::mem::take(&mut self.restarts),
+            memory_stop: self.memory_stop.take(),
         })
-        .collect();
-    Ok(Outcome {
-        failures,
-        interrupted: interrupted.load(Ordering::SeqCst),
-        deaths,
-        restarts,
-        memory_stop,
-    })
+    }
 }
 
 /// How often the launcher looks for the referees' hellos before it starts the agents.

@@ -1,7 +1,8 @@
 //! `swarm`: the command line of the dynamic-coverage swarm.
 //!
 //! `swarm run` launches the swarm as processes (a `world`, one `agent` per robot and a
-//! referee monitor: [`launch`]), `swarm monitor` attaches to a running one ([`monitor`]),
+//! referee monitor: [`launch`]), `swarm monitor` attaches to a running one (the `referee`
+//! crate),
 //! `swarm simulate` runs the same team in one process, `swarm experiment` the Monte-Carlo
 //! study of the paper's Section IV, `swarm bench` measures (the map exchange over
 //! iceoryx2, Unix sockets and memcpy is the `exchange-bench` crate), `swarm plot` draws the
@@ -16,7 +17,6 @@ mod cmd;
 mod flags;
 mod interrupt;
 mod launch;
-mod monitor;
 mod out_dir;
 
 /// `println!` that reports a closed stdout as an error instead of panicking.

@@ -8,37 +8,38 @@ use protocol::messages::{LAUNCHER, MONITOR, STANDBY, agent_node};
 use protocol::services::ReportSubscriber;
 use protocol::{AgentSaid, LauncherSaid, NodeWatch, RefereeSaid, RefereeSeat, Report, Said};
 
-use crate::Agents;
+use crate::roll::Roll;
 
 /// The most processes the world remembers refusing (beyond, they are still ignored, since
 /// only the processes it took are listened to, but no longer named).
 const MAX_REFUSED: usize = 64;
 
 /// Takes in every report waiting.
-pub(crate) fn drain(reports: &ReportSubscriber, agents: &mut Agents, team: usize) {
+pub(crate) fn drain(reports: &ReportSubscriber, roll: &mut Roll) {
+    let team = roll.team();
     while let Ok(Some(sample)) = reports.receive() {
         let r: Report = *sample.payload();
         let Ok(said) = r.said(team) else {
-            agents.dropped += 1;
+            roll.dropped += 1;
             continue;
         };
         if let Some(digest) = said.hello_digest()
-            && digest != agents.digest
+            && digest != roll.digest
         {
             let why = format!(
                 "{} (pid {}): it runs another scenario than the world's (digest {digest:016x}, \
                  the world's {:016x}; every process of a swarm must load the same scenario)",
                 who(r.robot),
                 r.pid,
-                agents.digest
+                roll.digest
             );
-            agents.refuse(r.pid, why);
+            roll.refuse(r.pid, why);
             continue;
         }
         match said {
-            Said::Referee(seat, said) => agents.hear_referee(seat, r.pid, said),
-            Said::Launcher(said) => agents.hear_launcher(r.pid, said),
-            Said::Agent(robot, said) => agents.hear_agent(robot, r.pid, said),
+            Said::Referee(seat, said) => roll.hear_referee(seat, r.pid, said),
+            Said::Launcher(said) => roll.hear_launcher(r.pid, said),
+            Said::Agent(robot, said) => roll.hear_agent(robot, r.pid, said),
         }
     }
 }
@@ -53,7 +54,7 @@ pub(crate) fn who(robot: u32) -> String {
     }
 }
 
-impl Agents {
+impl Roll {
     /// Refuses process `pid` for `why`: said once, by name, and ignored from then on.
     fn refuse(&mut self, pid: u32, why: String) {
         if !self.refused.contains(&pid) && self.refused.len() < MAX_REFUSED {

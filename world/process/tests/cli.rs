@@ -17,15 +17,11 @@ fn help_lists_the_options() {
     let out = world(&["--help"]);
     assert!(out.status.success());
     let text = String::from_utf8(out.stdout).unwrap();
-    for flag in [
-        "--swarm",
-        "--seed",
-        "--referee",
-        "--realtime",
-        "--deadline-ms",
-    ] {
+    for flag in ["--swarm", "--referee", "--realtime", "--deadline-ms"] {
         assert!(text.contains(flag), "{flag}: {text}");
     }
+    // The seed is the scenario file's, as for every process of a swarm: no flag for it.
+    assert!(!text.contains("--seed"), "{text}");
 }
 
 #[test]

@@ -12,8 +12,8 @@ use serde::Serialize;
 use simulator::{Experiment, Simulation};
 
 use crate::flags::{BenchExchangeArgs, BenchExperimentArgs, BenchRunArgs, create_dir};
-use crate::monitor::SwarmSummary;
 use crate::{launch, say};
+use referee::SwarmSummary;
 
 #[derive(Serialize)]
 struct RunBench {
@@ -242,9 +242,8 @@ pub fn run(args: &BenchRunArgs) -> Result<()> {
         let world_stats = dir.join("world-stats.json");
         let (startup_s, deadline_ms) = args.patience.resolve(n);
         let plan = launch::Plan {
-            seed: scenario.team.seed,
             realtime: None,
-            monitor_args: Vec::new(),
+            record: None,
             kills: Vec::new(),
             restart: false,
             world_stats: Some(world_stats.clone()),

@@ -1,4 +1,4 @@
-//! `swarm monitor`: follow a running swarm (the follower itself is `crate::monitor`).
+//! `swarm monitor`: follow a running swarm (the follower itself is the `referee` crate).
 
 use std::io::Write;
 use std::time::Instant;
@@ -6,7 +6,8 @@ use std::time::Instant;
 use anyhow::{Result, bail};
 
 use crate::flags::{MonitorArgs, create_dir};
-use crate::{monitor, say};
+use crate::say;
+use referee as monitor;
 
 /// `swarm monitor`.
 pub fn run(args: &MonitorArgs) -> Result<()> {
@@ -58,7 +59,6 @@ fn follow(args: &MonitorArgs) -> Result<()> {
     let observed = monitor::monitor(
         &id,
         &scenario,
-        args.seed.or_scenario(&scenario),
         monitor::Following {
             role,
             progress: role != monitor::Role::Standby,

@@ -1,48 +1,19 @@
 //! `swarm run`: the swarm as processes (the launcher is `crate::launch`).
 
 use std::io::Write;
+use std::path::Path;
 use std::time::Instant;
 
 use anyhow::{Result, bail};
 use outcome::Ending;
 
 use crate::flags::RunArgs;
-use crate::monitor::SwarmSummary;
 use crate::{launch, say};
+use referee::SwarmSummary;
 
 /// `swarm run`.
 pub fn run(args: &RunArgs) -> Result<()> {
-    let RunArgs {
-        agents,
-        realtime,
-        faults,
-        restart,
-        record,
-        ..
-    } = args;
-    let (agents, realtime, restart) = (*agents, *realtime, *restart);
-    let mut scenario = args.scenario.load()?;
-    args.strategy.apply(&mut scenario);
-    if let Some(n) = agents {
-        if scenario.team.starts.is_some() && n != scenario.team.robots {
-            bail!(
-                "--agents {n}: the scenario fixes {} start positions",
-                scenario.team.robots
-            );
-        }
-        scenario.team.robots = n;
-        scenario
-            .validate()
-            .map_err(|e| anyhow::anyhow!("--agents {n}: {e}"))?;
-    }
-    record.options(&scenario)?;
-    let seed = args.seed.or_scenario(&scenario);
-    // OUT/scenario.toml and the summary's scenario say which seed ran.
-    scenario.team.seed = seed;
-    scenario
-        .start_positions(seed)
-        .map_err(|e| anyhow::anyhow!("{e}"))?;
-    let kills = faults.plan(&scenario, seed)?;
+    let (scenario, kills) = scenario_of(args)?;
     let state_memory = args.state_memory.state_memory;
     crate::capacity::check(&scenario, state_memory, args.memory_limit)
         .map_err(|e| anyhow::anyhow!("--agents {}: {e}", scenario.team.robots))?;
@@ -63,11 +34,10 @@ pub fn run(args: &RunArgs) -> Result<()> {
     let started = Instant::now();
     let (startup_s, deadline_ms) = args.patience.resolve(scenario.team.robots);
     let plan = launch::Plan {
-        seed,
-        realtime,
-        monitor_args: record.monitor_args(),
+        realtime: args.realtime,
+        record: Some(args.record.clone()),
         kills,
-        restart,
+        restart: args.restart,
         world_stats: None,
         state_memory,
         standby: true,
@@ -82,28 +52,10 @@ pub fn run(args: &RunArgs) -> Result<()> {
     for (role, status) in &outcome.failures {
         eprintln!("swarm: {role} ended with {status}");
     }
-    let summary = out.join("summary.json");
     // What ended the referee, if an error did (a full disk, say): said last, which is where
     // a user looks.
     let referee_error = std::fs::read_to_string(&referee_error_file.0).ok();
-    if !summary.exists() {
-        bail!(
-            "the swarm ended without a summary{}",
-            referee_error
-                .as_ref()
-                .map_or(" (see the messages above)".to_string(), |why| format!(
-                    ": the referee monitor failed: {why}"
-                ))
-        );
-    }
-    let mut written = SwarmSummary::read(&summary)?;
-    // Restarts are the launcher's doing: the monitor cannot know them.
-    if outcome.restarts.iter().any(|r| *r > 0) {
-        for (agent, r) in written.run.agents.iter_mut().zip(&outcome.restarts) {
-            agent.restarts = *r;
-        }
-        outcome::write_json(&summary, &written)?;
-    }
+    let written = summary_of(out, &outcome, referee_error.as_deref())?;
     for d in &outcome.deaths {
         eprintln!("swarm: killed agent {} at tick {}", d.agent, d.tick);
     }
@@ -121,6 +73,89 @@ pub fn run(args: &RunArgs) -> Result<()> {
         id.as_str()
     );
     say!("wrote {}/summary.json and error.csv", out.display());
+    judge(
+        &outcome,
+        &written,
+        referee_error.as_deref(),
+        out,
+        args.record.record,
+    )
+}
+
+/// A file of this process's, removed when dropped, whatever returns early.
+struct RemovedAtEnd(std::path::PathBuf);
+
+impl Drop for RemovedAtEnd {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_file(&self.0);
+    }
+}
+
+/// The scenario `swarm run` launches, with its flags applied (team, strategy, seed), and
+/// the kills planned.
+fn scenario_of(args: &RunArgs) -> Result<(scenario::Scenario, Vec<scenario::Death>)> {
+    let mut scenario = args.scenario.load()?;
+    args.strategy.apply(&mut scenario);
+    if let Some(n) = args.agents {
+        if scenario.team.starts.is_some() && n != scenario.team.robots {
+            bail!(
+                "--agents {n}: the scenario fixes {} start positions",
+                scenario.team.robots
+            );
+        }
+        scenario.team.robots = n;
+        scenario
+            .validate()
+            .map_err(|e| anyhow::anyhow!("--agents {n}: {e}"))?;
+    }
+    args.record.options(&scenario)?;
+    let seed = args.seed.or_scenario(&scenario);
+    // OUT/scenario.toml, the summary's scenario and every child's file say which seed ran.
+    scenario.team.seed = seed;
+    scenario
+        .start_positions(seed)
+        .map_err(|e| anyhow::anyhow!("{e}"))?;
+    let kills = args.faults.plan(&scenario, seed)?;
+    Ok((scenario, kills))
+}
+
+/// The summary the referee wrote to `out`, with the launcher's restarts added.
+fn summary_of(
+    out: &Path,
+    outcome: &launch::Outcome,
+    referee_error: Option<&str>,
+) -> Result<SwarmSummary> {
+    let summary = out.join("summary.json");
+    if !summary.exists() {
+        bail!(
+            "the swarm ended without a summary{}",
+            referee_error.map_or(" (see the messages above)".to_string(), |why| format!(
+                ": the referee monitor failed: {why}"
+            ))
+        );
+    }
+    let mut written = SwarmSummary::read(&summary)?;
+    // Restarts are the launcher's doing: the monitor cannot know them.
+    if outcome.restarts.iter().any(|r| *r > 0) {
+        for (agent, r) in written.run.agents.iter_mut().zip(&outcome.restarts) {
+            agent.restarts = *r;
+        }
+        outcome::write_json(&summary, &written)?;
+    }
+    Ok(written)
+}
+
+/// Whether the run as processes did what was asked, from what its processes did and the
+/// summary written: an error naming the first thing that went wrong, in the order a user
+/// needs them (memory, an interruption, the world, the referee, the trace, the others,
+/// coverage).
+fn judge(
+    outcome: &launch::Outcome,
+    written: &SwarmSummary,
+    referee_error: Option<&str>,
+    out: &Path,
+    recorded: bool,
+) -> Result<()> {
     if let Some(why) = &outcome.memory_stop {
         bail!(
             "stopped at tick {}: {why} (summary.json holds the run until then; a smaller \
@@ -164,7 +199,7 @@ pub fn run(args: &RunArgs) -> Result<()> {
                 format!("ended with {status}")
             })
     };
-    if let Some(why) = &referee_error {
+    if let Some(why) = referee_error {
         bail!(
             "the referee monitor failed: {why}; {}/summary.json holds the run as last written \
              whole, tick {} (\"ended\": \"{}\")",
@@ -184,7 +219,7 @@ pub fn run(args: &RunArgs) -> Result<()> {
     // Only the referee records: a standby that took over judged the run, but the trace is
     // lost with the referee, and what was asked for was not written.
     let trace = out.join("trace.postcard");
-    if record.record && !trace.is_file() {
+    if recorded && !trace.is_file() {
         bail!(
             "the trace asked for (--record) was not written to {}: the referee monitor that \
              records it {} (summary.json and error.csv hold the run)",
@@ -202,17 +237,8 @@ pub fn run(args: &RunArgs) -> Result<()> {
                 .join(" and ")
         );
     }
-    if !completed {
+    if !written.run.completed {
         bail!("coverage did not complete");
     }
     Ok(())
-}
-
-/// A file of this process's, removed when dropped, whatever returns early.
-struct RemovedAtEnd(std::path::PathBuf);
-
-impl Drop for RemovedAtEnd {
-    fn drop(&mut self) {
-        let _ = std::fs::remove_file(&self.0);
-    }
 }
