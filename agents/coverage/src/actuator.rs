@@ -127,6 +127,52 @@ impl Actuator for PolynomialActuator {
     }
 }
 
+/// The actuator models a scenario can name; each implements [`Actuator`].
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "model", rename_all = "snake_case")]
+pub enum ActuatorModel {
+    /// Eq. (25).
+    Polynomial(PolynomialActuator),
+}
+
+impl Actuator for ActuatorModel {
+    #[inline]
+    fn range(&self) -> f64 {
+        match self {
+            ActuatorModel::Polynomial(a) => a.range(),
+        }
+    }
+    #[inline]
+    fn action(&self, r: f64) -> f64 {
+        match self {
+            ActuatorModel::Polynomial(a) => a.action(r),
+        }
+    }
+    #[inline]
+    fn action_slope(&self, r: f64) -> f64 {
+        match self {
+            ActuatorModel::Polynomial(a) => a.action_slope(r),
+        }
+    }
+    #[inline]
+    fn flat_radius(&self) -> f64 {
+        match self {
+            ActuatorModel::Polynomial(a) => a.flat_radius(),
+        }
+    }
+    fn disc_rate(&self) -> f64 {
+        match self {
+            ActuatorModel::Polynomial(a) => a.disc_rate(),
+        }
+    }
+    #[inline]
+    fn actions(&self, d2: &[f64; ROW], out: &mut [f64; ROW]) {
+        match self {
+            ActuatorModel::Polynomial(a) => a.actions(d2, out),
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -3,9 +3,8 @@
 //! in-process simulator and in an agent process.
 
 use nalgebra::Vector2;
-use serde::{Deserialize, Serialize};
 
-use crate::actuator::{Actuator, PolynomialActuator};
+use crate::actuator::{Actuator, ActuatorModel, PolynomialActuator};
 use crate::controller::{Action, ControlGains, control, local_terms};
 use crate::domain::Domain;
 use crate::grid::CellSet;
@@ -19,52 +18,6 @@ use crate::objective::{
 };
 use crate::sweep::{LanePlan, SweepParams, Sweeper};
 use std::sync::Arc;
-
-/// The actuator models a scenario can name; each implements [`Actuator`].
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(tag = "model", rename_all = "snake_case")]
-pub enum ActuatorModel {
-    /// Eq. (25).
-    Polynomial(PolynomialActuator),
-}
-
-impl Actuator for ActuatorModel {
-    #[inline]
-    fn range(&self) -> f64 {
-        match self {
-            ActuatorModel::Polynomial(a) => a.range(),
-        }
-    }
-    #[inline]
-    fn action(&self, r: f64) -> f64 {
-        match self {
-            ActuatorModel::Polynomial(a) => a.action(r),
-        }
-    }
-    #[inline]
-    fn action_slope(&self, r: f64) -> f64 {
-        match self {
-            ActuatorModel::Polynomial(a) => a.action_slope(r),
-        }
-    }
-    #[inline]
-    fn flat_radius(&self) -> f64 {
-        match self {
-            ActuatorModel::Polynomial(a) => a.flat_radius(),
-        }
-    }
-    fn disc_rate(&self) -> f64 {
-        match self {
-            ActuatorModel::Polynomial(a) => a.disc_rate(),
-        }
-    }
-    #[inline]
-    fn actions(&self, d2: &[f64; crate::actuator::ROW], out: &mut [f64; crate::actuator::ROW]) {
-        match self {
-            ActuatorModel::Polynomial(a) => a.actions(d2, out),
-        }
-    }
-}
 
 /// Everything that fixes how one robot behaves.
 #[derive(Clone, Copy, Debug, PartialEq)]

@@ -305,23 +305,6 @@ pub fn global_gain(distance: f64, range: f64) -> f64 {
     (2.0 * distance / range).tanh()
 }
 
-/// The global law (7) with `f(v) = −v`: the direction `û_i^G` from `p` towards the
-/// objective, and the distance `d_i^obj` to it (zero vector and 0 without an objective).
-pub fn global_direction(p: Vector2<f64>, objective: Option<Vector2<f64>>) -> (Vector2<f64>, f64) {
-    match objective {
-        Some(o) => {
-            let v = o - p;
-            let d = v.norm();
-            if d > 0.0 {
-                (v / d, d)
-            } else {
-                (Vector2::zeros(), 0.0)
-            }
-        }
-        None => (Vector2::zeros(), 0.0),
-    }
-}
-
 /// The direction `û_i^L` extracted from `u_i^L` (Section II): the unit vector, or `0` when
 /// the gradient is null (a symmetric neighbourhood).
 pub fn local_direction(terms: &LocalTerms) -> Vector2<f64> {
@@ -335,7 +318,7 @@ pub fn local_direction(terms: &LocalTerms) -> Vector2<f64> {
 
 /// The control law: (10) `û_i = W^L û^L + k^G(d) W^G û^G`, then (11)
 /// `u_i = k_i (1 − e_{Ω_i}) û_i`. `heading` is the global law (7): `û_i^G` and the
-/// distance `d_i^obj` ([`global_direction`] in the open,
+/// distance `d_i^obj` ([`crate::navigation::global_direction`] in the open,
 /// [`crate::Navigator::heading`] among walls).
 pub fn control(
     gains: &ControlGains,
@@ -362,6 +345,7 @@ pub fn control(
 mod tests {
     use super::*;
     use crate::map_memory::LackSource;
+    use crate::navigation::global_direction;
     use crate::test_support::{ACT, domain, walled};
 
     #[test]

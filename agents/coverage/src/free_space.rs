@@ -20,7 +20,10 @@ use nalgebra::Vector2;
 
 use crate::geometry::Rect;
 use crate::grid::Grid;
-use crate::navigation::{STEPS, allowed_moves, geodesic_diameter};
+mod distance_field;
+
+pub use distance_field::DistanceField;
+pub(crate) use distance_field::{STEPS, allowed_moves, geodesic_diameter};
 
 /// The share of the clearance by which [`FreeSpace::clear_for_disc`] grows the walls.
 pub const DISC_MARGIN: f64 = 0.95;

@@ -12,7 +12,7 @@
 //! | (4) | domain error `e_{D_x}` | [`TeamCoverage::error`] |
 //! | (5) | actuator-domain error `e_{Ω_i}` | [`controller::local_terms`] |
 //! | (6) | local law `u_i^L` | [`controller::local_terms`] |
-//! | (7) | global law `u_i^G = f(p_i − p_i^obj)` | [`controller::global_direction`]; among walls [`Navigator::heading`] |
+//! | (7) | global law `u_i^G = f(p_i − p_i^obj)` | [`navigation::global_direction`]; among walls [`Navigator::heading`] |
 //! | (8) (9) | weights `W^L`, `W^G` | [`controller::weights`] |
 //! | (10) | combination `û_i` | [`controller::control`] |
 //! | (11) | speed law `u_i = k_i (1 − e_{Ω_i}) û_i` | [`controller::control`] |
@@ -54,27 +54,28 @@ pub mod objective;
 pub mod penalty;
 pub mod sweep;
 pub mod team_coverage;
+pub mod team_meeting;
 #[cfg(test)]
 mod test_support;
 
-pub use actuator::{Actuator, PolynomialActuator};
-pub use agent::{ActuatorModel, Agent, AgentParams};
+pub use actuator::{Actuator, ActuatorModel, PolynomialActuator};
+pub use agent::{Agent, AgentParams};
 pub use controller::{Action, ControlGains, GlobalGain};
 pub use coverage_map::CoverageMap;
 pub use domain::Domain;
-pub use free_space::FreeSpace;
+pub use free_space::{DistanceField, FreeSpace};
 pub use geometry::Rect;
 pub use grid::{CellRect, CellSet, Grid, TileCells};
 pub use hierarchy::{CellId, HierarchicalGrid};
 pub use map_memory::{LackSource, LackSources, MapMemory};
 pub use meeting::{
-    Exchange, HeldMaps, Meeting, MeetingReport, PeerMaps, PeerState, Taken, TeamMeeting, meet_team,
-    within_range,
+    Exchange, HeldMaps, Meeting, MeetingReport, PeerMaps, PeerState, Taken, within_range,
 };
-pub use navigation::{DistanceField, Navigator};
+pub use navigation::Navigator;
 pub use objective::{
     ConflictExclusion, ConflictMemory, NearestTarget, Objective, ObjectiveSelector, Reselect,
     StrategyKind,
 };
 pub use sweep::{LanePlan, SweepParams, Sweeper};
 pub use team_coverage::TeamCoverage;
+pub use team_meeting::{TeamMeeting, meet_team};

@@ -30,7 +30,7 @@ use coverage::grid::TILE_CELLS;
 use coverage::{CoverageMap, PeerMaps};
 use nalgebra::Vector2;
 
-use crate::messages::Invalid;
+use crate::invalid::Invalid;
 
 /// Words of one tile in a payload: index, version, values.
 pub const TILE_WORDS: usize = 2 + TILE_CELLS;

@@ -15,8 +15,11 @@
 
 pub mod bounds;
 pub mod delta;
+pub mod error;
 pub mod follow;
 pub mod futex_event;
+pub mod invalid;
+pub mod live_nodes;
 pub mod messages;
 pub mod namespace;
 pub mod node_watch;

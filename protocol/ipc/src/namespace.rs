@@ -6,8 +6,8 @@ use std::path::PathBuf;
 
 use iceoryx2::prelude::*;
 
-use crate::node_watch::LiveNodes;
-use crate::services::IpcError;
+use crate::error::IpcError;
+use crate::live_nodes::LiveNodes;
 
 /// Longest swarm id: short enough for every path iceoryx2 builds from it. (iceoryx2's own
 /// event concept put sockets at `<root>/<prefix><u128>.event`, within the 108 bytes of a

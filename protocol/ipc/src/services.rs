@@ -9,6 +9,7 @@ use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::prelude::*;
 
 use crate::delta::TILE_WORDS;
+pub use crate::error::IpcError;
 use crate::messages::{ClockHeader, Report, RobotPose, StateHeader};
 use crate::namespace::SwarmId;
 
@@ -66,18 +67,6 @@ impl Hello {
         if answered { then } else { HELLO_EVERY }
     }
 }
-
-/// An error of the IPC layer, with what was being done.
-#[derive(Debug)]
-pub struct IpcError(pub String);
-
-impl std::fmt::Display for IpcError {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(&self.0)
-    }
-}
-
-impl std::error::Error for IpcError {}
 
 fn ipc_err(what: &str) -> impl FnOnce(&dyn std::fmt::Debug) -> IpcError + '_ {
     move |e| IpcError(format!("{what}: {e:?}"))
@@ -538,7 +527,8 @@ impl Swarm {
     /// reads every node of the swarm: a check repeated in a loop wants a
     /// [`crate::NodeWatch`].
     pub fn node_gone(&self, name: &str) -> bool {
-        crate::node_watch::LiveNodes::list(self).is_some_and(|live| live.process_of(name).is_none())
+        crate::live_nodes::LiveNodes::of(self.node().config())
+            .is_some_and(|live| live.process_of(name).is_none())
     }
 }
 

@@ -48,7 +48,7 @@ const WORLD_SILENCE: Duration = Duration::from_secs(1);
 
 /// Follows swarm `id` to its end, in role `how.role`, and returns what it saw (the
 /// scenario's `team.seed` labels the summary). With `how.checkpoint`, the run as seen so
-/// far is handed to it about every [`CHECKPOINT_EVERY`] (`ended`: `referee_lost`, which is
+/// far is handed to it about every second (`ended`: `referee_lost`, which is
 /// what it is if this monitor dies before the end); a standby checkpoints only once the
 /// referee is gone. A world that has not appeared within `how.world_wait` is an error (no
 /// swarm is running).

@@ -5,7 +5,7 @@
 use std::ffi::OsString;
 use std::path::PathBuf;
 
-use anyhow::{Context, Result, bail};
+use anyhow::{Result, bail};
 use clap::{Parser, Subcommand, ValueEnum};
 use coverage::StrategyKind;
 use scenario::Scenario;
@@ -543,12 +543,6 @@ impl OutArg {
             .unwrap_or_else(|| PathBuf::from("swarm-out").join(command));
         OutDir::claim(out, outputs)
     }
-}
-
-/// Creates an output directory, naming it in the error.
-pub fn create_dir(out: &std::path::Path) -> Result<()> {
-    std::fs::create_dir_all(out)
-        .with_context(|| format!("cannot create output directory {}", out.display()))
 }
 
 #[derive(clap::Args)]

@@ -29,7 +29,7 @@ impl OutDir {
     /// Creates `path` if missing, locks it, and removes the `outputs` an earlier run left
     /// there, so that what is there at the end is this run's alone.
     pub fn claim(path: PathBuf, outputs: &[&str]) -> Result<OutDir> {
-        crate::flags::create_dir(&path)?;
+        create_dir(&path)?;
         let lock_path = path.join(LOCK);
         let file = OpenOptions::new()
             .create(true)
@@ -114,6 +114,12 @@ impl Drop for OutDir {
         let _ = std::fs::remove_file(self.path.join(LOCK));
         drop(self.lock.take());
     }
+}
+
+/// Creates an output directory, naming it in the error.
+pub fn create_dir(out: &std::path::Path) -> Result<()> {
+    std::fs::create_dir_all(out)
+        .with_context(|| format!("cannot create output directory {}", out.display()))
 }
 
 #[cfg(test)]

@@ -5,7 +5,7 @@ use std::ops::Range;
 use nalgebra::Vector2;
 
 use crate::actuator::Actuator;
-use crate::agent::ActuatorModel;
+use crate::actuator::ActuatorModel;
 use crate::domain::Domain;
 use crate::geometry::Rect;
 use crate::grid::{CellRect, Grid};

@@ -11,7 +11,8 @@ use outcome::write_json;
 use serde::Serialize;
 use simulator::{Experiment, Simulation};
 
-use crate::flags::{BenchExchangeArgs, BenchExperimentArgs, BenchRunArgs, create_dir};
+use crate::flags::{BenchExchangeArgs, BenchExperimentArgs, BenchRunArgs};
+use crate::out_dir::create_dir;
 use crate::{launch, say};
 use referee::SwarmSummary;
 

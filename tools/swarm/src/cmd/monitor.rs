@@ -5,7 +5,8 @@ use std::time::Instant;
 
 use anyhow::{Result, bail};
 
-use crate::flags::{MonitorArgs, create_dir};
+use crate::flags::MonitorArgs;
+use crate::out_dir::create_dir;
 use crate::say;
 use referee as monitor;
 

@@ -5,7 +5,8 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{Result, bail};
 
-use crate::flags::{PlotArgs, create_dir};
+use crate::flags::PlotArgs;
+use crate::out_dir::create_dir;
 use crate::say;
 
 /// `swarm plot`.
