@@ -6,6 +6,7 @@ use std::path::PathBuf;
 
 use clap::Parser;
 use protocol::StateMemory;
+use protocol::argv::Argv;
 
 /// The flags of `agent`.
 #[derive(Parser, Clone, Debug, PartialEq)]
@@ -50,25 +51,13 @@ impl AgentArgs {
 
     /// The argv (program name left out) that parses back into these flags.
     pub fn to_argv(&self) -> Vec<OsString> {
-        let mut argv: Vec<OsString> = vec![
-            "--swarm".into(),
-            self.swarm.clone().into(),
-            "--id".into(),
-            self.id.to_string().into(),
-            "--world-timeout-s".into(),
-            self.world_timeout_s.to_string().into(),
-            "--state-memory".into(),
-            self.state_memory.name().into(),
-        ];
-        if self.rejoin {
-            argv.push("--rejoin".into());
-        }
-        // Last, after `--`: a path that starts with a dash is still the scenario.
-        if let Some(file) = &self.scenario {
-            argv.push("--".into());
-            argv.push(file.clone().into());
-        }
-        argv
+        let mut argv = Argv::new();
+        argv.value("--swarm", &self.swarm)
+            .value("--id", self.id.to_string())
+            .value("--world-timeout-s", self.world_timeout_s.to_string())
+            .value("--state-memory", self.state_memory.name())
+            .switch("--rejoin", self.rejoin);
+        argv.with_scenario(self.scenario.as_deref())
     }
 }
 

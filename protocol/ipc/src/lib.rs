@@ -13,6 +13,7 @@
 //!    monitor aggregates the agents' own maps into `e_Dx` and reports its verdict;
 //! 3. the world steps the physics with the commands, or announces `OVER`.
 
+pub mod argv;
 pub mod bounds;
 pub mod delta;
 pub mod error;

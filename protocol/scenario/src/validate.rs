@@ -8,6 +8,17 @@ use crate::{MAX_CELLS, MAX_ROBOTS, MAX_TICKS, Scenario, ScenarioError, err};
 impl Scenario {
     /// Checks every field; the first fault found is returned.
     pub fn validate(&self) -> Result<(), ScenarioError> {
+        self.check_domain()?;
+        self.check_coverage()?;
+        self.check_actuator()?;
+        self.check_team()?;
+        self.check_strategy()?;
+        self.check_time()?;
+        self.check_meaningful()
+    }
+
+    /// The domain: its size, its grid (at most `MAX_CELLS` cells) and its walls, inside it.
+    fn check_domain(&self) -> Result<(), ScenarioError> {
         let [lx, ly] = self.domain.size;
         positive("domain.size[0]", lx)?;
         positive("domain.size[1]", ly)?;
@@ -35,7 +46,12 @@ impl Scenario {
                 ));
             }
         }
+        Ok(())
+    }
 
+    /// The coverage asked for: target, priority, their regions, the covered rule.
+    fn check_coverage(&self) -> Result<(), ScenarioError> {
+        let [lx, ly] = self.domain.size;
         let c = &self.coverage;
         positive("coverage.target", c.target)?;
         unit_interval("coverage.priority", c.priority)?;
@@ -67,14 +83,23 @@ impl Scenario {
         if !(c.covered_lack.is_finite() && (0.0..1.0).contains(&c.covered_lack)) {
             return Err(err("coverage.covered_lack", "must be in [0, 1)"));
         }
+        Ok(())
+    }
 
+    /// The actuator (25).
+    fn check_actuator(&self) -> Result<(), ScenarioError> {
         let ActuatorModel::Polynomial(a) = &self.actuator.model;
         positive("actuator.max_action", a.max_action)?;
         if !(a.full_action_fraction.is_finite() && (0.0..1.0).contains(&a.full_action_fraction)) {
             return Err(err("actuator.full_action_fraction", "must be in [0, 1)"));
         }
         self.check_range("actuator.range", a.range)?;
+        Ok(())
+    }
 
+    /// The team: its size, robots that fit, speeds, communication, starts, overrides.
+    fn check_team(&self) -> Result<(), ScenarioError> {
+        let [lx, ly] = self.domain.size;
         let t = &self.team;
         if t.robots == 0 || t.robots > MAX_ROBOTS {
             return Err(err(
@@ -129,7 +154,11 @@ impl Scenario {
                 self.check_range(&format!("team.overrides[{k}].range"), v)?;
             }
         }
+        Ok(())
+    }
 
+    /// The strategies' parameters.
+    fn check_strategy(&self) -> Result<(), ScenarioError> {
         let s = &self.strategy;
         positive("strategy.hierarchical.beta", s.hierarchical.beta)?;
         positive("strategy.nearest.beta", s.nearest.beta)?;
@@ -143,7 +172,11 @@ impl Scenario {
         if let Some(crate::RMax::Length(r)) = s.r_max {
             positive("strategy.r_max", r)?;
         }
+        Ok(())
+    }
 
+    /// The time step, the sub-steps, the time cap and the completion threshold.
+    fn check_time(&self) -> Result<(), ScenarioError> {
         let tm = &self.time;
         positive("time.dt", tm.dt)?;
         if !(1..=64).contains(&tm.substeps) {
@@ -166,7 +199,7 @@ impl Scenario {
         if !(e.is_finite() && (0.0..1.0).contains(&e)) {
             return Err(err("completion.max_error", "must be in [0, 1)"));
         }
-        self.check_meaningful()
+        Ok(())
     }
 
     /// Values each valid alone that make the run meaningless together: a robot that

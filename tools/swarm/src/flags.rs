@@ -8,6 +8,7 @@ use std::path::PathBuf;
 use anyhow::{Result, bail};
 use clap::{Parser, Subcommand, ValueEnum};
 use coverage::StrategyKind;
+use protocol::argv::Argv;
 use scenario::Scenario;
 
 use crate::out_dir::OutDir;
@@ -207,29 +208,15 @@ pub struct MonitorArgs {
 impl MonitorArgs {
     /// The argv after `swarm monitor` that parses back into these flags.
     pub fn to_argv(&self) -> Vec<OsString> {
-        let mut argv: Vec<OsString> = vec!["--swarm".into(), self.swarm.clone().into()];
-        if self.referee {
-            argv.push("--referee".into());
-        }
-        if self.standby {
-            argv.push("--standby".into());
-        }
-        if let Some(out) = &self.out {
-            argv.extend(["--out".into(), out.clone().into()]);
-        }
-        argv.extend(self.record.to_argv());
-        argv.extend([
-            "--world-wait-s".into(),
-            self.world_wait_s.to_string().into(),
-        ]);
-        if let Some(file) = &self.error_file {
-            argv.extend(["--error-file".into(), file.clone().into()]);
-        }
-        // Last, after `--`: a path that starts with a dash is still the scenario.
-        if let Some(file) = &self.scenario.scenario {
-            argv.extend(["--".into(), file.clone().into()]);
-        }
-        argv
+        let mut argv = Argv::new();
+        argv.value("--swarm", &self.swarm)
+            .switch("--referee", self.referee)
+            .switch("--standby", self.standby)
+            .maybe("--out", self.out.as_ref());
+        self.record.write_argv(&mut argv);
+        argv.value("--world-wait-s", self.world_wait_s.to_string())
+            .maybe("--error-file", self.error_file.as_ref());
+        argv.with_scenario(self.scenario.scenario.as_deref())
     }
 }
 
@@ -692,24 +679,17 @@ pub struct RecordArgs {
 }
 
 impl RecordArgs {
-    /// The flags (`swarm monitor`'s, `swarm run`'s) that parse back into these options:
-    /// none without `--record`.
-    pub fn to_argv(&self) -> Vec<OsString> {
+    /// Writes the flags (`swarm monitor`'s, `swarm run`'s) that parse back into these
+    /// options: none without `--record`.
+    pub fn write_argv(&self, argv: &mut Argv) {
         if !self.record {
-            return Vec::new();
+            return;
         }
         let times: Vec<String> = self.snapshots.iter().map(|t| t.to_string()).collect();
-        let mut argv: Vec<OsString> = vec![
-            "--record".into(),
-            "--record-every".into(),
-            self.record_every.to_string().into(),
-            "--frame-every".into(),
-            self.frame_every.to_string().into(),
-        ];
-        if !times.is_empty() {
-            argv.extend(["--snapshots".into(), times.join(",").into()]);
-        }
-        argv
+        argv.switch("--record", true)
+            .value("--record-every", self.record_every.to_string())
+            .value("--frame-every", self.frame_every.to_string())
+            .maybe("--snapshots", (!times.is_empty()).then(|| times.join(",")));
     }
 
     /// What to record of a run of `scenario`, checked; `None` without `--record`.

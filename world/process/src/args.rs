@@ -5,6 +5,7 @@ use std::ffi::OsString;
 use std::path::PathBuf;
 
 use clap::Parser;
+use protocol::argv::Argv;
 
 /// The flags of `world`.
 #[derive(Parser, Clone, Debug, PartialEq)]
@@ -65,38 +66,19 @@ impl WorldArgs {
 
     /// The argv (program name left out) that parses back into these flags.
     pub fn to_argv(&self) -> Vec<OsString> {
-        let mut argv: Vec<OsString> = Vec::new();
-        let mut flag = |name: &str, value: Option<OsString>| {
-            argv.push(name.into());
-            argv.extend(value);
-        };
-        flag("--swarm", Some(self.swarm.clone().into()));
-        if self.referee {
-            flag("--referee", None);
-        }
-        if self.standby {
-            flag("--standby", None);
-        }
-        if let Some(x) = self.realtime {
-            flag("--realtime", Some(x.to_string().into()));
-        }
-        flag("--deadline-ms", Some(self.deadline_ms.to_string().into()));
-        flag("--startup-s", Some(self.startup_s.to_string().into()));
-        if self.launcher {
-            flag("--launcher", None);
-        }
+        let mut argv = Argv::new();
+        argv.value("--swarm", &self.swarm)
+            .switch("--referee", self.referee)
+            .switch("--standby", self.standby)
+            .maybe("--realtime", self.realtime.map(|x| x.to_string()))
+            .value("--deadline-ms", self.deadline_ms.to_string())
+            .value("--startup-s", self.startup_s.to_string())
+            .switch("--launcher", self.launcher);
         for k in &self.kills {
-            flag("--kill", Some(k.to_string().into()));
+            argv.value("--kill", k.to_string());
         }
-        if let Some(file) = &self.stats {
-            flag("--stats", Some(file.clone().into()));
-        }
-        // Last, after `--`: a path that starts with a dash is still the scenario.
-        if let Some(file) = &self.scenario {
-            argv.push("--".into());
-            argv.push(file.clone().into());
-        }
-        argv
+        argv.maybe("--stats", self.stats.as_ref());
+        argv.with_scenario(self.scenario.as_deref())
     }
 }
 
