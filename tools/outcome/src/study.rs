@@ -283,13 +283,16 @@ impl Study {
     /// `study.md`: the table of every reading, and which comes closest to the paper.
     pub fn markdown(&self) -> String {
         let mut md = String::new();
-        let pm = |s: &StrategyStats, time: bool| {
-            let st = if time { s.time } else { s.path };
-            st.map_or("-".to_string(), |st| {
-                format!("{:.0} ± {:.0}", st.mean, st.std_error)
-            })
-        };
-        let pct = |v: f64| format!("{:+.1} %", v * 100.0);
+        self.md_heading(&mut md);
+        self.md_paper_strategies(&mut md);
+        self.md_sweep(&mut md);
+        self.md_verdict(&mut md);
+        self.md_what_each_sets(&mut md);
+        md
+    }
+
+    /// The title, the paper's figures and the goal.
+    fn md_heading(&self, md: &mut String) {
         md.push_str(&format!(
             "# Readings study: {} runs per strategy and reading, seeds {} to {}\n\n",
             self.runs_per_strategy,
@@ -308,6 +311,11 @@ impl Study {
             PAPER.nearest_time / PAPER.hierarchical_time,
             self.goal
         ));
+    }
+
+    /// The table of the paper's two strategies under every reading.
+    fn md_paper_strategies(&self, md: &mut String) {
+        let pct = |v: f64| format!("{:+.1} %", v * 100.0);
         md.push_str(
             "| reading | hierarchical time | hierarchical path | nearest time | nearest path \
              | path ratio | time ratio | vs paper (h time, h path, n time, n path) | worst \
@@ -315,7 +323,6 @@ impl Study {
         );
         md.push_str("|---|---:|---:|---:|---:|---:|---:|---|---:|---:|---:|---:|\n");
         for r in &self.readings {
-            let ratio = |v: Option<f64>| v.map_or("-".into(), |x| format!("{x:.2}"));
             let (vs, worst) = r.relative_to_paper.map_or(("-".into(), "-".into()), |d| {
                 (
                     format!(
@@ -332,10 +339,10 @@ impl Study {
                 "| `{}`{} | {} | {} | {} | {} | {} | {} | {} | {} | {:.2} | {:.2} | {} / {} |\n",
                 r.name,
                 if r.meets_goal { " (goal met)" } else { "" },
-                pm(&r.hierarchical, true),
-                pm(&r.hierarchical, false),
-                pm(&r.nearest, true),
-                pm(&r.nearest, false),
+                mean_pm(r.hierarchical.time),
+                mean_pm(r.hierarchical.path),
+                mean_pm(r.nearest.time),
+                mean_pm(r.nearest.path),
                 ratio(r.path_ratio),
                 ratio(r.time_ratio),
                 vs,
@@ -352,35 +359,37 @@ impl Study {
              strategies completed, where hierarchical's total path was the lower (the same \
              for time).\n\n",
         );
-        if self.readings.iter().any(|r| r.sweep.is_some()) {
-            md.push_str(
-                "The sweep strategy (not the paper's) under each reading, from the same \
-                 seeds:\n\n| reading | sweep time | sweep path | T / T_LB | over-coverage \
-                 | incomplete |\n|---|---:|---:|---:|---:|---:|\n",
-            );
-            for r in &self.readings {
-                let Some(sw) = &r.sweep else { continue };
-                let mean =
-                    |s: Option<crate::Stats>| s.map_or("-".into(), |s| format!("{:.2}", s.mean));
-                md.push_str(&format!(
-                    "| `{}` | {} | {} | {} | {} | {} / {} |\n",
-                    r.name,
-                    pm(sw, true),
-                    pm(sw, false),
-                    mean(sw.time_over_lower_bound),
-                    mean(sw.over_coverage),
-                    sw.incomplete,
-                    sw.runs
-                ));
-            }
-            md.push('\n');
+    }
+
+    /// The sweep under every reading, if it was run.
+    fn md_sweep(&self, md: &mut String) {
+        if self.readings.iter().all(|r| r.sweep.is_none()) {
+            return;
         }
-        let met: Vec<&str> = self
-            .readings
-            .iter()
-            .filter(|r| r.meets_goal)
-            .map(|r| r.name.as_str())
-            .collect();
+        md.push_str(
+            "The sweep strategy (not the paper's) under each reading, from the same \
+             seeds:\n\n| reading | sweep time | sweep path | T / T_LB | over-coverage \
+             | incomplete |\n|---|---:|---:|---:|---:|---:|\n",
+        );
+        for r in &self.readings {
+            let Some(sw) = &r.sweep else { continue };
+            let mean = |s: Option<crate::Stats>| s.map_or("-".into(), |s| format!("{:.2}", s.mean));
+            md.push_str(&format!(
+                "| `{}` | {} | {} | {} | {} | {} / {} |\n",
+                r.name,
+                mean_pm(sw.time),
+                mean_pm(sw.path),
+                mean(sw.time_over_lower_bound),
+                mean(sw.over_coverage),
+                sw.incomplete,
+                sw.runs
+            ));
+        }
+        md.push('\n');
+    }
+
+    /// Which reading comes closest to the paper, and which meet the goal.
+    fn md_verdict(&self, md: &mut String) {
         if let Some(c) = self
             .readings
             .iter()
@@ -392,9 +401,15 @@ impl Study {
                  ratio {}.\n",
                 c.name,
                 d * 100.0,
-                c.path_ratio.map_or("-".into(), |x| format!("{x:.2}"))
+                ratio(c.path_ratio)
             ));
         }
+        let met: Vec<&str> = self
+            .readings
+            .iter()
+            .filter(|r| r.meets_goal)
+            .map(|r| r.name.as_str())
+            .collect();
         if met.is_empty() {
             md.push_str("No reading meets the goal.\n");
         } else {
@@ -403,6 +418,10 @@ impl Study {
                 met.join("`, `")
             ));
         }
+    }
+
+    /// Every reading's description and the scenario keys it sets.
+    fn md_what_each_sets(&self, md: &mut String) {
         md.push_str("\nWhat each reading sets:\n\n");
         for r in &self.readings {
             let set = if r.set.is_empty() {
@@ -420,7 +439,6 @@ impl Study {
                 r.about.trim_end_matches('.')
             ));
         }
-        md
     }
 
     /// Writes `study.json` and `study.md` into `dir`, each whole or not at all.
@@ -511,4 +529,16 @@ impl StudyFiles {
             experiments,
         })
     }
+}
+
+/// A mean ± its standard error, to the unit ("-" if no run completed).
+fn mean_pm(stats: Option<crate::Stats>) -> String {
+    stats.map_or("-".to_string(), |st| {
+        format!("{:.0} ± {:.0}", st.mean, st.std_error)
+    })
+}
+
+/// A ratio to two decimals ("-" if there is none).
+fn ratio(v: Option<f64>) -> String {
+    v.map_or("-".into(), |x| format!("{x:.2}"))
 }

@@ -212,150 +212,192 @@ fn children_cpu_seconds() -> f64 {
 
 /// `swarm bench run`.
 pub fn run(args: &BenchRunArgs) -> Result<()> {
-    let (agents, ticks, json) = (&args.agents, args.ticks, args.json.json.as_deref());
-    let state_memory = args.state_memory.state_memory;
-    if ticks == 0 || agents.contains(&0) {
+    if args.ticks == 0 || args.agents.contains(&0) {
         bail!("--ticks and every --agents value must be at least 1");
     }
     let base = args.scenario.load()?;
     let mut rows = Vec::new();
-    for &n in agents {
-        let mut scenario = base.clone();
-        if args.weak {
-            let scale = (n as f64 / base.team.robots as f64).sqrt();
-            scenario.domain.size = [base.domain.size[0] * scale, base.domain.size[1] * scale];
-            if !base.walls.is_empty() {
-                bail!("--weak scales an open domain; this scenario has walls");
+    for &n in &args.agents {
+        let scenario = scenario_for(&base, n, args)?;
+        let row = bench_swarm(&scenario, args)?;
+        row.say()?;
+        rows.push(row);
+    }
+    if let Some(json) = args.json.json.as_deref() {
+        write_json(json, &rows)?;
+    }
+    Ok(())
+}
+
+/// The scenario benchmarked with `n` agents: `base` with `n` robots at random starts, a
+/// time cap of `--ticks`, and with `--weak` a domain scaled to keep the area per robot.
+fn scenario_for(
+    base: &scenario::Scenario,
+    n: usize,
+    args: &BenchRunArgs,
+) -> Result<scenario::Scenario> {
+    let mut scenario = base.clone();
+    if args.weak {
+        if !base.walls.is_empty() {
+            bail!("--weak scales an open domain; this scenario has walls");
+        }
+        let scale = (n as f64 / base.team.robots as f64).sqrt();
+        scenario.domain.size = [base.domain.size[0] * scale, base.domain.size[1] * scale];
+    }
+    scenario.team.robots = n;
+    scenario.team.starts = None;
+    scenario.time.max_time = args.ticks as f64 * scenario.time.dt;
+    scenario
+        .validate()
+        .map_err(|e| anyhow::anyhow!("--agents {n}: {e}"))?;
+    crate::capacity::check(&scenario, args.state_memory.state_memory, None)
+        .map_err(|e| anyhow::anyhow!("--agents {n}: {e}"))?;
+    Ok(scenario)
+}
+
+/// One swarm of `scenario.team.robots` agent processes run and measured, then the same
+/// scenario in one process.
+fn bench_swarm(scenario: &scenario::Scenario, args: &BenchRunArgs) -> Result<RunBench> {
+    let n = scenario.team.robots;
+    let state_memory = args.state_memory.state_memory;
+    let dir = std::env::temp_dir().join(format!("swarm-bench-{}-{n}", std::process::id()));
+    create_dir(&dir)?;
+    let id = protocol::SwarmId::fresh();
+    let started = Instant::now();
+    let world_stats = dir.join("world-stats.json");
+    let (startup_s, deadline_ms) = args.patience.resolve(n);
+    let plan = launch::Plan {
+        realtime: None,
+        record: None,
+        kills: Vec::new(),
+        restart: false,
+        world_stats: Some(world_stats.clone()),
+        state_memory,
+        // The lock step of the swarm itself, one referee (`swarm run` adds a standby).
+        standby: false,
+        startup_s,
+        deadline_ms,
+        out_lock: None,
+        referee_error: None,
+        memory_limit: None,
+    };
+    let cpu_before = children_cpu_seconds();
+    let (outcome, footprint) = launch_sampled(scenario, &id, &dir, &plan);
+    let cpu_all = children_cpu_seconds() - cpu_before;
+    let wall = started.elapsed().as_secs_f64();
+    let waits = outcome::LockStepStats::load(&world_stats);
+    let summary = SwarmSummary::read(&dir.join("summary.json")).context("the run wrote no summary");
+    let _ = std::fs::remove_dir_all(&dir);
+    let outcome = outcome?;
+    let summary = summary?;
+    if !outcome.failures.is_empty() {
+        bail!("{n} agents: {:?}", outcome.failures);
+    }
+    let waits = waits.map_err(anyhow::Error::msg)?;
+    let rate = summary.lockstep_ticks_per_second;
+    let (in_process, same) = in_one_process(scenario, &summary.run)?;
+    Ok(RunBench {
+        agents: n,
+        domain: scenario.domain.size,
+        ticks: summary.run.ticks,
+        lockstep_ticks_per_second: rate,
+        agent_ticks_per_second: rate * n as f64,
+        wall_seconds_with_startup: wall,
+        mean_wait_states_us: waits.mean_wait_states_us,
+        mean_wait_commands_us: waits.mean_wait_commands_us,
+        mean_wait_verdicts_us: waits.mean_wait_verdicts_us,
+        exchange: scenario.team.exchange,
+        cpu_seconds_all_processes: cpu_all,
+        cpu_seconds_per_agent: footprint.cpu_seconds_per_agent(),
+        shm_reserved_bytes: footprint.shm_reserved,
+        shm_resident_bytes: footprint.shm_resident,
+        state_memory: state_memory
+            .resolve(n, scenario.build_domain().grid().tile_count())
+            .name(),
+        agent_rss_bytes: footprint.agent_rss,
+        in_process_ticks_per_second: in_process,
+        same_result_in_process: same,
+    })
+}
+
+/// The swarm launched, its footprint sampled while it runs: every 20 ms in the first second
+/// (short runs), every 200 ms after (/dev/shm every second).
+fn launch_sampled(
+    scenario: &scenario::Scenario,
+    id: &protocol::SwarmId,
+    dir: &std::path::Path,
+    plan: &launch::Plan,
+) -> (Result<launch::Outcome>, Footprint) {
+    let running = std::sync::atomic::AtomicBool::new(true);
+    std::thread::scope(|scope| {
+        let sampler = scope.spawn(|| {
+            let mut f = Footprint::default();
+            let mut sampler = Sampler::new(id, scenario.team.robots);
+            let since = Instant::now();
+            while running.load(std::sync::atomic::Ordering::Relaxed) {
+                let first_second = since.elapsed().as_secs() < 1;
+                let (every, shm_every) = if first_second { (20, 20) } else { (200, 1000) };
+                sampler.sample(&mut f, std::time::Duration::from_millis(shm_every));
+                std::thread::sleep(std::time::Duration::from_millis(every));
             }
-        }
-        scenario.team.robots = n;
-        scenario.team.starts = None;
-        scenario.time.max_time = ticks as f64 * scenario.time.dt;
-        scenario
-            .validate()
-            .map_err(|e| anyhow::anyhow!("--agents {n}: {e}"))?;
-        crate::capacity::check(&scenario, state_memory, None)
-            .map_err(|e| anyhow::anyhow!("--agents {n}: {e}"))?;
-        let dir = std::env::temp_dir().join(format!("swarm-bench-{}-{n}", std::process::id()));
-        create_dir(&dir)?;
-        let id = protocol::SwarmId::fresh();
-        let started = Instant::now();
-        let world_stats = dir.join("world-stats.json");
-        let (startup_s, deadline_ms) = args.patience.resolve(n);
-        let plan = launch::Plan {
-            realtime: None,
-            record: None,
-            kills: Vec::new(),
-            restart: false,
-            world_stats: Some(world_stats.clone()),
-            state_memory,
-            // The lock step of the swarm itself, one referee (`swarm run` adds a standby).
-            standby: false,
-            startup_s,
-            deadline_ms,
-            out_lock: None,
-            referee_error: None,
-            memory_limit: None,
-        };
-        let cpu_before = children_cpu_seconds();
-        // A sampler of the swarm's footprint while it runs: every 20 ms in the first second
-        // (short runs), every 200 ms after (/dev/shm every second).
-        let running = std::sync::atomic::AtomicBool::new(true);
-        let (outcome, footprint) = std::thread::scope(|scope| {
-            let sampler = scope.spawn(|| {
-                let mut f = Footprint::default();
-                let mut sampler = Sampler::new(&id, n);
-                let since = Instant::now();
-                while running.load(std::sync::atomic::Ordering::Relaxed) {
-                    let first_second = since.elapsed().as_secs() < 1;
-                    let (every, shm_every) = if first_second { (20, 20) } else { (200, 1000) };
-                    sampler.sample(&mut f, std::time::Duration::from_millis(shm_every));
-                    std::thread::sleep(std::time::Duration::from_millis(every));
-                }
-                f
-            });
-            let outcome = launch::launch(&scenario, &id, &dir, &plan);
-            running.store(false, std::sync::atomic::Ordering::Relaxed);
-            (outcome, sampler.join().unwrap_or_default())
+            f
         });
-        let outcome = outcome?;
-        let cpu_all = children_cpu_seconds() - cpu_before;
-        let wall = started.elapsed().as_secs_f64();
-        let waits = outcome::LockStepStats::load(&world_stats);
-        let summary =
-            SwarmSummary::read(&dir.join("summary.json")).context("the run wrote no summary");
-        let _ = std::fs::remove_dir_all(&dir);
-        let summary = summary?;
-        if !outcome.failures.is_empty() {
-            bail!("{n} agents: {:?}", outcome.failures);
-        }
-        let waits = waits.map_err(anyhow::Error::msg)?;
-        let rate = summary.lockstep_ticks_per_second;
-        let (in_process, same) = in_one_process(&scenario, &summary.run)?;
+        let outcome = launch::launch(scenario, id, dir, plan);
+        running.store(false, std::sync::atomic::Ordering::Relaxed);
+        (outcome, sampler.join().unwrap_or_default())
+    })
+}
+
+impl Footprint {
+    /// The agents' mean CPU time at their last samples, in seconds (NaN if none was sampled).
+    fn cpu_seconds_per_agent(&self) -> f64 {
         // Clock ticks per second of /proc's CPU times.
         // SAFETY: sysconf reads a configuration value.
         #[allow(unsafe_code)]
         let hz = unsafe { libc::sysconf(libc::_SC_CLK_TCK) }.max(1) as f64;
-        let cpu_per_agent = if footprint.agent_cpu.is_empty() {
+        if self.agent_cpu.is_empty() {
             f64::NAN
         } else {
-            footprint.agent_cpu.values().sum::<u64>() as f64 / hz / footprint.agent_cpu.len() as f64
-        };
-        let row = RunBench {
-            agents: n,
-            domain: scenario.domain.size,
-            ticks: summary.run.ticks,
-            lockstep_ticks_per_second: rate,
-            agent_ticks_per_second: rate * n as f64,
-            wall_seconds_with_startup: wall,
-            mean_wait_states_us: waits.mean_wait_states_us,
-            mean_wait_commands_us: waits.mean_wait_commands_us,
-            mean_wait_verdicts_us: waits.mean_wait_verdicts_us,
-            exchange: scenario.team.exchange,
-            cpu_seconds_all_processes: cpu_all,
-            cpu_seconds_per_agent: cpu_per_agent,
-            shm_reserved_bytes: footprint.shm_reserved,
-            shm_resident_bytes: footprint.shm_resident,
-            state_memory: state_memory
-                .resolve(n, scenario.build_domain().grid().tile_count())
-                .name(),
-            agent_rss_bytes: footprint.agent_rss,
-            in_process_ticks_per_second: in_process,
-            same_result_in_process: same,
-        };
+            self.agent_cpu.values().sum::<u64>() as f64 / hz / self.agent_cpu.len() as f64
+        }
+    }
+}
+
+impl RunBench {
+    /// The row in words, on stdout.
+    fn say(&self) -> Result<()> {
+        let rate = self.lockstep_ticks_per_second;
         say!(
-            "{n:>4} agent processes ({:.0} x {:.0}): {rate:>8.0} lock-step ticks/s, {:>9.0} agent-ticks/s \
-             ({} ticks; {wall:.1} s with start-up); world's mean wait per tick {:.0} us (states) / \
+            "{:>4} agent processes ({:.0} x {:.0}): {rate:>8.0} lock-step ticks/s, {:>9.0} agent-ticks/s \
+             ({} ticks; {:.1} s with start-up); world's mean wait per tick {:.0} us (states) / \
              {:.0} us (commands) / {:.0} us (verdict); CPU {:.1} s in all, {:.2} s per agent; shared memory {:.0} MB \
              reserved, {:.0} MB resident (state samples {}); agent RSS {:.1} MB; in one process \
              {:.0} ticks/s (the swarm {:.2} times it), {}",
-            row.domain[0],
-            row.domain[1],
-            row.agent_ticks_per_second,
-            row.ticks,
-            row.mean_wait_states_us,
-            row.mean_wait_commands_us,
-            row.mean_wait_verdicts_us,
-            row.cpu_seconds_all_processes,
-            row.cpu_seconds_per_agent,
-            row.shm_reserved_bytes as f64 / 1e6,
-            row.shm_resident_bytes as f64 / 1e6,
-            row.state_memory,
-            row.agent_rss_bytes as f64 / 1e6,
-            row.in_process_ticks_per_second,
-            rate / row.in_process_ticks_per_second,
-            if same {
+            self.agents,
+            self.domain[0],
+            self.domain[1],
+            self.agent_ticks_per_second,
+            self.ticks,
+            self.wall_seconds_with_startup,
+            self.mean_wait_states_us,
+            self.mean_wait_commands_us,
+            self.mean_wait_verdicts_us,
+            self.cpu_seconds_all_processes,
+            self.cpu_seconds_per_agent,
+            self.shm_reserved_bytes as f64 / 1e6,
+            self.shm_resident_bytes as f64 / 1e6,
+            self.state_memory,
+            self.agent_rss_bytes as f64 / 1e6,
+            self.in_process_ticks_per_second,
+            rate / self.in_process_ticks_per_second,
+            if self.same_result_in_process {
                 "the same result"
             } else {
                 "A DIFFERENT RESULT"
             },
         );
-        rows.push(row);
+        Ok(())
     }
-    if let Some(json) = json {
-        write_json(json, &rows)?;
-    }
-    Ok(())
 }
 
 /// `swarm bench exchange`.

@@ -18,7 +18,12 @@ pub mod experiment;
 pub mod maps;
 pub mod timeseries;
 
+use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
+
+/// A chart on a bitmap, both axes in `f64`.
+type Chart<'a, 'b> =
+    ChartContext<'a, BitMapBackend<'b>, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
 
 /// A figure that could not be drawn.
 #[derive(Debug)]

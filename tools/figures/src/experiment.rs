@@ -6,7 +6,7 @@ use std::path::Path;
 use outcome::Stats;
 use plotters::prelude::*;
 
-use crate::{PlotError, strategy_colour};
+use crate::{Chart, PlotError, strategy_colour};
 
 /// Per strategy, the total path lengths and times to completion of its completed runs.
 pub type Samples = BTreeMap<String, (Vec<f64>, Vec<f64>)>;
@@ -26,6 +26,52 @@ pub fn read_runs(path: &Path) -> Result<Samples, PlotError> {
     Ok(samples)
 }
 
+type Area<'a> = DrawingArea<BitMapBackend<'a>, plotters::coord::Shift>;
+
+/// The samples' common axis, cut into bins, and each strategy's count per bin.
+struct Bins {
+    lo: f64,
+    hi: f64,
+    width: f64,
+    counts: Vec<Vec<u32>>,
+    /// The height of the histogram's frame: the largest count with room above it.
+    top: f64,
+}
+
+impl Bins {
+    const N: usize = 30;
+
+    fn of(samples: &[(String, Vec<f64>)]) -> Bins {
+        let (lo, hi) = samples
+            .iter()
+            .flat_map(|(_, v)| v.iter())
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
+                (a.min(*v), b.max(*v))
+            });
+        let span = (hi - lo).max(1.0);
+        let (lo, hi) = (lo - 0.05 * span, hi + 0.05 * span);
+        let width = (hi - lo) / Bins::N as f64;
+        let counts: Vec<Vec<u32>> = samples
+            .iter()
+            .map(|(_, v)| {
+                let mut c = vec![0u32; Bins::N];
+                for x in v {
+                    c[(((x - lo) / width) as usize).min(Bins::N - 1)] += 1;
+                }
+                c
+            })
+            .collect();
+        let top = counts.iter().flatten().copied().max().unwrap_or(1) as f64 * 1.15;
+        Bins {
+            lo,
+            hi,
+            width,
+            counts,
+            top,
+        }
+    }
+}
+
 /// Fig. 7 for one quantity: a histogram per strategy (overlaid, means marked) and a box
 /// plot per strategy (box: 25th to 75th percentile, whiskers: 3 interquartile lengths,
 /// crosses: outliers, circled dot: mean).
@@ -35,35 +81,28 @@ fn histogram_and_boxes(
     unit: &str,
     out: &Path,
 ) -> Result<(), PlotError> {
-    let all: Vec<f64> = samples
-        .iter()
-        .flat_map(|(_, v)| v.iter().copied())
-        .collect();
-    let (lo, hi) = all
-        .iter()
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
-            (a.min(*v), b.max(*v))
-        });
-    let span = (hi - lo).max(1.0);
-    let (lo, hi) = (lo - 0.05 * span, hi + 0.05 * span);
-    let bins = 30usize;
-    let width = (hi - lo) / bins as f64;
-    let counts: Vec<Vec<u32>> = samples
-        .iter()
-        .map(|(_, v)| {
-            let mut c = vec![0u32; bins];
-            for x in v {
-                c[(((x - lo) / width) as usize).min(bins - 1)] += 1;
-            }
-            c
-        })
-        .collect();
-    let top = counts.iter().flatten().copied().max().unwrap_or(1) as f64 * 1.15;
-
+    let bins = Bins::of(samples);
     let root = BitMapBackend::new(out, (1000, 720)).into_drawing_area();
     root.fill(&WHITE)?;
     let (upper, lower) = root.split_vertically(480);
-    let mut chart = ChartBuilder::on(&upper)
+    histograms(&upper, samples, &bins, what, unit)?;
+    boxes(&lower, samples, &bins, what, unit)?;
+    root.present()?;
+    Ok(())
+}
+
+/// The histograms, overlaid, each strategy's mean a dashed line.
+fn histograms(
+    area: &Area,
+    samples: &[(String, Vec<f64>)],
+    bins: &Bins,
+    what: &str,
+    unit: &str,
+) -> Result<(), PlotError> {
+    let Bins {
+        lo, hi, width, top, ..
+    } = *bins;
+    let mut chart = ChartBuilder::on(area)
         .caption(
             format!(
                 "{what}: histogram of {} runs per strategy",
@@ -83,7 +122,7 @@ fn histogram_and_boxes(
         .y_label_formatter(&|v| format!("{v:.0}"))
         .label_style(("sans-serif", 14))
         .draw()?;
-    for ((name, values), c) in samples.iter().zip(&counts) {
+    for ((name, values), c) in samples.iter().zip(&bins.counts) {
         let colour = strategy_colour(name);
         chart
             .draw_series(c.iter().enumerate().map(|(b, n)| {
@@ -116,14 +155,25 @@ fn histogram_and_boxes(
         .background_style(WHITE.mix(0.9))
         .label_font(("sans-serif", 14))
         .draw()?;
+    Ok(())
+}
 
-    let mut boxes = ChartBuilder::on(&lower)
+/// A box plot per strategy, one above the other.
+fn boxes(
+    area: &Area,
+    samples: &[(String, Vec<f64>)],
+    bins: &Bins,
+    what: &str,
+    unit: &str,
+) -> Result<(), PlotError> {
+    let (lo, hi) = (bins.lo, bins.hi);
+    let mut chart = ChartBuilder::on(area)
         .caption("box plot", ("sans-serif", 17))
         .margin(15)
         .x_label_area_size(40)
         .y_label_area_size(110)
         .build_cartesian_2d(lo..hi, 0.0..samples.len() as f64)?;
-    boxes
+    chart
         .configure_mesh()
         .disable_y_mesh()
         .y_labels(0)
@@ -132,59 +182,63 @@ fn histogram_and_boxes(
         .label_style(("sans-serif", 14))
         .draw()?;
     for (k, (name, values)) in samples.iter().enumerate() {
-        let s = Stats::of(values).expect("non-empty");
-        let colour = strategy_colour(name);
         let y = k as f64 + 0.5;
-        let iqr = s.p75 - s.p25;
-        let lo_w = values
-            .iter()
-            .copied()
-            .filter(|v| *v >= s.p25 - 3.0 * iqr)
-            .fold(f64::INFINITY, f64::min);
-        let hi_w = values
-            .iter()
-            .copied()
-            .filter(|v| *v <= s.p75 + 3.0 * iqr)
-            .fold(f64::NEG_INFINITY, f64::max);
-        boxes.draw_series(std::iter::once(Rectangle::new(
-            [(s.p25, y - 0.25), (s.p75, y + 0.25)],
-            colour.mix(0.5).filled(),
-        )))?;
-        boxes.draw_series(std::iter::once(Rectangle::new(
-            [(s.p25, y - 0.25), (s.p75, y + 0.25)],
-            BLACK.stroke_width(1),
-        )))?;
-        boxes.draw_series(LineSeries::new(
-            vec![(s.median, y - 0.25), (s.median, y + 0.25)],
-            BLACK.stroke_width(2),
-        ))?;
-        boxes.draw_series(LineSeries::new(
-            vec![(lo_w, y), (s.p25, y)],
-            BLACK.stroke_width(1),
-        ))?;
-        boxes.draw_series(LineSeries::new(
-            vec![(s.p75, y), (hi_w, y)],
-            BLACK.stroke_width(1),
-        ))?;
-        boxes.draw_series(
-            values
-                .iter()
-                .filter(|v| **v < lo_w || **v > hi_w)
-                .map(|v| Cross::new((*v, y), 5, RED.stroke_width(1))),
-        )?;
-        boxes.draw_series(std::iter::once(Circle::new(
-            (s.mean, y),
-            7,
-            BLACK.stroke_width(1),
-        )))?;
-        boxes.draw_series(std::iter::once(Circle::new((s.mean, y), 2, BLACK.filled())))?;
-        boxes.draw_series(std::iter::once(Text::new(
+        one_box(&mut chart, values, y, strategy_colour(name))?;
+        chart.draw_series(std::iter::once(Text::new(
             name.clone(),
             (lo + 0.01 * (hi - lo), y + 0.3),
             ("sans-serif", 15),
         )))?;
     }
-    root.present()?;
+    Ok(())
+}
+
+/// One strategy's box at height `y`: box, median, whiskers, outliers and mean.
+fn one_box(chart: &mut Chart, values: &[f64], y: f64, colour: RGBColor) -> Result<(), PlotError> {
+    let s = Stats::of(values).expect("non-empty");
+    let iqr = s.p75 - s.p25;
+    let lo_w = values
+        .iter()
+        .copied()
+        .filter(|v| *v >= s.p25 - 3.0 * iqr)
+        .fold(f64::INFINITY, f64::min);
+    let hi_w = values
+        .iter()
+        .copied()
+        .filter(|v| *v <= s.p75 + 3.0 * iqr)
+        .fold(f64::NEG_INFINITY, f64::max);
+    chart.draw_series(std::iter::once(Rectangle::new(
+        [(s.p25, y - 0.25), (s.p75, y + 0.25)],
+        colour.mix(0.5).filled(),
+    )))?;
+    chart.draw_series(std::iter::once(Rectangle::new(
+        [(s.p25, y - 0.25), (s.p75, y + 0.25)],
+        BLACK.stroke_width(1),
+    )))?;
+    chart.draw_series(LineSeries::new(
+        vec![(s.median, y - 0.25), (s.median, y + 0.25)],
+        BLACK.stroke_width(2),
+    ))?;
+    chart.draw_series(LineSeries::new(
+        vec![(lo_w, y), (s.p25, y)],
+        BLACK.stroke_width(1),
+    ))?;
+    chart.draw_series(LineSeries::new(
+        vec![(s.p75, y), (hi_w, y)],
+        BLACK.stroke_width(1),
+    ))?;
+    chart.draw_series(
+        values
+            .iter()
+            .filter(|v| **v < lo_w || **v > hi_w)
+            .map(|v| Cross::new((*v, y), 5, RED.stroke_width(1))),
+    )?;
+    chart.draw_series(std::iter::once(Circle::new(
+        (s.mean, y),
+        7,
+        BLACK.stroke_width(1),
+    )))?;
+    chart.draw_series(std::iter::once(Circle::new((s.mean, y), 2, BLACK.filled())))?;
     Ok(())
 }
 

@@ -6,15 +6,11 @@ use coverage::penalty::penalty;
 use coverage::{Domain, Rect};
 use outcome::Trace;
 use outcome::trace::RobotRecord;
-use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
 use plotters::style::colors::colormaps::ViridisRGB;
 use scenario::Scenario;
 
-use crate::{PlotError, robot_colour};
-
-type Chart<'a, 'b> =
-    ChartContext<'a, BitMapBackend<'b>, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
+use crate::{Chart, PlotError, robot_colour};
 
 /// The domain of a trace's scenario (for `Λ*` and the cell layout).
 pub fn trace_domain(trace: &Trace) -> Result<Domain, PlotError> {
