@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# The memory table of BENCHMARKS.md: runs `swarm run --agents N` and, once every agent
+# The memory table of history.md: runs `swarm run --agents N` and, once every agent
 # process is up, samples what the swarm holds in /dev/shm and the agents' mean RSS and PSS.
 #   docs/benchmarks/footprint.sh 4 16 64      (after `cargo build --release`)
 set -euo pipefail

@@ -2,7 +2,7 @@
 //! datagram socket, to wake a waiting listener.
 //!
 //! Every tick of the lock step wakes each agent once and the world once per agent
-//! (BENCHMARKS.md, "A futex to wake a process"). iceoryx2 0.10's inter-process event wakes
+//! (docs/benchmarks/history.md, "A futex to wake a process"). iceoryx2 0.10's inter-process event wakes
 //! through a Unix datagram socket: a wait costs two `recvfrom`, four `fcntl` and a
 //! `setsockopt` (its timeout), a wake one `sendto` and the socket's buffers. Its semaphore
 //! event does no better where it matters: its timed wait polls (`sched_yield`, then sleeps)

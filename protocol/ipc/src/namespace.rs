@@ -88,7 +88,7 @@ impl SwarmId {
         // opened, reading the state of every node on it, whenever a node ends, and whenever
         // a node is made, reading every node of the swarm: with hundreds of processes
         // opening the shared services at the start and ending together at the end, each
-        // reads hundreds of nodes, which took both cores for seconds (BENCHMARKS.md,
+        // reads hundreds of nodes, which took both cores for seconds (docs/benchmarks/history.md,
         // "Start-up and shutdown of 256 agents"; at the making of a node, about half a
         // million instructions per node read). The swarm reclaims a dead process's ports
         // where one dies instead: the launcher after it kills or sees a child killed by a

@@ -5,7 +5,7 @@
 //! each node's details and monitor: at 256 agents each agent looking for its world once a
 //! second of silence (the start-up wait is one long silence) read 66,000 node states a
 //! second between them, enough to take both cores and to stretch the start-up and the first
-//! ticks (BENCHMARKS.md). A [`NodeWatch`] lists the nodes only until it has found the one it
+//! ticks (docs/benchmarks/history.md). A [`NodeWatch`] lists the nodes only until it has found the one it
 //! watches alive; from then on it holds a pidfd of that node's process, and "gone" is one
 //! `poll` of it (readable once the process has ended, reaped or not).
 //!
