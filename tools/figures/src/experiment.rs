@@ -6,7 +6,7 @@ use std::path::Path;
 use outcome::Stats;
 use plotters::prelude::*;
 
-use crate::{Chart, PlotError, strategy_colour};
+use crate::{Area, Chart, PlotError, strategy_colour};
 
 /// Per strategy, the total path lengths and times to completion of its completed runs.
 pub type Samples = BTreeMap<String, (Vec<f64>, Vec<f64>)>;
@@ -25,8 +25,6 @@ pub fn read_runs(path: &Path) -> Result<Samples, PlotError> {
     }
     Ok(samples)
 }
-
-type Area<'a> = DrawingArea<BitMapBackend<'a>, plotters::coord::Shift>;
 
 /// The samples' common axis, cut into bins, and each strategy's count per bin.
 struct Bins {
@@ -72,6 +70,22 @@ impl Bins {
     }
 }
 
+/// One quantity of Fig. 7: each strategy's samples, their bins, the quantity's name and
+/// unit.
+struct Quantity<'a> {
+    samples: &'a [(String, Vec<f64>)],
+    bins: Bins,
+    what: &'a str,
+    unit: &'a str,
+}
+
+impl Quantity<'_> {
+    /// The quantity's axis title.
+    fn axis(&self) -> String {
+        format!("{} ({})", self.what, self.unit)
+    }
+}
+
 /// Fig. 7 for one quantity: a histogram per strategy (overlaid, means marked) and a box
 /// plot per strategy (box: 25th to 75th percentile, whiskers: 3 interquartile lengths,
 /// crosses: outliers, circled dot: mean).
@@ -81,32 +95,32 @@ fn histogram_and_boxes(
     unit: &str,
     out: &Path,
 ) -> Result<(), PlotError> {
-    let bins = Bins::of(samples);
+    let q = Quantity {
+        samples,
+        bins: Bins::of(samples),
+        what,
+        unit,
+    };
     let root = BitMapBackend::new(out, (1000, 720)).into_drawing_area();
     root.fill(&WHITE)?;
     let (upper, lower) = root.split_vertically(480);
-    histograms(&upper, samples, &bins, what, unit)?;
-    boxes(&lower, samples, &bins, what, unit)?;
+    histograms(&upper, &q)?;
+    boxes(&lower, &q)?;
     root.present()?;
     Ok(())
 }
 
 /// The histograms, overlaid, each strategy's mean a dashed line.
-fn histograms(
-    area: &Area,
-    samples: &[(String, Vec<f64>)],
-    bins: &Bins,
-    what: &str,
-    unit: &str,
-) -> Result<(), PlotError> {
+fn histograms(area: &Area, q: &Quantity) -> Result<(), PlotError> {
     let Bins {
         lo, hi, width, top, ..
-    } = *bins;
+    } = q.bins;
     let mut chart = ChartBuilder::on(area)
         .caption(
             format!(
-                "{what}: histogram of {} runs per strategy",
-                samples[0].1.len()
+                "{}: histogram of {} runs per strategy",
+                q.what,
+                q.samples[0].1.len()
             ),
             ("sans-serif", 22),
         )
@@ -116,13 +130,13 @@ fn histograms(
         .build_cartesian_2d(lo..hi, 0.0..top)?;
     chart
         .configure_mesh()
-        .x_desc(format!("{what} ({unit})"))
+        .x_desc(q.axis())
         .y_desc("number of runs")
         .x_label_formatter(&|v| format!("{v:.0}"))
         .y_label_formatter(&|v| format!("{v:.0}"))
         .label_style(("sans-serif", 14))
         .draw()?;
-    for ((name, values), c) in samples.iter().zip(&bins.counts) {
+    for ((name, values), c) in q.samples.iter().zip(&q.bins.counts) {
         let colour = strategy_colour(name);
         chart
             .draw_series(c.iter().enumerate().map(|(b, n)| {
@@ -159,29 +173,23 @@ fn histograms(
 }
 
 /// A box plot per strategy, one above the other.
-fn boxes(
-    area: &Area,
-    samples: &[(String, Vec<f64>)],
-    bins: &Bins,
-    what: &str,
-    unit: &str,
-) -> Result<(), PlotError> {
-    let (lo, hi) = (bins.lo, bins.hi);
+fn boxes(area: &Area, q: &Quantity) -> Result<(), PlotError> {
+    let (lo, hi) = (q.bins.lo, q.bins.hi);
     let mut chart = ChartBuilder::on(area)
         .caption("box plot", ("sans-serif", 17))
         .margin(15)
         .x_label_area_size(40)
         .y_label_area_size(110)
-        .build_cartesian_2d(lo..hi, 0.0..samples.len() as f64)?;
+        .build_cartesian_2d(lo..hi, 0.0..q.samples.len() as f64)?;
     chart
         .configure_mesh()
         .disable_y_mesh()
         .y_labels(0)
-        .x_desc(format!("{what} ({unit})"))
+        .x_desc(q.axis())
         .x_label_formatter(&|v| format!("{v:.0}"))
         .label_style(("sans-serif", 14))
         .draw()?;
-    for (k, (name, values)) in samples.iter().enumerate() {
+    for (k, (name, values)) in q.samples.iter().enumerate() {
         let y = k as f64 + 0.5;
         one_box(&mut chart, values, y, strategy_colour(name))?;
         chart.draw_series(std::iter::once(Text::new(

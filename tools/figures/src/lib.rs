@@ -21,6 +21,9 @@ pub mod timeseries;
 use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
 
+/// A part of a bitmap figure.
+type Area<'a> = DrawingArea<BitMapBackend<'a>, plotters::coord::Shift>;
+
 /// A chart on a bitmap, both axes in `f64`.
 type Chart<'a, 'b> =
     ChartContext<'a, BitMapBackend<'b>, Cartesian2d<RangedCoordf64, RangedCoordf64>>;

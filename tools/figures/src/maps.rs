@@ -10,7 +10,7 @@ use plotters::prelude::*;
 use plotters::style::colors::colormaps::ViridisRGB;
 use scenario::Scenario;
 
-use crate::{Chart, PlotError, robot_colour};
+use crate::{Area, Chart, PlotError, robot_colour};
 
 /// The domain of a trace's scenario (for `Λ*` and the cell layout).
 pub fn trace_domain(trace: &Trace) -> Result<Domain, PlotError> {
@@ -213,8 +213,6 @@ fn draw_robots(chart: &mut Chart, trace: &Trace, o: &Overlay) -> Result<(), Plot
     Ok(())
 }
 
-type Area<'a> = DrawingArea<BitMapBackend<'a>, plotters::coord::Shift>;
-
 /// A figure of `panels` (width, height) pixels of map panels, with `title` above them
 /// and a colour bar labelled `bar` beside: the whole (to present) and the panels' area.
 fn framed<'a>(
@@ -295,6 +293,40 @@ fn records_at(trace: &Trace, tick: u64) -> Option<&[RobotRecord]> {
         .map(|t| t.robots.as_slice())
 }
 
+/// One map panel of a snapshot: a value per cell, every robot on it (ranges, action and
+/// objective for `focus`, or for all), and the cells `uncovered` marked.
+struct SnapshotPanel<'a> {
+    snap: &'a outcome::trace::Snapshot,
+    caption: &'a str,
+    /// Whether the axes are labelled.
+    labels: bool,
+    focus: Option<usize>,
+    uncovered: Option<&'a [(usize, usize)]>,
+}
+
+impl SnapshotPanel<'_> {
+    fn draw(
+        &self,
+        area: &Area,
+        trace: &Trace,
+        value: &dyn Fn(usize, usize) -> f64,
+    ) -> Result<(), PlotError> {
+        let mut chart = map_chart(area, trace, self.caption, self.labels)?;
+        draw_cells(&mut chart, trace, value)?;
+        draw_robots(
+            &mut chart,
+            trace,
+            &Overlay {
+                positions: &self.snap.positions,
+                records: records_at(trace, self.snap.tick),
+                objectives: None,
+                focus: self.focus,
+            },
+        )?;
+        mark_cells(&mut chart, trace, self.uncovered.unwrap_or_default())
+    }
+}
+
 /// Fig. 5: for every robot (columns) at every snapshot time (rows), the penalisation map
 /// `P(Υ)` of its merged coverage, with every robot's position and, for the robot itself,
 /// its actuator range (dashed), communication radius (dotted), action and objective. At the
@@ -325,21 +357,16 @@ pub fn penalty_maps(trace: &Trace, out: &Path) -> Result<(), PlotError> {
                 "robot {r}, {}",
                 when(snap, uncovered.as_ref().map(Vec::len))
             );
-            let mut chart = map_chart(area, trace, &caption, false)?;
-            draw_cells(&mut chart, trace, &|ix, iy| {
+            let panel = SnapshotPanel {
+                snap,
+                caption: &caption,
+                labels: false,
+                focus: Some(r),
+                uncovered: uncovered.as_deref(),
+            };
+            panel.draw(area, trace, &|ix, iy| {
                 penalty(domain.lack(grid.index(ix, iy), at(ix, iy)))
             })?;
-            draw_robots(
-                &mut chart,
-                trace,
-                &Overlay {
-                    positions: &snap.positions,
-                    records: records_at(trace, snap.tick),
-                    objectives: None,
-                    focus: Some(r),
-                },
-            )?;
-            mark_cells(&mut chart, trace, uncovered.as_deref().unwrap_or_default())?;
         }
     }
     root.present()?;
@@ -368,21 +395,16 @@ pub fn global_maps(trace: &Trace, out: &Path) -> Result<(), PlotError> {
         if uncovered.is_some() {
             caption.insert_str(0, "run not complete, ");
         }
-        let mut chart = map_chart(area, trace, &caption, true)?;
-        draw_cells(&mut chart, trace, &|ix, iy| {
+        let panel = SnapshotPanel {
+            snap,
+            caption: &caption,
+            labels: true,
+            focus: None,
+            uncovered: uncovered.as_deref(),
+        };
+        panel.draw(area, trace, &|ix, iy| {
             f64::from(at(ix, iy)) / domain.target(grid.index(ix, iy))
         })?;
-        draw_robots(
-            &mut chart,
-            trace,
-            &Overlay {
-                positions: &snap.positions,
-                records: records_at(trace, snap.tick),
-                objectives: None,
-                focus: None,
-            },
-        )?;
-        mark_cells(&mut chart, trace, uncovered.as_deref().unwrap_or_default())?;
     }
     root.present()?;
     Ok(())
