@@ -60,6 +60,8 @@ pub fn swarm(args: &[&str]) -> Output {
     Command::new(binary("swarm"))
         .args(args)
         .env_remove("RUST_BACKTRACE")
+        // The log's filter is the test's to set (tests read what is logged at `info`).
+        .env_remove("RUST_LOG")
         .output()
         .expect("swarm runs")
 }
@@ -80,6 +82,7 @@ pub fn ok(out: &Output) -> String {
 pub fn spawn(program: &str, args: &[&str]) -> std::process::Child {
     Command::new(binary(program))
         .args(args)
+        .env_remove("RUST_LOG")
         .stdout(std::process::Stdio::null())
         .stderr(std::process::Stdio::piped())
         .spawn()

@@ -39,6 +39,8 @@ pub struct AgentArgs {
     /// swarm's reservation stays within 2 GiB).
     #[arg(long, default_value_t = StateMemory::Auto, value_parser = str::parse::<StateMemory>)]
     pub state_memory: StateMemory,
+    #[command(flatten)]
+    pub log: logs::LogArgs,
 }
 
 impl AgentArgs {
@@ -56,7 +58,8 @@ impl AgentArgs {
             .value("--id", self.id.to_string())
             .value("--world-timeout-s", self.world_timeout_s.to_string())
             .value("--state-memory", self.state_memory.name())
-            .switch("--rejoin", self.rejoin);
+            .switch("--rejoin", self.rejoin)
+            .words(self.log.to_argv());
         argv.with_scenario(self.scenario.as_deref())
     }
 }
@@ -81,6 +84,10 @@ mod tests {
             rejoin: true,
             world_timeout_s: 0.1 + 0.2,
             state_memory: StateMemory::Grown,
+            log: logs::LogArgs {
+                log_format: logs::LogFormat::Json,
+                log_file: Some(PathBuf::from("-logs/agent 17.log")),
+            },
         };
         assert_eq!(round_trip(&full), full);
     }

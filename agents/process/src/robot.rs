@@ -108,20 +108,16 @@ impl Robot {
     /// At the end of the run: what was dropped or missed, if anything (`clock_dropped`:
     /// the clock samples the follower dropped).
     pub(crate) fn say_what_was_lost(&self, clock_dropped: u64) {
-        let me = self.me;
         let dropped = self.dropped + clock_dropped;
         if dropped > 0 {
-            eprintln!("agent {me}: dropped {dropped} invalid messages");
+            tracing::warn!(dropped, "dropped {dropped} invalid messages");
         }
         if self.missed > 0 {
-            eprintln!(
-                "agent {me}: {} samples of peers in range did not arrive",
-                self.missed
-            );
+            tracing::warn!("{} samples of peers in range did not arrive", self.missed);
         }
         if self.unreachable > 0 {
-            eprintln!(
-                "agent {me}: {} newer maps could not be taken (their delta did not reach back \
+            tracing::warn!(
+                "{} newer maps could not be taken (their delta did not reach back \
                  to this agent's copy)",
                 self.unreachable
             );
@@ -421,9 +417,9 @@ impl Robot {
         drop(deltas);
         drop(samples);
         if self.rejoin && agent.memory().own().label() > 0 {
-            eprintln!(
-                "agent {}: recovered its map (label {}) from a peer at tick {tick}",
-                self.me,
+            tracing::info!(
+                tick,
+                "recovered its map (label {}) from a peer at tick {tick}",
                 agent.memory().own().label()
             );
             self.rejoin = false;

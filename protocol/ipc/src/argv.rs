@@ -22,10 +22,23 @@ impl Argv {
         self
     }
 
-    /// `--name VALUE`.
+    /// `--name VALUE` (two words, as people write them and as `/proc/<pid>/cmdline` is read
+    /// by the tools that look for a swarm's processes).
     pub fn value(&mut self, name: &str, value: impl Into<OsString>) -> &mut Argv {
         self.0.push(name.into());
         self.0.push(value.into());
+        self
+    }
+
+    /// `--name=PATH`, if there is a path: one word, so that a path that starts with a dash
+    /// (`-runs/a`) is still the flag's value.
+    pub fn path(&mut self, name: &str, path: Option<&Path>) -> &mut Argv {
+        if let Some(p) = path {
+            let mut word = OsString::from(name);
+            word.push("=");
+            word.push(p);
+            self.0.push(word);
+        }
         self
     }
 
@@ -34,6 +47,12 @@ impl Argv {
         if let Some(v) = value {
             self.value(name, v);
         }
+        self
+    }
+
+    /// Words as they are (flags another struct spelt: `logs::LogArgs::to_argv`).
+    pub fn words(&mut self, words: impl IntoIterator<Item = OsString>) -> &mut Argv {
+        self.0.extend(words);
         self
     }
 
@@ -59,7 +78,9 @@ mod tests {
             .switch("--referee", true)
             .switch("--standby", false);
         a.maybe("--stats", None::<&str>)
-            .maybe("--kill", Some("2@5"));
+            .maybe("--kill", Some("2@5"))
+            .path("--out", Some(Path::new("-runs/a")))
+            .path("--error-file", None);
         let argv = a.with_scenario(Some(Path::new("-odd.toml")));
         let words: Vec<&str> = argv.iter().map(|w| w.to_str().unwrap()).collect();
         assert_eq!(
@@ -70,6 +91,7 @@ mod tests {
                 "--referee",
                 "--kill",
                 "2@5",
+                "--out=-runs/a",
                 "--",
                 "-odd.toml"
             ]

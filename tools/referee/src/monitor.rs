@@ -390,8 +390,9 @@ impl<'a> Watch<'a> {
             Ok(()) => self.checkpoint_failed = false,
             Err(e) if !self.checkpoint_failed => {
                 self.checkpoint_failed = true;
-                eprintln!(
-                    "swarm: cannot write the checkpoint of tick {tick} ({e:#}); the run goes \
+                tracing::warn!(
+                    tick,
+                    "cannot write the checkpoint of tick {tick} ({e:#}); the run goes \
                      on, the last checkpoint stays"
                 );
             }

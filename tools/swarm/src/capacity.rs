@@ -203,8 +203,8 @@ pub fn check(scenario: &Scenario, memory: StateMemory, limit: Option<f64>) -> Re
     if let Some(gb) = limit
         && model.total() > gb * 1e9
     {
-        eprintln!(
-            "swarm: a run of {team} agents needs about {}, more than --memory-limit {gb} GB: \
+        tracing::warn!(
+            "a run of {team} agents needs about {}, more than --memory-limit {gb} GB: \
              it will be stopped if it grows past the limit",
             model.describe()
         );

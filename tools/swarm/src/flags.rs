@@ -26,6 +26,8 @@ use crate::out_dir::OutDir;
 pub struct Cli {
     #[command(subcommand)]
     pub command: Command,
+    #[command(flatten)]
+    pub log: logs::LogArgs,
 }
 
 #[derive(Subcommand)]
@@ -212,10 +214,10 @@ impl MonitorArgs {
         argv.value("--swarm", &self.swarm)
             .switch("--referee", self.referee)
             .switch("--standby", self.standby)
-            .maybe("--out", self.out.as_ref());
+            .path("--out", self.out.as_deref());
         self.record.write_argv(&mut argv);
         argv.value("--world-wait-s", self.world_wait_s.to_string())
-            .maybe("--error-file", self.error_file.as_ref());
+            .path("--error-file", self.error_file.as_deref());
         argv.with_scenario(self.scenario.scenario.as_deref())
     }
 }
@@ -788,7 +790,7 @@ mod tests {
         full.scenario.scenario = Some(PathBuf::from("-dir/a scenario.toml"));
         full.referee = true;
         full.standby = true;
-        full.out = Some(PathBuf::from("out dir"));
+        full.out = Some(PathBuf::from("-out dir"));
         full.record = RecordArgs {
             record: true,
             record_every: 7,
@@ -796,7 +798,7 @@ mod tests {
             frame_every: 2.5,
         };
         full.world_wait_s = 12.25;
-        full.error_file = Some(PathBuf::from("/tmp/e rr"));
+        full.error_file = Some(PathBuf::from("-e rr"));
         assert_eq!(monitor_round_trip(&full), full);
     }
 }

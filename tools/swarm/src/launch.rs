@@ -65,6 +65,28 @@ pub struct Plan {
     /// the machine has available at the start): past it, or with the machine nearly out of
     /// memory, the run is stopped ([`crate::capacity::MemoryWatch`]).
     pub memory_limit: Option<f64>,
+    /// Where the swarm's processes write their logs, if anywhere but the terminal.
+    pub logs: Option<ChildLogs>,
+}
+
+/// The swarm's processes' logs: each writes `dir/<name>.log` (`world`, `referee`,
+/// `standby-referee`, `agent-<i>`), in `format`, besides the terminal.
+pub struct ChildLogs {
+    pub format: logs::LogFormat,
+    pub dir: PathBuf,
+}
+
+impl Plan {
+    /// The log flags of the child named `name`.
+    fn log_of(&self, name: &str) -> logs::LogArgs {
+        match &self.logs {
+            Some(l) => logs::LogArgs {
+                log_format: l.format,
+                log_file: Some(l.dir.join(format!("{name}.log"))),
+            },
+            None => logs::LogArgs::default(),
+        }
+    }
 }
 
 /// One child process of the swarm.
@@ -265,7 +287,13 @@ impl<'a> Launcher<'a> {
                 "monitor"
             };
             let mut referee = Command::new(&self.binaries.swarm);
+            let log = if standby {
+                "standby-referee"
+            } else {
+                "referee"
+            };
             referee
+                .args(self.plan.log_of(log).to_argv())
                 .arg("monitor")
                 .args(self.referee_args(out, standby).to_argv());
             spawn(
@@ -310,6 +338,7 @@ impl<'a> Launcher<'a> {
             realtime: plan.realtime,
             kills: plan.kills.clone(),
             stats: plan.world_stats.clone(),
+            log: plan.log_of("world"),
             ..WorldArgs::new(self.id.as_str(), Some(self.file.clone()))
         }
     }
@@ -341,6 +370,7 @@ impl<'a> Launcher<'a> {
         let mut args = AgentArgs::new(self.id.as_str(), i, Some(self.file.clone()));
         args.state_memory = self.plan.state_memory;
         args.rejoin = rejoin;
+        args.log = self.plan.log_of(&format!("agent-{i}"));
         let mut c = Command::new(&self.binaries.agent);
         c.args(args.to_argv());
         c
@@ -396,7 +426,7 @@ impl<'a> Launcher<'a> {
             .map(|m| m.child.id());
         self.memory_stop = self.memory.over(pids);
         if let Some(why) = &self.memory_stop {
-            eprintln!("swarm: {why}: stopping the run");
+            tracing::error!("{why}: stopping the run");
         }
     }
 
@@ -492,7 +522,7 @@ impl<'a> Launcher<'a> {
             let role = format!("agent {victim} (restart {})", self.restarts[victim]);
             let mut cmd = self.agent_command(victim, true);
             if let Err(e) = spawn(&mut self.members, role, Some(victim), &mut cmd, None) {
-                eprintln!("swarm: {e:#}");
+                tracing::error!(agent = victim, "{e:#}");
             }
         }
         let ports = self.faults.as_ref().expect("followed until OVER");

@@ -28,7 +28,15 @@ macro_rules! say {
 }
 
 fn main() {
-    if let Err(e) = cmd::dispatch(&flags::Cli::parse().command) {
+    let cli = flags::Cli::parse();
+    let _log = match logs::init(&who(&cli.command), &cli.log) {
+        Ok(log) => log,
+        Err(e) => {
+            eprintln!("swarm: error: {e}");
+            std::process::exit(2);
+        }
+    };
+    if let Err(e) = cmd::dispatch(&cli.command, &cli.log) {
         // A reader that went away (`swarm ... | head`) is no failure of ours.
         let broken_pipe = e
             .downcast_ref::<std::io::Error>()
@@ -36,7 +44,24 @@ fn main() {
         if broken_pipe {
             std::process::exit(0);
         }
-        eprintln!("swarm: error: {e:#}");
+        tracing::error!("{e:#}");
         std::process::exit(1);
+    }
+}
+
+/// Who this `swarm` process is in its log lines: a referee of a swarm (`swarm monitor
+/// --referee`, as `swarm run` starts them), a monitor, or the command line itself (the
+/// launcher of `swarm run` among its commands).
+fn who(command: &flags::Command) -> logs::Who {
+    match command {
+        flags::Command::Monitor(m) => {
+            let role = match (m.referee, m.standby) {
+                (true, false) => "referee",
+                (true, true) => "standby referee",
+                (false, _) => "monitor",
+            };
+            logs::Who::new(role).swarm(&m.swarm)
+        }
+        _ => logs::Who::new("swarm"),
     }
 }

@@ -83,6 +83,20 @@ impl OutDir {
         &self.path
     }
 
+    /// The folder `name` inside, emptied of what an earlier run left there: for what
+    /// describes this attempt whatever it gives, its processes' logs (they replace the
+    /// earlier run's even when this run writes no outputs, since they say why).
+    pub fn fresh_folder(&self, name: &str) -> Result<PathBuf> {
+        let folder = self.path.join(name);
+        match std::fs::remove_dir_all(&folder) {
+            Ok(()) => {}
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => {}
+            Err(e) => return Err(e).with_context(|| format!("removing {}", folder.display())),
+        }
+        create_dir(&folder)?;
+        Ok(folder)
+    }
+
     /// The lock's descriptor, for a child process that writes into the folder to hold the
     /// lock as long as it lives (a lock is the open file's, shared by every holder).
     pub fn lock_fd(&self) -> Option<std::os::fd::RawFd> {

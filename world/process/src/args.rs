@@ -51,6 +51,8 @@ pub struct WorldArgs {
     /// longest wait) to this file as JSON (used by `swarm bench run`).
     #[arg(long, value_name = "FILE")]
     pub stats: Option<PathBuf>,
+    #[command(flatten)]
+    pub log: logs::LogArgs,
 }
 
 impl WorldArgs {
@@ -77,7 +79,8 @@ impl WorldArgs {
         for k in &self.kills {
             argv.value("--kill", k.to_string());
         }
-        argv.maybe("--stats", self.stats.as_ref());
+        argv.path("--stats", self.stats.as_deref())
+            .words(self.log.to_argv());
         argv.with_scenario(self.scenario.as_deref())
     }
 }
@@ -108,7 +111,11 @@ mod tests {
             startup_s: 3,
             launcher: true,
             kills: vec!["2@500".parse().unwrap(), "0@1".parse().unwrap()],
-            stats: Some(PathBuf::from("/tmp/with space/stats.json")),
+            stats: Some(PathBuf::from("-tmp/with space/stats.json")),
+            log: logs::LogArgs {
+                log_format: logs::LogFormat::Json,
+                log_file: Some(PathBuf::from("/tmp/with space/world.log")),
+            },
         };
         assert_eq!(round_trip(&full), full);
     }

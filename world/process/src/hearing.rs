@@ -59,7 +59,7 @@ impl Roll {
     fn refuse(&mut self, pid: u32, why: String) {
         if !self.refused.contains(&pid) && self.refused.len() < MAX_REFUSED {
             self.refused.push(pid);
-            eprintln!("world: refused {why}; the run goes on without it");
+            tracing::warn!("refused {why}; the run goes on without it");
         }
     }
 
@@ -105,7 +105,7 @@ impl Roll {
                     self.gone[i] = true;
                     if self.alive[i] {
                         self.alive[i] = false;
-                        eprintln!("world: agent {i}'s process ended: its robot stops");
+                        tracing::warn!(agent = i, "agent {i}'s process ended: its robot stops");
                     }
                     self.rejoining[i] = false;
                 }

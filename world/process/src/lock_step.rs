@@ -127,7 +127,7 @@ impl LockStep {
         }
         let missing: Vec<usize> = (0..team).filter(|i| !roll.alive[*i]).collect();
         if !missing.is_empty() {
-            eprintln!("world: agents {missing:?} did not connect; their robots stay still");
+            tracing::warn!("agents {missing:?} did not connect; their robots stay still");
         }
         Ok(())
     }
@@ -179,7 +179,12 @@ impl LockStep {
         for i in 0..self.roll.team() {
             if std::mem::take(&mut self.roll.rejoining[i]) && !self.roll.alive[i] {
                 self.roll.alive[i] = true;
-                eprintln!("world: agent {i} rejoined at tick {}", self.tick);
+                tracing::info!(
+                    tick = self.tick,
+                    agent = i,
+                    "agent {i} rejoined at tick {}",
+                    self.tick
+                );
             }
         }
     }
@@ -208,7 +213,11 @@ impl LockStep {
             if self.roll.killed.contains(&(tick, victim)) {
                 self.roll.alive[victim] = false;
                 self.roll.rejoining[victim] = false;
-                eprintln!("world: agent {victim} killed at tick {tick} (fault injection)");
+                tracing::info!(
+                    tick,
+                    agent = victim,
+                    "agent {victim} killed at tick {tick} (fault injection)"
+                );
             }
         }
         let roll = &self.roll;
@@ -339,7 +348,11 @@ impl LockStep {
         let roll = &self.roll;
         let _ = self.ports.publish(&self.world, roll, tick, phase::OVER);
         if roll.dropped > 0 {
-            eprintln!("world: dropped {} invalid reports", roll.dropped);
+            tracing::warn!(
+                dropped = roll.dropped,
+                "dropped {} invalid reports",
+                roll.dropped
+            );
         }
         let why = outcome?;
         let per_tick = |d: Duration| d.as_secs_f64() * 1e6 / (tick + 1) as f64;
@@ -351,8 +364,9 @@ impl LockStep {
             longest_wait_ms: roll.longest_wait.0.as_secs_f64() * 1e3,
             longest_wait_tick: roll.longest_wait.1,
         };
-        eprintln!(
-            "world: run over at tick {tick}: {why} (mean wait per tick: {:.0} us for states, \
+        tracing::info!(
+            tick,
+            "run over at tick {tick}: {why} (mean wait per tick: {:.0} us for states, \
              {:.0} us for commands, {:.0} us for verdicts after them; longest wait of a \
              phase: {:.0} ms, at tick {})",
             stats.mean_wait_states_us,

@@ -90,8 +90,9 @@ fn leave_out_dead_referees(ports: &Ports, roll: &mut Roll, tick: u64) {
             // The ports it held (its subscriptions to every robot) are reclaimed.
             ports.swarm.node().try_cleanup_dead_nodes();
             if roll.referee_live.iter().any(|l| *l) {
-                eprintln!(
-                    "world: {} died at tick {tick}; the run goes on with the other referee",
+                tracing::warn!(
+                    tick,
+                    "{} died at tick {tick}; the run goes on with the other referee",
                     hearing::who([MONITOR, STANDBY][k])
                 );
             }

@@ -101,8 +101,10 @@ impl Roll {
         for i in 0..self.team() {
             if self.alive[i] && missed(self, i) {
                 self.alive[i] = false;
-                eprintln!(
-                    "world: agent {i} missed its {what} deadline at tick {tick}: its robot stops"
+                tracing::warn!(
+                    tick,
+                    agent = i,
+                    "agent {i} missed its {what} deadline at tick {tick}: its robot stops"
                 );
             }
         }

@@ -69,7 +69,7 @@ fn mark_gone(ports: &Ports, roll: &mut Roll) {
         if roll.alive[i] && roll.watch[i].gone_in(&ports.swarm, &mut listing) {
             roll.alive[i] = false;
             any_gone = true;
-            eprintln!("world: agent {i}'s process is gone: its robot stops");
+            tracing::warn!(agent = i, "agent {i}'s process is gone: its robot stops");
         }
     }
     if any_gone {

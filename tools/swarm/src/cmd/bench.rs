@@ -280,6 +280,7 @@ fn bench_swarm(scenario: &scenario::Scenario, args: &BenchRunArgs) -> Result<Run
         out_lock: None,
         referee_error: None,
         memory_limit: None,
+        logs: None,
     };
     let cpu_before = children_cpu_seconds();
     let (outcome, footprint) = launch_sampled(scenario, &id, &dir, &plan);

@@ -112,8 +112,8 @@ pub fn warn_of_dead_swarms() {
     }
     let files: usize = dead.iter().map(|s| s.files).sum();
     let bytes: u64 = dead.iter().map(|s| s.bytes).sum();
-    eprintln!(
-        "swarm: {} dead swarm{} left {files} files ({}) in /dev/shm and {}; `swarm clean` \
+    tracing::warn!(
+        "{} dead swarm{} left {files} files ({}) in /dev/shm and {}; `swarm clean` \
          removes them",
         dead.len(),
         if dead.len() == 1 { "" } else { "s" },

@@ -22,11 +22,11 @@ pub(crate) fn progress_bar(len: u64) -> ProgressBar {
 }
 
 /// Dispatches a parsed command line.
-pub fn dispatch(command: &crate::flags::Command) -> anyhow::Result<()> {
+pub fn dispatch(command: &crate::flags::Command, log: &logs::LogArgs) -> anyhow::Result<()> {
     use crate::flags::{BenchCommand, Command};
     match command {
         Command::Simulate(args) => simulate::run(args),
-        Command::Run(args) => run::run(args),
+        Command::Run(args) => run::run(args, log),
         Command::Monitor(args) => monitor::run(args),
         Command::Experiment(args) => experiment::run(args),
         Command::Study(args) => study::run(args),

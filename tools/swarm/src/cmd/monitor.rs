@@ -88,10 +88,7 @@ fn follow(args: &MonitorArgs) -> Result<()> {
         monitor::write_outputs(out, &observed, &scenario, wall, &id)?;
     }
     if role == monitor::Role::Standby {
-        eprintln!(
-            "swarm {}: the referee monitor was gone; its standby wrote the run's outputs",
-            id.as_str()
-        );
+        tracing::warn!("the referee monitor was gone; its standby wrote the run's outputs");
     }
     let s = &observed.summary;
     if s.ended == outcome::Ending::WorldDied {
@@ -105,10 +102,10 @@ fn follow(args: &MonitorArgs) -> Result<()> {
         );
     }
     if observed.first_tick > 0 {
-        eprintln!(
-            "swarm {}: attached at tick {}: the figures below cover the run from there on only \
+        tracing::info!(
+            tick = observed.first_tick,
+            "attached at tick {}: the figures below cover the run from there on only \
              (\"partial\": true in summary.json)",
-            id.as_str(),
             observed.first_tick
         );
     }

@@ -12,7 +12,7 @@ use crate::{launch, say};
 use referee::SwarmSummary;
 
 /// `swarm run`.
-pub fn run(args: &RunArgs) -> Result<()> {
+pub fn run(args: &RunArgs, log: &logs::LogArgs) -> Result<()> {
     let (scenario, kills) = scenario_of(args)?;
     let state_memory = args.state_memory.state_memory;
     crate::capacity::check(&scenario, state_memory, args.memory_limit)
@@ -27,6 +27,7 @@ pub fn run(args: &RunArgs) -> Result<()> {
         ],
     )?;
     let out = claimed.path();
+    let logs = claimed.fresh_folder("logs")?;
     crate::cmd::clean::warn_of_dead_swarms();
     let id = protocol::SwarmId::fresh();
     let referee_error_file =
@@ -46,18 +47,28 @@ pub fn run(args: &RunArgs) -> Result<()> {
         out_lock: claimed.lock_fd(),
         referee_error: Some(referee_error_file.0.clone()),
         memory_limit: args.memory_limit,
+        logs: Some(launch::ChildLogs {
+            format: log.log_format,
+            dir: logs,
+        }),
     };
     let outcome = launch::launch(&scenario, &id, out, &plan)?;
     let wall = started.elapsed().as_secs_f64();
     for (role, status) in &outcome.failures {
-        eprintln!("swarm: {role} ended with {status}");
+        tracing::warn!("{role} ended with {status}");
     }
     // What ended the referee, if an error did (a full disk, say): said last, which is where
     // a user looks.
     let referee_error = std::fs::read_to_string(&referee_error_file.0).ok();
     let written = summary_of(out, &outcome, referee_error.as_deref())?;
     for d in &outcome.deaths {
-        eprintln!("swarm: killed agent {} at tick {}", d.agent, d.tick);
+        tracing::info!(
+            tick = d.tick,
+            agent = d.agent,
+            "killed agent {} at tick {}",
+            d.agent,
+            d.tick
+        );
     }
     let completed = written.run.completed;
     say!(
