@@ -142,3 +142,63 @@ impl Aggregate {
         observed
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use simulator::Simulation;
+
+    /// The referee's work of a tick, driven without processes: fed each robot's own map as
+    /// a delta (what an agent's state sample carries of it), tick by tick, it keeps the
+    /// error (4) the simulator keeps, to the bit, and sees completion at the same tick.
+    #[test]
+    fn fed_the_agents_own_maps_it_keeps_the_simulators_error_to_the_bit() {
+        let mut scenario = Scenario::default();
+        scenario.team.robots = 3;
+        scenario.team.seed = 5;
+        let mut sim = Simulation::new(&scenario, 5)
+            .unwrap()
+            .report_error_every_tick();
+        let domain = sim.domain().clone();
+        let team = scenario.team.robots;
+        let tiles = domain.grid().tile_count();
+        let mut referee = Aggregate::new(&domain, &scenario);
+        // The label each robot's own map was last taken at.
+        let mut taken = vec![0u64; team];
+        let mut completed = None;
+        while !sim.is_over() {
+            let report = sim.step();
+            let tick = report.tick;
+            referee.observe_alive(tick, sim.alive());
+            for (i, agent) in sim.agents().iter().enumerate() {
+                let mut maps = vec![CoverageMap::new(domain.grid()); team];
+                maps[i] = agent.memory().own().clone();
+                let mut from = vec![0; team];
+                from[i] = taken[i];
+                let payload = delta::payload(&maps, &from);
+                let d = Delta::parse(&payload, team, tiles, tick).unwrap();
+                referee.take_state(&domain, i, &d, 0, 0);
+                taken[i] = maps[i].label();
+            }
+            let poses: Vec<Vector2<f64>> = sim.agents().iter().map(|a| a.position()).collect();
+            let (error, done) = referee.tick(&domain, tick, &poses);
+            assert_eq!(
+                error.to_bits(),
+                report.error.unwrap().to_bits(),
+                "tick {tick}"
+            );
+            if done && completed.is_none() {
+                completed = Some(tick);
+            }
+        }
+        assert!(sim.is_complete());
+        assert_eq!(referee.dropped, 0);
+        assert!(!referee.behind);
+        let summary = sim.summary();
+        assert_eq!(
+            completed.map(|t| referee.tally.time(t)),
+            summary.t_complete,
+            "completion"
+        );
+    }
+}
