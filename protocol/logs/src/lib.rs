@@ -10,8 +10,8 @@
 //!   json` writes one JSON object a line (`tracing-subscriber`'s JSON: `timestamp`, `level`,
 //!   `target`, the event's fields such as `tick` and `agent`, and `span` with the process's
 //!   `swarm`, `role` and `robot`).
-//! * `--log-file FILE` writes the same lines to FILE as well (appended; text lines there
-//!   start with their time). `swarm run` gives each of its processes `OUT/logs/<role>.log`.
+//! * `--log-file FILE` writes the same lines to FILE as well (appended, made with its folder
+//!   if missing; text lines there start with their time). `swarm run` gives each of its processes `OUT/logs/<role>.log`.
 //! * iceoryx2's own log comes in as events of target `iceoryx2_bb_loggers::tracing`
 //!   (iceoryx2 built with its `tracing` logger), its lines prefixed `iceoryx2: `.
 //!
@@ -62,7 +62,7 @@ pub struct LogArgs {
     /// is written is filtered by RUST_LOG (default: info).
     #[arg(long, global = true, value_enum, default_value_t = LogFormat::Text)]
     pub log_format: LogFormat,
-    /// Write the log to this file too (appended; its folder must exist).
+    /// Write the log to this file too (appended; made, with its folder, if missing).
     #[arg(long, global = true, value_name = "FILE")]
     pub log_file: Option<PathBuf>,
 }
@@ -153,13 +153,7 @@ pub fn init(who: &Who, args: &LogArgs) -> Result<Logging, LogError> {
         }
     };
     let file = match &args.log_file {
-        Some(path) => Some(
-            OpenOptions::new()
-                .create(true)
-                .append(true)
-                .open(path)
-                .map_err(|e| LogError(format!("cannot open log file {}: {e}", path.display())))?,
-        ),
+        Some(path) => Some(open_log_file(path)?),
         None => None,
     };
     let mut layers = vec![
@@ -186,6 +180,20 @@ pub fn init(who: &Who, args: &LogArgs) -> Result<Logging, LogError> {
     Ok(Logging {
         _span: span.entered(),
     })
+}
+
+/// `path`, opened to append, made with its folder if missing (a `swarm run` whose output
+/// folder was deleted while it started its processes still starts every one of them).
+fn open_log_file(path: &std::path::Path) -> Result<std::fs::File, LogError> {
+    let open = || OpenOptions::new().create(true).append(true).open(path);
+    open()
+        .or_else(|e| match path.parent() {
+            Some(dir) if e.kind() == std::io::ErrorKind::NotFound => {
+                std::fs::create_dir_all(dir).and_then(|()| open())
+            }
+            _ => Err(e),
+        })
+        .map_err(|e| LogError(format!("cannot open log file {}: {e}", path.display())))
 }
 
 /// A layer writing to `writer` in `format`; text lines start with their time if `timed`.
