@@ -49,10 +49,12 @@ fn json_lines_of_every_process_parse_and_say_who_wrote_them() {
             "agent-2",
             "referee",
             "standby-referee",
+            "swarm",
             "world"
         ]
     );
     let mut world_events = Vec::new();
+    let mut launcher_events = Vec::new();
     for (name, lines) in &files {
         let (role, robot) = match name.split_once('-') {
             Some(("agent", i)) => ("agent", Some(i.parse::<u64>().unwrap())),
@@ -63,11 +65,15 @@ fn json_lines_of_every_process_parse_and_say_who_wrote_them() {
             let event: Value =
                 serde_json::from_str(line).unwrap_or_else(|e| panic!("{name}.log: {e}: {line}"));
             assert_eq!(event["span"]["role"], role.as_str(), "{line}");
-            assert_eq!(event["span"]["swarm"], id, "{line}");
+            // The launcher logs from before it made the swarm's id.
+            let swarm = if name == "swarm" { &Value::Null } else { &id };
+            assert_eq!(&event["span"]["swarm"], swarm, "{line}");
             assert_eq!(event["span"]["robot"].as_u64(), robot, "{line}");
             assert!(event["timestamp"].is_string() && event["level"].is_string());
-            if name == "world" {
-                world_events.push(event);
+            match name.as_str() {
+                "world" => world_events.push(event),
+                "swarm" => launcher_events.push(event),
+                _ => {}
             }
         }
     }
@@ -85,6 +91,12 @@ fn json_lines_of_every_process_parse_and_say_who_wrote_them() {
             .unwrap()
             .starts_with("run over")
     }));
+    // The launcher's own lines: the kill it made, as it says it on the terminal.
+    let said = launcher_events
+        .iter()
+        .find(|e| e["fields"]["message"] == "killed agent 1 at tick 50")
+        .expect("the launcher logs the kill");
+    assert_eq!(said["fields"]["tick"], 50);
 }
 
 #[test]

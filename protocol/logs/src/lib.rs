@@ -11,7 +11,9 @@
 //!   `target`, the event's fields such as `tick` and `agent`, and `span` with the process's
 //!   `swarm`, `role` and `robot`).
 //! * `--log-file FILE` writes the same lines to FILE as well (appended, made with its folder
-//!   if missing; text lines there start with their time). `swarm run` gives each of its processes `OUT/logs/<role>.log`.
+//!   if missing; text lines there start with their time). `swarm run` gives each of its
+//!   processes `OUT/logs/<role>.log`, and its own lines go to `OUT/logs/swarm.log` from
+//!   when it knows `OUT` ([`Logging::also_to`]).
 //! * iceoryx2's own log comes in as events of target `iceoryx2_bb_loggers::tracing`
 //!   (iceoryx2 built with its `tracing` logger), its lines prefixed `iceoryx2: `.
 //!
@@ -24,7 +26,7 @@ use std::ffi::OsString;
 use std::fmt;
 use std::fs::OpenOptions;
 use std::path::PathBuf;
-use std::sync::Mutex;
+use std::sync::{Arc, Mutex, MutexGuard};
 
 use tracing::{Event, Level, Subscriber};
 use tracing_subscriber::EnvFilter;
@@ -140,6 +142,64 @@ impl std::error::Error for LogError {}
 /// `robot`) entered on the thread that called [`init`].
 pub struct Logging {
     _span: tracing::span::EnteredSpan,
+    file: LogFile,
+    format: LogFormat,
+}
+
+impl Logging {
+    /// The format of this process's lines (for the children it starts).
+    pub fn format(&self) -> LogFormat {
+        self.format
+    }
+
+    /// From now on, the log goes to `path` too, unless it already goes to a file
+    /// (`--log-file`): for a process that knows where its log belongs only once started
+    /// (`swarm run`'s launcher, `OUT/logs/swarm.log`). Whether it was taken.
+    pub fn also_to(&self, path: &std::path::Path) -> Result<bool, LogError> {
+        let mut file = self.file.lock();
+        if file.is_some() {
+            return Ok(false);
+        }
+        *file = Some(open_log_file(path)?);
+        Ok(true)
+    }
+}
+
+/// The file a log is written to, if any yet: writes before one is set go nowhere.
+#[derive(Clone, Default)]
+struct LogFile(Arc<Mutex<Option<std::fs::File>>>);
+
+impl LogFile {
+    fn lock(&self) -> MutexGuard<'_, Option<std::fs::File>> {
+        // A thread that panicked while writing a line leaves the file as it is.
+        self.0
+            .lock()
+            .unwrap_or_else(std::sync::PoisonError::into_inner)
+    }
+}
+
+/// One line's writer into a [`LogFile`].
+struct LogFileWriter<'a>(MutexGuard<'a, Option<std::fs::File>>);
+
+impl std::io::Write for LogFileWriter<'_> {
+    fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+        match self.0.as_mut() {
+            Some(f) => f.write(buf),
+            None => Ok(buf.len()),
+        }
+    }
+
+    fn flush(&mut self) -> std::io::Result<()> {
+        self.0.as_mut().map_or(Ok(()), std::io::Write::flush)
+    }
+}
+
+impl<'a> tracing_subscriber::fmt::MakeWriter<'a> for LogFile {
+    type Writer = LogFileWriter<'a>;
+
+    fn make_writer(&'a self) -> LogFileWriter<'a> {
+        LogFileWriter(self.lock())
+    }
 }
 
 /// Sets up this process's log: stderr, and `args.log_file` if given, in `args.log_format`,
@@ -152,22 +212,18 @@ pub fn init(who: &Who, args: &LogArgs) -> Result<Logging, LogError> {
             _ => Ok(EnvFilter::new("info")),
         }
     };
-    let file = match &args.log_file {
-        Some(path) => Some(open_log_file(path)?),
-        None => None,
-    };
-    let mut layers = vec![
+    let file = LogFile::default();
+    if let Some(path) = &args.log_file {
+        *file.lock() = Some(open_log_file(path)?);
+    }
+    let layers = vec![
         layer(who, args.log_format, std::io::stderr, false)
             .with_filter(filter()?)
             .boxed(),
+        layer(who, args.log_format, file.clone(), true)
+            .with_filter(filter()?)
+            .boxed(),
     ];
-    if let Some(f) = file {
-        layers.push(
-            layer(who, args.log_format, Mutex::new(f), true)
-                .with_filter(filter()?)
-                .boxed(),
-        );
-    }
     let subscriber = Registry::default().with(layers);
     tracing::subscriber::set_global_default(subscriber)
         .map_err(|e| LogError(format!("the log is already set up: {e}")))?;
@@ -179,6 +235,8 @@ pub fn init(who: &Who, args: &LogArgs) -> Result<Logging, LogError> {
     );
     Ok(Logging {
         _span: span.entered(),
+        file,
+        format: args.log_format,
     })
 }
 

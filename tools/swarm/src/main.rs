@@ -29,14 +29,14 @@ macro_rules! say {
 
 fn main() {
     let cli = flags::Cli::parse();
-    let _log = match logs::init(&who(&cli.command), &cli.log) {
+    let log = match logs::init(&who(&cli.command), &cli.log) {
         Ok(log) => log,
         Err(e) => {
             eprintln!("swarm: error: {e}");
             std::process::exit(2);
         }
     };
-    if let Err(e) = cmd::dispatch(&cli.command, &cli.log) {
+    if let Err(e) = cmd::dispatch(&cli.command, &log) {
         // A reader that went away (`swarm ... | head`) is no failure of ours.
         let broken_pipe = e
             .downcast_ref::<std::io::Error>()

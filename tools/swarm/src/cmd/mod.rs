@@ -22,7 +22,7 @@ pub(crate) fn progress_bar(len: u64) -> ProgressBar {
 }
 
 /// Dispatches a parsed command line.
-pub fn dispatch(command: &crate::flags::Command, log: &logs::LogArgs) -> anyhow::Result<()> {
+pub fn dispatch(command: &crate::flags::Command, log: &logs::Logging) -> anyhow::Result<()> {
     use crate::flags::{BenchCommand, Command};
     match command {
         Command::Simulate(args) => simulate::run(args),

@@ -12,7 +12,7 @@ use crate::{launch, say};
 use referee::SwarmSummary;
 
 /// `swarm run`.
-pub fn run(args: &RunArgs, log: &logs::LogArgs) -> Result<()> {
+pub fn run(args: &RunArgs, log: &logs::Logging) -> Result<()> {
     let (scenario, kills) = scenario_of(args)?;
     let state_memory = args.state_memory.state_memory;
     crate::capacity::check(&scenario, state_memory, args.memory_limit)
@@ -28,6 +28,8 @@ pub fn run(args: &RunArgs, log: &logs::LogArgs) -> Result<()> {
     )?;
     let out = claimed.path();
     let logs = claimed.fresh_folder("logs")?;
+    // The launcher's own lines too, unless `--log-file` sent them elsewhere.
+    log.also_to(&logs.join("swarm.log"))?;
     crate::cmd::clean::warn_of_dead_swarms();
     let id = protocol::SwarmId::fresh();
     let referee_error_file =
@@ -48,7 +50,7 @@ pub fn run(args: &RunArgs, log: &logs::LogArgs) -> Result<()> {
         referee_error: Some(referee_error_file.0.clone()),
         memory_limit: args.memory_limit,
         logs: Some(launch::ChildLogs {
-            format: log.log_format,
+            format: log.format(),
             dir: logs,
         }),
     };
