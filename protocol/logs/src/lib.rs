@@ -117,6 +117,17 @@ impl Who {
         }
     }
 
+    /// The span every line of this process is written in (its fields are the JSON lines'
+    /// `span`).
+    fn span(&self) -> tracing::Span {
+        tracing::info_span!(
+            "process",
+            swarm = self.swarm.as_deref(),
+            role = self.role,
+            robot = self.robot
+        )
+    }
+
     /// How a text line starts: `world`, `agent 3`.
     fn prefix(&self) -> String {
         match self.robot {
@@ -205,36 +216,25 @@ impl<'a> tracing_subscriber::fmt::MakeWriter<'a> for LogFile {
 /// Sets up this process's log: stderr, and `args.log_file` if given, in `args.log_format`,
 /// filtered by `RUST_LOG`. Call it once, first thing; a second call is refused.
 pub fn init(who: &Who, args: &LogArgs) -> Result<Logging, LogError> {
-    let filter = || -> Result<EnvFilter, LogError> {
-        match std::env::var("RUST_LOG") {
-            Ok(v) if !v.trim().is_empty() => EnvFilter::try_new(&v)
-                .map_err(|e| LogError(format!("RUST_LOG={v:?} is not a filter: {e}"))),
-            _ => Ok(EnvFilter::new("info")),
-        }
+    let filter = match std::env::var("RUST_LOG") {
+        Ok(v) if !v.trim().is_empty() => EnvFilter::try_new(&v)
+            .map_err(|e| LogError(format!("RUST_LOG={v:?} is not a filter: {e}")))?,
+        _ => EnvFilter::new("info"),
     };
     let file = LogFile::default();
     if let Some(path) = &args.log_file {
         *file.lock() = Some(open_log_file(path)?);
     }
+    // One filter for the terminal and the file: they write the same events.
     let layers = vec![
-        layer(who, args.log_format, std::io::stderr, false)
-            .with_filter(filter()?)
-            .boxed(),
-        layer(who, args.log_format, file.clone(), true)
-            .with_filter(filter()?)
-            .boxed(),
+        layer(who, args.log_format, std::io::stderr, false),
+        layer(who, args.log_format, file.clone(), true),
     ];
-    let subscriber = Registry::default().with(layers);
+    let subscriber = Registry::default().with(layers.with_filter(filter));
     tracing::subscriber::set_global_default(subscriber)
         .map_err(|e| LogError(format!("the log is already set up: {e}")))?;
-    let span = tracing::info_span!(
-        "process",
-        swarm = who.swarm.as_deref(),
-        role = who.role,
-        robot = who.robot
-    );
     Ok(Logging {
-        _span: span.entered(),
+        _span: who.span().entered(),
         file,
         format: args.log_format,
     })
@@ -378,13 +378,7 @@ mod tests {
                 .unwrap();
             let subscriber = Registry::default().with(layer(&who, format, Mutex::new(f), true));
             tracing::subscriber::with_default(subscriber, || {
-                let _span = tracing::info_span!(
-                    "process",
-                    swarm = who.swarm.as_deref(),
-                    role = who.role,
-                    robot = who.robot
-                )
-                .entered();
+                let _span = who.span().entered();
                 tracing::warn!(tick = 300u64, "peer lost at tick 300");
                 tracing::error!("cannot go on");
             });

@@ -281,17 +281,13 @@ impl<'a> Launcher<'a> {
             if standby && !self.plan.standby {
                 break;
             }
-            let role = if standby {
-                "standby monitor"
+            // Its role among the members, and its log's name.
+            let (role, log) = if standby {
+                ("standby monitor", "standby-referee")
             } else {
-                "monitor"
+                ("monitor", "referee")
             };
             let mut referee = Command::new(&self.binaries.swarm);
-            let log = if standby {
-                "standby-referee"
-            } else {
-                "referee"
-            };
             referee
                 .args(self.plan.log_of(log).to_argv())
                 .arg("monitor")
