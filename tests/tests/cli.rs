@@ -271,7 +271,7 @@ fn plot_draws_every_figure_from_a_trace_and_fig7_from_an_experiment() {
     let empty = TempDir::new("plot-empty");
     let out = swarm(&["plot", empty.path().to_str().unwrap()]);
     assert_eq!(out.status.code(), Some(1));
-    assert!(String::from_utf8_lossy(&out.stderr).contains("no trace.postcard or runs.csv"));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("no run.mcap or runs.csv"));
     // Refused as the command line is parsed, a usage error.
     let out = swarm(&["simulate", "--record", "--record-every", "0", "--out", d]);
     assert_eq!(out.status.code(), Some(2));

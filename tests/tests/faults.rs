@@ -641,8 +641,8 @@ fn a_referee_stopped_for_seconds_is_waited_for_and_the_run_completes() {
 /// The referee monitor killed mid-run: its standby, which followed the run beside it and
 /// gave the same verdicts, carries it on to the end and writes its outputs; the run gives
 /// exactly the in-process result and succeeds. The same with the standby killed instead.
-/// With a trace asked for (which only the referee records), the same run fails, saying the
-/// trace was lost, its summary still the standby's.
+/// With a recording asked for (which only the referee writes), the same run fails, saying the
+/// recording was lost, its summary still the standby's.
 #[test]
 fn a_killed_referee_is_replaced_by_its_standby_and_the_run_is_exact() {
     let sim_dir = TempDir::new("kill-referee-sim");
@@ -680,11 +680,11 @@ fn a_killed_referee_is_replaced_by_its_standby_and_the_run_is_exact() {
         }
         if record {
             assert!(
-                err.contains("the trace asked for (--record) was not written")
+                err.contains("the recording asked for (--record) was not written")
                     && err.contains("signal: 9"),
                 "{err}"
             );
-            assert!(!dir.join("trace.postcard").exists());
+            assert!(!dir.join("run.mcap").exists());
         }
         let run = read_json(&dir.join("summary.json"));
         for key in [

@@ -252,10 +252,10 @@ fn at_the_next_tick_process_runs_equal_simulate_faults_included() {
         assert_same_run(&run, &sim, &what);
         assert_eq!(run["agents"], sim["agents"], "{what}");
         if record {
-            let trace = |d: &Path| std::fs::read(d.join("trace.postcard")).unwrap();
+            let recorded = |d: &Path| std::fs::read(d.join(recording::FILE_NAME)).unwrap();
             assert!(
-                trace(&out_dir) == trace(sim_dir.path()),
-                "{what}: the recorded traces differ"
+                recorded(&out_dir) == recorded(sim_dir.path()),
+                "{what}: the recordings differ"
             );
         }
         let id = run["swarm"].as_str().unwrap();
@@ -504,17 +504,17 @@ fn recorded_run_equals_simulate(scenario: Option<&Path>, extra: &[&str]) -> outc
     sim_args.extend(["--out", sim.path().to_str().unwrap()]);
     let simulated = swarm(&sim_args);
     let (a, b) = (
-        std::fs::read(run.join("trace.postcard")).unwrap(),
-        std::fs::read(sim.join("trace.postcard")).unwrap(),
+        std::fs::read(run.join(recording::FILE_NAME)).unwrap(),
+        std::fs::read(sim.join(recording::FILE_NAME)).unwrap(),
     );
     assert!(a.len() > 100_000);
     assert!(
         a == b,
-        "the traces differ ({} vs {} bytes)",
+        "the recordings differ ({} vs {} bytes)",
         a.len(),
         b.len()
     );
-    let trace = outcome::Trace::from_bytes(&a).unwrap();
+    let trace = recording::from_bytes(&a).unwrap();
     for out in [ran, simulated] {
         assert_eq!(
             out.status.success(),

@@ -62,16 +62,12 @@ fn traces_round_trip_and_bad_files_are_refused() {
     assert_eq!(t.ticks.len(), 1300, "every tick up to the cap");
     assert_eq!(t.frames.len(), 26, "a frame every 10 time units from t = 0");
     let dir = out_dir("roundtrip");
-    let path = dir.join("trace.postcard");
-    t.save(&path).unwrap();
-    assert_eq!(Trace::load(&path).unwrap(), t);
-    std::fs::write(&path, b"not a trace").unwrap();
-    assert!(
-        Trace::load(&path)
-            .unwrap_err()
-            .to_string()
-            .contains("not a trace")
-    );
+    let path = dir.join(recording::FILE_NAME);
+    recording::write_trace(&path, &t).unwrap();
+    assert_eq!(recording::read(&path).unwrap(), t);
+    std::fs::write(&path, b"not a recording").unwrap();
+    let refused = recording::read(&path).unwrap_err().to_string();
+    assert!(refused.contains("not an MCAP file"), "{refused}");
     let _ = std::fs::remove_dir_all(dir);
 }
 

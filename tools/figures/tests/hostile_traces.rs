@@ -1,4 +1,4 @@
-//! Fuzzing of trace files: a real trace with bits flipped, bytes cut, and headers crafted
+//! Fuzzing of recordings: a real recording with bits flipped, bytes cut, and headers crafted
 //! to overflow (`nx * ny` wrapping), read as `swarm plot` reads it and drawn if it reads.
 //! Whatever the bytes: a trace or an error naming what is wrong, never a panic.
 
@@ -28,8 +28,8 @@ fn trace_bytes() -> &'static [u8] {
         let trace = sim.take_trace().unwrap();
         let dir = std::env::temp_dir().join(format!("hostile-traces-{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
-        let path = dir.join("trace.postcard");
-        trace.save(&path).unwrap();
+        let path = dir.join(recording::FILE_NAME);
+        recording::write_trace(&path, &trace).unwrap();
         let bytes = std::fs::read(&path).unwrap();
         let _ = std::fs::remove_dir_all(&dir);
         bytes
@@ -69,7 +69,7 @@ fn read_and_draw(bytes: &[u8], tag: u64) {
 }
 
 fn draw(bytes: &[u8], tag: u64) {
-    let Ok(trace) = Trace::from_bytes(bytes) else {
+    let Ok(trace) = recording::from_bytes(bytes) else {
         return;
     };
     figures::init_fonts().unwrap();
@@ -90,7 +90,7 @@ fn draw(bytes: &[u8], tag: u64) {
 
 #[test]
 fn the_unmodified_trace_reads() {
-    let trace = Trace::from_bytes(trace_bytes()).unwrap();
+    let trace = recording::from_bytes(trace_bytes()).unwrap();
     assert_eq!((trace.nx, trace.ny), (24, 16));
 }
 
@@ -98,7 +98,7 @@ fn the_unmodified_trace_reads() {
 /// the trace's own scenario, are refused by name.
 #[test]
 fn crafted_grids_are_refused() {
-    let good = Trace::from_bytes(trace_bytes()).unwrap();
+    let good = recording::from_bytes(trace_bytes()).unwrap();
     for (nx, ny) in [
         ((1usize << 63) + 100, 2),
         (usize::MAX, usize::MAX),
@@ -126,7 +126,7 @@ fn crafted_grids_are_refused() {
 /// scale their axes and shapes to them.
 #[test]
 fn values_out_of_a_runs_reach_are_refused() {
-    let good = Trace::from_bytes(trace_bytes()).unwrap();
+    let good = recording::from_bytes(trace_bytes()).unwrap();
     good.check().unwrap();
     type Damage = fn(&mut Trace);
     let refused: [(&str, Damage); 10] = [
@@ -185,7 +185,7 @@ proptest! {
     #[test]
     fn cut_or_rewritten_headers_never_panic(cut in any::<prop::sample::Index>(), head in proptest::collection::vec(any::<u8>(), 0..24)) {
         let bytes = trace_bytes();
-        let _ = Trace::from_bytes(&bytes[..cut.index(bytes.len())]);
+        let _ = recording::from_bytes(&bytes[..cut.index(bytes.len())]);
         let mut rewritten = bytes.to_vec();
         rewritten[..head.len()].copy_from_slice(&head);
         read_and_draw(&rewritten, head.len() as u64);

@@ -1,9 +1,8 @@
 //! A recorded run, for figures and animations: per tick every robot's pose, velocity, the
 //! local and global components of its action (10)(11), its objective; frames of the team's
-//! coverage; and, at chosen times, the global map and every robot's merged map. Written
-//! with postcard; the same trace comes from one process or many.
-
-use std::path::Path;
+//! coverage; and, at chosen times, the global map and every robot's merged map. Written to
+//! and read from a file as MCAP by the `recording` crate; the same trace comes from one
+//! process or many.
 
 use coverage::{Action, Agent, Domain, StrategyKind};
 use serde::{Deserialize, Serialize};
@@ -107,39 +106,29 @@ pub struct Trace {
     pub frames: Vec<Frame>,
 }
 
-/// Why a trace could not be read.
-#[derive(Debug)]
-pub struct TraceError(pub String);
-
-impl std::fmt::Display for TraceError {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(&self.0)
-    }
-}
-
-impl std::error::Error for TraceError {}
-
 impl Trace {
-    pub fn save(&self, path: &Path) -> std::io::Result<()> {
-        let bytes = postcard::to_allocvec(self).map_err(std::io::Error::other)?;
-        crate::write_whole(path, &bytes)
-    }
-
-    pub fn load(path: &Path) -> Result<Trace, TraceError> {
-        let bytes = std::fs::read(path)
-            .map_err(|e| TraceError(format!("cannot read {}: {e}", path.display())))?;
-        Trace::from_bytes(&bytes).map_err(|e| TraceError(format!("{}: {e}", path.display())))
-    }
-
-    /// A trace from its bytes, checked whole ([`Trace::check`]): whatever the bytes, a
-    /// trace or an error, never a panic.
-    pub fn from_bytes(bytes: &[u8]) -> Result<Trace, TraceError> {
-        let trace: Trace =
-            postcard::from_bytes(bytes).map_err(|e| TraceError(format!("not a trace ({e})")))?;
-        trace
-            .check()
-            .map_err(|e| TraceError(format!("inconsistent trace: {e}")))?;
-        Ok(trace)
+    /// A trace of a run of `scenario` from `seed` with nothing recorded yet: what the
+    /// scenario alone says (its grid, size, team, `dt`, communication radius).
+    pub fn empty(scenario: &scenario::Scenario, seed: u64) -> Trace {
+        let grid = coverage::Grid::new(scenario.size(), scenario.domain.resolution);
+        Trace {
+            version: TRACE_VERSION,
+            scenario: scenario.to_toml(),
+            seed,
+            strategy: scenario.strategy.kind,
+            dt: scenario.time.dt,
+            nx: grid.nx(),
+            ny: grid.ny(),
+            size: scenario.domain.size,
+            ranges: (0..scenario.team.robots)
+                .map(|i| coverage::Actuator::range(&scenario.actuator_of(i)))
+                .collect(),
+            comm_radius: scenario.team.comm_radius,
+            t_complete: None,
+            ticks: Vec::new(),
+            snapshots: Vec::new(),
+            frames: Vec::new(),
+        }
     }
 
     /// Everything a reader of a trace indexes by is as the trace's own scenario makes it:
@@ -270,7 +259,6 @@ pub struct Recorder {
 
 impl Recorder {
     pub fn new(scenario: &scenario::Scenario, seed: u64, options: RecordOptions) -> Recorder {
-        let grid = coverage::Grid::new(scenario.size(), scenario.domain.resolution);
         let dt = scenario.time.dt;
         // Kept in case the run ends at its time cap without completing.
         let mut pending: Vec<u64> = options
@@ -282,24 +270,7 @@ impl Recorder {
         pending.sort_unstable();
         pending.dedup();
         Recorder {
-            trace: Trace {
-                version: TRACE_VERSION,
-                scenario: scenario.to_toml(),
-                seed,
-                strategy: scenario.strategy.kind,
-                dt,
-                nx: grid.nx(),
-                ny: grid.ny(),
-                size: scenario.domain.size,
-                ranges: (0..scenario.team.robots)
-                    .map(|i| coverage::Actuator::range(&scenario.actuator_of(i)))
-                    .collect(),
-                comm_radius: scenario.team.comm_radius,
-                t_complete: None,
-                ticks: Vec::new(),
-                snapshots: Vec::new(),
-                frames: Vec::new(),
-            },
+            trace: Trace::empty(scenario, seed),
             options,
             next_frame: 0.0,
             pending_snapshots: pending,

@@ -89,7 +89,7 @@ pub fn write_outputs(
     // outputs written whole, whose error curve is there too.
     outcome::write_error_csv(&out.join("error.csv"), &observed.errors)?;
     if let Some(trace) = &observed.trace {
-        trace.save(&out.join("trace.postcard"))?;
+        recording::write_trace(&out.join(recording::FILE_NAME), trace)?;
     }
     outcome::write_json(&out.join("summary.json"), &summary)?;
     Ok(())

@@ -402,7 +402,7 @@ pub struct BenchExperimentArgs {
 
 #[derive(clap::Args)]
 pub struct PlotArgs {
-    /// A trace file (trace.postcard), a directory holding one, or an experiment
+    /// A recording (run.mcap), a directory holding one, or an experiment
     /// directory (runs.csv).
     pub input: PathBuf,
     /// Output directory (default: the input's directory).
@@ -659,7 +659,7 @@ impl FaultArgs {
 /// Recording a trace of a run, for `swarm plot`.
 #[derive(clap::Args, Clone, Debug, PartialEq)]
 pub struct RecordArgs {
-    /// Record a trace of the run into OUT/trace.postcard (for `swarm plot`).
+    /// Record the run into OUT/run.mcap (MCAP, Foxglove's schemas: for `swarm plot`, Foxglove, Lichtblick).
     #[arg(long)]
     pub record: bool,
     /// Record the robots every K ticks, 1 to 1000000.

@@ -31,7 +31,7 @@ pub fn run(args: &PlotArgs) -> Result<()> {
     create_dir(&out)?;
     let runs = dir.join("runs.csv");
     let trace_path = if input.is_dir() {
-        dir.join("trace.postcard")
+        dir.join(recording::FILE_NAME)
     } else {
         input.to_path_buf()
     };
@@ -41,11 +41,12 @@ pub fn run(args: &PlotArgs) -> Result<()> {
     } else {
         if !trace_path.exists() {
             bail!(
-                "{}: no trace.postcard or runs.csv here (record a run with `swarm simulate --record`, or run `swarm experiment`)",
-                input.display()
+                "{}: no {} or runs.csv here (record a run with `swarm simulate --record`, or run `swarm experiment`)",
+                input.display(),
+                recording::FILE_NAME
             );
         }
-        let trace = outcome::Trace::load(&trace_path)?;
+        let trace = recording::read(&trace_path)?;
         let target = |name: &str| out.join(name);
         figures::timeseries::error_curve(&trace, &target("fig3_error.png"))?;
         figures::timeseries::actions(&trace, &target("fig4_actions.png"))?;

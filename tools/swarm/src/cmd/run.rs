@@ -22,7 +22,7 @@ pub fn run(args: &RunArgs, log: &logs::Logging) -> Result<()> {
         &[
             "summary.json",
             "error.csv",
-            "trace.postcard",
+            recording::FILE_NAME,
             "scenario.toml",
         ],
     )?;
@@ -231,10 +231,10 @@ fn judge(
     }
     // Only the referee records: a standby that took over judged the run, but the trace is
     // lost with the referee, and what was asked for was not written.
-    let trace = out.join("trace.postcard");
+    let trace = out.join(recording::FILE_NAME);
     if recorded && !trace.is_file() {
         bail!(
-            "the trace asked for (--record) was not written to {}: the referee monitor that \
+            "the recording asked for (--record) was not written to {}: the referee monitor that \
              records it {} (summary.json and error.csv hold the run)",
             trace.display(),
             referee_end("ended without it"),

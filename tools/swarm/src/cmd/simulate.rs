@@ -30,9 +30,10 @@ pub fn run(args: &SimulateArgs) -> Result<()> {
     scenario.team.seed = seed;
     let options = args.record.options(&scenario)?;
     let kills = args.faults.plan(&scenario, seed)?;
-    let claimed = args
-        .out
-        .claim("simulate", &["summary.json", "error.csv", "trace.postcard"])?;
+    let claimed = args.out.claim(
+        "simulate",
+        &["summary.json", "error.csv", recording::FILE_NAME],
+    )?;
     let out = claimed.path();
     let mut sim = Simulation::new(&scenario, seed)?
         .report_error_every_tick()
@@ -70,10 +71,11 @@ pub fn run(args: &SimulateArgs) -> Result<()> {
     )?;
     write_error_csv(&out.join("error.csv"), &rows)?;
     if let Some(trace) = sim.take_trace() {
-        trace.save(&out.join("trace.postcard"))?;
+        recording::write_trace(&out.join(recording::FILE_NAME), &trace)?;
         say!(
-            "recorded {}/trace.postcard: draw it with `swarm plot {}`",
+            "recorded {}/{}: draw it with `swarm plot {}`, or open it in Foxglove",
             out.display(),
+            recording::FILE_NAME,
             out.display()
         );
     }
