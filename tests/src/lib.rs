@@ -138,3 +138,84 @@ pub fn read_json(path: &Path) -> serde_json::Value {
     let text = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
     serde_json::from_str(&text).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
 }
+
+/// The readers nobody here wrote, from PyPI, pinned: the MCAP project's reader, Foxglove's
+/// protobuf decoder for it, and a WebSocket client.
+pub const PYTHON_READERS: [&str; 3] = [
+    "mcap==1.6.0",
+    "mcap-protobuf-support==0.6.0",
+    "websocket-client==1.9.2",
+];
+
+/// A Python with [`PYTHON_READERS`] installed: a virtual environment made once under the
+/// build's target folder (`python3 -m venv`, then pip from PyPI, bounded to five minutes),
+/// reused by later runs. Panics naming what failed (no Python 3, no PyPI).
+pub fn python_readers() -> PathBuf {
+    static MADE: std::sync::Mutex<()> = std::sync::Mutex::new(());
+    let _one_at_a_time = MADE.lock().unwrap_or_else(|e| e.into_inner());
+    let venv = bin_dir().join("python-readers");
+    let python = venv.join("bin").join("python");
+    let ready = venv.join("installed");
+    if std::fs::read_to_string(&ready).ok().as_deref() == Some(&PYTHON_READERS.join("\n")) {
+        return python;
+    }
+    let _ = std::fs::remove_dir_all(&venv);
+    let run = |program: &Path, args: &[&str]| {
+        let out = Command::new("timeout")
+            .arg("300")
+            .arg(program)
+            .args(args)
+            .output()
+            .unwrap_or_else(|e| panic!("{}: {e}", program.display()));
+        assert!(
+            out.status.success(),
+            "{} {}: {}{}",
+            program.display(),
+            args.join(" "),
+            String::from_utf8_lossy(&out.stdout),
+            String::from_utf8_lossy(&out.stderr)
+        );
+    };
+    run(
+        Path::new("python3"),
+        &["-m", "venv", venv.to_str().unwrap()],
+    );
+    let mut install = vec![
+        "-m",
+        "pip",
+        "install",
+        "--quiet",
+        "--disable-pip-version-check",
+    ];
+    install.extend(PYTHON_READERS);
+    run(&python, &install);
+    std::fs::write(&ready, PYTHON_READERS.join("\n")).unwrap();
+    python
+}
+
+/// Runs `script` (a file of `tests/python/`) under [`python_readers`] with `args`, bounded
+/// to `seconds`, and parses what it prints as JSON.
+pub fn python_json(script: &str, args: &[&str], seconds: u32) -> serde_json::Value {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("python")
+        .join(script);
+    let out = Command::new("timeout")
+        .arg(seconds.to_string())
+        .arg(python_readers())
+        .arg(&path)
+        .args(args)
+        .output()
+        .unwrap_or_else(|e| panic!("{script}: {e}"));
+    assert!(
+        out.status.success(),
+        "{script} {}: {}",
+        args.join(" "),
+        String::from_utf8_lossy(&out.stderr)
+    );
+    serde_json::from_slice(&out.stdout).unwrap_or_else(|e| {
+        panic!(
+            "{script}: not JSON ({e}): {}",
+            String::from_utf8_lossy(&out.stdout)
+        )
+    })
+}

@@ -6,6 +6,38 @@
 /// 0.2 takes 200 s) to a million.
 pub const REALTIME: std::ops::RangeInclusive<f64> = 1e-3..=1e6;
 
+/// The pace of `--realtime X`: simulated time `t` is due `t / X` seconds after the pace
+/// began (no pace: always due). Used by the world and by `swarm simulate`.
+pub struct Pace {
+    realtime: Option<f64>,
+    started: std::time::Instant,
+}
+
+impl Pace {
+    /// A pace of `realtime` times wall-clock, from now.
+    pub fn new(realtime: Option<f64>) -> Pace {
+        Pace {
+            realtime,
+            started: std::time::Instant::now(),
+        }
+    }
+
+    /// Sleeps until simulated time `time` is due (at most an hour).
+    pub fn wait_for(&self, time: f64) {
+        let Some(x) = self.realtime else {
+            return;
+        };
+        // Bounded flags keep this finite; a time beyond what an Instant holds is never due.
+        let due = std::time::Duration::try_from_secs_f64(time / x)
+            .ok()
+            .and_then(|d| self.started.checked_add(d));
+        let now = std::time::Instant::now();
+        if let Some(wait) = due.and_then(|due| due.checked_duration_since(now)) {
+            std::thread::sleep(wait.min(std::time::Duration::from_secs(3600)));
+        }
+    }
+}
+
 /// Waits given in seconds: more than zero, at most an hour.
 pub const SECONDS: std::ops::RangeInclusive<f64> = f64::MIN_POSITIVE..=3600.0;
 

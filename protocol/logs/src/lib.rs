@@ -2,7 +2,7 @@
 //! referees), through `tracing`:
 //!
 //! * `RUST_LOG` filters, with `tracing-subscriber`'s directives (`warn`,
-//!   `info,world_process=debug`, ...); without it, `info`. A `RUST_LOG` that does not parse
+//!   `info,world_process=debug`, ...); without it, `info` (the Foxglove SDK: `warn`). A `RUST_LOG` that does not parse
 //!   is refused at start, naming it.
 //! * `--log-format text` (the default) writes lines for people, as the processes always have:
 //!   `world: agent 3 killed at tick 300 (fault injection)`; the message only, an `error: `
@@ -30,6 +30,10 @@ use std::sync::{Arc, Mutex, MutexGuard};
 
 use tracing::{Event, Level, Subscriber};
 use tracing_subscriber::EnvFilter;
+
+/// The filter without `RUST_LOG`: `info`, but only warnings from the Foxglove SDK (the
+/// live view: its server's start and every viewer's coming and going are not the run's).
+pub const DEFAULT_FILTER: &str = "info,foxglove=warn";
 use tracing_subscriber::fmt::format::Writer;
 use tracing_subscriber::fmt::time::{FormatTime, SystemTime};
 use tracing_subscriber::fmt::{FmtContext, FormatEvent, FormatFields};
@@ -214,12 +218,12 @@ impl<'a> tracing_subscriber::fmt::MakeWriter<'a> for LogFile {
 }
 
 /// Sets up this process's log: stderr, and `args.log_file` if given, in `args.log_format`,
-/// filtered by `RUST_LOG`. Call it once, first thing; a second call is refused.
+/// filtered by `RUST_LOG` ([`DEFAULT_FILTER`] without it). Call it once, first thing; a second call is refused.
 pub fn init(who: &Who, args: &LogArgs) -> Result<Logging, LogError> {
     let filter = match std::env::var("RUST_LOG") {
         Ok(v) if !v.trim().is_empty() => EnvFilter::try_new(&v)
             .map_err(|e| LogError(format!("RUST_LOG={v:?} is not a filter: {e}")))?,
-        _ => EnvFilter::new("info"),
+        _ => EnvFilter::new(DEFAULT_FILTER),
     };
     let file = LogFile::default();
     if let Some(path) = &args.log_file {

@@ -24,4 +24,4 @@ pub use runs::{RUNS_CSV_HEADER, RunRow, read_runs_csv, sort_rows, write_runs_csv
 pub use stats::{Stats, StrategyStats};
 pub use summary::{AgentStats, Ending, RunSummary, write_error_csv, write_json, write_whole};
 pub use tally::{CoverageFigures, ERROR_LEVELS, Tally};
-pub use trace::{RecordOptions, Recorder, Trace};
+pub use trace::{RecordOptions, RecordSink, Recorder, Trace};

@@ -249,12 +249,21 @@ fn last_map_tick(scenario: &scenario::Scenario) -> u64 {
     scenario.max_ticks().saturating_sub(1)
 }
 
+/// Where a recorder's records also go as they are made (a live view): each record once, in
+/// the order the recorder makes them.
+pub trait RecordSink: Send {
+    fn tick(&self, tick: &TickRecord);
+    fn frame(&self, frame: &Frame);
+    fn snapshot(&self, snapshot: &Snapshot);
+}
+
 /// Builds a trace tick by tick; fed by the simulator or by a monitor of a process swarm.
 pub struct Recorder {
     options: RecordOptions,
     trace: Trace,
     next_frame: f64,
     pending_snapshots: Vec<u64>,
+    sink: Option<Box<dyn RecordSink>>,
 }
 
 impl Recorder {
@@ -274,7 +283,14 @@ impl Recorder {
             options,
             next_frame: 0.0,
             pending_snapshots: pending,
+            sink: None,
         }
+    }
+
+    /// The same recorder, every record also given to `sink` as it is made.
+    pub fn with_sink(mut self, sink: Box<dyn RecordSink>) -> Recorder {
+        self.sink = Some(sink);
+        self
     }
 
     /// Whether tick `tick`'s maps are wanted (a snapshot or a frame).
@@ -309,6 +325,9 @@ impl Recorder {
                 merged: (0..positions.len()).map(merged).collect(),
                 positions: positions.to_vec(),
             });
+            if let Some(sink) = &self.sink {
+                sink.snapshot(self.trace.snapshots.last().expect("just pushed"));
+            }
         }
         if time >= self.next_frame {
             let coverage = grid
@@ -328,6 +347,9 @@ impl Recorder {
                 positions: positions.to_vec(),
                 objectives: objectives.to_vec(),
             });
+            if let Some(sink) = &self.sink {
+                sink.frame(self.trace.frames.last().expect("just pushed"));
+            }
             while self.next_frame <= time {
                 self.next_frame += self.options.frame_every;
             }
@@ -343,6 +365,9 @@ impl Recorder {
                 error,
                 robots,
             });
+            if let Some(sink) = &self.sink {
+                sink.tick(self.trace.ticks.last().expect("just pushed"));
+            }
         }
     }
 

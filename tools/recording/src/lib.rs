@@ -19,14 +19,19 @@
 //!
 //! [`Recording`] writes one (record by record, as the run goes, or a whole
 //! [`outcome::Trace`] at once with [`write_trace`]); [`read`] reads one back into an
-//! `outcome::Trace` for the figures, checked as a trace is.
+//! `outcome::Trace` for the figures, checked as a trace is. [`Live`] serves the same
+//! channels over the Foxglove WebSocket protocol while a run goes (an
+//! [`outcome::RecordSink`] of the run's recorder).
 
+mod live;
 mod messages;
+mod publisher;
 mod reader;
 mod scene;
 mod topics;
 mod writer;
 
+pub use live::{DEFAULT_ADDRESS, Live};
 pub use reader::{from_bytes, read};
 pub use topics::Topic;
 pub use writer::{Recording, write_trace};

@@ -1,25 +1,20 @@
-//! Writing a recording: [`Recording`], record by record, and [`write_trace`], a whole trace.
+//! Writing a recording to a file: [`Recording`], record by record, and [`write_trace`], a
+//! whole trace.
 
 use std::collections::BTreeMap;
 use std::fs::File;
 use std::io::BufWriter;
 use std::path::{Path, PathBuf};
-use std::sync::Arc;
 
-use foxglove::messages::{Grid, Log, SceneUpdate, log::Level};
-use foxglove::{
-    Channel, Context, McapAttachment, McapWriterHandle, PartialMetadata, RawChannel, Schema,
-};
+use foxglove::messages::log::Level;
+use foxglove::{McapAttachment, McapWriterHandle};
 use outcome::Trace;
 use outcome::trace::{Frame, Snapshot, TickRecord};
 use scenario::Scenario;
 
 use crate::RecordingError;
-use crate::messages::{
-    GridShape, PlacesMessage, TeamMessage, nanos, places_schema, team_schema, timestamp,
-};
-use crate::scene::Scene;
-use crate::topics::{self, METADATA, SCENARIO_ATTACHMENT, Topic};
+use crate::publisher::Publisher;
+use crate::topics::{METADATA, SCENARIO_ATTACHMENT};
 
 /// A recording being written: every record goes to the recording's channels as it comes, and
 /// the file appears at its path whole when [`Recording::finish`] returns (until then it is
@@ -28,43 +23,13 @@ pub struct Recording {
     mcap: Option<McapWriterHandle<BufWriter<File>>>,
     path: PathBuf,
     partial: PathBuf,
-    shape: GridShape,
-    walls: Vec<bool>,
-    scene: Scene,
     seed: u64,
-    channels: Channels,
-    // Held last: the channels and the file's sink are bound to it.
-    _context: Arc<Context>,
-}
-
-struct Channels {
-    coverage: Channel<Grid>,
-    coverage_robots: Arc<RawChannel>,
-    robots: Channel<SceneUpdate>,
-    team: Arc<RawChannel>,
-    snapshot_team: Channel<Grid>,
-    snapshot_robots: Arc<RawChannel>,
-    snapshot_merged: Vec<Channel<Grid>>,
-    log: Channel<Log>,
+    publisher: Publisher,
 }
 
 fn failed(what: &str, path: &Path) -> impl Fn(foxglove::FoxgloveError) -> RecordingError {
     let at = format!("{what} {}", path.display());
     move |e| RecordingError(format!("{at}: {e}"))
-}
-
-fn json_channel(
-    context: &Arc<Context>,
-    topic: &str,
-    title: &str,
-    schema: String,
-) -> Result<Arc<RawChannel>, RecordingError> {
-    context
-        .channel_builder(topic)
-        .message_encoding("json")
-        .schema(Schema::new(title, "jsonschema", schema.into_bytes()))
-        .build_raw()
-        .map_err(|e| RecordingError(format!("channel {topic}: {e}")))
 }
 
 impl Recording {
@@ -81,72 +46,32 @@ impl Recording {
             std::fs::create_dir_all(dir)
                 .map_err(|e| RecordingError(format!("{}: {e}", dir.display())))?;
         }
+        let publisher = Publisher::new(scenario, seed)?;
         let file = File::create(&partial)
             .map_err(|e| RecordingError(format!("{}: {e}", partial.display())))?;
-        let context = Context::new();
-        let mcap = match context.mcap_writer().create(BufWriter::new(file)) {
+        let mcap = match publisher.context.mcap_writer().create(BufWriter::new(file)) {
             Ok(mcap) => mcap,
             Err(e) => {
                 let _ = std::fs::remove_file(&partial);
                 return Err(failed("cannot start", path)(e));
             }
         };
-        let grid = coverage::Grid::new(scenario.size(), scenario.domain.resolution);
-        let domain = scenario.build_domain();
-        let walls = grid
-            .all()
-            .cells()
-            .map(|(ix, iy)| !domain.free_space().is_free(grid.index(ix, iy)))
-            .collect();
-        let trace = Trace::empty(scenario, seed);
-        let mut recording = Recording {
+        let recording = Recording {
             mcap: Some(mcap),
             path: path.to_owned(),
             partial,
-            shape: GridShape {
-                nx: trace.nx,
-                ny: trace.ny,
-                size: trace.size,
-            },
-            walls,
-            scene: Scene {
-                body_radius: scenario.team.radius,
-                ranges: trace.ranges.clone(),
-            },
             seed,
-            channels: Channels {
-                coverage: context.channel_builder(Topic::Coverage.name()).build(),
-                coverage_robots: json_channel(
-                    &context,
-                    Topic::CoverageRobots.name(),
-                    "coverage.Places",
-                    places_schema(),
-                )?,
-                robots: context.channel_builder(Topic::Robots.name()).build(),
-                team: json_channel(&context, Topic::Team.name(), "coverage.Team", team_schema())?,
-                snapshot_team: context.channel_builder(Topic::SnapshotTeam.name()).build(),
-                snapshot_robots: json_channel(
-                    &context,
-                    Topic::SnapshotRobots.name(),
-                    "coverage.Places",
-                    places_schema(),
-                )?,
-                snapshot_merged: (0..scenario.team.robots)
-                    .map(|i| context.channel_builder(topics::snapshot_robot(i)).build())
-                    .collect(),
-                log: context.channel_builder(Topic::Log.name()).build(),
-            },
-            _context: context,
+            publisher,
         };
         recording.attach(
             SCENARIO_ATTACHMENT,
             "application/toml",
-            trace.scenario.as_bytes(),
+            scenario.to_toml().as_bytes(),
         )?;
         Ok(recording)
     }
 
-    fn attach(&mut self, name: &str, media_type: &str, data: &[u8]) -> Result<(), RecordingError> {
+    fn attach(&self, name: &str, media_type: &str, data: &[u8]) -> Result<(), RecordingError> {
         let mcap = self
             .mcap
             .as_ref()
@@ -161,86 +86,24 @@ impl Recording {
         .map_err(failed("cannot write to", &self.path))
     }
 
-    fn at(time: f64) -> PartialMetadata {
-        PartialMetadata::with_log_time(nanos(time))
-    }
-
-    fn json(channel: &RawChannel, time: f64, message: &impl serde::Serialize) {
-        let bytes = serde_json::to_vec(message).expect("a recording's messages serialize");
-        channel.log_with_meta(&bytes, Recording::at(time));
-    }
-
     /// The robots of a recorded tick: `/team` and `/robots`.
     pub fn tick(&self, tick: &TickRecord) {
-        Recording::json(
-            &self.channels.team,
-            tick.time,
-            &TeamMessage {
-                tick: tick.tick,
-                time: tick.time,
-                e_dx: tick.error,
-                robots: tick.robots.clone(),
-            },
-        );
-        self.channels
-            .robots
-            .log_with_meta(&self.scene.update(tick), Recording::at(tick.time));
+        self.publisher.tick(tick);
     }
 
     /// A frame of the team's coverage: `/coverage` and `/coverage/robots`.
     pub fn frame(&self, frame: &Frame) {
-        let grid = self
-            .shape
-            .coverage_grid(frame.time, &frame.coverage, &self.walls);
-        self.channels
-            .coverage
-            .log_with_meta(&grid, Recording::at(frame.time));
-        Recording::json(
-            &self.channels.coverage_robots,
-            frame.time,
-            &PlacesMessage {
-                tick: frame.tick,
-                time: frame.time,
-                positions: frame.positions.clone(),
-                objectives: Some(frame.objectives.clone()),
-            },
-        );
+        self.publisher.frame(frame);
     }
 
     /// The full maps of a snapshot: `/snapshot/team`, `/snapshot/robot/<i>`, `/snapshot/robots`.
     pub fn snapshot(&self, snapshot: &Snapshot) {
-        let at = || Recording::at(snapshot.time);
-        self.channels
-            .snapshot_team
-            .log_with_meta(&self.shape.map_grid(snapshot.time, &snapshot.global), at());
-        for (channel, merged) in self.channels.snapshot_merged.iter().zip(&snapshot.merged) {
-            channel.log_with_meta(&self.shape.map_grid(snapshot.time, merged), at());
-        }
-        Recording::json(
-            &self.channels.snapshot_robots,
-            snapshot.time,
-            &PlacesMessage {
-                tick: snapshot.tick,
-                time: snapshot.time,
-                positions: snapshot.positions.clone(),
-                objectives: None,
-            },
-        );
+        self.publisher.snapshot(snapshot);
     }
 
     /// A log line at time `time` of the run: `/log`.
     pub fn log(&self, time: f64, level: Level, name: &str, message: &str) {
-        self.channels.log.log_with_meta(
-            &Log {
-                timestamp: Some(timestamp(time)),
-                level: level as i32,
-                message: message.into(),
-                name: name.into(),
-                file: String::new(),
-                line: 0,
-            },
-            Recording::at(time),
-        );
+        self.publisher.log(time, level, name, message);
     }
 
     /// Ends the recording: the metadata record `run` (seed, completion time), the file
@@ -287,7 +150,8 @@ impl Drop for Recording {
     }
 }
 
-/// Writes a whole trace as a recording at `path`, its records in the order of their ticks.
+/// Writes a whole trace as a recording at `path`, its records in the order of their ticks
+/// (so that the same run gives the same bytes, whichever process recorded it).
 pub fn write_trace(path: &Path, trace: &Trace) -> Result<(), RecordingError> {
     let scenario = Scenario::from_toml(&trace.scenario)
         .map_err(|e| RecordingError(format!("the trace's scenario: {e}")))?;

@@ -32,6 +32,8 @@ pub struct Following<'a> {
     /// Show a progress bar.
     pub progress: bool,
     pub record: Option<RecordOptions>,
+    /// Serve the run live here (a recorder runs for it, recording or not).
+    pub live: Option<std::net::SocketAddr>,
     pub checkpoint: Option<Checkpoint<'a>>,
     /// How long a world not seen yet may take to appear.
     pub world_wait: Duration,
@@ -171,6 +173,9 @@ struct Watch<'a> {
     me: u32,
     agg: Aggregate,
     recorder: Option<Recorder>,
+    /// Whether the recorder's trace is the run's recording (`false`: it runs for a live
+    /// view only).
+    keeps_trace: bool,
     /// The positions and error of the last tick: this tick's states carry its actions.
     previous: Option<(Vec<[f64; 2]>, f64)>,
     /// Every robot's states (the referee sums every own map; a follower draws them all).
@@ -210,12 +215,25 @@ impl<'a> Watch<'a> {
             ProgressStyle::with_template("{elapsed_precise} tick {pos}/{len} {msg}")
                 .expect("a valid template"),
         );
+        let seed = scenario.team.seed;
+        let recorder = match (&how.record, how.live) {
+            (None, None) => None,
+            (options, None) => options.clone().map(|o| Recorder::new(scenario, seed, o)),
+            (options, Some(address)) => {
+                let live = recording::Live::start(address, scenario, seed)?;
+                tracing::info!(
+                    "live view on ws://{}: in Foxglove or Lichtblick, open a connection \
+                     (Foxglove WebSocket) to it",
+                    live.address()
+                );
+                let options = options.clone().unwrap_or_default();
+                Some(Recorder::new(scenario, seed, options).with_sink(Box::new(live)))
+            }
+        };
         Ok(Watch {
             agg: Aggregate::new(&domain, scenario),
-            recorder: how
-                .record
-                .clone()
-                .map(|o| Recorder::new(scenario, scenario.team.seed, o)),
+            recorder,
+            keeps_trace: how.record.is_some(),
             scenario,
             domain,
             role: how.role,
@@ -408,7 +426,10 @@ impl<'a> Watch<'a> {
         if let Some(ending) = ending {
             observed.summary.ended = ending;
         }
-        observed.trace = self.recorder.map(|r| r.finish(observed.summary.t_complete));
+        observed.trace = self
+            .recorder
+            .map(|r| r.finish(observed.summary.t_complete))
+            .filter(|_| self.keeps_trace);
         observed
     }
 }

@@ -99,6 +99,11 @@ pub struct SimulateArgs {
     pub faults: FaultArgs,
     #[command(flatten)]
     pub record: RecordArgs,
+    #[command(flatten)]
+    pub live: LiveArg,
+    /// Pace simulated time at this many times wall-clock, 0.001 to 1e6 (to watch it live).
+    #[arg(long, value_parser = protocol::bounds::realtime)]
+    pub realtime: Option<f64>,
 }
 
 #[derive(clap::Args)]
@@ -132,6 +137,8 @@ pub struct RunArgs {
     pub restart: bool,
     #[command(flatten)]
     pub record: RecordArgs,
+    #[command(flatten)]
+    pub live: LiveArg,
     #[command(flatten)]
     pub state_memory: StateMemoryArg,
     #[command(flatten)]
@@ -196,6 +203,8 @@ pub struct MonitorArgs {
     pub out: Option<PathBuf>,
     #[command(flatten)]
     pub record: RecordArgs,
+    #[command(flatten)]
+    pub live: LiveArg,
     /// How long to wait for the swarm's world process to appear before giving up, in
     /// seconds (`swarm run` passes its start-up wait: hundreds of processes starting on a
     /// few cores start the world slowly).
@@ -216,6 +225,7 @@ impl MonitorArgs {
             .switch("--standby", self.standby)
             .path("--out", self.out.as_deref());
         self.record.write_argv(&mut argv);
+        argv.maybe("--live", self.live.live.map(|a| a.to_string()));
         argv.value("--world-wait-s", self.world_wait_s.to_string())
             .path("--error-file", self.error_file.as_deref());
         argv.with_scenario(self.scenario.scenario.as_deref())
@@ -654,6 +664,17 @@ impl FaultArgs {
         scenario::faults::plan(&self.kills, self.kill_random, self.kill_before, team, seed)
             .map_err(anyhow::Error::msg)
     }
+}
+
+/// A live view of a run.
+#[derive(clap::Args, Clone, Debug, PartialEq)]
+pub struct LiveArg {
+    /// Serve the run live over the Foxglove WebSocket protocol on ADDR (default
+    /// 127.0.0.1:8765, this machine only; port 0: any free port, logged) for Foxglove or
+    /// Lichtblick to connect to: the channels of a recording (docs/output-files-and-figures.md).
+    /// A viewer changes no result and never slows the run (a slow one loses messages).
+    #[arg(long, value_name = "ADDR", num_args = 0..=1, require_equals = false, default_missing_value = recording::DEFAULT_ADDRESS)]
+    pub live: Option<std::net::SocketAddr>,
 }
 
 /// Recording a trace of a run, for `swarm plot`.

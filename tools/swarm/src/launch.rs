@@ -39,6 +39,8 @@ pub struct Plan {
     pub realtime: Option<f64>,
     /// What the referee records, if anything.
     pub record: Option<RecordArgs>,
+    /// Where the referee serves the live view, if anywhere.
+    pub live: Option<std::net::SocketAddr>,
     /// Agents to SIGKILL, and when (the world pauses at that tick until it is done).
     pub kills: Vec<Death>,
     /// Start a replacement for every killed agent.
@@ -357,6 +359,7 @@ impl<'a> Launcher<'a> {
                 referee.record = record.clone();
             }
             referee.error_file = self.plan.referee_error.clone();
+            referee.live.live = self.plan.live;
         }
         referee
     }

@@ -5,6 +5,7 @@ use std::time::{Duration, Instant};
 
 use coverage::Exchange;
 use nalgebra::Vector2;
+use protocol::bounds::Pace;
 use protocol::messages::FULL_STATES;
 use protocol::{SwarmId, phase};
 use scenario::Scenario;
@@ -26,15 +27,14 @@ pub struct LockStep {
     roll: Roll,
     referees: Referees,
     kills: Vec<scenario::Death>,
-    realtime: Option<f64>,
     stats: Option<std::path::PathBuf>,
     deadline: Duration,
     /// The tick being run.
     tick: u64,
     /// Under [`Exchange::NextTick`], the tick whose verdict comes during this one.
     pending_verdict: Option<u64>,
-    /// When tick 0 started (the pacing's origin).
-    started: Instant,
+    /// `--realtime`'s pace, from tick 0.
+    pace: Pace,
     ports: Ports,
     /// Last: the swarm's files go after the ports, if this is the last process out.
     _cleanup: protocol::LastOneOut,
@@ -69,17 +69,16 @@ impl LockStep {
                 standby: args.standby,
             },
             kills: args.kills.clone(),
-            realtime: args.realtime,
             stats: args.stats.clone(),
             deadline: Duration::from_millis(args.deadline_ms),
             tick: 0,
             pending_verdict: None,
-            started: Instant::now(),
+            pace: Pace::new(args.realtime),
             ports,
             _cleanup: cleanup,
         };
         lock_step.greet(args.startup_s, args.launcher || !args.kills.is_empty())?;
-        lock_step.started = Instant::now();
+        lock_step.pace = Pace::new(args.realtime);
         Ok(lock_step)
     }
 
@@ -166,7 +165,7 @@ impl LockStep {
             return Err("every agent is dead".to_string());
         }
         self.step();
-        self.pace();
+        self.pace.wait_for(self.tick as f64 * self.scenario.time.dt);
         Ok(None)
     }
 
@@ -325,20 +324,6 @@ impl LockStep {
             .collect();
         self.world.step(&commands);
         self.tick += 1;
-    }
-
-    /// Under `--realtime`, sleeps until simulated time is due.
-    fn pace(&self) {
-        let Some(x) = self.realtime else {
-            return;
-        };
-        // Bounded flags keep this finite; a time beyond what an Instant holds is never due.
-        let due = Duration::try_from_secs_f64(self.tick as f64 * self.scenario.time.dt / x)
-            .ok()
-            .and_then(|d| self.started.checked_add(d));
-        if let Some(wait) = due.and_then(|due| due.checked_duration_since(Instant::now())) {
-            std::thread::sleep(wait.min(Duration::from_secs(3600)));
-        }
     }
 
     /// The end, whatever ended the run: `OVER` said to everybody, the lock step's figures

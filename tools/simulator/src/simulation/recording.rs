@@ -80,6 +80,17 @@ impl Simulation {
         self
     }
 
+    /// Record a trace of the run, every record also given to `sink` as it is made (a live
+    /// view).
+    pub fn record_to(
+        mut self,
+        options: RecordOptions,
+        sink: Box<dyn outcome::RecordSink>,
+    ) -> Simulation {
+        self.recorder = Some(Recorder::new(&self.scenario, self.seed, options).with_sink(sink));
+        self
+    }
+
     /// The trace recorded so far, if recording (ends the recording).
     pub fn take_trace(&mut self) -> Option<Trace> {
         let done = self.tally.completed_at();

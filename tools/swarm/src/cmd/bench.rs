@@ -269,6 +269,7 @@ fn bench_swarm(scenario: &scenario::Scenario, args: &BenchRunArgs) -> Result<Run
     let plan = launch::Plan {
         realtime: None,
         record: None,
+        live: None,
         kills: Vec::new(),
         restart: false,
         world_stats: Some(world_stats.clone()),

@@ -64,6 +64,7 @@ fn follow(args: &MonitorArgs) -> Result<()> {
             role,
             progress: role != monitor::Role::Standby,
             record: options,
+            live: args.live.live,
             checkpoint,
             world_wait: std::time::Duration::from_secs_f64(args.world_wait_s),
         },

@@ -39,6 +39,7 @@ pub fn run(args: &RunArgs, log: &logs::Logging) -> Result<()> {
     let plan = launch::Plan {
         realtime: args.realtime,
         record: Some(args.record.clone()),
+        live: args.live.live,
         kills,
         restart: args.restart,
         world_stats: None,

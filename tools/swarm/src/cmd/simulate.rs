@@ -38,9 +38,22 @@ pub fn run(args: &SimulateArgs) -> Result<()> {
     let mut sim = Simulation::new(&scenario, seed)?
         .report_error_every_tick()
         .with_kills(&kills)?;
-    if let Some(options) = options {
-        sim = sim.record(options);
+    // A live view is fed by the recorder, which then runs whether or not the run is recorded.
+    let recorded = options.is_some();
+    match (options, args.live.live) {
+        (None, None) => {}
+        (Some(options), None) => sim = sim.record(options),
+        (options, Some(address)) => {
+            let live = recording::Live::start(address, &scenario, seed)?;
+            tracing::info!(
+                "live view on ws://{}: in Foxglove or Lichtblick, open a connection (Foxglove \
+                 WebSocket) to it",
+                live.address()
+            );
+            sim = sim.record_to(options.unwrap_or_default(), Box::new(live));
+        }
     }
+    let pace = protocol::bounds::Pace::new(args.realtime);
     let bar = ProgressBar::new(scenario.max_ticks()).with_style(
         ProgressStyle::with_template("{elapsed_precise} tick {pos}/{len} {msg}")
             .expect("a valid template"),
@@ -52,6 +65,7 @@ pub fn run(args: &SimulateArgs) -> Result<()> {
     let finished = sim.run_unless(crate::interrupt::flag(), |tick| {
         let error = tick.error.unwrap_or(f64::NAN);
         rows.push((tick.time, error));
+        pace.wait_for(tick.time);
         if tick.tick % 100 == 0 {
             bar.set_position(tick.tick);
             bar.set_message(format!("e_Dx {error:.5}"));
@@ -70,7 +84,7 @@ pub fn run(args: &SimulateArgs) -> Result<()> {
         },
     )?;
     write_error_csv(&out.join("error.csv"), &rows)?;
-    if let Some(trace) = sim.take_trace() {
+    if let Some(trace) = sim.take_trace().filter(|_| recorded) {
         recording::write_trace(&out.join(recording::FILE_NAME), &trace)?;
         say!(
             "recorded {}/{}: draw it with `swarm plot {}`, or open it in Foxglove",
