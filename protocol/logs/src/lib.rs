@@ -31,6 +31,9 @@ use std::sync::{Arc, Mutex, MutexGuard};
 use tracing::{Event, Level, Subscriber};
 use tracing_subscriber::EnvFilter;
 
+mod kept;
+pub use kept::{KEPT_LINES, KeptLine};
+
 /// The filter without `RUST_LOG`: `info`, but only warnings from the Foxglove SDK (the
 /// live view: its server's start and every viewer's coming and going are not the run's).
 pub const DEFAULT_FILTER: &str = "info,foxglove=warn";
@@ -158,6 +161,7 @@ impl std::error::Error for LogError {}
 pub struct Logging {
     _span: tracing::span::EnteredSpan,
     file: LogFile,
+    kept: kept::KeptLines,
     format: LogFormat,
 }
 
@@ -165,6 +169,18 @@ impl Logging {
     /// The format of this process's lines (for the children it starts).
     pub fn format(&self) -> LogFormat {
         self.format
+    }
+
+    /// From now on, the lines that pass the filter are also kept (for a recording's `/log`),
+    /// up to [`KEPT_LINES`].
+    pub fn keep_lines(&self) {
+        self.kept.start();
+    }
+
+    /// The lines kept since [`Logging::keep_lines`] or the last call, and how many more were
+    /// not kept.
+    pub fn kept_lines(&self) -> (Vec<KeptLine>, u64) {
+        self.kept.take()
     }
 
     /// From now on, the log goes to `path` too, unless it already goes to a file
@@ -230,9 +246,11 @@ pub fn init(who: &Who, args: &LogArgs) -> Result<Logging, LogError> {
         *file.lock() = Some(open_log_file(path)?);
     }
     // One filter for the terminal and the file: they write the same events.
+    let kept = kept::KeptLines::default();
     let layers = vec![
         layer(who, args.log_format, std::io::stderr, false),
         layer(who, args.log_format, file.clone(), true),
+        kept.clone().boxed(),
     ];
     let subscriber = Registry::default().with(layers.with_filter(filter));
     tracing::subscriber::set_global_default(subscriber)
@@ -240,6 +258,7 @@ pub fn init(who: &Who, args: &LogArgs) -> Result<Logging, LogError> {
     Ok(Logging {
         _span: who.span().entered(),
         file,
+        kept,
         format: args.log_format,
     })
 }

@@ -63,7 +63,7 @@ fn traces_round_trip_and_bad_files_are_refused() {
     assert_eq!(t.frames.len(), 26, "a frame every 10 time units from t = 0");
     let dir = out_dir("roundtrip");
     let path = dir.join(recording::FILE_NAME);
-    recording::write_trace(&path, &t).unwrap();
+    recording::write_trace(&path, &t, &[]).unwrap();
     assert_eq!(recording::read(&path).unwrap(), t);
     std::fs::write(&path, b"not a recording").unwrap();
     let refused = recording::read(&path).unwrap_err().to_string();

@@ -29,7 +29,7 @@ fn trace_bytes() -> &'static [u8] {
         let dir = std::env::temp_dir().join(format!("hostile-traces-{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
         let path = dir.join(recording::FILE_NAME);
-        recording::write_trace(&path, &trace).unwrap();
+        recording::write_trace(&path, &trace, &[]).unwrap();
         let bytes = std::fs::read(&path).unwrap();
         let _ = std::fs::remove_dir_all(&dir);
         bytes

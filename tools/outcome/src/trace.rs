@@ -264,6 +264,8 @@ pub struct Recorder {
     next_frame: f64,
     pending_snapshots: Vec<u64>,
     sink: Option<Box<dyn RecordSink>>,
+    /// Whether records are kept in the trace (not when they only go to the sink).
+    keep: bool,
 }
 
 impl Recorder {
@@ -284,6 +286,7 @@ impl Recorder {
             next_frame: 0.0,
             pending_snapshots: pending,
             sink: None,
+            keep: true,
         }
     }
 
@@ -293,9 +296,39 @@ impl Recorder {
         self
     }
 
+    /// The same recorder, its records given to `sink` only: its trace keeps none (a live
+    /// view of a run not recorded holds no memory that grows with the run).
+    pub fn only_to(mut self, sink: Box<dyn RecordSink>) -> Recorder {
+        self.sink = Some(sink);
+        self.keep = false;
+        self
+    }
+
+    /// Gives `record` to the sink, and keeps it in `records` unless only the sink has it.
+    fn emit<T>(
+        sink: &Option<Box<dyn RecordSink>>,
+        keep: bool,
+        records: &mut Vec<T>,
+        record: T,
+        give: fn(&dyn RecordSink, &T),
+    ) {
+        if let Some(sink) = sink {
+            give(sink.as_ref(), &record);
+        }
+        if keep {
+            records.push(record);
+        }
+    }
+
     /// Whether tick `tick`'s maps are wanted (a snapshot or a frame).
     pub fn wants_maps(&self, tick: u64) -> bool {
         self.pending_snapshots.contains(&tick) || tick as f64 * self.trace.dt >= self.next_frame
+    }
+
+    /// Whether tick `tick`'s robots' merged maps are wanted (a snapshot; a frame needs the
+    /// team's coverage only).
+    pub fn wants_merged_maps(&self, tick: u64) -> bool {
+        self.pending_snapshots.contains(&tick)
     }
 
     /// Records the maps of tick `tick`: `global(ix, iy)` is the team's coverage, `merged(i)`
@@ -318,16 +351,20 @@ impl Recorder {
                 .collect()
         };
         if self.pending_snapshots.contains(&tick) {
-            self.trace.snapshots.push(Snapshot {
+            let snapshot = Snapshot {
                 tick,
                 time,
                 global: row_major(global),
                 merged: (0..positions.len()).map(merged).collect(),
                 positions: positions.to_vec(),
-            });
-            if let Some(sink) = &self.sink {
-                sink.snapshot(self.trace.snapshots.last().expect("just pushed"));
-            }
+            };
+            Recorder::emit(
+                &self.sink,
+                self.keep,
+                &mut self.trace.snapshots,
+                snapshot,
+                |s, r| s.snapshot(r),
+            );
         }
         if time >= self.next_frame {
             let coverage = grid
@@ -340,16 +377,20 @@ impl Recorder {
                         .clamp(0.0, 255.0) as u8
                 })
                 .collect();
-            self.trace.frames.push(Frame {
+            let frame = Frame {
                 tick,
                 time,
                 coverage,
                 positions: positions.to_vec(),
                 objectives: objectives.to_vec(),
-            });
-            if let Some(sink) = &self.sink {
-                sink.frame(self.trace.frames.last().expect("just pushed"));
-            }
+            };
+            Recorder::emit(
+                &self.sink,
+                self.keep,
+                &mut self.trace.frames,
+                frame,
+                |s, r| s.frame(r),
+            );
             while self.next_frame <= time {
                 self.next_frame += self.options.frame_every;
             }
@@ -359,15 +400,19 @@ impl Recorder {
     /// Records the robots of tick `tick` (kept every `every` ticks).
     pub fn robots(&mut self, tick: u64, error: f64, robots: Vec<RobotRecord>) {
         if tick.is_multiple_of(self.options.every) {
-            self.trace.ticks.push(TickRecord {
+            let record = TickRecord {
                 tick,
                 time: tick as f64 * self.trace.dt,
                 error,
                 robots,
-            });
-            if let Some(sink) = &self.sink {
-                sink.tick(self.trace.ticks.last().expect("just pushed"));
-            }
+            };
+            Recorder::emit(
+                &self.sink,
+                self.keep,
+                &mut self.trace.ticks,
+                record,
+                |s, r| s.tick(r),
+            );
         }
     }
 

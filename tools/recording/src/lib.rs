@@ -9,7 +9,7 @@
 //! | `/coverage/robots` | JSON | the robots' positions and objectives at each `/coverage` grid (the animation's dots) |
 //! | `/snapshot/team`, `/snapshot/robot/<i>` | `foxglove.Grid` | at the snapshot times: `Λ` and every robot's merged map (field `coverage`, float32; Figs. 5 and 6) |
 //! | `/snapshot/robots` | JSON | the robots' positions at each snapshot |
-//! | `/log` | `foxglove.Log` | the recording process's log lines |
+//! | `/log` | `foxglove.Log` | the recording process's log lines (`swarm simulate`'s; under `swarm run`, the referee's), at the time of the tick each names |
 //!
 //! Every message is stamped with its tick's time (one time unit = one second), so that the
 //! same scenario and seed give the same messages from `swarm simulate` and `swarm run`

@@ -21,6 +21,11 @@ pub const DEFAULT_ADDRESS: &str = "127.0.0.1:8765";
 /// stalled viewer loses messages; the run never waits for it).
 const BACKLOG: usize = 1024;
 
+/// The most robot updates (`/team`, `/robots`) a viewer is sent per second of wall-clock:
+/// what a screen shows. A recording keeps every tick; a live view of a swarm making
+/// hundreds of ticks a second shows the latest at this rate (frames and snapshots: all).
+pub const UPDATES_PER_SECOND: f64 = 30.0;
+
 /// How long stopping the server may take.
 const STOP_TIME: Duration = Duration::from_secs(2);
 
@@ -30,6 +35,8 @@ pub struct Live {
     server: Option<WebSocketServerHandle>,
     runtime: Option<tokio::runtime::Runtime>,
     address: SocketAddr,
+    /// When robots were last sent.
+    last_update: std::cell::Cell<Option<std::time::Instant>>,
 }
 
 impl Live {
@@ -64,6 +71,7 @@ impl Live {
             server: Some(server),
             runtime: Some(runtime),
             address,
+            last_update: std::cell::Cell::new(None),
         })
     }
 
@@ -82,6 +90,15 @@ impl Live {
 
 impl RecordSink for Live {
     fn tick(&self, tick: &TickRecord) {
+        let now = std::time::Instant::now();
+        let due = self
+            .last_update
+            .get()
+            .is_none_or(|t| now.duration_since(t).as_secs_f64() >= 1.0 / UPDATES_PER_SECOND);
+        if !due {
+            return;
+        }
+        self.last_update.set(Some(now));
         self.publisher.tick(tick);
         if let Some(server) = &self.server {
             server.broadcast_time(crate::messages::nanos(tick.time));

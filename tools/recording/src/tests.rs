@@ -44,7 +44,7 @@ fn a_trace_read_back_from_its_recording_is_the_same_trace() {
     ] {
         assert!(!trace.ticks.is_empty() && !trace.frames.is_empty() && trace.snapshots.len() >= 2);
         let path = dir.join(format!("{name}.mcap"));
-        write_trace(&path, &trace).unwrap();
+        write_trace(&path, &trace, &[]).unwrap();
         assert_eq!(read(&path).unwrap(), trace, "{name}");
     }
     let _ = std::fs::remove_dir_all(&dir);
@@ -56,7 +56,7 @@ fn the_coverage_grid_marks_the_walls_of_the_scenario() {
     let scenario = office();
     let trace = trace_of(&scenario, 30.0);
     let path = dir.join("run.mcap");
-    write_trace(&path, &trace).unwrap();
+    write_trace(&path, &trace, &[]).unwrap();
     let bytes = std::fs::read(&path).unwrap();
     let shape = GridShape {
         nx: trace.nx,
@@ -103,7 +103,7 @@ fn damaged_recordings_are_refused_by_name_never_with_a_panic() {
     let dir = out_dir("damaged");
     let trace = trace_of(&scenario::Scenario::default(), 30.0);
     let path = dir.join("run.mcap");
-    write_trace(&path, &trace).unwrap();
+    write_trace(&path, &trace, &[]).unwrap();
     let good = std::fs::read(&path).unwrap();
     let damaged = dir.join("damaged.mcap");
     let mut refused = 0;
@@ -130,5 +130,56 @@ fn damaged_recordings_are_refused_by_name_never_with_a_panic() {
         }
     }
     assert!(refused > 100, "{refused} of 300 damaged files refused");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn log_lines_go_to_the_log_topic_at_the_time_of_the_tick_they_name() {
+    let dir = out_dir("log");
+    let trace = trace_of(&scenario::Scenario::default(), 20.0);
+    let line = |level, message: &str, tick| logs::KeptLine {
+        level,
+        target: "swarm_cli".into(),
+        message: message.into(),
+        tick,
+    };
+    let lines = [
+        line(tracing::Level::INFO, "starting", None),
+        line(tracing::Level::WARN, "agent 2 gone", Some(40)),
+        line(tracing::Level::ERROR, "after it", None),
+    ];
+    let path = dir.join("run.mcap");
+    write_trace(&path, &trace, &lines).unwrap();
+    let bytes = std::fs::read(&path).unwrap();
+    let mut seen = Vec::new();
+    for message in mcap::MessageStream::new(&bytes).unwrap() {
+        let message = message.unwrap();
+        if message.channel.topic == Topic::Log.name() {
+            let log = foxglove::messages::Log::decode(&message.data[..]).unwrap();
+            seen.push((log.level, log.message, log.name, message.log_time));
+        }
+    }
+    use foxglove::messages::log::Level;
+    let at = |tick: u64| (tick as f64 * trace.dt * 1e9).round() as u64;
+    assert_eq!(
+        seen,
+        vec![
+            (Level::Info as i32, "starting".into(), "swarm_cli".into(), 0),
+            (
+                Level::Warning as i32,
+                "agent 2 gone".into(),
+                "swarm_cli".into(),
+                at(40)
+            ),
+            (
+                Level::Error as i32,
+                "after it".into(),
+                "swarm_cli".into(),
+                at(40)
+            ),
+        ]
+    );
+    // The trace reads back the same: the log is beside it.
+    assert_eq!(read(&path).unwrap(), trace);
     let _ = std::fs::remove_dir_all(&dir);
 }

@@ -151,8 +151,14 @@ impl Drop for Recording {
 }
 
 /// Writes a whole trace as a recording at `path`, its records in the order of their ticks
-/// (so that the same run gives the same bytes, whichever process recorded it).
-pub fn write_trace(path: &Path, trace: &Trace) -> Result<(), RecordingError> {
+/// (so that the same run gives the same bytes, whichever process recorded it), and `log`,
+/// the recording process's lines, on `/log`: each at the time of the tick it names, or of
+/// the line before it.
+pub fn write_trace(
+    path: &Path,
+    trace: &Trace,
+    log: &[logs::KeptLine],
+) -> Result<(), RecordingError> {
     let scenario = Scenario::from_toml(&trace.scenario)
         .map_err(|e| RecordingError(format!("the trace's scenario: {e}")))?;
     let recording = Recording::create(path, &scenario, trace.seed)?;
@@ -180,6 +186,19 @@ pub fn write_trace(path: &Path, trace: &Trace) -> Result<(), RecordingError> {
             Record::Frame(f) => recording.frame(f),
             Record::Snapshot(s) => recording.snapshot(s),
         }
+    }
+    let mut time = 0.0;
+    for line in log {
+        if let Some(tick) = line.tick {
+            time = tick as f64 * trace.dt;
+        }
+        let level = match line.level {
+            tracing::Level::ERROR => Level::Error,
+            tracing::Level::WARN => Level::Warning,
+            tracing::Level::INFO => Level::Info,
+            _ => Level::Debug,
+        };
+        recording.log(time, level, &line.target, &line.message);
     }
     recording.finish(trace.t_complete)
 }

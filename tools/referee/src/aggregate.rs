@@ -125,6 +125,7 @@ impl Aggregate {
         Observed {
             summary,
             trace: None,
+            log: Vec::new(),
             ticks_per_second,
             errors: Vec::new(),
             alive: self.tally.alive().to_vec(),

@@ -226,8 +226,11 @@ impl<'a> Watch<'a> {
                      (Foxglove WebSocket) to it",
                     live.address()
                 );
-                let options = options.clone().unwrap_or_default();
-                Some(Recorder::new(scenario, seed, options).with_sink(Box::new(live)))
+                let recorder = Recorder::new(scenario, seed, options.clone().unwrap_or_default());
+                Some(match options {
+                    Some(_) => recorder.with_sink(Box::new(live)),
+                    None => recorder.only_to(Box::new(live)),
+                })
             }
         };
         Ok(Watch {
@@ -283,11 +286,19 @@ impl<'a> Watch<'a> {
         self.recorder.as_ref().is_some_and(|r| r.wants_maps(tick))
     }
 
+    /// Whether every robot's merged map is recorded at `tick` (a snapshot: whole collections
+    /// are asked for it; a frame of the team's coverage needs none).
+    fn wants_merged_maps(&self, tick: u64) -> bool {
+        self.recorder
+            .as_ref()
+            .is_some_and(|r| r.wants_merged_maps(tick))
+    }
+
     /// Every robot's state of `tick`: its own map into the team's coverage; its merged map
-    /// when maps are recorded at this tick.
+    /// when a snapshot is recorded at this tick.
     fn take_states(&mut self, tick: u64) -> Result<TakenStates> {
         let (team, tiles) = (self.scenario.team.robots, self.domain.grid().tile_count());
-        let wants_maps = self.wants_maps(tick);
+        let wants_maps = self.wants_merged_maps(tick);
         let mut taken = TakenStates {
             headers: vec![None; team],
             merged: vec![Vec::new(); team],
@@ -328,14 +339,14 @@ impl<'a> Watch<'a> {
         Ok(taken)
     }
 
-    /// Whole collections when maps are recorded next, or to catch up. Asked two ticks ahead
+    /// Whole collections when a snapshot is recorded next, or to catch up. Asked two ticks ahead
     /// too: under the next-tick exchange the world may have sent the next tick's poses
     /// before this request reaches it.
     fn ask_for_whole_states(&mut self, reporter: &Reporter, tick: u64) -> Result<()> {
-        if self.wants_maps(tick + 1) || std::mem::take(&mut self.agg.behind) {
+        if self.wants_merged_maps(tick + 1) || std::mem::take(&mut self.agg.behind) {
             reporter.send(Report::new(self.me, report::SYNC, tick + 1))?;
         }
-        if self.wants_maps(tick + 2) {
+        if self.wants_merged_maps(tick + 2) {
             reporter.send(Report::new(self.me, report::SYNC, tick + 2))?;
         }
         Ok(())

@@ -13,6 +13,8 @@ pub struct Observed {
     pub summary: RunSummary,
     /// The recorded trace, when recording.
     pub trace: Option<Trace>,
+    /// The monitor's own log lines, for the recording's `/log` (set by whoever kept them).
+    pub log: Vec<logs::KeptLine>,
     /// Lock-step ticks per second, from the first tick seen to the end (no start-up).
     pub ticks_per_second: f64,
     pub errors: Vec<(f64, f64)>,
@@ -89,7 +91,7 @@ pub fn write_outputs(
     // outputs written whole, whose error curve is there too.
     outcome::write_error_csv(&out.join("error.csv"), &observed.errors)?;
     if let Some(trace) = &observed.trace {
-        recording::write_trace(&out.join(recording::FILE_NAME), trace)?;
+        recording::write_trace(&out.join(recording::FILE_NAME), trace, &observed.log)?;
     }
     outcome::write_json(&out.join("summary.json"), &summary)?;
     Ok(())

@@ -370,12 +370,41 @@ pub struct BenchRunArgs {
     /// resolution unchanged.
     #[arg(long)]
     pub weak: bool,
+    /// How each swarm is observed, each way measured in turn at every team size: `none`,
+    /// `record` (`--record`, its default options) or `live` (`--live` with a viewer
+    /// attached that takes every channel), e.g. `--observed none,record,live`.
+    #[arg(long, value_delimiter = ',', default_value = "none", value_enum)]
+    pub observed: Vec<Observed>,
+    /// Rounds of the ways observed, alternated (none, record, live, none, ...), 1 to 100.
+    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..=100))]
+    pub rounds: u32,
     #[command(flatten)]
     pub state_memory: StateMemoryArg,
     #[command(flatten)]
     pub patience: PatienceArgs,
     #[command(flatten)]
     pub json: JsonArg,
+}
+
+/// How a benchmarked swarm is observed.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum Observed {
+    /// Not at all (the referee's verdicts only).
+    None,
+    /// Recorded (`--record`).
+    Record,
+    /// Served live (`--live`) to a viewer taking every channel.
+    Live,
+}
+
+impl Observed {
+    pub fn name(self) -> &'static str {
+        match self {
+            Observed::None => "none",
+            Observed::Record => "record",
+            Observed::Live => "live",
+        }
+    }
 }
 
 #[derive(clap::Args)]
@@ -702,6 +731,16 @@ pub struct RecordArgs {
 }
 
 impl RecordArgs {
+    /// `--record` with every other option at its default.
+    pub fn on() -> RecordArgs {
+        #[derive(clap::Parser)]
+        struct Only {
+            #[command(flatten)]
+            record: RecordArgs,
+        }
+        <Only as clap::Parser>::parse_from(["record", "--record"]).record
+    }
+
     /// Writes the flags (`swarm monitor`'s, `swarm run`'s) that parse back into these
     /// options: none without `--record`.
     pub fn write_argv(&self, argv: &mut Argv) {

@@ -80,14 +80,10 @@ impl Simulation {
         self
     }
 
-    /// Record a trace of the run, every record also given to `sink` as it is made (a live
-    /// view).
-    pub fn record_to(
-        mut self,
-        options: RecordOptions,
-        sink: Box<dyn outcome::RecordSink>,
-    ) -> Simulation {
-        self.recorder = Some(Recorder::new(&self.scenario, self.seed, options).with_sink(sink));
+    /// Record the run with `recorder` (one made for this run's scenario and seed, given a
+    /// sink: a live view).
+    pub fn record_with(mut self, recorder: Recorder) -> Simulation {
+        self.recorder = Some(recorder);
         self
     }
 

@@ -11,10 +11,12 @@ use outcome::write_json;
 use serde::Serialize;
 use simulator::{Experiment, Simulation};
 
-use crate::flags::{BenchExchangeArgs, BenchExperimentArgs, BenchRunArgs};
+use crate::flags::{BenchExchangeArgs, BenchExperimentArgs, BenchRunArgs, Observed};
 use crate::out_dir::create_dir;
 use crate::{launch, say};
 use referee::SwarmSummary;
+
+mod viewer;
 
 #[derive(Serialize)]
 struct RunBench {
@@ -52,6 +54,13 @@ struct RunBench {
     /// Whether the swarm's run gave the in-process run's result: ticks, completion, every
     /// robot's path and the final error, to the last bit.
     same_result_in_process: bool,
+    /// How the swarm was observed: `none`, `record` or `live`.
+    observed: &'static str,
+    /// Under `record`: the recording's size per tick.
+    recording_bytes_per_tick: Option<f64>,
+    /// Under `live`: what the viewer received (messages, bytes).
+    viewer_messages: Option<u64>,
+    viewer_bytes: Option<u64>,
 }
 
 /// [`RunBench::in_process_ticks_per_second`] and [`RunBench::same_result_in_process`].
@@ -219,9 +228,16 @@ pub fn run(args: &BenchRunArgs) -> Result<()> {
     let mut rows = Vec::new();
     for &n in &args.agents {
         let scenario = scenario_for(&base, n, args)?;
-        let row = bench_swarm(&scenario, args)?;
-        row.say()?;
-        rows.push(row);
+        let mut of_n = Vec::new();
+        for _ in 0..args.rounds {
+            for &observed in &args.observed {
+                let row = bench_swarm(&scenario, args, observed)?;
+                row.say()?;
+                of_n.push(row);
+            }
+        }
+        say_costs(n, &of_n)?;
+        rows.extend(of_n);
     }
     if let Some(json) = args.json.json.as_deref() {
         write_json(json, &rows)?;
@@ -257,7 +273,11 @@ fn scenario_for(
 
 /// One swarm of `scenario.team.robots` agent processes run and measured, then the same
 /// scenario in one process.
-fn bench_swarm(scenario: &scenario::Scenario, args: &BenchRunArgs) -> Result<RunBench> {
+fn bench_swarm(
+    scenario: &scenario::Scenario,
+    args: &BenchRunArgs,
+    observed: Observed,
+) -> Result<RunBench> {
     let n = scenario.team.robots;
     let state_memory = args.state_memory.state_memory;
     let dir = std::env::temp_dir().join(format!("swarm-bench-{}-{n}", std::process::id()));
@@ -266,10 +286,14 @@ fn bench_swarm(scenario: &scenario::Scenario, args: &BenchRunArgs) -> Result<Run
     let started = Instant::now();
     let world_stats = dir.join("world-stats.json");
     let (startup_s, deadline_ms) = args.patience.resolve(n);
+    let live = match observed {
+        Observed::Live => Some(free_local_address()?),
+        _ => None,
+    };
     let plan = launch::Plan {
         realtime: None,
-        record: None,
-        live: None,
+        record: (observed == Observed::Record).then(crate::flags::RecordArgs::on),
+        live,
         kills: Vec::new(),
         restart: false,
         world_stats: Some(world_stats.clone()),
@@ -284,8 +308,11 @@ fn bench_swarm(scenario: &scenario::Scenario, args: &BenchRunArgs) -> Result<Run
         logs: None,
     };
     let cpu_before = children_cpu_seconds();
+    let viewer = live.map(viewer::Viewer::attach);
     let (outcome, footprint) = launch_sampled(scenario, &id, &dir, &plan);
+    let seen = viewer.map(viewer::Viewer::finish);
     let cpu_all = children_cpu_seconds() - cpu_before;
+    let recording_bytes = std::fs::metadata(dir.join(recording::FILE_NAME)).map(|m| m.len());
     let wall = started.elapsed().as_secs_f64();
     let waits = outcome::LockStepStats::load(&world_stats);
     let summary = SwarmSummary::read(&dir.join("summary.json")).context("the run wrote no summary");
@@ -319,7 +346,51 @@ fn bench_swarm(scenario: &scenario::Scenario, args: &BenchRunArgs) -> Result<Run
         agent_rss_bytes: footprint.agent_rss,
         in_process_ticks_per_second: in_process,
         same_result_in_process: same,
+        observed: observed.name(),
+        recording_bytes_per_tick: recording_bytes
+            .ok()
+            .map(|b| b as f64 / summary.run.ticks.max(1) as f64),
+        viewer_messages: seen.as_ref().map(|s| s.messages),
+        viewer_bytes: seen.as_ref().map(|s| s.bytes),
     })
+}
+
+/// An address on this machine no process listens on now (the live view's, for its viewer).
+fn free_local_address() -> Result<std::net::SocketAddr> {
+    let listener = std::net::TcpListener::bind("127.0.0.1:0").context("a free local port")?;
+    Ok(listener.local_addr()?)
+}
+
+/// What observing cost at `n` agents: each way's mean lock-step rate against `none`'s, from
+/// the rounds of the same run (alternated).
+fn say_costs(n: usize, rows: &[RunBench]) -> Result<()> {
+    // The mean of `f` over the rows of `observed`.
+    let mean = |observed: &str, f: &dyn Fn(&RunBench) -> f64| {
+        let values: Vec<f64> = rows
+            .iter()
+            .filter(|r| r.observed == observed)
+            .map(f)
+            .collect();
+        (!values.is_empty()).then(|| values.iter().sum::<f64>() / values.len() as f64)
+    };
+    let rate = |r: &RunBench| r.lockstep_ticks_per_second;
+    // CPU time of all the swarm's processes per tick, in microseconds: steadier than a rate
+    // on a shared machine.
+    let cpu = |r: &RunBench| r.cpu_seconds_all_processes / r.ticks.max(1) as f64 * 1e6;
+    let (Some(none_rate), Some(none_cpu)) = (mean("none", &rate), mean("none", &cpu)) else {
+        return Ok(());
+    };
+    for observed in ["record", "live"] {
+        if let (Some(r), Some(c)) = (mean(observed, &rate), mean(observed, &cpu)) {
+            say!(
+                "{n:>4} agents, {observed}: {r:.0} ticks/s against {none_rate:.0} unobserved \
+                 ({:+.1} %); CPU of all processes {c:.0} us a tick against {none_cpu:.0} ({:+.1} %)",
+                (r / none_rate - 1.0) * 100.0,
+                (c / none_cpu - 1.0) * 100.0
+            );
+        }
+    }
+    Ok(())
 }
 
 /// The swarm launched, its footprint sampled while it runs: every 20 ms in the first second
@@ -366,6 +437,21 @@ impl Footprint {
 }
 
 impl RunBench {
+    fn observed_in_words(&self) -> String {
+        match (
+            self.recording_bytes_per_tick,
+            self.viewer_messages,
+            self.viewer_bytes,
+        ) {
+            (Some(per_tick), _, _) => format!("record ({per_tick:.0} bytes of MCAP a tick)"),
+            (_, Some(messages), Some(bytes)) => format!(
+                "live (the viewer got {messages} messages, {:.1} MB)",
+                bytes as f64 / 1e6
+            ),
+            _ => self.observed.to_owned(),
+        }
+    }
+
     /// The row in words, on stdout.
     fn say(&self) -> Result<()> {
         let rate = self.lockstep_ticks_per_second;
@@ -374,7 +460,7 @@ impl RunBench {
              ({} ticks; {:.1} s with start-up); world's mean wait per tick {:.0} us (states) / \
              {:.0} us (commands) / {:.0} us (verdict); CPU {:.1} s in all, {:.2} s per agent; shared memory {:.0} MB \
              reserved, {:.0} MB resident (state samples {}); agent RSS {:.1} MB; in one process \
-             {:.0} ticks/s (the swarm {:.2} times it), {}",
+             {:.0} ticks/s (the swarm {:.2} times it), {}; observed: {}",
             self.agents,
             self.domain[0],
             self.domain[1],
@@ -397,6 +483,7 @@ impl RunBench {
             } else {
                 "A DIFFERENT RESULT"
             },
+            self.observed_in_words(),
         );
         Ok(())
     }

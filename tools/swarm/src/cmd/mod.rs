@@ -25,9 +25,9 @@ pub(crate) fn progress_bar(len: u64) -> ProgressBar {
 pub fn dispatch(command: &crate::flags::Command, log: &logs::Logging) -> anyhow::Result<()> {
     use crate::flags::{BenchCommand, Command};
     match command {
-        Command::Simulate(args) => simulate::run(args),
+        Command::Simulate(args) => simulate::run(args, log),
         Command::Run(args) => run::run(args, log),
-        Command::Monitor(args) => monitor::run(args),
+        Command::Monitor(args) => monitor::run(args, log),
         Command::Experiment(args) => experiment::run(args),
         Command::Study(args) => study::run(args),
         Command::Bench { bench } => match bench {

@@ -11,8 +11,8 @@ use crate::say;
 use referee as monitor;
 
 /// `swarm monitor`.
-pub fn run(args: &MonitorArgs) -> Result<()> {
-    let result = follow(args);
+pub fn run(args: &MonitorArgs, log: &logs::Logging) -> Result<()> {
+    let result = follow(args, log);
     if let (Err(e), Some(file)) = (&result, &args.error_file) {
         // Best effort: the message is on the terminal already.
         let _ = outcome::write_whole(file, format!("{e:#}").as_bytes());
@@ -20,7 +20,7 @@ pub fn run(args: &MonitorArgs) -> Result<()> {
     result
 }
 
-fn follow(args: &MonitorArgs) -> Result<()> {
+fn follow(args: &MonitorArgs, log: &logs::Logging) -> Result<()> {
     let MonitorArgs {
         swarm,
         referee,
@@ -40,7 +40,10 @@ fn follow(args: &MonitorArgs) -> Result<()> {
     let scenario = args.scenario.load()?;
     let options = record.options(&scenario)?;
     if options.is_some() && out.is_none() {
-        bail!("--record needs --out (the trace is written there)");
+        bail!("--record needs --out (the recording is written there)");
+    }
+    if options.is_some() {
+        log.keep_lines();
     }
     let id = protocol::SwarmId::new(swarm).map_err(anyhow::Error::msg)?;
     if let Some(out) = out {
@@ -57,7 +60,7 @@ fn follow(args: &MonitorArgs) -> Result<()> {
     };
     let checkpoint: Option<monitor::Checkpoint> =
         (role != monitor::Role::Follower && out.is_some()).then_some(&save);
-    let observed = monitor::monitor(
+    let mut observed = monitor::monitor(
         &id,
         &scenario,
         monitor::Following {
@@ -86,6 +89,7 @@ fn follow(args: &MonitorArgs) -> Result<()> {
         return Ok(());
     }
     if let Some(out) = out {
+        observed.log = log.kept_lines().0;
         monitor::write_outputs(out, &observed, &scenario, wall, &id)?;
     }
     if role == monitor::Role::Standby {

@@ -22,7 +22,7 @@ struct SimulateOutput<'a> {
 }
 
 /// `swarm simulate`.
-pub fn run(args: &SimulateArgs) -> Result<()> {
+pub fn run(args: &SimulateArgs, log: &logs::Logging) -> Result<()> {
     let mut scenario = args.scenario.load()?;
     args.strategy.apply(&mut scenario);
     let seed = args.seed.or_scenario(&scenario);
@@ -40,6 +40,9 @@ pub fn run(args: &SimulateArgs) -> Result<()> {
         .with_kills(&kills)?;
     // A live view is fed by the recorder, which then runs whether or not the run is recorded.
     let recorded = options.is_some();
+    if recorded {
+        log.keep_lines();
+    }
     match (options, args.live.live) {
         (None, None) => {}
         (Some(options), None) => sim = sim.record(options),
@@ -50,7 +53,12 @@ pub fn run(args: &SimulateArgs) -> Result<()> {
                  WebSocket) to it",
                 live.address()
             );
-            sim = sim.record_to(options.unwrap_or_default(), Box::new(live));
+            let recorder = outcome::Recorder::new(&scenario, seed, options.unwrap_or_default());
+            sim = sim.record_with(if recorded {
+                recorder.with_sink(Box::new(live))
+            } else {
+                recorder.only_to(Box::new(live))
+            });
         }
     }
     let pace = protocol::bounds::Pace::new(args.realtime);
@@ -85,7 +93,7 @@ pub fn run(args: &SimulateArgs) -> Result<()> {
     )?;
     write_error_csv(&out.join("error.csv"), &rows)?;
     if let Some(trace) = sim.take_trace().filter(|_| recorded) {
-        recording::write_trace(&out.join(recording::FILE_NAME), &trace)?;
+        recording::write_trace(&out.join(recording::FILE_NAME), &trace, &log.kept_lines().0)?;
         say!(
             "recorded {}/{}: draw it with `swarm plot {}`, or open it in Foxglove",
             out.display(),
