@@ -65,9 +65,8 @@ fn json_lines_of_every_process_parse_and_say_who_wrote_them() {
             let event: Value =
                 serde_json::from_str(line).unwrap_or_else(|e| panic!("{name}.log: {e}: {line}"));
             assert_eq!(event["span"]["role"], role.as_str(), "{line}");
-            // The launcher logs from before it made the swarm's id.
-            let swarm = if name == "swarm" { &Value::Null } else { &id };
-            assert_eq!(&event["span"]["swarm"], swarm, "{line}");
+            // The launcher's too: it names its swarm before it logs to OUT/logs.
+            assert_eq!(&event["span"]["swarm"], &id, "{line}");
             assert_eq!(event["span"]["robot"].as_u64(), robot, "{line}");
             assert!(event["timestamp"].is_string() && event["level"].is_string());
             match name.as_str() {

@@ -171,6 +171,12 @@ impl Logging {
         self.format
     }
 
+    /// The swarm this process's lines belong to, named once the process knows it (the
+    /// launcher makes the swarm's id): the span's `swarm` from now on.
+    pub fn name_swarm(&self, swarm: &str) {
+        self._span.record("swarm", swarm);
+    }
+
     /// From now on, the lines that pass the filter are also kept (for a recording's `/log`),
     /// up to [`KEPT_LINES`].
     pub fn keep_lines(&self) {

@@ -17,6 +17,9 @@ pub fn run(args: &RunArgs, log: &logs::Logging) -> Result<()> {
     let state_memory = args.state_memory.state_memory;
     crate::capacity::check(&scenario, state_memory, args.memory_limit)
         .map_err(|e| anyhow::anyhow!("--agents {}: {e}", scenario.team.robots))?;
+    // The swarm's id first: every line the launcher logs from here on carries it.
+    let id = protocol::SwarmId::fresh();
+    log.name_swarm(id.as_str());
     let claimed = args.out.claim(
         "run",
         &[
@@ -31,7 +34,6 @@ pub fn run(args: &RunArgs, log: &logs::Logging) -> Result<()> {
     // The launcher's own lines too, unless `--log-file` sent them elsewhere.
     log.also_to(&logs.join("swarm.log"))?;
     crate::cmd::clean::warn_of_dead_swarms();
-    let id = protocol::SwarmId::fresh();
     let referee_error_file =
         RemovedAtEnd(std::env::temp_dir().join(format!("swarm-{}-referee-error", id.as_str())));
     let started = Instant::now();
