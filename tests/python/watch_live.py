@@ -4,9 +4,10 @@ and `advertise`, a `subscribe` to /coverage and /team, binary message frames (op
 subscription id, log time, payload), a /coverage grid decoded with the schema the server
 advertised (protobuf, through `mcap-protobuf-support`). Prints one JSON document.
 
-Usage: python watch_live.py ws://HOST:PORT TEAM_MESSAGES SECONDS
+Usage: python watch_live.py ws://HOST:PORT TEAM_MESSAGES SECONDS [--stall]
 Ends once it has one grid and TEAM_MESSAGES /team messages (exit 0), or after SECONDS
-(exit 1, what it saw printed).
+(exit 1, what it saw printed). With --stall it subscribes, then reads nothing more for
+SECONDS (a viewer that hangs) and ends.
 """
 
 import base64
@@ -20,7 +21,7 @@ from mcap.records import Schema
 from mcap_protobuf.decoder import DecoderFactory
 
 
-def main(url, wanted_team, seconds):
+def main(url, wanted_team, seconds, stall=False):
     deadline = time.monotonic() + seconds
     ws = websocket.create_connection(url, subprotocols=["foxglove.sdk.v1"], timeout=seconds)
     seen = {"server": None, "channels": {}, "grid": None, "team": [], "times": 0}
@@ -46,6 +47,10 @@ def main(url, wanted_team, seconds):
                         subscriptions.append({"id": sid, "channelId": channel["id"]})
                 if subscriptions:
                     ws.send(json.dumps({"op": "subscribe", "subscriptions": subscriptions}))
+                    if stall:
+                        time.sleep(seconds)
+                        json.dump({"stalled": True, "channels": seen["channels"]}, sys.stdout)
+                        return
         elif opcode == websocket.ABNF.OPCODE_BINARY:
             if data[0] == 2:
                 seen["times"] += 1
@@ -81,4 +86,4 @@ def main(url, wanted_team, seconds):
 
 
 if __name__ == "__main__":
-    main(sys.argv[1], int(sys.argv[2]), float(sys.argv[3]))
+    main(sys.argv[1], int(sys.argv[2]), float(sys.argv[3]), "--stall" in sys.argv[4:])

@@ -154,13 +154,14 @@ fn wait_for_line(file: &std::path::Path, needle: &str, seconds: u64) -> String {
     }
 }
 
-/// A swarm's live view, watched during the run by two WebSocket clients speaking the
+/// A swarm's live view, watched during the run by three WebSocket clients speaking the
 /// Foxglove protocol (`tests/python/watch_live.py`): both see the recording's channels
 /// advertised, decode a `/coverage` grid of the scenario's cells and get `/team`'s `e_dx`
-/// as `error.csv` has it; one leaves early. The run still gives, to the bit, the result of
-/// the same run in one process: a viewer, or one that vanishes, changes nothing.
+/// as `error.csv` has it; one leaves early; a third subscribes and then reads nothing. The
+/// run still ends and gives, to the bit, the result of the same run in one process: a
+/// viewer, one that vanishes or one that hangs, changes nothing.
 #[test]
-fn a_live_swarm_is_watched_by_two_foxglove_clients_and_its_result_is_unchanged() {
+fn a_live_swarm_is_watched_by_three_foxglove_clients_and_its_result_is_unchanged() {
     let dir = TempDir::new("live");
     let out = dir.join("run");
     // The viewers' Python made first (once per build folder): the run does not wait for it.
@@ -195,15 +196,22 @@ fn a_live_swarm_is_watched_by_two_foxglove_clients_and_its_result_is_unchanged()
         .unwrap()
         .trim_end_matches(':')
         .to_owned();
-    let watch = |team: u32| {
+    let watch = |team: u32, stall: bool| {
         let url = url.clone();
         std::thread::spawn(move || {
-            python_json("watch_live.py", &[&url, &team.to_string(), "60"], 90)
+            // A stalled viewer hangs for a little longer than the run (about 9 s).
+            let (team, seconds, stalled) = match stall {
+                true => (team.to_string(), "12", "--stall"),
+                false => (team.to_string(), "30", ""),
+            };
+            python_json("watch_live.py", &[&url, &team, seconds, stalled], 90)
         })
     };
-    let (long, short) = (watch(40), watch(1));
+    // A third viewer subscribes and then reads nothing, longer than the run lasts.
+    let (long, short, stalled) = (watch(40, false), watch(1, false), watch(0, true));
     let (long, short) = (long.join().unwrap(), short.join().unwrap());
     let finished = run.wait();
+    assert_eq!(stalled.join().unwrap()["stalled"], true);
     assert!(
         finished.status.success(),
         "{}",
