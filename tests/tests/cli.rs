@@ -272,6 +272,16 @@ fn plot_draws_every_figure_from_a_trace_and_fig7_from_an_experiment() {
     let out = swarm(&["plot", empty.path().to_str().unwrap()]);
     assert_eq!(out.status.code(), Some(1));
     assert!(String::from_utf8_lossy(&out.stderr).contains("no run.mcap or runs.csv"));
+    // A trace of an earlier version, and a file that is no recording, named as such.
+    let old = empty.join("trace.postcard");
+    std::fs::write(&old, b"\x01\x02").unwrap();
+    let out = swarm(&["plot", old.to_str().unwrap()]);
+    assert!(String::from_utf8_lossy(&out.stderr).contains("an earlier version"));
+    let junk = empty.join("run.mcap");
+    std::fs::write(&junk, b"not a recording").unwrap();
+    let out = swarm(&["plot", junk.to_str().unwrap()]);
+    assert_eq!(out.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("not an MCAP file"));
     // Refused as the command line is parsed, a usage error.
     let out = swarm(&["simulate", "--record", "--record-every", "0", "--out", d]);
     assert_eq!(out.status.code(), Some(2));

@@ -264,3 +264,81 @@ fn a_live_swarm_is_watched_by_three_foxglove_clients_and_its_result_is_unchanged
         assert_eq!(a[key], b[key], "{key}");
     }
 }
+
+/// `swarm monitor --live`: a swarm started by hand (a world paced at ten times wall-clock,
+/// two agents) and its referee serving the live view, watched by a Foxglove-protocol client
+/// that decodes a grid and follows `/team`; the referee's summary is the run's.
+#[test]
+fn a_monitor_serves_the_live_view_of_a_swarm_started_by_hand() {
+    integration_tests::python_readers();
+    let dir = TempDir::new("monitor-live");
+    let scenario = integration_tests::edited_default(
+        &dir,
+        "short.toml",
+        "max_time = 5000.0",
+        "max_time = 40.0",
+    );
+    let scenario = integration_tests::edited(
+        &std::fs::read_to_string(&scenario).unwrap(),
+        "\nrobots = 4\n",
+        "\nrobots = 2\n",
+    );
+    let file = dir.join("two.toml");
+    std::fs::write(&file, scenario).unwrap();
+    let file = file.to_str().unwrap();
+    let id = format!("live{}", std::process::id());
+    let out = dir.join("out");
+    let log = dir.join("monitor.log");
+    let world = integration_tests::spawn(
+        "world",
+        &[file, "--swarm", &id, "--referee", "--realtime", "10"],
+    );
+    let agents: Vec<_> = (0..2)
+        .map(|i| integration_tests::spawn("agent", &[file, "--swarm", &id, "--id", &i.to_string()]))
+        .collect();
+    let log_flag = format!("--log-file={}", log.display());
+    let monitor = integration_tests::spawn(
+        "swarm",
+        &[
+            "monitor",
+            file,
+            "--swarm",
+            &id,
+            "--referee",
+            "--live",
+            "127.0.0.1:0",
+            "--out",
+            out.to_str().unwrap(),
+            &log_flag,
+        ],
+    );
+    let mut children = vec![("world", world)];
+    children.extend(agents.into_iter().map(|c| ("agent", c)));
+    children.push(("monitor", monitor));
+    // Killed if the test fails before they end.
+    let children: Vec<(&str, KillOnDrop)> = children
+        .into_iter()
+        .map(|(r, c)| (r, KillOnDrop(Some(c))))
+        .collect();
+    let line = wait_for_line(&log, "live view on ws://", 60);
+    let url = line
+        .split_whitespace()
+        .find(|w| w.starts_with("ws://"))
+        .unwrap()
+        .trim_end_matches(':')
+        .to_owned();
+    let seen = python_json("watch_live.py", &[&url, "5", "30"], 60);
+    for (role, child) in children {
+        let finished = child.wait();
+        assert!(
+            finished.status.success(),
+            "{role}: {}",
+            String::from_utf8_lossy(&finished.stderr)
+        );
+    }
+    assert_eq!(seen["grid"]["column_count"].as_u64(), Some(100));
+    assert!(seen["team"].as_array().unwrap().len() >= 5, "{seen}");
+    let summary = read_json(&out.join("summary.json"));
+    assert_eq!(summary["ticks"], 200);
+    assert_eq!(summary["ended"], "time_cap");
+}

@@ -46,6 +46,14 @@ pub fn run(args: &PlotArgs) -> Result<()> {
                 recording::FILE_NAME
             );
         }
+        if trace_path.extension().is_some_and(|e| e == "postcard") {
+            bail!(
+                "{}: a trace of an earlier version of this program (postcard); runs are now \
+                 recorded as {} (record the run again with --record)",
+                trace_path.display(),
+                recording::FILE_NAME
+            );
+        }
         let trace = recording::read(&trace_path)?;
         let target = |name: &str| out.join(name);
         figures::timeseries::error_curve(&trace, &target("fig3_error.png"))?;
