@@ -15,6 +15,7 @@
 //! the running executable (`swarm bench exchange` starts them).
 
 mod figures;
+pub mod floor;
 mod iceoryx;
 mod memcpy;
 mod processes;

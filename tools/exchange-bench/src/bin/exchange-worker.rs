@@ -14,7 +14,7 @@ use exchange_bench::{Transport, WorkerArgs, Workload, worker};
     about = "One agent process of `swarm bench exchange` (started by it)"
 )]
 struct Args {
-    /// `iceoryx2` or `socket`.
+    /// `iceoryx2`, `socket` or `floor` (a bare lock step: `--rendezvous` is its shared file).
     #[arg(long)]
     transport: String,
     /// The swarm id (iceoryx2) or the socket directory (socket) the benchmark set up.
@@ -37,6 +37,9 @@ struct Args {
 fn main() -> ExitCode {
     let a = Args::parse();
     let run = || -> anyhow::Result<()> {
+        if a.transport == "floor" {
+            return exchange_bench::floor::agent(std::path::Path::new(&a.rendezvous));
+        }
         if a.id >= a.agents {
             anyhow::bail!("--id {} does not exist in a team of {}", a.id, a.agents);
         }

@@ -54,6 +54,9 @@ struct RunBench {
     /// Whether the swarm's run gave the in-process run's result: ticks, completion, every
     /// robot's path and the final error, to the last bit.
     same_result_in_process: bool,
+    /// The machinery's floor in the same run: a bare lock step of as many processes and a
+    /// coordinator (a futex barrier, no work; `exchange_bench::floor`), run after the swarm.
+    floor_ticks_per_second: f64,
     /// How the swarm was observed: `none`, `record` or `live`.
     observed: &'static str,
     /// Under `record`: the recording's size per tick.
@@ -325,6 +328,8 @@ fn bench_swarm(
     let waits = waits.map_err(anyhow::Error::msg)?;
     let rate = summary.lockstep_ticks_per_second;
     let (in_process, same) = in_one_process(scenario, &summary.run)?;
+    let floor_ticks = u32::try_from(summary.run.ticks.clamp(100, 5000)).unwrap_or(5000);
+    let floor = exchange_bench::floor::ticks_per_second(n, floor_ticks)?;
     Ok(RunBench {
         agents: n,
         domain: scenario.domain.size,
@@ -346,6 +351,7 @@ fn bench_swarm(
         agent_rss_bytes: footprint.agent_rss,
         in_process_ticks_per_second: in_process,
         same_result_in_process: same,
+        floor_ticks_per_second: floor,
         observed: observed.name(),
         recording_bytes_per_tick: recording_bytes
             .ok()
@@ -460,7 +466,8 @@ impl RunBench {
              ({} ticks; {:.1} s with start-up); world's mean wait per tick {:.0} us (states) / \
              {:.0} us (commands) / {:.0} us (verdict); CPU {:.1} s in all, {:.2} s per agent; shared memory {:.0} MB \
              reserved, {:.0} MB resident (state samples {}); agent RSS {:.1} MB; in one process \
-             {:.0} ticks/s (the swarm {:.2} times it), {}; observed: {}",
+             {:.0} ticks/s (the swarm {:.2} times it), {}; the floor (a bare lock step of as many \
+             processes) {:.0} ticks/s; observed: {}",
             self.agents,
             self.domain[0],
             self.domain[1],
@@ -483,6 +490,7 @@ impl RunBench {
             } else {
                 "A DIFFERENT RESULT"
             },
+            self.floor_ticks_per_second,
             self.observed_in_words(),
         );
         Ok(())
