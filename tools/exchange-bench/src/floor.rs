@@ -31,7 +31,7 @@ const END: u32 = u32::MAX;
 const WARM_UP: u32 = 50;
 
 /// How long any process waits for the others to move before it gives up.
-const PATIENCE: Duration = Duration::from_secs(20);
+pub const PATIENCE: Duration = Duration::from_secs(20);
 
 /// One wait on a futex word, at most this long (then the waiter checks its patience).
 const WAIT_SLICE: Duration = Duration::from_millis(100);
