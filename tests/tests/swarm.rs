@@ -178,8 +178,9 @@ fn at_the_next_tick_process_runs_equal_simulate_faults_included() {
         (16, 2, "hierarchical", 200, None),
     ] {
         // The 4-agent run is recorded, maps every tick: the referee asks for whole states
-        // ahead while the world already runs the next tick.
-        let record = agents == 4;
+        // ahead while the world already runs the next tick. The 8-agent run, with its kill,
+        // is recorded too: the killed robot's records are the simulator's.
+        let record = agents <= 8;
         let dir = TempDir::new("run-next-tick");
         let default = String::from_utf8(swarm(&["scenario"]).stdout).unwrap();
         let edited = default
@@ -257,6 +258,8 @@ fn at_the_next_tick_process_runs_equal_simulate_faults_included() {
                 recorded(&out_dir) == recorded(sim_dir.path()),
                 "{what}: the recordings differ"
             );
+            // It reads back whole (with a dead robot at the later snapshots).
+            recording::read(&out_dir.join(recording::FILE_NAME)).unwrap();
         }
         let id = run["swarm"].as_str().unwrap();
         assert_eq!(

@@ -79,6 +79,18 @@ pub struct Action {
     pub local_error: f64,
 }
 
+impl Action {
+    /// No action: a robot that does not move (a dead one).
+    pub fn still() -> Action {
+        Action {
+            velocity: Vector2::zeros(),
+            local: Vector2::zeros(),
+            global: Vector2::zeros(),
+            local_error: 0.0,
+        }
+    }
+}
+
 /// Relative size under which the local gradient counts as null.
 const NULL_GRADIENT: f64 = 1e-9;
 

@@ -53,6 +53,17 @@ pub struct RobotRecord {
     pub cell: Option<[u32; 3]>,
 }
 
+impl RobotRecord {
+    /// The same record without an objective (a dead robot has none).
+    pub fn without_objective(self) -> RobotRecord {
+        RobotRecord {
+            objective: None,
+            cell: None,
+            ..self
+        }
+    }
+}
+
 /// The team at tick `tick` (positions at the start of the tick, the action of the tick).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct TickRecord {

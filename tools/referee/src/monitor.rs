@@ -382,11 +382,16 @@ impl<'a> Watch<'a> {
                 .map(|h| h.filter(|h| h.has_objective != 0).map(|h| h.objective))
                 .collect();
             let team_coverage = &self.agg.team;
+            let cells = self.domain.grid().cell_count();
             rec.maps(
                 &self.domain,
                 tick,
                 &|i| team_coverage.coverage(i),
-                &|r| taken.merged[r].clone(),
+                // A robot whose state did not come (a dead one) is recorded with no memory.
+                &|r| match taken.merged[r].is_empty() {
+                    true => vec![0.0; cells],
+                    false => taken.merged[r].clone(),
+                },
                 &here,
                 &objectives,
             );

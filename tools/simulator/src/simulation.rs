@@ -189,17 +189,17 @@ impl Simulation {
         // 1. Meet: maps shared and the conflict rule applied, from the start of the tick.
         meet(self);
         // 2. Act: every live robot chooses its objective (22) and its action (5)-(11).
-        let still = Action {
-            velocity: Vector2::zeros(),
-            local: Vector2::zeros(),
-            global: Vector2::zeros(),
-            local_error: 0.0,
-        };
         let actions: Vec<Action> = self
             .agents
             .iter_mut()
             .zip(&self.alive)
-            .map(|(a, alive)| if *alive { a.act(&self.domain) } else { still })
+            .map(|(a, alive)| {
+                if *alive {
+                    a.act(&self.domain)
+                } else {
+                    Action::still()
+                }
+            })
             .collect();
         self.tally.acted();
         self.record_robots(&actions);

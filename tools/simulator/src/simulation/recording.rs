@@ -16,26 +16,33 @@ impl Simulation {
         if !recorder.wants_maps(self.tick) {
             return;
         }
-        // What each robot acts on, everywhere (it is brought up to date where read).
+        // What each robot acts on, everywhere (it is brought up to date where read); where
+        // the robots' bodies are (as the referee sees them, the dead ones' too).
         for a in &mut self.agents {
             a.memory_mut().flush(&self.domain);
         }
         let grid = self.domain.grid();
-        let positions: Vec<[f64; 2]> = self
-            .agents
-            .iter()
-            .map(|a| [a.position().x, a.position().y])
-            .collect();
+        let positions: Vec<[f64; 2]> = self.world.positions().iter().map(|p| [p.x, p.y]).collect();
+        // A dead robot has no objective, and its memory is not recorded (zeros): the
+        // referee of a swarm has neither (its process is gone).
         let objectives: Vec<Option<[f64; 2]>> = self
             .agents
             .iter()
-            .map(|a| a.objective().map(|o| [o.point.x, o.point.y]))
+            .zip(&self.alive)
+            .map(|(a, alive)| {
+                a.objective()
+                    .filter(|_| *alive)
+                    .map(|o| [o.point.x, o.point.y])
+            })
             .collect();
-        let agents = &self.agents;
+        let (agents, alive) = (&self.agents, &self.alive);
         let merged = |r: usize| -> Vec<f32> {
             grid.all()
                 .cells()
-                .map(|(ix, iy)| agents[r].memory().coverage(grid.index(ix, iy)))
+                .map(|(ix, iy)| match alive[r] {
+                    true => agents[r].memory().coverage(grid.index(ix, iy)),
+                    false => 0.0,
+                })
                 .collect()
         };
         let team = &self.team;
@@ -49,24 +56,34 @@ impl Simulation {
         );
     }
 
-    /// Records the robots and the actions of this tick.
+    /// Records the robots and the actions of this tick. A robot that dies at the next tick
+    /// is recorded without its action, as a swarm's referee records it: the state that would
+    /// carry that action is never published (its process is gone).
     pub(super) fn record_robots(&mut self, actions: &[Action]) {
         if self.recorder.is_none() {
             return;
         }
         let error = self.team.error(&self.domain);
+        // Where the robots are as a swarm's referee sees them: their bodies in the world (a
+        // dead robot's agent no longer follows its body).
+        let positions: Vec<[f64; 2]> = self.world.positions().iter().map(|p| [p.x, p.y]).collect();
+        let dies_next = |i: usize| {
+            self.kills
+                .iter()
+                .any(|k| k.agent == i && k.tick == self.tick + 1)
+        };
         let records = self
             .agents
             .iter()
             .zip(actions)
             .zip(&self.alive)
-            .map(|((a, action), alive)| {
-                let p = [a.position().x, a.position().y];
-                let mut r = robot_record(a, p, action);
-                if !alive {
-                    (r.objective, r.cell) = (None, None);
+            .enumerate()
+            .map(|(i, ((a, action), alive))| {
+                if !alive || dies_next(i) {
+                    robot_record(a, positions[i], &Action::still()).without_objective()
+                } else {
+                    robot_record(a, positions[i], action)
                 }
-                r
             })
             .collect();
         if let Some(recorder) = self.recorder.as_mut() {
