@@ -58,11 +58,7 @@ fn a_swarms_recording_reads_in_the_python_mcap_reader_as_its_summary_says() {
 
     // e_dx at tick k is error.csv's row of t = k dt (the error after tick k - 1).
     let csv = std::fs::read_to_string(out.join("error.csv")).unwrap();
-    let rows: Vec<f64> = csv
-        .lines()
-        .skip(1)
-        .map(|l| l.split(',').nth(1).unwrap().parse().unwrap())
-        .collect();
+    let rows = e_dx_rows(&csv);
     let e_dx = read["e_dx"].as_array().unwrap();
     assert_eq!(e_dx.len() as u64, ticks);
     for row in e_dx {
@@ -154,6 +150,25 @@ fn wait_for_line(file: &std::path::Path, needle: &str, seconds: u64) -> String {
     }
 }
 
+/// The `e_Dx` column of an `error.csv`: row `k` is the error after tick `k`.
+fn e_dx_rows(csv: &str) -> Vec<f64> {
+    csv.lines()
+        .skip(1)
+        .map(|l| l.split(',').nth(1).unwrap().parse().unwrap())
+        .collect()
+}
+
+/// The live view's address as its server's process logs it (`live view on ws://...:`), waited
+/// for up to a minute in `log`.
+fn live_url(log: &std::path::Path) -> String {
+    let line = wait_for_line(log, "live view on ws://", 60);
+    line.split_whitespace()
+        .find(|w| w.starts_with("ws://"))
+        .unwrap()
+        .trim_end_matches(':')
+        .to_owned()
+}
+
 /// A swarm's live view, watched during the run by three WebSocket clients speaking the
 /// Foxglove protocol (`tests/python/watch_live.py`): both see the recording's channels
 /// advertised, decode a `/coverage` grid of the scenario's cells and get `/team`'s `e_dx`
@@ -185,17 +200,7 @@ fn a_live_swarm_is_watched_by_three_foxglove_clients_and_its_result_is_unchanged
             .spawn()
             .unwrap(),
     ));
-    let line = wait_for_line(
-        &out.join("logs").join("referee.log"),
-        "live view on ws://",
-        60,
-    );
-    let url = line
-        .split_whitespace()
-        .find(|w| w.starts_with("ws://"))
-        .unwrap()
-        .trim_end_matches(':')
-        .to_owned();
+    let url = live_url(&out.join("logs").join("referee.log"));
     let watch = |team: u32, stall: bool| {
         let url = url.clone();
         std::thread::spawn(move || {
@@ -219,11 +224,7 @@ fn a_live_swarm_is_watched_by_three_foxglove_clients_and_its_result_is_unchanged
     );
 
     let csv = std::fs::read_to_string(out.join("error.csv")).unwrap();
-    let rows: Vec<f64> = csv
-        .lines()
-        .skip(1)
-        .map(|l| l.split(',').nth(1).unwrap().parse().unwrap())
-        .collect();
+    let rows = e_dx_rows(&csv);
     for seen in [&long, &short] {
         assert_eq!(seen["server"], "coverage swarm");
         for (topic, schema) in [
@@ -320,13 +321,7 @@ fn a_monitor_serves_the_live_view_of_a_swarm_started_by_hand() {
         .into_iter()
         .map(|(r, c)| (r, KillOnDrop(Some(c))))
         .collect();
-    let line = wait_for_line(&log, "live view on ws://", 60);
-    let url = line
-        .split_whitespace()
-        .find(|w| w.starts_with("ws://"))
-        .unwrap()
-        .trim_end_matches(':')
-        .to_owned();
+    let url = live_url(&log);
     let seen = python_json("watch_live.py", &[&url, "5", "30"], 60);
     for (role, child) in children {
         let finished = child.wait();

@@ -8,7 +8,7 @@ use tracing::field::{Field, Visit};
 use tracing::{Event, Subscriber};
 use tracing_subscriber::layer::{Context, Layer};
 
-/// The most lines kept (the ones after are counted, not kept).
+/// The most lines kept (the ones after are not).
 pub const KEPT_LINES: usize = 10_000;
 
 /// One line kept: its level, the module that wrote it, its message and the tick it names
@@ -21,19 +21,13 @@ pub struct KeptLine {
     pub tick: Option<u64>,
 }
 
-#[derive(Default)]
-struct Kept {
-    /// `None` until lines are asked for.
-    lines: Option<Vec<KeptLine>>,
-    dropped: u64,
-}
-
-/// The kept lines, shared by the layer and the process's [`crate::Logging`].
+/// The kept lines, shared by the layer and the process's [`crate::Logging`]; `None` until
+/// lines are asked for.
 #[derive(Clone, Default)]
-pub(crate) struct KeptLines(Arc<Mutex<Kept>>);
+pub(crate) struct KeptLines(Arc<Mutex<Option<Vec<KeptLine>>>>);
 
 impl KeptLines {
-    fn lock(&self) -> MutexGuard<'_, Kept> {
+    fn lock(&self) -> MutexGuard<'_, Option<Vec<KeptLine>>> {
         self.0
             .lock()
             .unwrap_or_else(std::sync::PoisonError::into_inner)
@@ -41,14 +35,12 @@ impl KeptLines {
 
     /// Lines are kept from now on.
     pub(crate) fn start(&self) {
-        self.lock().lines.get_or_insert_with(Vec::new);
+        self.lock().get_or_insert_with(Vec::new);
     }
 
-    /// The lines kept so far (and how many more were not), taken: later lines are kept anew.
-    pub(crate) fn take(&self) -> (Vec<KeptLine>, u64) {
-        let mut kept = self.lock();
-        let lines = kept.lines.as_mut().map(std::mem::take).unwrap_or_default();
-        (lines, std::mem::take(&mut kept.dropped))
+    /// The lines kept so far, taken: later lines are kept anew.
+    pub(crate) fn take(&self) -> Vec<KeptLine> {
+        self.lock().as_mut().map(std::mem::take).unwrap_or_default()
     }
 }
 
@@ -88,14 +80,9 @@ impl Visit for Fields {
 impl<S: Subscriber> Layer<S> for KeptLines {
     fn on_event(&self, event: &Event<'_>, _: Context<'_, S>) {
         let mut kept = self.lock();
-        let Kept { lines, dropped } = &mut *kept;
-        let Some(lines) = lines.as_mut() else {
+        let Some(lines) = kept.as_mut().filter(|l| l.len() < KEPT_LINES) else {
             return;
         };
-        if lines.len() >= KEPT_LINES {
-            *dropped += 1;
-            return;
-        }
         let mut fields = Fields::default();
         event.record(&mut fields);
         lines.push(KeptLine {

@@ -183,9 +183,8 @@ impl Logging {
         self.kept.start();
     }
 
-    /// The lines kept since [`Logging::keep_lines`] or the last call, and how many more were
-    /// not kept.
-    pub fn kept_lines(&self) -> (Vec<KeptLine>, u64) {
+    /// The lines kept since [`Logging::keep_lines`] or the last call.
+    pub fn kept_lines(&self) -> Vec<KeptLine> {
         self.kept.take()
     }
 

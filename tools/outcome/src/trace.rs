@@ -333,7 +333,7 @@ impl Recorder {
 
     /// Whether tick `tick`'s maps are wanted (a snapshot or a frame).
     pub fn wants_maps(&self, tick: u64) -> bool {
-        self.pending_snapshots.contains(&tick) || tick as f64 * self.trace.dt >= self.next_frame
+        self.wants_merged_maps(tick) || tick as f64 * self.trace.dt >= self.next_frame
     }
 
     /// Whether tick `tick`'s robots' merged maps are wanted (a snapshot; a frame needs the
@@ -361,7 +361,7 @@ impl Recorder {
                 .map(|(ix, iy)| f(grid.index(ix, iy)))
                 .collect()
         };
-        if self.pending_snapshots.contains(&tick) {
+        if self.wants_merged_maps(tick) {
             let snapshot = Snapshot {
                 tick,
                 time,
@@ -427,9 +427,10 @@ impl Recorder {
         }
     }
 
-    pub fn finish(mut self, t_complete: Option<f64>) -> Trace {
+    /// The trace recorded, `None` if the records went to the sink only ([`Recorder::only_to`]).
+    pub fn finish(mut self, t_complete: Option<f64>) -> Option<Trace> {
         self.trace.t_complete = t_complete;
-        self.trace
+        self.keep.then_some(self.trace)
     }
 }
 

@@ -31,7 +31,7 @@ mod scene;
 mod topics;
 mod writer;
 
-pub use live::{DEFAULT_ADDRESS, Live};
+pub use live::{DEFAULT_ADDRESS, Live, recorder};
 pub use reader::{from_bytes, read};
 pub use topics::Topic;
 pub use writer::{Recording, write_trace};

@@ -6,8 +6,8 @@ use std::time::Duration;
 
 use foxglove::WebSocketServerHandle;
 use foxglove::websocket::Capability;
-use outcome::RecordSink;
 use outcome::trace::{Frame, Snapshot, TickRecord};
+use outcome::{RecordOptions, RecordSink, Recorder};
 use scenario::Scenario;
 
 use crate::RecordingError;
@@ -79,13 +79,32 @@ impl Live {
     pub fn address(&self) -> SocketAddr {
         self.address
     }
+}
 
-    /// The viewers connected now.
-    pub fn viewers(&self) -> usize {
-        self.server
-            .as_ref()
-            .map_or(0, WebSocketServerHandle::client_count)
-    }
+/// The recorder of a run of `scenario` from `seed`: recording with `options` if given, serving
+/// the live view on `live` if given (its address logged), both, or neither (`None`). A live
+/// view alone keeps no trace ([`outcome::Recorder::only_to`]).
+pub fn recorder(
+    scenario: &Scenario,
+    seed: u64,
+    options: Option<RecordOptions>,
+    live: Option<SocketAddr>,
+) -> Result<Option<Recorder>, RecordingError> {
+    let Some(address) = live else {
+        return Ok(options.map(|o| Recorder::new(scenario, seed, o)));
+    };
+    let live = Live::start(address, scenario, seed)?;
+    tracing::info!(
+        "live view on ws://{}: in Foxglove or Lichtblick, open a connection (Foxglove \
+         WebSocket) to it",
+        live.address()
+    );
+    let recorded = options.is_some();
+    let recorder = Recorder::new(scenario, seed, options.unwrap_or_default());
+    Ok(Some(match recorded {
+        true => recorder.with_sink(Box::new(live)),
+        false => recorder.only_to(Box::new(live)),
+    }))
 }
 
 impl RecordSink for Live {

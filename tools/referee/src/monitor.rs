@@ -173,9 +173,6 @@ struct Watch<'a> {
     me: u32,
     agg: Aggregate,
     recorder: Option<Recorder>,
-    /// Whether the recorder's trace is the run's recording (`false`: it runs for a live
-    /// view only).
-    keeps_trace: bool,
     /// The positions and error of the last tick: this tick's states carry its actions.
     previous: Option<(Vec<[f64; 2]>, f64)>,
     /// Every robot's states (the referee sums every own map; a follower draws them all).
@@ -215,28 +212,11 @@ impl<'a> Watch<'a> {
             ProgressStyle::with_template("{elapsed_precise} tick {pos}/{len} {msg}")
                 .expect("a valid template"),
         );
-        let seed = scenario.team.seed;
-        let recorder = match (&how.record, how.live) {
-            (None, None) => None,
-            (options, None) => options.clone().map(|o| Recorder::new(scenario, seed, o)),
-            (options, Some(address)) => {
-                let live = recording::Live::start(address, scenario, seed)?;
-                tracing::info!(
-                    "live view on ws://{}: in Foxglove or Lichtblick, open a connection \
-                     (Foxglove WebSocket) to it",
-                    live.address()
-                );
-                let recorder = Recorder::new(scenario, seed, options.clone().unwrap_or_default());
-                Some(match options {
-                    Some(_) => recorder.with_sink(Box::new(live)),
-                    None => recorder.only_to(Box::new(live)),
-                })
-            }
-        };
+        let recorder =
+            recording::recorder(scenario, scenario.team.seed, how.record.clone(), how.live)?;
         Ok(Watch {
             agg: Aggregate::new(&domain, scenario),
             recorder,
-            keeps_trace: how.record.is_some(),
             scenario,
             domain,
             role: how.role,
@@ -444,8 +424,7 @@ impl<'a> Watch<'a> {
         }
         observed.trace = self
             .recorder
-            .map(|r| r.finish(observed.summary.t_complete))
-            .filter(|_| self.keeps_trace);
+            .and_then(|r| r.finish(observed.summary.t_complete));
         observed
     }
 }

@@ -10,19 +10,19 @@ use super::Simulation;
 impl Simulation {
     /// Records the maps of the start of this tick, if a recorder wants them.
     pub(super) fn record_maps(&mut self) {
-        let Some(recorder) = self.recorder.as_mut() else {
-            return;
-        };
-        if !recorder.wants_maps(self.tick) {
+        if !self
+            .recorder
+            .as_ref()
+            .is_some_and(|r| r.wants_maps(self.tick))
+        {
             return;
         }
-        // What each robot acts on, everywhere (it is brought up to date where read); where
-        // the robots' bodies are (as the referee sees them, the dead ones' too).
+        // What each robot acts on, everywhere (it is brought up to date where read).
         for a in &mut self.agents {
             a.memory_mut().flush(&self.domain);
         }
+        let positions = self.body_positions();
         let grid = self.domain.grid();
-        let positions: Vec<[f64; 2]> = self.world.positions().iter().map(|p| [p.x, p.y]).collect();
         // A dead robot has no objective, and its memory is not recorded (zeros): the
         // referee of a swarm has neither (its process is gone).
         let objectives: Vec<Option<[f64; 2]>> = self
@@ -46,6 +46,9 @@ impl Simulation {
                 .collect()
         };
         let team = &self.team;
+        let Some(recorder) = self.recorder.as_mut() else {
+            return;
+        };
         recorder.maps(
             &self.domain,
             self.tick,
@@ -56,6 +59,12 @@ impl Simulation {
         );
     }
 
+    /// Where the robots are as a swarm's referee sees them: their bodies in the world (a
+    /// dead robot's agent no longer follows its body).
+    fn body_positions(&self) -> Vec<[f64; 2]> {
+        self.world.positions().iter().map(|p| [p.x, p.y]).collect()
+    }
+
     /// Records the robots and the actions of this tick. A robot that dies at the next tick
     /// is recorded without its action, as a swarm's referee records it: the state that would
     /// carry that action is never published (its process is gone).
@@ -64,9 +73,7 @@ impl Simulation {
             return;
         }
         let error = self.team.error(&self.domain);
-        // Where the robots are as a swarm's referee sees them: their bodies in the world (a
-        // dead robot's agent no longer follows its body).
-        let positions: Vec<[f64; 2]> = self.world.positions().iter().map(|p| [p.x, p.y]).collect();
+        let positions = self.body_positions();
         let dies_next = |i: usize| {
             self.kills
                 .iter()
@@ -107,6 +114,6 @@ impl Simulation {
     /// The trace recorded so far, if recording (ends the recording).
     pub fn take_trace(&mut self) -> Option<Trace> {
         let done = self.tally.completed_at();
-        self.recorder.take().map(|r| r.finish(done))
+        self.recorder.take().and_then(|r| r.finish(done))
     }
 }

@@ -89,7 +89,7 @@ fn follow(args: &MonitorArgs, log: &logs::Logging) -> Result<()> {
         return Ok(());
     }
     if let Some(out) = out {
-        observed.log = log.kept_lines().0;
+        observed.log = log.kept_lines();
         monitor::write_outputs(out, &observed, &scenario, wall, &id)?;
     }
     if role == monitor::Role::Standby {

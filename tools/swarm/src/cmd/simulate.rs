@@ -38,28 +38,11 @@ pub fn run(args: &SimulateArgs, log: &logs::Logging) -> Result<()> {
     let mut sim = Simulation::new(&scenario, seed)?
         .report_error_every_tick()
         .with_kills(&kills)?;
-    // A live view is fed by the recorder, which then runs whether or not the run is recorded.
-    let recorded = options.is_some();
-    if recorded {
+    if options.is_some() {
         log.keep_lines();
     }
-    match (options, args.live.live) {
-        (None, None) => {}
-        (Some(options), None) => sim = sim.record(options),
-        (options, Some(address)) => {
-            let live = recording::Live::start(address, &scenario, seed)?;
-            tracing::info!(
-                "live view on ws://{}: in Foxglove or Lichtblick, open a connection (Foxglove \
-                 WebSocket) to it",
-                live.address()
-            );
-            let recorder = outcome::Recorder::new(&scenario, seed, options.unwrap_or_default());
-            sim = sim.record_with(if recorded {
-                recorder.with_sink(Box::new(live))
-            } else {
-                recorder.only_to(Box::new(live))
-            });
-        }
+    if let Some(recorder) = recording::recorder(&scenario, seed, options, args.live.live)? {
+        sim = sim.record_with(recorder);
     }
     let pace = protocol::bounds::Pace::new(args.realtime);
     let bar = ProgressBar::new(scenario.max_ticks()).with_style(
@@ -92,8 +75,8 @@ pub fn run(args: &SimulateArgs, log: &logs::Logging) -> Result<()> {
         },
     )?;
     write_error_csv(&out.join("error.csv"), &rows)?;
-    if let Some(trace) = sim.take_trace().filter(|_| recorded) {
-        recording::write_trace(&out.join(recording::FILE_NAME), &trace, &log.kept_lines().0)?;
+    if let Some(trace) = sim.take_trace() {
+        recording::write_trace(&out.join(recording::FILE_NAME), &trace, &log.kept_lines())?;
         say!(
             "recorded {}/{}: draw it with `swarm plot {}`, or open it in Foxglove",
             out.display(),
